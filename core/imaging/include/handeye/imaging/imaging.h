@@ -1,0 +1,81 @@
+#pragma once
+// Image channels, masks, overlays and segmentation metrics shared by every plugin. No Qt.
+
+#include <handeye/common/result.h>
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace handeye::imaging {
+
+/// The seven CGP-IP inputs of an image (paper 000, III.B): grey, R, G, B, H, S, V.
+enum class Channel { Grey = 0, Red, Green, Blue, Hue, Saturation, Value };
+inline constexpr int kChannelCount = 7;
+/// "grey", "red", "green", "blue", "hue", "saturation", "value".
+const char* channelName(Channel c);
+
+/// Splits an 8-bit grey or BGR image into the seven inputs as CV_32FC1 planes with values in
+/// [0, 255] (hue scaled from OpenCV's [0, 180) to [0, 255)). When `working` is non-empty the
+/// image is first resized to it (INTER_AREA). A grey image gives R = G = B = V = grey, H = S = 0.
+Result<std::array<cv::Mat, kChannelCount>> inputChannels(const cv::Mat& image,
+                                                         cv::Size working = {});
+
+/// Resizes a binary mask (non-zero = foreground) to `size` with nearest neighbour; result 0/255.
+cv::Mat resizeMask(const cv::Mat& mask, cv::Size size);
+
+/// Pixel counts of predicted vs. truth (non-zero = foreground); both CV_8UC1, same size.
+struct Confusion {
+  std::int64_t tp = 0, fp = 0, tn = 0, fn = 0;
+  Confusion& operator+=(const Confusion& o) {
+    tp += o.tp; fp += o.fp; tn += o.tn; fn += o.fn;
+    return *this;
+  }
+};
+/// Counts the confusion matrix. Sizes must match (asserts; check at the entry point).
+Confusion confusion(const cv::Mat& predicted, const cv::Mat& truth);
+/// Matthews correlation coefficient in [-1, 1]; 0 when the denominator is 0 (paper 000, eq. 1).
+double mcc(const Confusion& c);
+/// TP / (TP + FP + FN) (paper 003, eq. 1); 0 when undefined... except 1 when both are empty.
+double iou(const Confusion& c);
+double precision(const Confusion& c);
+double recall(const Confusion& c);
+
+/// Fig. 5 overlay on the grey version of `image`: green true positive, red false negative,
+/// blue false positive. Returns CV_8UC3 BGR. `truth` may be empty (then prediction in green).
+cv::Mat confusionOverlay(const cv::Mat& image, const cv::Mat& predicted, const cv::Mat& truth);
+/// Blends `color` (BGR) over the mask's pixels with `alpha` in [0, 1]. Returns CV_8UC3.
+cv::Mat maskOverlay(const cv::Mat& image, const cv::Mat& mask, const cv::Scalar& color,
+                    double alpha);
+
+/// A COCO run-length encoding (column-major, counts start with background).
+struct Rle {
+  int height = 0;
+  int width = 0;
+  std::vector<std::uint32_t> counts;
+};
+Rle encodeRle(const cv::Mat& mask);
+/// Decodes to a CV_8UC1 0/255 mask; fails when the counts do not add up to height*width.
+Result<cv::Mat> decodeRle(const Rle& rle);
+/// COCO's compressed string form of the counts (as pycocotools writes it) and back.
+std::string rleToString(const Rle& rle);
+Result<Rle> rleFromString(const std::string& s, int height, int width);
+
+/// Outer polygons (and holes) of a mask, as COCO-style flat [x0,y0,x1,y1,...] lists.
+std::vector<std::vector<double>> maskPolygons(const cv::Mat& mask);
+/// Fills polygons (even-odd as COCO / labelme do) into a CV_8UC1 0/255 mask of `size`.
+/// Fails when a polygon has fewer than 3 points or a point lies outside the image.
+Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys);
+
+/// Reads an image file (PNG, JPEG, BMP, TIFF) with imgcodecs as 8-bit grey or BGR.
+/// "image 'a.png' does not decode" / "image 'a.png' is 0x0".
+Result<cv::Mat> readImage(const std::string& path);
+/// Reads a mask file as CV_8UC1 (any non-zero = foreground, colour files: any channel non-zero).
+Result<cv::Mat> readMask(const std::string& path);
+/// Writes a PNG; "cannot write 'x.png': ..." on failure.
+Result<void> writePng(const std::string& path, const cv::Mat& image);
+
+}  // namespace handeye::imaging

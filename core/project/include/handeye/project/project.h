@@ -1,0 +1,225 @@
+#pragma once
+// The handeye project database: one SQLite file (*.handeye) per project, WAL mode, forward-only
+// migrations, content-addressed lossless images, append-only mask revisions. All SQL of handeye
+// lives behind this header (DESIGN.md). No Qt.
+
+#include <handeye/common/result.h>
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+struct sqlite3;
+
+namespace handeye::project {
+
+using Id = std::int64_t;
+
+/// The role an image plays in training: CGP-IP selects on train, scores validation (paper III.D).
+enum class Role { Train, Validation, Unused };
+/// "train", "validation" or "unused".
+const char* roleName(Role role);
+/// Parses a role name; std::nullopt for anything else.
+std::optional<Role> parseRole(const std::string& name);
+
+struct ImageInfo {
+  Id id = 0;
+  std::string name;     ///< file stem or user-given name, unique within the project
+  std::string hash;     ///< SHA-256 hex of the decoded pixels (with size and type)
+  int width = 0;
+  int height = 0;
+  int channels = 0;     ///< 1 (grey) or 3 (BGR)
+  Role role = Role::Train;
+  std::string created;  ///< ISO 8601 UTC
+};
+
+struct LabelClass {
+  Id id = 0;
+  std::string name;
+  std::string color;  ///< "#rrggbb"
+};
+
+struct MaskInfo {
+  Id id = 0;
+  Id imageId = 0;
+  Id classId = 0;
+  int revision = 0;     ///< 1, 2, 3 ... per (image, class); never rewritten
+  std::string created;
+  std::string note;     ///< e.g. "brush", "import", "restore of revision 3"
+  int foreground = 0;   ///< number of non-zero pixels
+};
+
+struct Artefact {
+  Id id = 0;
+  std::string kind;      ///< e.g. "cgp-export", "genome"
+  std::string name;
+  std::string metaJson;  ///< free-form JSON describing the artefact
+  std::vector<std::uint8_t> data;
+  std::string created;
+};
+
+// ---- evolution runs (schema v2) -------------------------------------------------------------
+
+struct RunRecord {
+  Id id = 0;
+  std::string status;         ///< "running", "paused", "stopped", "finished", "failed"
+  std::uint64_t seed = 0;
+  std::string className;      ///< label class of the dataset
+  std::string engineVersion;  ///< core/cgp version that wrote the run
+  std::string settingsJson;   ///< full settings (islands, nodes, rates, stop rules, resolution ...)
+  std::string datasetJson;    ///< image ids and roles at the time the run started
+  std::string resultJson;     ///< final summary, empty while running
+  std::string created;
+  std::string updated;
+};
+
+/// One island's state after one generation.
+struct GenerationStat {
+  std::int64_t rowId = 0;  ///< set when read back; use with generationStats(afterRowId)
+  int island = 0;
+  std::int64_t generation = 0;
+  std::int64_t evaluations = 0;  ///< evaluations of the whole run so far
+  double bestFitness = 1.0;
+  double meanFitness = 1.0;
+  double seconds = 0.0;          ///< wall-clock seconds of the run so far
+};
+
+/// A new overall best individual.
+struct BestRecord {
+  std::int64_t rowId = 0;
+  std::int64_t generation = 0;
+  std::int64_t evaluations = 0;
+  int island = 0;
+  double seconds = 0.0;
+  double trainFitness = 1.0;
+  double trainMcc = 0.0;
+  double trainIou = 0.0;
+  double validationMcc = 0.0;  ///< 0 when there are no validation images
+  double validationIou = 0.0;
+  std::string genomeJson;
+};
+
+/// Everything needed to resume a run exactly (opaque JSON written by core/cgp).
+struct Checkpoint {
+  std::int64_t rowId = 0;
+  std::int64_t generation = 0;
+  std::int64_t evaluations = 0;
+  std::string stateJson;
+  std::string created;
+};
+
+/// One synchronisation step of a run, stored in one short transaction so that a reader (the
+/// GUI, another process) sees whole epochs only and a killed run resumes from the last one.
+struct EpochWrite {
+  std::vector<GenerationStat> stats;
+  std::vector<BestRecord> bests;
+  std::optional<Checkpoint> checkpoint;
+};
+
+/// An open project file. Not thread-safe: use one Project per thread (SQLite WAL lets several
+/// connections, in this or other processes, read while one writes).
+class Project {
+ public:
+  /// Schema version this build writes; files with a larger user_version are refused untouched.
+  static constexpr int kSchemaVersion = 2;
+
+  /// Creates a new project file; fails if the file exists or the folder is not writable.
+  static Result<std::unique_ptr<Project>> create(const std::filesystem::path& file);
+  /// Opens an existing project, migrating an older schema forward (one transaction per step).
+  /// Refuses (and leaves byte-identical) a missing file, a non-SQLite file, a file failing
+  /// `PRAGMA quick_check`, and a file from a newer schema ("... schema 7, this build reads up to 2").
+  static Result<std::unique_ptr<Project>> open(const std::filesystem::path& file,
+                                               bool readOnly = false);
+  ~Project();
+  Project(const Project&) = delete;
+  Project& operator=(const Project&) = delete;
+
+  const std::filesystem::path& path() const;
+  bool readOnly() const;
+  /// PRAGMA user_version of the file.
+  int schemaVersion() const;
+  /// Runs PRAGMA integrity_check; "ok" or the first problems found.
+  Result<std::string> integrityCheck();
+  /// PRAGMA journal_mode ("wal").
+  Result<std::string> journalMode();
+
+  /// Runs fn inside one transaction (nested calls join the outer one); rolls back when fn
+  /// returns an error or throws.
+  Result<void> transaction(const std::function<Result<void>()>& fn);
+
+  // ---- images ----
+  /// Stores an 8-bit grey or BGR image losslessly (PNG). The same pixels stored twice give the
+  /// same id (content hash) and update nothing. A name already used by other pixels is an error.
+  /// Refuses empty images and images larger than 8192x8192.
+  Result<Id> addImage(const std::string& name, const cv::Mat& image, Role role = Role::Train);
+  Result<std::vector<ImageInfo>> images();
+  Result<ImageInfo> image(Id id);
+  Result<std::optional<ImageInfo>> imageByName(const std::string& name);
+  /// Decodes the stored image (8-bit, 1 or 3 channels, BGR).
+  Result<cv::Mat> loadImage(Id id);
+  Result<void> setRole(Id image, Role role);
+
+  // ---- label classes ----
+  /// Adds a class; empty or duplicate names are refused ("class name 'hand' is already used").
+  Result<Id> addClass(const std::string& name, const std::string& color = "#ff0000");
+  Result<void> renameClass(Id id, const std::string& name);
+  Result<void> recolorClass(Id id, const std::string& color);
+  /// Number of mask revisions (all images) that deleting the class would remove.
+  Result<int> maskCountOfClass(Id id);
+  /// Deletes the class and all its mask revisions in one transaction.
+  Result<void> deleteClass(Id id);
+  Result<std::vector<LabelClass>> classes();
+  Result<std::optional<LabelClass>> classByName(const std::string& name);
+
+  // ---- masks ----
+  /// Appends a new revision of the mask of (image, class); non-zero pixels are foreground and
+  /// are stored as 255. The mask must be 8-bit single-channel and the size of its image.
+  Result<MaskInfo> saveMask(Id image, Id cls, const cv::Mat& mask, const std::string& note = {});
+  /// The latest revision (revision <= 0) or the given one; std::nullopt when none exists.
+  Result<std::optional<cv::Mat>> loadMask(Id image, Id cls, int revision = 0);
+  /// All revisions of (image, class), oldest first.
+  Result<std::vector<MaskInfo>> maskRevisions(Id image, Id cls);
+  /// The latest revision of every image that has a mask of the class.
+  Result<std::vector<MaskInfo>> latestMasks(Id cls);
+  /// Appends a copy of an older revision as the newest one (nothing is overwritten).
+  Result<MaskInfo> restoreMaskRevision(Id image, Id cls, int revision);
+
+  // ---- artefacts ----
+  Result<Id> addArtefact(const std::string& kind, const std::string& name,
+                         const std::vector<std::uint8_t>& data, const std::string& metaJson = "{}");
+  /// Artefacts (without data) of one kind, or all when kind is empty, newest first.
+  Result<std::vector<Artefact>> artefacts(const std::string& kind = {});
+  Result<Artefact> artefact(Id id);
+
+  // ---- evolution runs ----
+  Result<Id> createRun(const RunRecord& run);
+  Result<void> setRunStatus(Id run, const std::string& status, const std::string& resultJson = {});
+  Result<std::vector<RunRecord>> runs();
+  Result<RunRecord> run(Id id);
+  /// Stores one epoch (stats, new bests, checkpoint) in one transaction.
+  Result<void> writeEpoch(Id run, const EpochWrite& epoch);
+  /// Stats with rowId > afterRowId, in insertion order (for incremental polling).
+  Result<std::vector<GenerationStat>> generationStats(Id run, std::int64_t afterRowId = 0);
+  /// New bests with rowId > afterRowId, oldest first.
+  Result<std::vector<BestRecord>> bests(Id run, std::int64_t afterRowId = 0);
+  Result<std::optional<Checkpoint>> latestCheckpoint(Id run);
+
+  /// The raw connection, for core/project's own tests only.
+  sqlite3* handle();
+
+ private:
+  struct Impl;
+  explicit Project(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m;
+};
+
+/// SHA-256 of bytes as 64 lower-case hex digits.
+std::string sha256Hex(const void* data, std::size_t size);
+
+}  // namespace handeye::project
