@@ -1,0 +1,77 @@
+#pragma once
+// The CGP-IP genome (paper 000, Table II) and its plain (reference) evaluation. No Qt.
+
+#include <handeye/common/result.h>
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace handeye::cgp {
+
+/// Number of program inputs: grey, R, G, B, H, S, V (handeye::imaging::Channel order).
+inline constexpr int kInputCount = 7;
+// Table II ranges.
+inline constexpr int kIntParamMin = -16, kIntParamMax = 16;
+inline constexpr int kGaborFreqMin = 0, kGaborFreqMax = 16;
+inline constexpr int kGaborOrientMin = -8, kGaborOrientMax = 8;
+
+/// One node: function, two relative connections and the parameters of Table II.
+/// Connection c (>= 1) of node i reads node i - c; when i - c < 0 it reads program input
+/// (c - i - 1) mod kInputCount ("beyond the genome's start they wrap to the inputs").
+struct Node {
+  int function = 0;  ///< index into cgprt::functions()
+  int con0 = 1;
+  int con1 = 1;
+  double p0 = 0.0;   ///< real parameter, no limitation (kept finite)
+  int p1 = 0;        ///< [-16, 16]
+  int p2 = 0;        ///< [-16, 16]
+  int gaborFreq = 0;    ///< [0, 16]
+  int gaborOrient = 0;  ///< [-8, 8]
+  bool operator==(const Node&) const = default;
+};
+
+/// A genome: the nodes (the last one is the output) plus the output threshold gene.
+struct Genome {
+  std::vector<Node> nodes;
+  double threshold = 0.0;  ///< output pixel > threshold is foreground
+  bool inverted = false;   ///< set when the thresholded output has MCC < 0: foreground is <=
+  bool operator==(const Genome&) const = default;
+};
+
+/// Where a connection points: a node index or a program input.
+struct Source {
+  bool isInput = false;
+  int index = 0;  ///< node index or input index
+};
+/// Resolves connection `con` of node `node`.
+Source resolve(int node, int con);
+
+/// Indices of the active nodes (reachable from the output through the connections each
+/// function actually reads), ascending.
+std::vector<int> activeNodes(const Genome& g);
+
+/// Checks ranges: function index, connections in [1, nodes + kInputCount], Table II parameter
+/// ranges, finite p0 and threshold. Message names the node and gene.
+Result<void> validate(const Genome& g);
+
+/// Serialises to JSON with function *names* (not indices): {"format":"handeye-cgp-genome",
+/// "version":1,"threshold":..,"inverted":..,"nodes":[{"f":"gauss","c0":1,"c1":3,"p0":..,
+/// "p1":..,"p2":..,"gf":..,"go":..},...]}.
+std::string toJson(const Genome& g);
+/// Parses and validates; "genome JSON is truncated at byte 120", "node 7 has unknown function
+/// 'foo'", "node 3: p1 = 40 is outside [-16, 16]".
+Result<Genome> fromJson(const std::string& json);
+
+/// Plain reference evaluation (no caching): evaluates the active nodes forward on one image's
+/// inputs (CV_32FC1, all one size) and returns the output node's image (CV_32FC1).
+/// When `nodeOutputs` is given it receives every node's image (empty for inactive nodes).
+cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& inputs,
+                  std::vector<cv::Mat>* nodeOutputs = nullptr);
+/// Thresholds a filter output with the genome's threshold / inversion into a 0/255 CV_8UC1 mask.
+cv::Mat thresholdOutput(const Genome& g, const cv::Mat& output);
+
+}  // namespace handeye::cgp

@@ -1,0 +1,1 @@
+#include <handeye/cgp/genome.h>

@@ -1,0 +1,1 @@
+#include <handeye/imaging/imaging.h>

@@ -1,0 +1,1 @@
+#include <handeye/project/project.h>

@@ -1,0 +1,1 @@
+#include <handeye/demo/demo.h>
