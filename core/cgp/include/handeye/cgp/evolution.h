@@ -1,0 +1,132 @@
+#pragma once
+// CGP-IP evolution (paper 000, III.C): 1+4 ES per island, islands on threads, synchronisation
+// with the shared best every 10 generations, MCC fitness. No Qt.
+
+#include <handeye/cgp/genome.h>
+#include <handeye/common/result.h>
+#include <handeye/imaging/imaging.h>
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace handeye::cgp {
+
+/// Version of the engine; stored with every run so a mismatching record can be refused.
+inline constexpr const char* kEngineVersion = "1";
+
+/// Settings of a run; defaults from paper 000, III.C.
+struct EvolveParams {
+  int islands = 8;                     ///< "We chose 8 islands"
+  int nodes = 50;                      ///< "Graph length ... set to 50"
+  int offspring = 4;                   ///< 1+4 ES
+  double mutationRate = 0.10;          ///< "10% of all genes in the graph are mutated"
+  double thresholdMutationRate = 0.01; ///< "threshold parameter is mutated with a probability of 1%"
+  int syncInterval = 10;               ///< "every 10 generations"
+  std::uint64_t seed = 1;
+  std::int64_t maxEvaluations = 100000;  ///< stop rule; <= 0 means none
+  double maxSeconds = 0.0;               ///< stop rule; <= 0 means none (breaks reproducibility)
+  double targetFitness = 0.0;            ///< stop when best fitness <= this
+  int threads = 0;                       ///< worker threads, 0 = hardware concurrency
+  std::vector<std::string> functions;    ///< function subset by name; empty = all
+  cv::Size workingSize{};                ///< empty = images' own size
+};
+/// JSON round trip of the settings (stored with the run).
+std::string toJson(const EvolveParams& p);
+Result<EvolveParams> paramsFromJson(const std::string& json);
+
+/// One image of a dataset: the seven input planes at working size and its 0/255 mask.
+struct Sample {
+  std::string name;
+  std::array<cv::Mat, kInputCount> inputs;
+  cv::Mat mask;
+};
+struct Dataset {
+  std::vector<Sample> train;
+  std::vector<Sample> validation;  ///< scored for every new best, never used for selection
+};
+struct LabelledImage {
+  std::string name;
+  cv::Mat image;   ///< 8-bit grey or BGR
+  cv::Mat mask;    ///< 8-bit, non-zero = foreground
+  bool validation = false;
+};
+/// Builds a dataset, checking: at least one training image, masks not all background or all
+/// foreground (over the training set), every mask the size of its image, all images one size,
+/// a non-empty validation set when requireValidation.
+Result<Dataset> makeDataset(const std::vector<LabelledImage>& images, cv::Size workingSize = {},
+                            bool requireValidation = true);
+
+/// Score of a genome on a set of samples. fitness = 1 - |MCC| (eq. 1); inverted when MCC < 0.
+struct Score {
+  double fitness = 1.0;
+  double mcc = 0.0;  ///< |MCC| of the (possibly inverted) output
+  double iou = 0.0;
+  double precision = 0.0;
+  double recall = 0.0;
+  bool inverted = false;
+  imaging::Confusion confusion;
+};
+/// Plain scoring with runFilter (reference for the fast evaluator).
+Score scoreGenome(const Genome& g, const std::vector<Sample>& samples);
+
+/// One island's numbers after one generation.
+struct IslandStat {
+  int island = 0;
+  std::int64_t generation = 0;
+  std::int64_t evaluations = 0;  ///< of the whole run so far
+  double bestFitness = 1.0;
+  double meanFitness = 1.0;      ///< mean over parent and offspring of that generation
+};
+/// A new overall best, with validation scored at the moment it appeared.
+struct NewBest {
+  std::int64_t generation = 0;
+  std::int64_t evaluations = 0;
+  int island = 0;
+  double seconds = 0.0;
+  Genome genome;  ///< with `inverted` set from its training score
+  Score train;
+  Score validation;
+};
+/// What happened since the previous synchronisation, plus a checkpoint to resume from it.
+struct Epoch {
+  std::int64_t generation = 0;   ///< generations completed per island
+  std::int64_t evaluations = 0;  ///< evaluations of the whole run
+  double seconds = 0.0;
+  std::vector<IslandStat> stats;
+  std::vector<NewBest> bests;
+  std::string checkpointJson;
+};
+struct Summary {
+  std::int64_t evaluations = 0;
+  std::int64_t generations = 0;
+  double seconds = 0.0;
+  std::string stopReason;  ///< "target fitness", "max evaluations", "max seconds", "cancelled"
+  Genome best;
+  Score train;
+  Score validation;
+};
+
+class Evolution {
+ public:
+  /// Checks params (ranges, known function names) and dataset.
+  static Result<std::unique_ptr<Evolution>> create(const EvolveParams& params, Dataset dataset);
+  /// Continues exactly from a checkpoint written by an earlier Epoch (same dataset).
+  static Result<std::unique_ptr<Evolution>> resume(const std::string& checkpointJson,
+                                                   Dataset dataset);
+  virtual ~Evolution() = default;
+  /// Runs until a stop rule. After every synchronisation calls onEpoch on the calling thread;
+  /// when it returns false, or *cancel becomes true, the run stops after that epoch
+  /// (stopReason "cancelled"). Results are identical for any number of threads.
+  virtual Result<Summary> run(const std::function<bool(const Epoch&)>& onEpoch,
+                              const std::atomic<bool>* cancel = nullptr) = 0;
+  virtual const EvolveParams& params() const = 0;
+};
+
+}  // namespace handeye::cgp
