@@ -1,0 +1,390 @@
+// Tests of core/imaging: channels, metrics, overlays, COCO RLE, polygons, file I/O.
+
+#include <handeye/imaging/imaging.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace fs = std::filesystem;
+using namespace handeye::imaging;
+
+namespace {
+
+cv::Mat randomBlobs(std::mt19937& rng, cv::Size size, int blobs, bool holes) {
+  cv::Mat m(size, CV_8UC1, cv::Scalar(0));
+  std::uniform_int_distribution<int> px(0, size.width - 1), py(0, size.height - 1), r(3, 20);
+  for (int i = 0; i < blobs; ++i) {
+    cv::circle(m, {px(rng), py(rng)}, r(rng), 255, cv::FILLED, cv::LINE_8);
+    cv::ellipse(m, {px(rng), py(rng)}, {r(rng), r(rng)}, px(rng), 0, 360, 255, cv::FILLED);
+  }
+  if (holes) {
+    for (int i = 0; i < blobs; ++i) cv::circle(m, {px(rng), py(rng)}, r(rng) / 3, 0, cv::FILLED);
+  }
+  return m;
+}
+
+cv::Mat randomNoise(std::mt19937& rng, cv::Size size, double density) {
+  cv::Mat m(size, CV_8UC1);
+  std::bernoulli_distribution b(density);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) m.at<std::uint8_t>(y, x) = b(rng) ? 255 : 0;
+  return m;
+}
+
+bool samePixels(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  return cv::norm(a, b, cv::NORM_INF) == 0.0;
+}
+
+fs::path tempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("handeye_imaging_" + name + "_" +
+                                            std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(Channels, NamesAreStable) {
+  EXPECT_STREQ(channelName(Channel::Grey), "grey");
+  EXPECT_STREQ(channelName(Channel::Hue), "hue");
+  EXPECT_STREQ(channelName(Channel::Value), "value");
+}
+
+TEST(Channels, ColourPixelGivesExpectedPlanes) {
+  // Pure red in BGR: R = 255, G = B = 0, H = 0, S = V = 255; pure green has hue 60 -> 85.
+  cv::Mat img(2, 2, CV_8UC3, cv::Scalar(0, 0, 255));
+  img.at<cv::Vec3b>(1, 1) = cv::Vec3b(0, 255, 0);
+  auto r = inputChannels(img);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto& c = r.value();
+  for (const auto& m : c) {
+    EXPECT_EQ(m.type(), CV_32FC1);
+    EXPECT_EQ(m.size(), img.size());
+  }
+  EXPECT_FLOAT_EQ(c[1].at<float>(0, 0), 255.f);
+  EXPECT_FLOAT_EQ(c[2].at<float>(0, 0), 0.f);
+  EXPECT_FLOAT_EQ(c[3].at<float>(0, 0), 0.f);
+  EXPECT_FLOAT_EQ(c[4].at<float>(0, 0), 0.f);
+  EXPECT_FLOAT_EQ(c[5].at<float>(0, 0), 255.f);
+  EXPECT_FLOAT_EQ(c[6].at<float>(0, 0), 255.f);
+  EXPECT_NEAR(c[4].at<float>(1, 1), 60.f * 255.f / 180.f, 1e-3);
+  EXPECT_FLOAT_EQ(c[2].at<float>(1, 1), 255.f);
+  // grey of pure red is 0.299 * 255 ~ 76
+  EXPECT_NEAR(c[0].at<float>(0, 0), 76.f, 1.f);
+}
+
+TEST(Channels, GreyImageHasNoHueOrSaturation) {
+  cv::Mat img(5, 7, CV_8UC1);
+  cv::randu(img, 0, 256);
+  auto r = inputChannels(img);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto& c = r.value();
+  cv::Mat g;
+  img.convertTo(g, CV_32F);
+  for (int k : {0, 1, 2, 3, 6}) EXPECT_EQ(cv::norm(c[k], g, cv::NORM_INF), 0.0) << k;
+  EXPECT_EQ(cv::countNonZero(c[4]), 0);
+  EXPECT_EQ(cv::countNonZero(c[5]), 0);
+}
+
+TEST(Channels, WorkingSizeResizesFirst) {
+  cv::Mat img(40, 60, CV_8UC3);
+  cv::randu(img, 0, 256);
+  auto r = inputChannels(img, {30, 20});
+  ASSERT_TRUE(r.ok());
+  cv::Mat small;
+  cv::resize(img, small, {30, 20}, 0, 0, cv::INTER_AREA);
+  cv::Mat planes[3];
+  cv::split(small, planes);
+  cv::Mat red;
+  planes[2].convertTo(red, CV_32F);
+  EXPECT_EQ(r.value()[1].size(), cv::Size(30, 20));
+  EXPECT_EQ(cv::norm(r.value()[1], red, cv::NORM_INF), 0.0);
+}
+
+TEST(Channels, RejectsBadInput) {
+  EXPECT_EQ(inputChannels(cv::Mat()).message(), "image is empty");
+  cv::Mat f(3, 3, CV_32FC1, cv::Scalar(0));
+  EXPECT_NE(inputChannels(f).message().find("8-bit"), std::string::npos);
+  cv::Mat two(3, 3, CV_8UC2, cv::Scalar(0));
+  EXPECT_NE(inputChannels(two).message().find("channels"), std::string::npos);
+  cv::Mat ok(3, 3, CV_8UC3, cv::Scalar(0));
+  EXPECT_FALSE(inputChannels(ok, {5, 0}).ok());
+}
+
+TEST(Masks, ResizeMaskIsNearestAndBinary) {
+  cv::Mat m(2, 2, CV_8UC1, cv::Scalar(0));
+  m.at<std::uint8_t>(0, 0) = 7;
+  cv::Mat r = resizeMask(m, {4, 4});
+  ASSERT_EQ(r.size(), cv::Size(4, 4));
+  EXPECT_EQ(cv::countNonZero(r), 4);
+  EXPECT_EQ(r.at<std::uint8_t>(1, 1), 255);
+  EXPECT_EQ(r.at<std::uint8_t>(2, 2), 0);
+  EXPECT_TRUE(resizeMask(cv::Mat(), {4, 4}).empty());
+}
+
+TEST(Metrics, ConfusionCountsPixels) {
+  cv::Mat p(1, 4, CV_8UC1), t(1, 4, CV_8UC1);
+  p.at<std::uint8_t>(0, 0) = 255; t.at<std::uint8_t>(0, 0) = 1;   // tp
+  p.at<std::uint8_t>(0, 1) = 255; t.at<std::uint8_t>(0, 1) = 0;   // fp
+  p.at<std::uint8_t>(0, 2) = 0;   t.at<std::uint8_t>(0, 2) = 255; // fn
+  p.at<std::uint8_t>(0, 3) = 0;   t.at<std::uint8_t>(0, 3) = 0;   // tn
+  Confusion c = confusion(p, t);
+  EXPECT_EQ(c.tp, 1);
+  EXPECT_EQ(c.fp, 1);
+  EXPECT_EQ(c.fn, 1);
+  EXPECT_EQ(c.tn, 1);
+  Confusion sum;
+  sum += c;
+  sum += c;
+  EXPECT_EQ(sum.tp, 2);
+  EXPECT_EQ(sum.tn, 2);
+}
+
+TEST(Metrics, MccMatchesFormula) {
+  Confusion c{40, 10, 45, 5};
+  const double expected = (40.0 * 45 - 10.0 * 5) / std::sqrt(50.0 * 45 * 55 * 50);
+  EXPECT_NEAR(mcc(c), expected, 1e-12);
+  EXPECT_DOUBLE_EQ(mcc(Confusion{10, 0, 90, 0}), 1.0);
+  EXPECT_DOUBLE_EQ(mcc(Confusion{0, 10, 0, 90}), -1.0);
+  EXPECT_DOUBLE_EQ(mcc(Confusion{0, 0, 100, 0}), 0.0);   // nothing predicted, nothing true
+  EXPECT_DOUBLE_EQ(mcc(Confusion{100, 0, 0, 0}), 0.0);   // all foreground: denominator 0
+  EXPECT_DOUBLE_EQ(mcc(Confusion{}), 0.0);
+}
+
+TEST(Metrics, MccDoesNotOverflowOnLargeCounts) {
+  // 4e9-pixel-scale counts: products of four counts exceed 2^64.
+  const std::int64_t n = 1'000'000'000;
+  Confusion c{n, n / 10, 3 * n, n / 20};
+  const long double tp = c.tp, fp = c.fp, tn = c.tn, fn = c.fn;
+  const long double expected =
+      (tp * tn - fp * fn) / std::sqrt((tp + fp) * (tp + fn) * (tn + fp) * (tn + fn));
+  EXPECT_NEAR(mcc(c), static_cast<double>(expected), 1e-12);
+  EXPECT_GT(mcc(c), 0.8);
+  EXPECT_LE(mcc(c), 1.0);
+}
+
+TEST(Metrics, IouPrecisionRecall) {
+  Confusion c{30, 10, 50, 20};
+  EXPECT_DOUBLE_EQ(iou(c), 30.0 / 60.0);
+  EXPECT_DOUBLE_EQ(precision(c), 30.0 / 40.0);
+  EXPECT_DOUBLE_EQ(recall(c), 30.0 / 50.0);
+  EXPECT_DOUBLE_EQ(iou(Confusion{0, 0, 10, 0}), 1.0);  // both empty
+  EXPECT_DOUBLE_EQ(iou(Confusion{0, 5, 10, 0}), 0.0);
+  EXPECT_DOUBLE_EQ(precision(Confusion{0, 0, 10, 5}), 0.0);
+  EXPECT_DOUBLE_EQ(recall(Confusion{0, 5, 10, 0}), 0.0);
+}
+
+TEST(Overlay, ConfusionColours) {
+  cv::Mat img(1, 4, CV_8UC1, cv::Scalar(100));
+  cv::Mat p = (cv::Mat_<std::uint8_t>(1, 4) << 255, 255, 0, 0);
+  cv::Mat t = (cv::Mat_<std::uint8_t>(1, 4) << 255, 0, 255, 0);
+  cv::Mat o = confusionOverlay(img, p, t);
+  ASSERT_EQ(o.type(), CV_8UC3);
+  auto px = [&](int x) { return o.at<cv::Vec3b>(0, x); };
+  EXPECT_GT(px(0)[1], px(0)[0]);  // tp green
+  EXPECT_GT(px(0)[1], px(0)[2]);
+  EXPECT_GT(px(1)[0], px(1)[1]);  // fp blue
+  EXPECT_GT(px(1)[0], px(1)[2]);
+  EXPECT_GT(px(2)[2], px(2)[0]);  // fn red
+  EXPECT_GT(px(2)[2], px(2)[1]);
+  EXPECT_EQ(px(3), cv::Vec3b(100, 100, 100));  // tn: grey image untouched
+  cv::Mat noTruth = confusionOverlay(img, p, cv::Mat());
+  EXPECT_GT(noTruth.at<cv::Vec3b>(0, 1)[1], noTruth.at<cv::Vec3b>(0, 1)[0]);
+}
+
+TEST(Overlay, MaskOverlayBlends) {
+  cv::Mat img(2, 2, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat m = (cv::Mat_<std::uint8_t>(2, 2) << 255, 0, 0, 0);
+  cv::Mat o = maskOverlay(img, m, cv::Scalar(0, 200, 0), 0.5);
+  EXPECT_EQ(o.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 100, 0));
+  EXPECT_EQ(o.at<cv::Vec3b>(1, 1), cv::Vec3b(0, 0, 0));
+  EXPECT_EQ(img.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 0));  // input not modified
+}
+
+TEST(Rle, HandWorkedExample) {
+  // 2x4 mask, rows: 0 1 0 1 / 1 0 0 0. Column-major: 0 1 | 1 0 | 0 0 | 1 0
+  // -> runs 0:1, 1:2, 0:3, 1:1, 0:1 -> counts [1, 2, 3, 1, 1].
+  cv::Mat m = (cv::Mat_<std::uint8_t>(2, 4) << 0, 1, 0, 1, 1, 0, 0, 0);
+  Rle r = encodeRle(m);
+  EXPECT_EQ(r.height, 2);
+  EXPECT_EQ(r.width, 4);
+  EXPECT_EQ(r.counts, (std::vector<std::uint32_t>{1, 2, 3, 1, 1}));
+  // String: 1 -> '1', 2 -> '2', 3 -> '3', then deltas 1-2 = -1 -> 'O', 1-3 = -2 -> 'N'.
+  EXPECT_EQ(rleToString(r), "123ON");
+  auto back = rleFromString("123ON", 2, 4);
+  ASSERT_TRUE(back.ok()) << back.message();
+  EXPECT_EQ(back.value().counts, r.counts);
+  auto decoded = decodeRle(back.value());
+  ASSERT_TRUE(decoded.ok());
+  EXPECT_TRUE(samePixels(decoded.value(), m * 255));
+}
+
+TEST(Rle, MultiCharacterNumbers) {
+  // 40 = 0b01000: low 5 bits 8 with a continuation (0x20) -> 8 + 32 + 48 = 'X', then 1 -> '1'.
+  Rle r{1, 41, {40, 1}};
+  EXPECT_EQ(rleToString(r), "X11");
+  auto back = rleFromString("X11", 1, 41);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back.value().counts, r.counts);
+}
+
+TEST(Rle, EdgeCases) {
+  cv::Mat empty(3, 3, CV_8UC1, cv::Scalar(0));
+  EXPECT_EQ(encodeRle(empty).counts, (std::vector<std::uint32_t>{9}));
+  cv::Mat full(3, 3, CV_8UC1, cv::Scalar(255));
+  EXPECT_EQ(encodeRle(full).counts, (std::vector<std::uint32_t>{0, 9}));
+  auto d = decodeRle(encodeRle(full));
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(cv::countNonZero(d.value()), 9);
+}
+
+TEST(Rle, RandomRoundTrips) {
+  std::mt19937 rng(7);
+  for (int i = 0; i < 30; ++i) {
+    std::uniform_int_distribution<int> side(1, 70);
+    const cv::Size size(side(rng), side(rng));
+    cv::Mat m = i % 2 ? randomNoise(rng, size, 0.3) : randomBlobs(rng, size, 4, true);
+    Rle r = encodeRle(m);
+    std::uint64_t sum = 0;
+    for (auto c : r.counts) sum += c;
+    EXPECT_EQ(sum, static_cast<std::uint64_t>(size.area()));
+    auto s = rleFromString(rleToString(r), size.height, size.width);
+    ASSERT_TRUE(s.ok()) << s.message();
+    EXPECT_EQ(s.value().counts, r.counts);
+    auto d = decodeRle(s.value());
+    ASSERT_TRUE(d.ok());
+    EXPECT_TRUE(samePixels(d.value(), m));
+  }
+}
+
+TEST(Rle, Errors) {
+  EXPECT_EQ(decodeRle(Rle{2, 2, {1, 2}}).message(),
+            "rle counts add up to 3 pixels but the mask is 2x2 (4 pixels)");
+  EXPECT_FALSE(rleFromString("123ON", 3, 3).ok());
+  EXPECT_NE(rleFromString("1 2", 1, 3).message().find("invalid character ' '"),
+            std::string::npos);
+  EXPECT_NE(rleFromString("X", 1, 8).message().find("ends inside a number"), std::string::npos);
+  EXPECT_FALSE(rleFromString("1", -1, 1).ok());
+}
+
+TEST(Polygons, SquareHasFourCorners) {
+  cv::Mat m(10, 10, CV_8UC1, cv::Scalar(0));
+  m(cv::Rect(2, 3, 4, 5)).setTo(255);
+  auto polys = maskPolygons(m);
+  ASSERT_EQ(polys.size(), 1u);
+  ASSERT_EQ(polys[0].size(), 8u);
+  double minX = 1e9, maxX = -1, minY = 1e9, maxY = -1;
+  for (std::size_t k = 0; k < polys[0].size(); k += 2) {
+    minX = std::min(minX, polys[0][k]);
+    maxX = std::max(maxX, polys[0][k]);
+    minY = std::min(minY, polys[0][k + 1]);
+    maxY = std::max(maxY, polys[0][k + 1]);
+  }
+  EXPECT_EQ(minX, 2);
+  EXPECT_EQ(maxX, 6);
+  EXPECT_EQ(minY, 3);
+  EXPECT_EQ(maxY, 8);
+}
+
+TEST(Polygons, RingHasOuterAndHole) {
+  cv::Mat m(20, 20, CV_8UC1, cv::Scalar(0));
+  m(cv::Rect(2, 2, 12, 12)).setTo(255);
+  m(cv::Rect(6, 6, 3, 3)).setTo(0);
+  auto polys = maskPolygons(m);
+  EXPECT_EQ(polys.size(), 2u);
+  auto back = rasterisePolygons(m.size(), polys);
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(samePixels(back.value(), m));
+}
+
+TEST(Polygons, RandomMasksWithHolesRoundTripExactly) {
+  std::mt19937 rng(11);
+  for (int i = 0; i < 40; ++i) {
+    std::uniform_int_distribution<int> side(1, 80);
+    const cv::Size size(side(rng), side(rng));
+    // Noise masks have 1-px features, diagonal-only contacts and nested holes.
+    cv::Mat m = i % 2 ? randomNoise(rng, size, 0.45) : randomBlobs(rng, size, 5, true);
+    auto back = rasterisePolygons(size, maskPolygons(m));
+    ASSERT_TRUE(back.ok()) << back.message();
+    EXPECT_TRUE(samePixels(back.value(), m)) << "mask " << i;
+  }
+}
+
+TEST(Polygons, RasteriseConventionAndErrors) {
+  // Triangle covering the lower-left half of a 4x4 square. Pixel centres on the diagonal lie
+  // on the polygon's right edge, which the half-open rule counts as inside: 1+2+3+4 pixels.
+  auto tri = rasterisePolygons({4, 4}, {{0, 0, 4, 4, 0, 4}});
+  ASSERT_TRUE(tri.ok());
+  EXPECT_EQ(cv::countNonZero(tri.value()), 10);
+  EXPECT_EQ(tri.value().at<std::uint8_t>(1, 1), 255);
+  EXPECT_EQ(tri.value().at<std::uint8_t>(3, 0), 255);
+  EXPECT_EQ(tri.value().at<std::uint8_t>(0, 3), 0);
+  // Two overlapping squares cancel under even-odd.
+  auto xorred = rasterisePolygons({4, 4}, {{0, 0, 4, 0, 4, 4, 0, 4}, {0, 0, 2, 0, 2, 2, 0, 2}});
+  ASSERT_TRUE(xorred.ok());
+  EXPECT_EQ(cv::countNonZero(xorred.value()), 12);
+  EXPECT_EQ(rasterisePolygons({640, 480}, {{0, 0, 1, 1, 2, 0}, {10, 10, 700, 20, 30, 30}})
+                .message(),
+            "polygon 2 has point (700, 20) outside the 640x480 image");
+  EXPECT_EQ(rasterisePolygons({10, 10}, {{0, 0, 1, 1}}).message(),
+            "polygon 1 has 2 points, at least 3 are needed");
+  EXPECT_FALSE(rasterisePolygons({10, 10}, {{0, 0, 1, 1, 2}}).ok());
+  EXPECT_FALSE(rasterisePolygons({0, 10}, {}).ok());
+}
+
+TEST(Files, ReadWriteRoundTrip) {
+  const fs::path dir = tempDir("files");
+  cv::Mat img(12, 9, CV_8UC3);
+  cv::randu(img, 0, 256);
+  const std::string png = (dir / "a.png").string();
+  ASSERT_TRUE(writePng(png, img).ok());
+  auto back = readImage(png);
+  ASSERT_TRUE(back.ok()) << back.message();
+  EXPECT_TRUE(samePixels(back.value(), img));
+
+  cv::Mat rgba(4, 4, CV_8UC4, cv::Scalar(0, 0, 0, 255));
+  rgba.at<cv::Vec4b>(1, 2) = cv::Vec4b(0, 9, 0, 255);
+  rgba.at<cv::Vec4b>(2, 2) = cv::Vec4b(0, 9, 0, 0);  // transparent: background
+  ASSERT_TRUE(cv::imwrite((dir / "m.png").string(), rgba));
+  auto mask = readMask((dir / "m.png").string());
+  ASSERT_TRUE(mask.ok()) << mask.message();
+  EXPECT_EQ(mask.value().type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero(mask.value()), 1);
+  EXPECT_EQ(mask.value().at<std::uint8_t>(1, 2), 255);
+  auto asImage = readImage((dir / "m.png").string());
+  ASSERT_TRUE(asImage.ok());
+  EXPECT_EQ(asImage.value().type(), CV_8UC3);
+
+  cv::Mat deep(3, 3, CV_16UC1, cv::Scalar(65535));
+  ASSERT_TRUE(cv::imwrite((dir / "d.png").string(), deep));
+  auto d = readImage((dir / "d.png").string());
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d.value().type(), CV_8UC1);
+  EXPECT_EQ(d.value().at<std::uint8_t>(0, 0), 255);
+  fs::remove_all(dir);
+}
+
+TEST(Files, Errors) {
+  const fs::path dir = tempDir("errors");
+  const std::string bad = (dir / "b.png").string();
+  std::ofstream(bad) << "not a png";
+  EXPECT_EQ(readImage(bad).message(), "image '" + bad + "' does not decode");
+  EXPECT_EQ(readMask(bad).message(), "mask '" + bad + "' does not decode");
+  const std::string missing = (dir / "none.png").string();
+  EXPECT_EQ(readImage(missing).message(), "image '" + missing + "' does not exist");
+  EXPECT_NE(readImage(dir.string()).message().find("is a folder"), std::string::npos);
+  const std::string unwritable = (dir / "no" / "such" / "x.png").string();
+  EXPECT_EQ(writePng(unwritable, cv::Mat(2, 2, CV_8UC1, cv::Scalar(0))).message().rfind(
+                "cannot write '" + unwritable + "': ", 0),
+            0u);
+  EXPECT_FALSE(writePng((dir / "e.png").string(), cv::Mat()).ok());
+  fs::remove_all(dir);
+}
