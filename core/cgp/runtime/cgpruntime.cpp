@@ -1,1 +1,913 @@
 #include "cgpruntime.h"
+
+// The CGP-IP function set (paper 000, Table I). Depends on OpenCV core, imgproc, video and
+// features2d and the standard library only: this file is copied verbatim into exported filters.
+//
+// Conventions shared by every kernel (see resources/cgp-functions.tsv):
+//  - a, b are CV_32FC1 of one size; other inputs are converted / replaced by a in run<>().
+//  - integer genes p1, p2 lie in [-16, 16] (Table II); kernel radii use |p1|, |p2|.
+//  - "to 8 bits" means min-max normalisation of the image to [0, 255] (a constant image gives 0).
+//  - expensive detectors work on a copy area-downsampled to at most kSmallWidth columns.
+//  - every result goes through sanitize(); cv::Exception inside a kernel gives a zero image.
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <exception>
+#include <numbers>
+#include <vector>
+
+namespace cgprt {
+
+namespace {
+
+using Impl = void (*)(const cv::Mat& a, const cv::Mat& b, const Params& p, cv::Mat& dst,
+                      Scratch& s);
+
+// Detectors (HoughCircles, goodFeaturesToTrack) work at <= 160 columns, SIFT and optical
+// flow at <= 80: enough for hand-sized blobs, and it bounds their worst-case cost.
+constexpr int kSmallWidth = 160;
+constexpr int kTinyWidth = 80;
+
+int iabs(int v) { return v < 0 ? -v : v; }
+int clampInt(int v, int lo, int hi) { return std::min(std::max(v, lo), hi); }
+// Table II ranges: the runtime never trusts genes to be in range.
+int gene16(int v) { return clampInt(v, -16, 16); }
+int radius(int v) { return iabs(gene16(v)); }
+
+// p0 is unbounded (Table II); keep it finite and well inside float range.
+double realGene(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? 0.0 : (v > 0 ? 1e30 : -1e30);
+  return std::clamp(v, -1e30, 1e30);
+}
+
+bool overlaps(const cv::Mat& x, const cv::Mat& y) {
+  if (x.empty() || y.empty()) return false;
+  return x.datastart < y.dataend && y.datastart < x.dataend;
+}
+
+void zeros(cv::Mat& dst, cv::Size size) {
+  dst.create(size, CV_32FC1);
+  dst.setTo(cv::Scalar::all(0));
+}
+
+// Min-max normalisation to 8 bits (constant image -> 0).
+void to8u(const cv::Mat& a, cv::Mat& out) { cv::normalize(a, out, 0, 255, cv::NORM_MINMAX, CV_8U); }
+
+// Integer area-downsampling factor so that the width is <= maxWidth.
+int smallFactor(const cv::Mat& a, int maxWidth) {
+  return std::max(1, (a.cols + maxWidth - 1) / maxWidth);
+}
+void downsample(const cv::Mat& a, int f, cv::Mat& out) {
+  if (f <= 1) {
+    a.copyTo(out);
+    return;
+  }
+  cv::resize(a, out, cv::Size(std::max(1, a.cols / f), std::max(1, a.rows / f)), 0, 0,
+             cv::INTER_AREA);
+}
+
+// ---- arithmetic ---------------------------------------------------------------------------
+
+void kAbsdiff(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::absdiff(a, b, d);
+}
+void kAdd(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::add(a, b, d);
+}
+void kAddc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  a.convertTo(d, CV_32F, 1.0, realGene(p.p0));
+}
+void kAvg(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::addWeighted(a, 0.5, b, 0.5, 0.0, d);
+}
+void kDiv(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  d.create(a.size(), CV_32FC1);
+  for (int y = 0; y < a.rows; ++y) {
+    const float* pa = a.ptr<float>(y);
+    const float* pb = b.ptr<float>(y);
+    float* pd = d.ptr<float>(y);
+    for (int x = 0; x < a.cols; ++x) pd[x] = pb[x] != 0.0f ? pa[x] / pb[x] : 0.0f;
+  }
+}
+void kExp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  cv::min(a, 88.0, s.t[0]);  // exp(88) < FLT_MAX
+  cv::exp(s.t[0], d);
+}
+void kLog(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
+  cv::max(s.t[0], 1e-6, s.t[0]);
+  cv::log(s.t[0], d);
+}
+void kMax(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::max(a, b, d);
+}
+void kMin(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::min(a, b, d);
+}
+void kMul(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::multiply(a, b, d);
+}
+void kMulc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  a.convertTo(d, CV_32F, realGene(p.p0), 0.0);
+}
+void kPow(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
+  cv::pow(s.t[0], std::clamp(realGene(p.p0), -16.0, 16.0), d);
+}
+void kSqrt(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
+  cv::sqrt(s.t[0], d);
+}
+void kSub(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
+  cv::subtract(a, b, d);
+}
+void kSubc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  a.convertTo(d, CV_32F, 1.0, -realGene(p.p0));
+}
+void kThreshold(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  cv::threshold(a, d, std::clamp(realGene(p.p0), -1e7, 1e7), 255.0, cv::THRESH_BINARY);
+}
+void kThresholdInv(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  cv::threshold(a, d, std::clamp(realGene(p.p0), -1e7, 1e7), 255.0, cv::THRESH_BINARY_INV);
+}
+void kConst(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  d.create(a.size(), CV_32FC1);
+  d.setTo(cv::Scalar::all(std::clamp(realGene(p.p0), -double(kLimit), double(kLimit))));
+}
+
+// ---- normalisation ------------------------------------------------------------------------
+
+void kNormalize(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  cv::normalize(a, d, 0, 255, cv::NORM_MINMAX, CV_32F);
+}
+void kNormalize2(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  cv::Scalar mean, sd;
+  cv::meanStdDev(a, mean, sd);
+  if (!(sd[0] > 1e-12)) {
+    zeros(d, a.size());
+    return;
+  }
+  a.convertTo(d, CV_32F, 1.0 / sd[0], -mean[0] / sd[0]);
+}
+void kNormalizeImage(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(a, &lo, &hi);
+  const double m = std::max(std::abs(lo), std::abs(hi));
+  if (!(m > 1e-30)) {
+    zeros(d, a.size());
+    return;
+  }
+  a.convertTo(d, CV_32F, 1.0 / m);
+}
+void kLocalNormalize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
+                     Scratch& s) {
+  const int k = 2 * radius(p.p1) + 3;
+  cv::blur(a, s.t[0], cv::Size(k, k));  // local mean
+  cv::multiply(a, a, s.t[1]);
+  cv::blur(s.t[1], s.t[1], cv::Size(k, k));  // local mean of squares
+  cv::multiply(s.t[0], s.t[0], s.t[2]);
+  cv::subtract(s.t[1], s.t[2], s.t[1]);
+  cv::max(s.t[1], 0.0, s.t[1]);
+  cv::sqrt(s.t[1], s.t[1]);
+  // + 0.01 keeps flat regions (std = 0) at 0 instead of dividing by zero.
+  cv::add(s.t[1], cv::Scalar::all(0.01), s.t[1]);
+  cv::subtract(a, s.t[0], s.t[2]);
+  cv::divide(s.t[2], s.t[1], d);
+}
+
+// ---- filters ------------------------------------------------------------------------------
+
+void kGauss(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const int k = 2 * radius(p.p1) + 1;
+  if (k == 1) {
+    a.copyTo(d);
+    return;
+  }
+  cv::GaussianBlur(a, d, cv::Size(k, k), 0.0);
+}
+void kUnsharpen(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const int k = 2 * radius(p.p1) + 1;
+  if (k == 1) {
+    a.copyTo(d);
+    return;
+  }
+  cv::GaussianBlur(a, s.t[0], cv::Size(k, k), 0.0);
+  cv::addWeighted(a, 2.0, s.t[0], -1.0, 0.0, d);
+}
+void kLocalAvg(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const int k = 2 * radius(p.p1) + 3;
+  cv::blur(a, d, cv::Size(k, k));
+}
+void kSmoothBlur(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const cv::Size k(2 * radius(p.p1) + 1, 2 * radius(p.p2) + 1);
+  if (k.area() == 1) {
+    a.copyTo(d);
+    return;
+  }
+  cv::blur(a, d, k);
+}
+void kSmoothMedian(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  // medianBlur on CV_32F supports only 3 and 5.
+  cv::medianBlur(a, d, radius(p.p1) <= 8 ? 3 : 5);
+}
+void kSmoothBilateral(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
+                      Scratch&) {
+  const int diameter = radius(p.p1) <= 8 ? 3 : 5;  // capped: cost grows with diameter^2
+  const double sigmaColor = 5.0 * (radius(p.p2) + 1);
+  cv::bilateralFilter(a, d, diameter, sigmaColor, double(diameter));
+}
+int sobelAperture(const Params& p) { return 2 * std::min(radius(p.p1), 3) + 1; }  // 1,3,5,7
+void kSobel(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const int k = sobelAperture(p);
+  cv::Sobel(a, s.t[0], CV_32F, 1, 0, k);
+  cv::Sobel(a, s.t[1], CV_32F, 0, 1, k);
+  d.create(a.size(), CV_32FC1);
+  for (int y = 0; y < a.rows; ++y) {
+    const float* gx = s.t[0].ptr<float>(y);
+    const float* gy = s.t[1].ptr<float>(y);
+    float* pd = d.ptr<float>(y);
+    for (int x = 0; x < a.cols; ++x) pd[x] = std::abs(gx[x]) + std::abs(gy[x]);
+  }
+}
+void kSobelx(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  cv::Sobel(a, d, CV_32F, 1, 0, sobelAperture(p));
+}
+void kSobely(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  cv::Sobel(a, d, CV_32F, 0, 1, sobelAperture(p));
+}
+void kLaplace(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  cv::Laplacian(a, d, CV_32F, sobelAperture(p));
+}
+
+const cv::Mat& convolutionKernel(int index) {
+  static const std::array<cv::Mat, 8> bank = [] {
+    std::array<cv::Mat, 8> k;
+    k[0] = (cv::Mat_<float>(3, 3) << 0, -1, 0, -1, 5, -1, 0, -1, 0);       // sharpen
+    k[1] = (cv::Mat_<float>(3, 3) << -1, -1, -1, -1, 8, -1, -1, -1, -1);   // 8-neighbour edge
+    k[2] = (cv::Mat_<float>(3, 3) << -2, -1, 0, -1, 1, 1, 0, 1, 2);        // emboss
+    k[3] = (cv::Mat_<float>(3, 3) << -1, 0, 1, -2, 0, 2, -1, 0, 1);        // Sobel x
+    k[4] = (cv::Mat_<float>(3, 3) << -1, -2, -1, 0, 0, 0, 1, 2, 1);        // Sobel y
+    k[5] = (cv::Mat_<float>(3, 3) << -1, -1, 2, -1, 2, -1, 2, -1, -1);     // diagonal line
+    k[6] = (cv::Mat_<float>(3, 3) << 1, 2, 1, 2, 4, 2, 1, 2, 1) / 16.0f;   // Gaussian
+    k[7] = (cv::Mat_<float>(3, 3) << -1, -1, -1, 2, 2, 2, -1, -1, -1);     // horizontal line
+    for (auto& m : k) m = cv::Mat(m);  // materialise the MatExpr of k[6]
+    return k;
+  }();
+  return bank[static_cast<std::size_t>(index)];
+}
+void kRunConvolutionKernel(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
+                           Scratch&) {
+  const int index = ((gene16(p.p1) % 8) + 8) % 8;
+  cv::filter2D(a, d, CV_32F, convolutionKernel(index));
+}
+
+// Gabor kernels for every (frequency, orientation) gene pair, built once.
+// Wavelength lambda = 2 + 0.75 * gf pixels (gf in [0, 16] -> [2, 14]), orientation
+// theta = go * pi / 8 (go in [-8, 8]), sigma = lambda / 2, aspect 0.5, phase 0, half-size
+// min(7, ceil(2 sigma)) so the largest kernel is 15x15.
+const cv::Mat& gaborKernel(const Params& p) {
+  static const std::vector<cv::Mat> bank = [] {
+    std::vector<cv::Mat> k;
+    for (int f = 0; f <= 16; ++f) {
+      for (int o = -8; o <= 8; ++o) {
+        const double lambda = 2.0 + 0.75 * f;
+        const double sigma = 0.5 * lambda;
+        const int half = std::min(7, int(std::ceil(2.0 * sigma)));
+        const double theta = o * std::numbers::pi / 8.0;
+        k.push_back(cv::getGaborKernel(cv::Size(2 * half + 1, 2 * half + 1), sigma, theta,
+                                       lambda, 0.5, 0.0, CV_32F));
+      }
+    }
+    return k;
+  }();
+  const int f = clampInt(p.gaborFreq, 0, 16);
+  const int o = clampInt(p.gaborOrient, -8, 8);
+  return bank[static_cast<std::size_t>(f * 17 + (o + 8))];
+}
+void kGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  cv::filter2D(a, d, CV_32F, gaborKernel(p));
+}
+void kResizeThenGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
+                      Scratch& s) {
+  cv::resize(a, s.t[0], cv::Size((a.cols + 1) / 2, (a.rows + 1) / 2), 0, 0, cv::INTER_AREA);
+  cv::filter2D(s.t[0], s.t[1], CV_32F, gaborKernel(p));
+  cv::resize(s.t[1], d, a.size(), 0, 0, cv::INTER_LINEAR);
+}
+
+// ---- morphology ---------------------------------------------------------------------------
+
+// Rectangular structuring element (2 rx + 1) x (2 ry + 1) as a view of one shared block.
+cv::Mat rectElement(int rx, int ry) {
+  static const cv::Mat ones = cv::Mat::ones(33, 33, CV_8U);
+  return ones(cv::Rect(0, 0, 2 * rx + 1, 2 * ry + 1));
+}
+// An empty kernel with `iterations = r` is OpenCV's 3x3 square applied r times, which it
+// turns into one (2r+1)^2 square pass.
+void kDilate(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const int r = radius(p.p1);
+  if (r == 0) {
+    a.copyTo(d);
+    return;
+  }
+  cv::dilate(a, d, cv::Mat(), cv::Point(-1, -1), r, cv::BORDER_REPLICATE);
+}
+void kErode(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const int r = radius(p.p1);
+  if (r == 0) {
+    a.copyTo(d);
+    return;
+  }
+  cv::erode(a, d, cv::Mat(), cv::Point(-1, -1), r, cv::BORDER_REPLICATE);
+}
+void kLocalMax(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const int rx = radius(p.p1), ry = radius(p.p2);
+  if (rx == 0 && ry == 0) {
+    a.copyTo(d);
+    return;
+  }
+  cv::dilate(a, d, rectElement(rx, ry), cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+}
+void kLocalMin(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  const int rx = radius(p.p1), ry = radius(p.p2);
+  if (rx == 0 && ry == 0) {
+    a.copyTo(d);
+    return;
+  }
+  cv::erode(a, d, rectElement(rx, ry), cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+}
+void morphology(const cv::Mat& a, const Params& p, int op, cv::Mat& d) {
+  const int r = radius(p.p1);
+  if (r == 0) {  // 1x1 element: open / close are the identity, the differences are 0
+    if (op == cv::MORPH_OPEN || op == cv::MORPH_CLOSE)
+      a.copyTo(d);
+    else
+      zeros(d, a.size());
+    return;
+  }
+  cv::morphologyEx(a, d, op, cv::Mat(), cv::Point(-1, -1), r, cv::BORDER_REPLICATE);
+}
+void kBlackHat(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  morphology(a, p, cv::MORPH_BLACKHAT, d);
+}
+void kClose(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  morphology(a, p, cv::MORPH_CLOSE, d);
+}
+void kGradient(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  morphology(a, p, cv::MORPH_GRADIENT, d);
+}
+void kOpen(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  morphology(a, p, cv::MORPH_OPEN, d);
+}
+void kTopHat(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  morphology(a, p, cv::MORPH_TOPHAT, d);
+}
+
+// ---- geometry -----------------------------------------------------------------------------
+
+// Moves content by (dx, dy) (right / down positive); vacated pixels replicate the edge.
+void shiftBy(const cv::Mat& a, int dx, int dy, cv::Mat& d) {
+  dx = clampInt(dx, -(a.cols - 1), a.cols - 1);
+  dy = clampInt(dy, -(a.rows - 1), a.rows - 1);
+  const cv::Rect roi(std::max(0, -dx), std::max(0, -dy), a.cols - iabs(dx), a.rows - iabs(dy));
+  cv::copyMakeBorder(a(roi), d, std::max(dy, 0), std::max(-dy, 0), std::max(dx, 0),
+                     std::max(-dx, 0), cv::BORDER_REPLICATE);
+}
+void kShift(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+  shiftBy(a, gene16(p.p1), gene16(p.p2), d);
+}
+void kShiftDown(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  shiftBy(a, 0, 1, d);
+}
+void kShiftLeft(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  shiftBy(a, -1, 0, d);
+}
+void kShiftRight(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  shiftBy(a, 1, 0, d);
+}
+void kShiftUp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  shiftBy(a, 0, -1, d);
+}
+void kPyrDown(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  if (a.cols < 2 || a.rows < 2) {
+    a.copyTo(d);
+    return;
+  }
+  cv::pyrDown(a, s.t[0]);
+  cv::pyrUp(s.t[0], d, a.size());
+}
+void kPyrUp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
+  if (a.cols < 2 || a.rows < 2) {
+    a.copyTo(d);
+    return;
+  }
+  const int w = (a.cols + 1) / 2, h = (a.rows + 1) / 2;
+  cv::pyrUp(a(cv::Rect((a.cols - w) / 2, (a.rows - h) / 2, w, h)), d, a.size());
+}
+void scaleDownUp(const cv::Mat& a, const Params& p, int down, int up, cv::Mat& d, Scratch& s) {
+  const int f = radius(p.p1) + 2;
+  cv::resize(a, s.t[0], cv::Size(std::max(1, a.cols / f), std::max(1, a.rows / f)), 0, 0, down);
+  cv::resize(s.t[0], d, a.size(), 0, 0, up);
+}
+void kNearestNeighbourImg(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
+                          Scratch& s) {
+  scaleDownUp(a, p, cv::INTER_NEAREST, cv::INTER_NEAREST, d, s);
+}
+void kReScale(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  scaleDownUp(a, p, cv::INTER_AREA, cv::INTER_LINEAR, d, s);
+}
+void kResize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const int g = gene16(p.p1);
+  if (g == 0) {
+    a.copyTo(d);
+    return;
+  }
+  const double z = std::exp2(g / 8.0);  // zoom factor in [1/4, 4]
+  if (g > 0) {  // zoom in: the centred 1/z region fills the image
+    const int w = std::max(1, int(std::lround(a.cols / z)));
+    const int h = std::max(1, int(std::lround(a.rows / z)));
+    cv::resize(a(cv::Rect((a.cols - w) / 2, (a.rows - h) / 2, w, h)), d, a.size(), 0, 0,
+               cv::INTER_LINEAR);
+    return;
+  }
+  // zoom out: shrink, centre, replicate the edges around it
+  const int w = std::max(1, int(std::lround(a.cols * z)));
+  const int h = std::max(1, int(std::lround(a.rows * z)));
+  cv::resize(a, s.t[0], cv::Size(w, h), 0, 0, cv::INTER_AREA);
+  const int left = (a.cols - w) / 2, top = (a.rows - h) / 2;
+  cv::copyMakeBorder(s.t[0], d, top, a.rows - h - top, left, a.cols - w - left,
+                     cv::BORDER_REPLICATE);
+}
+
+// Forward / inverse DCT (orthonormal, cv::dct) on a copy padded (edge replicated) to even
+// sizes whose halves are DFT-friendly, cropped back to a's size.
+void dctPadded(const cv::Mat& a, int flags, cv::Mat& d, Scratch& s) {
+  const int w = 2 * cv::getOptimalDFTSize((a.cols + 1) / 2);
+  const int h = 2 * cv::getOptimalDFTSize((a.rows + 1) / 2);
+  if (w == a.cols && h == a.rows) {
+    cv::dct(a, d, flags);
+    return;
+  }
+  cv::copyMakeBorder(a, s.t[0], 0, h - a.rows, 0, w - a.cols, cv::BORDER_REPLICATE);
+  cv::dct(s.t[0], s.t[1], flags);
+  s.t[1](cv::Rect(0, 0, a.cols, a.rows)).copyTo(d);
+}
+void kDctFwd(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  dctPadded(a, 0, d, s);
+}
+void kDctInv(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  dctPadded(a, cv::DCT_INVERSE, d, s);
+}
+
+// ---- detectors (8-bit, reduced resolution) ------------------------------------------------
+
+void kCanny(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  to8u(a, s.t[0]);
+  const double low = 8.0 * radius(p.p1);
+  const double high = low + 8.0 * radius(p.p2) + 8.0;
+  cv::Canny(s.t[0], s.t[1], low, high, 3);
+  s.t[1].convertTo(d, CV_32F);
+}
+
+void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const int f = smallFactor(a, kSmallWidth);
+  downsample(a, f, s.t[0]);
+  to8u(s.t[0], s.t[1]);
+  const cv::Mat& img = s.t[1];
+  zeros(d, a.size());
+  if (img.cols < 8 || img.rows < 8) return;
+  std::vector<cv::Vec3f> circles;
+  const double cannyHigh = 40.0 + 5.0 * (gene16(p.p1) + 16);  // [40, 200]
+  const double votes = 10.0 + (gene16(p.p2) + 16);            // [10, 42]
+  const int maxRadius = std::max(4, std::min(img.cols, img.rows) / 3);
+  cv::HoughCircles(img, circles, cv::HOUGH_GRADIENT, 1.0, std::max(4, img.rows / 8), cannyHigh,
+                   votes, 2, maxRadius);
+  const std::size_t n = std::min<std::size_t>(circles.size(), 32);
+  for (std::size_t i = 0; i < n; ++i) {
+    const cv::Point c(int(std::lround(circles[i][0] * f)), int(std::lround(circles[i][1] * f)));
+    cv::circle(d, c, std::max(1, int(std::lround(circles[i][2] * f))), cv::Scalar::all(255),
+               cv::FILLED);
+  }
+}
+
+void kFindShapes(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const double mean = cv::mean(a)[0];
+  cv::compare(a, mean, s.t[0], cv::CMP_GT);
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(s.t[0], contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  const double minArea = double(radius(p.p1)) * radius(p.p1);
+  std::vector<std::vector<cv::Point>> kept;
+  for (auto& c : contours)
+    if (cv::contourArea(c) >= minArea) kept.push_back(std::move(c));
+  zeros(d, a.size());
+  if (!kept.empty()) cv::drawContours(d, kept, -1, cv::Scalar::all(255), cv::FILLED);
+}
+
+void kGoodFeatures(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const int f = smallFactor(a, kSmallWidth);
+  downsample(a, f, s.t[0]);
+  to8u(s.t[0], s.t[1]);
+  zeros(d, a.size());
+  if (s.t[1].cols < 3 || s.t[1].rows < 3) return;
+  std::vector<cv::Point2f> corners;
+  const int maxCorners = 10 + 2 * (gene16(p.p1) + 16);  // [10, 74]
+  const double quality = 0.01 * (radius(p.p2) + 1);     // [0.01, 0.17]
+  cv::goodFeaturesToTrack(s.t[1], corners, maxCorners, quality, 3.0);
+  const int r = std::max(2, 2 * f);
+  for (const auto& c : corners)
+    cv::circle(d, cv::Point(int(std::lround(c.x * f)), int(std::lround(c.y * f))), r,
+               cv::Scalar::all(255), cv::FILLED);
+}
+
+void kSift(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  const int f = smallFactor(a, kTinyWidth);
+  downsample(a, f, s.t[0]);
+  to8u(s.t[0], s.t[1]);
+  zeros(d, a.size());
+  if (s.t[1].cols < 8 || s.t[1].rows < 8) return;
+  thread_local cv::Ptr<cv::SIFT> sift = cv::SIFT::create();
+  std::vector<cv::KeyPoint> kps;
+  sift->detect(s.t[1], kps);
+  // SIFT merges per-thread results in any order: sort by a total order so the kept set and
+  // the drawing order are the same on every run.
+  std::sort(kps.begin(), kps.end(), [](const cv::KeyPoint& x, const cv::KeyPoint& y) {
+    if (x.response != y.response) return x.response > y.response;
+    if (x.pt.y != y.pt.y) return x.pt.y < y.pt.y;
+    if (x.pt.x != y.pt.x) return x.pt.x < y.pt.x;
+    if (x.size != y.size) return x.size < y.size;
+    return x.octave < y.octave;
+  });
+  const std::size_t n = std::min<std::size_t>(kps.size(), std::size_t(16 + 2 * radius(p.p1)));
+  if (n == 0 || !(kps[0].response > 0.0f)) return;
+  const float best = kps[0].response;
+  // Weakest first so that the strongest disc wins where discs overlap.
+  for (std::size_t i = n; i-- > 0;) {
+    const auto& k = kps[i];
+    const int r = std::clamp(int(std::lround(0.5 * k.size * f)), 1, 4 * f + 4);
+    cv::circle(d, cv::Point(int(std::lround(k.pt.x * f)), int(std::lround(k.pt.y * f))), r,
+               cv::Scalar::all(255.0 * k.response / best), cv::FILLED);
+  }
+}
+
+void kGrabCut(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
+  // Quarter resolution, mask seeded from a > mean(a) as probable fore-/background, 1 iteration.
+  const cv::Size small(std::max(1, a.cols / 4), std::max(1, a.rows / 4));
+  cv::resize(a, s.t[0], small, 0, 0, cv::INTER_AREA);
+  const double mean = cv::mean(s.t[0])[0];
+  cv::compare(s.t[0], mean, s.t[1], cv::CMP_GT);  // 255 = seed foreground
+  const int fg = cv::countNonZero(s.t[1]);
+  const int bg = int(s.t[1].total()) - fg;
+  // Each GMM has 5 components: k-means needs at least 5 samples per class.
+  if (fg >= 5 && bg >= 5) {
+    to8u(s.t[0], s.t[2]);
+    cv::cvtColor(s.t[2], s.t[3], cv::COLOR_GRAY2BGR);
+    s.t[1].convertTo(s.t[4], CV_8U, 1.0 / 255.0, cv::GC_PR_BGD);  // 2 or 3 (GC_PR_FGD)
+    cv::Mat bgdModel, fgdModel;
+    // grabCut's k-means seeds from cv::theRNG(): fix it for determinism, restore after.
+    cv::RNG& rng = cv::theRNG();
+    const std::uint64_t saved = rng.state;
+    rng.state = 0x9e3779b97f4a7c15ull;
+    try {
+      cv::grabCut(s.t[3], s.t[4], cv::Rect(), bgdModel, fgdModel, 1, cv::GC_INIT_WITH_MASK);
+    } catch (...) {
+      rng.state = saved;
+      throw;
+    }
+    rng.state = saved;
+    cv::bitwise_and(s.t[4], cv::Scalar::all(1), s.t[1]);  // GC_FGD = 1, GC_PR_FGD = 3
+    s.t[1].convertTo(s.t[1], CV_8U, 255.0);
+  }
+  cv::resize(s.t[1], s.t[2], a.size(), 0, 0, cv::INTER_NEAREST);
+  s.t[2].convertTo(d, CV_32F);
+}
+
+void kOpticFlow(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch& s) {
+  // Farneback flow from b (previous) to a (next) at <= 80 columns; both images share one
+  // 8-bit scaling so that brightness relations survive.
+  const int f = smallFactor(a, kTinyWidth);
+  downsample(a, f, s.t[0]);
+  downsample(b, f, s.t[1]);
+  double loA = 0, hiA = 0, loB = 0, hiB = 0;
+  cv::minMaxLoc(s.t[0], &loA, &hiA);
+  cv::minMaxLoc(s.t[1], &loB, &hiB);
+  const double lo = std::min(loA, loB), hi = std::max(hiA, hiB);
+  if (!(hi - lo > 1e-12) || s.t[0].cols < 8 || s.t[0].rows < 8) {
+    zeros(d, a.size());
+    return;
+  }
+  const double scale = 255.0 / (hi - lo);
+  s.t[0].convertTo(s.t[2], CV_8U, scale, -lo * scale);
+  s.t[1].convertTo(s.t[3], CV_8U, scale, -lo * scale);
+  cv::calcOpticalFlowFarneback(s.t[3], s.t[2], s.t[4], 0.5, 1, 9, 2, 5, 1.1, 0);
+  s.t[5].create(s.t[4].size(), CV_32FC1);
+  for (int y = 0; y < s.t[4].rows; ++y) {
+    const cv::Vec2f* fl = s.t[4].ptr<cv::Vec2f>(y);
+    float* m = s.t[5].ptr<float>(y);
+    for (int x = 0; x < s.t[4].cols; ++x)
+      m[x] = float(f) * std::sqrt(fl[x][0] * fl[x][0] + fl[x][1] * fl[x][1]);
+  }
+  cv::resize(s.t[5], d, a.size(), 0, 0, cv::INTER_LINEAR);
+}
+
+// ---- the common wrapper -------------------------------------------------------------------
+
+// Normalises the inputs (CV_32FC1, b of a's size, no aliasing with dst), runs the kernel,
+// turns any exception into a zero image and sanitises the result.
+template <Impl F>
+void run(const cv::Mat& a0, const cv::Mat& b0, const Params& p, cv::Mat& dst, Scratch& s) {
+  const cv::Size size = a0.size();
+  if (a0.empty()) {
+    dst.release();
+    return;
+  }
+  try {
+    cv::Mat a = a0, b = b0;  // headers only, unless a conversion is needed
+    if (a.type() != CV_32FC1) {
+      if (a.channels() != 1) cv::extractChannel(a0, a, 0);
+      a.convertTo(a, CV_32F);
+    }
+    if (b.empty() || b.size() != size) {
+      b = a;
+    } else if (b.type() != CV_32FC1) {
+      if (b.channels() != 1) cv::extractChannel(b0, b, 0);
+      b.convertTo(b, CV_32F);
+    }
+    if (overlaps(dst, a) || overlaps(dst, b)) {
+      cv::Mat out;
+      F(a, b, p, out, s);
+      dst = out;
+    } else {
+      F(a, b, p, dst, s);
+    }
+    if (dst.size() != size || dst.type() != CV_32FC1) zeros(dst, size);
+  } catch (...) {  // cv::Exception, std::bad_alloc: never let an exception leave a kernel
+    try {
+      dst = cv::Mat();
+      zeros(dst, size);
+    } catch (...) {
+      dst = cv::Mat();
+    }
+  }
+  sanitize(dst);
+}
+
+constexpr unsigned A = kUsesA, B = kUsesB, P0 = kUsesP0, P1 = kUsesP1, P2 = kUsesP2,
+                   GF = kUsesGaborFreq, GO = kUsesGaborOrient, INP = kInputSelect;
+
+// Order: Table I, then "const" and the input-selection functions. The genome stores function
+// names in JSON, so this order only needs to match resources/cgp-functions.tsv.
+const FunctionInfo kFunctions[] = {
+    {"absdiff", A | B, run<kAbsdiff>},
+    {"add", A | B, run<kAdd>},
+    {"addc", A | P0, run<kAddc>},
+    {"avg", A | B, run<kAvg>},
+    {"canny", A | P1 | P2, run<kCanny>},
+    {"dCTFwdReal", A, run<kDctFwd>},
+    {"dCTInvReal", A, run<kDctInv>},
+    {"dilate", A | P1, run<kDilate>},
+    {"div", A | B, run<kDiv>},
+    {"erode", A | P1, run<kErode>},
+    {"exp", A, run<kExp>},
+    {"findCircles", A | P1 | P2, run<kFindCircles>},
+    {"findShapes", A | P1, run<kFindShapes>},
+    {"gabor", A | GF | GO, run<kGabor>},
+    {"gauss", A | P1, run<kGauss>},
+    {"goodFeaturesToTrack", A | P1 | P2, run<kGoodFeatures>},
+    {"grabCut", A, run<kGrabCut>},
+    {"laplace", A | P1, run<kLaplace>},
+    {"localAvg", A | P1, run<kLocalAvg>},
+    {"localMax", A | P1 | P2, run<kLocalMax>},
+    {"localMin", A | P1 | P2, run<kLocalMin>},
+    {"localNormalize", A | P1, run<kLocalNormalize>},
+    {"log", A, run<kLog>},
+    {"max", A | B, run<kMax>},
+    {"min", A | B, run<kMin>},
+    {"mul", A | B, run<kMul>},
+    {"mulc", A | P0, run<kMulc>},
+    {"nearestNeighbourImg", A | P1, run<kNearestNeighbourImg>},
+    {"normalize", A, run<kNormalize>},
+    {"normalize2", A, run<kNormalize2>},
+    {"normalizeImage", A, run<kNormalizeImage>},
+    {"opticFlow", A | B, run<kOpticFlow>},
+    {"pow", A | P0, run<kPow>},
+    {"pyrDown", A, run<kPyrDown>},
+    {"pyrUp", A, run<kPyrUp>},
+    {"reScale", A | P1, run<kReScale>},
+    {"resize", A | P1, run<kResize>},
+    {"resizeThenGabor", A | GF | GO, run<kResizeThenGabor>},
+    {"runConvolutionKernel", A | P1, run<kRunConvolutionKernel>},
+    {"sIFTa", A | P1, run<kSift>},
+    {"shift", A | P1 | P2, run<kShift>},
+    {"shiftDown", A, run<kShiftDown>},
+    {"shiftLeft", A, run<kShiftLeft>},
+    {"shiftRight", A, run<kShiftRight>},
+    {"shiftUp", A, run<kShiftUp>},
+    {"smoothBilataral", A | P1 | P2, run<kSmoothBilateral>},
+    {"smoothBlur", A | P1 | P2, run<kSmoothBlur>},
+    {"smoothMedian", A | P1, run<kSmoothMedian>},
+    {"sobel", A | P1, run<kSobel>},
+    {"sobelx", A | P1, run<kSobelx>},
+    {"sobely", A | P1, run<kSobely>},
+    {"sqrt", A, run<kSqrt>},
+    {"sub", A | B, run<kSub>},
+    {"subc", A | P0, run<kSubc>},
+    {"threshold", A | P0, run<kThreshold>},
+    {"thresholdInv", A | P0, run<kThresholdInv>},
+    {"unsharpen", A | P1, run<kUnsharpen>},
+    {"MorphologyBlackHat", A | P1, run<kBlackHat>},
+    {"MorphologyClose", A | P1, run<kClose>},
+    {"MorphologyGradient", A | P1, run<kGradient>},
+    {"MorphologyOpen", A | P1, run<kOpen>},
+    {"MorphologyTopHat", A | P1, run<kTopHat>},
+    {"const", P0, run<kConst>},
+    {"INP", INP, nullptr},
+    {"INPP", INP, nullptr},
+    {"SKIP", INP | P1, nullptr},
+};
+constexpr int kFunctionCount = int(sizeof(kFunctions) / sizeof(kFunctions[0]));
+
+Scratch& threadScratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+}  // namespace
+
+const FunctionInfo* functions() { return kFunctions; }
+int functionCount() { return kFunctionCount; }
+
+int findFunction(std::string_view name) {
+  for (int i = 0; i < kFunctionCount; ++i)
+    if (name == kFunctions[i].name) return i;
+  return -1;
+}
+
+void sanitize(cv::Mat& m) {
+  if (m.empty() || m.depth() != CV_32F) return;
+  const int cols = m.cols * m.channels();
+  for (int y = 0; y < m.rows; ++y) {
+    float* p = m.ptr<float>(y);
+    for (int x = 0; x < cols; ++x) {
+      float v = p[x] == p[x] ? p[x] : 0.0f;  // NaN -> 0
+      v = v < kLimit ? v : kLimit;
+      v = v > -kLimit ? v : -kLimit;
+      p[x] = v;
+    }
+  }
+}
+
+bool selectInput(int index, const Params& p, int& ptr, int& selected) {
+  if (index < 0 || index >= kFunctionCount || !(kFunctions[index].uses & kInputSelect))
+    return false;
+  const auto wrap = [](int v) { return ((v % kInputCount) + kInputCount) % kInputCount; };
+  const std::string_view name = kFunctions[index].name;
+  ptr = wrap(ptr);
+  if (name == "INP") {
+    selected = ptr;
+    ptr = wrap(ptr + 1);
+  } else if (name == "INPP") {
+    selected = ptr;
+    ptr = wrap(ptr - 1);
+  } else {  // SKIP
+    ptr = wrap(ptr + p.p1);
+    selected = ptr;
+  }
+  return true;
+}
+
+void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out) {
+  for (auto& m : out) m.release();
+  if (image8u.empty()) return;
+  try {
+    cv::Mat img = image8u;
+    if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
+    if (!working.empty() && working != img.size())
+      cv::resize(img, img, working, 0, 0, cv::INTER_AREA);
+    cv::Mat grey;
+    if (img.channels() == 1) {
+      img.convertTo(out[0], CV_32F);
+      out[1] = out[0].clone();
+      out[2] = out[0].clone();
+      out[3] = out[0].clone();
+      out[4] = cv::Mat::zeros(img.size(), CV_32FC1);
+      out[5] = cv::Mat::zeros(img.size(), CV_32FC1);
+      out[6] = out[0].clone();
+      return;
+    }
+    if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2BGR);
+    if (img.channels() != 3) return;
+    cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+    grey.convertTo(out[0], CV_32F);
+    cv::Mat bgr[3];
+    cv::split(img, bgr);
+    bgr[2].convertTo(out[1], CV_32F);
+    bgr[1].convertTo(out[2], CV_32F);
+    bgr[0].convertTo(out[3], CV_32F);
+    cv::Mat hsv;
+    cv::cvtColor(img, hsv, cv::COLOR_BGR2HSV);
+    cv::Mat ch[3];
+    cv::split(hsv, ch);
+    ch[0].convertTo(out[4], CV_32F, 255.0 / 180.0);  // OpenCV hue is [0, 180)
+    ch[1].convertTo(out[5], CV_32F);
+    ch[2].convertTo(out[6], CV_32F);
+  } catch (...) {
+    for (auto& m : out) m.release();
+  }
+}
+
+namespace fn {
+
+#define CGPRT_FN_A(name, impl)                                   \
+  cv::Mat name(const cv::Mat& a, const Params& p) {              \
+    cv::Mat d;                                                   \
+    run<impl>(a, cv::Mat(), p, d, threadScratch());              \
+    return d;                                                    \
+  }
+#define CGPRT_FN_AB(name, impl)                                  \
+  cv::Mat name(const cv::Mat& a, const cv::Mat& b, const Params& p) { \
+    cv::Mat d;                                                   \
+    run<impl>(a, b, p, d, threadScratch());                      \
+    return d;                                                    \
+  }
+
+CGPRT_FN_AB(absdiff, kAbsdiff)
+CGPRT_FN_AB(add, kAdd)
+CGPRT_FN_A(addc, kAddc)
+CGPRT_FN_AB(avg, kAvg)
+CGPRT_FN_A(canny, kCanny)
+CGPRT_FN_A(dCTFwdReal, kDctFwd)
+CGPRT_FN_A(dCTInvReal, kDctInv)
+CGPRT_FN_A(dilate, kDilate)
+CGPRT_FN_AB(div, kDiv)
+CGPRT_FN_A(erode, kErode)
+CGPRT_FN_A(exp, kExp)
+CGPRT_FN_A(findCircles, kFindCircles)
+CGPRT_FN_A(findShapes, kFindShapes)
+CGPRT_FN_A(gabor, kGabor)
+CGPRT_FN_A(gauss, kGauss)
+CGPRT_FN_A(goodFeaturesToTrack, kGoodFeatures)
+CGPRT_FN_A(grabCut, kGrabCut)
+CGPRT_FN_A(laplace, kLaplace)
+CGPRT_FN_A(localAvg, kLocalAvg)
+CGPRT_FN_A(localMax, kLocalMax)
+CGPRT_FN_A(localMin, kLocalMin)
+CGPRT_FN_A(localNormalize, kLocalNormalize)
+CGPRT_FN_A(log, kLog)
+CGPRT_FN_AB(max, kMax)
+CGPRT_FN_AB(min, kMin)
+CGPRT_FN_AB(mul, kMul)
+CGPRT_FN_A(mulc, kMulc)
+CGPRT_FN_A(nearestNeighbourImg, kNearestNeighbourImg)
+CGPRT_FN_A(normalize, kNormalize)
+CGPRT_FN_A(normalize2, kNormalize2)
+CGPRT_FN_A(normalizeImage, kNormalizeImage)
+CGPRT_FN_AB(opticFlow, kOpticFlow)
+CGPRT_FN_A(pow, kPow)
+CGPRT_FN_A(pyrDown, kPyrDown)
+CGPRT_FN_A(pyrUp, kPyrUp)
+CGPRT_FN_A(reScale, kReScale)
+CGPRT_FN_A(resize, kResize)
+CGPRT_FN_A(resizeThenGabor, kResizeThenGabor)
+CGPRT_FN_A(runConvolutionKernel, kRunConvolutionKernel)
+CGPRT_FN_A(sIFTa, kSift)
+CGPRT_FN_A(shift, kShift)
+CGPRT_FN_A(shiftDown, kShiftDown)
+CGPRT_FN_A(shiftLeft, kShiftLeft)
+CGPRT_FN_A(shiftRight, kShiftRight)
+CGPRT_FN_A(shiftUp, kShiftUp)
+CGPRT_FN_A(smoothBilataral, kSmoothBilateral)
+CGPRT_FN_A(smoothBlur, kSmoothBlur)
+CGPRT_FN_A(smoothMedian, kSmoothMedian)
+CGPRT_FN_A(sobel, kSobel)
+CGPRT_FN_A(sobelx, kSobelx)
+CGPRT_FN_A(sobely, kSobely)
+CGPRT_FN_A(sqrt, kSqrt)
+CGPRT_FN_AB(sub, kSub)
+CGPRT_FN_A(subc, kSubc)
+CGPRT_FN_A(threshold, kThreshold)
+CGPRT_FN_A(thresholdInv, kThresholdInv)
+CGPRT_FN_A(unsharpen, kUnsharpen)
+CGPRT_FN_A(MorphologyBlackHat, kBlackHat)
+CGPRT_FN_A(MorphologyClose, kClose)
+CGPRT_FN_A(MorphologyGradient, kGradient)
+CGPRT_FN_A(MorphologyOpen, kOpen)
+CGPRT_FN_A(MorphologyTopHat, kTopHat)
+
+#undef CGPRT_FN_A
+#undef CGPRT_FN_AB
+
+cv::Mat constant(cv::Size size, const Params& p) {
+  cv::Mat d;
+  if (size.width <= 0 || size.height <= 0) return d;
+  const cv::Mat shape(size, CV_32FC1);  // only its size is read
+  run<kConst>(shape, cv::Mat(), p, d, threadScratch());
+  return d;
+}
+
+}  // namespace fn
+
+}  // namespace cgprt

@@ -7,6 +7,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
 #include <string_view>
 
 namespace cgprt {
@@ -64,5 +65,157 @@ inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p
                   Scratch& s) {
   functions()[index].kernel(a, b, p, dst, s);
 }
+
+// ---- Additions (functions engineer): input channels and named wrappers for exported code ----
+
+/// Splits an 8-bit image into the 7 program inputs grey, R, G, B, H, S, V as CV_32FC1 in
+/// [0, 255] (grey via COLOR_BGR2GRAY, HSV via COLOR_BGR2HSV with H scaled by 255/180). A
+/// 3-channel image is BGR, a 4-channel one BGRA; a 1-channel image gives R = G = B = V = grey
+/// and H = S = 0; other depths are saturate-converted to 8 bits first. When `working` is
+/// non-empty the image is first resized to it with INTER_AREA. An empty or unusable image
+/// leaves all seven outputs empty (never throws).
+void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out);
+
+/// Number of program inputs the input-selection functions cycle over (grey, R, G, B, H, S, V).
+inline constexpr int kInputCount = 7;
+
+/// Input pointer after an input-selection function: INP returns input[ptr] then ptr + 1,
+/// INPP returns input[ptr] then ptr - 1, SKIP first moves ptr by p1 then returns input[ptr]
+/// (all mod kInputCount, non-negative). `selected` receives the input index to return.
+/// Returns false (and leaves ptr) when `index` is not an input-selection function.
+bool selectInput(int index, const Params& p, int& ptr, int& selected);
+
+/// Readable value-returning wrappers used by exported code, e.g.
+/// `cv::Mat node7 = cgprt::fn::gauss(node3, {.p1 = 7, .p2 = -7});`. Each calls the same kernel
+/// the engine runs (with a thread-local Scratch), so results are bit-identical. Table
+/// resources/cgp-functions.tsv and docs/cgp-functions.md describe each one.
+namespace fn {
+/// |a - b|
+cv::Mat absdiff(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// a + b
+cv::Mat add(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// a + p0
+cv::Mat addc(const cv::Mat& a, const Params& p);
+/// (a + b) / 2
+cv::Mat avg(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// Canny edges (0 / 255) of a normalised to 8 bits; thresholds from p1, p2
+cv::Mat canny(const cv::Mat& a, const Params& p);
+/// Forward DCT of a (even-padded, cropped back)
+cv::Mat dCTFwdReal(const cv::Mat& a, const Params& p);
+/// Inverse DCT of a (even-padded, cropped back)
+cv::Mat dCTInvReal(const cv::Mat& a, const Params& p);
+/// Dilation with a (2|p1|+1)^2 square
+cv::Mat dilate(const cv::Mat& a, const Params& p);
+/// a / b (0 where b = 0)
+cv::Mat div(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// Erosion with a (2|p1|+1)^2 square
+cv::Mat erode(const cv::Mat& a, const Params& p);
+/// exp(min(a, 88))
+cv::Mat exp(const cv::Mat& a, const Params& p);
+/// Hough circles of a drawn as filled discs
+cv::Mat findCircles(const cv::Mat& a, const Params& p);
+/// Outer contours of a > mean(a) with area >= p1^2, filled
+cv::Mat findShapes(const cv::Mat& a, const Params& p);
+/// Gabor filter, wavelength from gaborFreq, orientation from gaborOrient
+cv::Mat gabor(const cv::Mat& a, const Params& p);
+/// Gaussian blur, kernel 2|p1|+1
+cv::Mat gauss(const cv::Mat& a, const Params& p);
+/// Shi-Tomasi corners of a drawn as discs
+cv::Mat goodFeaturesToTrack(const cv::Mat& a, const Params& p);
+/// GrabCut foreground (0 / 255) seeded from a > mean(a)
+cv::Mat grabCut(const cv::Mat& a, const Params& p);
+/// Laplacian, aperture from p1
+cv::Mat laplace(const cv::Mat& a, const Params& p);
+/// Box mean over a (2|p1|+3)^2 window
+cv::Mat localAvg(const cv::Mat& a, const Params& p);
+/// Local maximum over a (2|p1|+1) x (2|p2|+1) window
+cv::Mat localMax(const cv::Mat& a, const Params& p);
+/// Local minimum over a (2|p1|+1) x (2|p2|+1) window
+cv::Mat localMin(const cv::Mat& a, const Params& p);
+/// (a - local mean) / local standard deviation
+cv::Mat localNormalize(const cv::Mat& a, const Params& p);
+/// log(max(|a|, 1e-6))
+cv::Mat log(const cv::Mat& a, const Params& p);
+/// max(a, b)
+cv::Mat max(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// min(a, b)
+cv::Mat min(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// a * b
+cv::Mat mul(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// a * p0
+cv::Mat mulc(const cv::Mat& a, const Params& p);
+/// Nearest-neighbour down- and up-sampling by |p1| + 2
+cv::Mat nearestNeighbourImg(const cv::Mat& a, const Params& p);
+/// Min-max normalisation to [0, 255]
+cv::Mat normalize(const cv::Mat& a, const Params& p);
+/// Standardisation (a - mean) / stddev
+cv::Mat normalize2(const cv::Mat& a, const Params& p);
+/// a / max|a| (range [-1, 1])
+cv::Mat normalizeImage(const cv::Mat& a, const Params& p);
+/// Farneback optical-flow magnitude from b to a at reduced resolution
+cv::Mat opticFlow(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// |a| ^ clamp(p0, -16, 16)
+cv::Mat pow(const cv::Mat& a, const Params& p);
+/// pyrDown then pyrUp back to a's size (a smoothed copy)
+cv::Mat pyrDown(const cv::Mat& a, const Params& p);
+/// pyrUp of a's centred half-size region to a's size (2x zoom)
+cv::Mat pyrUp(const cv::Mat& a, const Params& p);
+/// Area down-sampling by |p1| + 2 and bilinear up-sampling back
+cv::Mat reScale(const cv::Mat& a, const Params& p);
+/// Zoom about the centre by 2^(p1 / 8)
+cv::Mat resize(const cv::Mat& a, const Params& p);
+/// Gabor filter at half resolution, up-sampled back
+cv::Mat resizeThenGabor(const cv::Mat& a, const Params& p);
+/// One of 8 fixed 3x3 kernels chosen by p1 mod 8
+cv::Mat runConvolutionKernel(const cv::Mat& a, const Params& p);
+/// SIFT keypoints of a drawn as discs of their relative response
+cv::Mat sIFTa(const cv::Mat& a, const Params& p);
+/// Moves content by (p1, p2) pixels, edges replicated
+cv::Mat shift(const cv::Mat& a, const Params& p);
+/// Moves content one pixel down
+cv::Mat shiftDown(const cv::Mat& a, const Params& p);
+/// Moves content one pixel left
+cv::Mat shiftLeft(const cv::Mat& a, const Params& p);
+/// Moves content one pixel right
+cv::Mat shiftRight(const cv::Mat& a, const Params& p);
+/// Moves content one pixel up
+cv::Mat shiftUp(const cv::Mat& a, const Params& p);
+/// Bilateral filter, diameter from p1, colour sigma from p2
+cv::Mat smoothBilataral(const cv::Mat& a, const Params& p);
+/// Box blur with a (2|p1|+1) x (2|p2|+1) kernel
+cv::Mat smoothBlur(const cv::Mat& a, const Params& p);
+/// Median blur 3x3 (|p1| < 2) or 5x5
+cv::Mat smoothMedian(const cv::Mat& a, const Params& p);
+/// |d/dx| + |d/dy| (Sobel, aperture from p1)
+cv::Mat sobel(const cv::Mat& a, const Params& p);
+/// d/dx (Sobel, aperture from p1)
+cv::Mat sobelx(const cv::Mat& a, const Params& p);
+/// d/dy (Sobel, aperture from p1)
+cv::Mat sobely(const cv::Mat& a, const Params& p);
+/// sqrt(|a|)
+cv::Mat sqrt(const cv::Mat& a, const Params& p);
+/// a - b
+cv::Mat sub(const cv::Mat& a, const cv::Mat& b, const Params& p);
+/// a - p0
+cv::Mat subc(const cv::Mat& a, const Params& p);
+/// 255 where a > p0, else 0
+cv::Mat threshold(const cv::Mat& a, const Params& p);
+/// 0 where a > p0, else 255
+cv::Mat thresholdInv(const cv::Mat& a, const Params& p);
+/// 2a - gauss(a) (unsharp mask), kernel 2|p1|+1
+cv::Mat unsharpen(const cv::Mat& a, const Params& p);
+/// Black-hat (close - a), square 2|p1|+1
+cv::Mat MorphologyBlackHat(const cv::Mat& a, const Params& p);
+/// Closing, square 2|p1|+1
+cv::Mat MorphologyClose(const cv::Mat& a, const Params& p);
+/// Morphological gradient (dilate - erode), square 2|p1|+1
+cv::Mat MorphologyGradient(const cv::Mat& a, const Params& p);
+/// Opening, square 2|p1|+1
+cv::Mat MorphologyOpen(const cv::Mat& a, const Params& p);
+/// Top-hat (a - open), square 2|p1|+1
+cv::Mat MorphologyTopHat(const cv::Mat& a, const Params& p);
+/// "const": an image of `size` filled with p0 (clamped to [-kLimit, kLimit], NaN -> 0)
+cv::Mat constant(cv::Size size, const Params& p);
+}  // namespace fn
 
 }  // namespace cgprt
