@@ -1,0 +1,562 @@
+#include "evolvecommands.h"
+
+#include "runartefacts.h"
+#include "runcontroller.h"
+
+#include <handeye/cgp/evolution.h>
+#include <handeye/project/project.h>
+
+#include <nlohmann/json.hpp>
+
+#include <QCommandLineParser>
+#include <QFileInfo>
+#include <QRegularExpression>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <limits>
+#include <map>
+#include <optional>
+
+namespace handeye::evolution {
+
+namespace {
+
+using nlohmann::json;
+using project::Id;
+
+QString q(const std::string& s) { return QString::fromStdString(s); }
+std::string s(const QString& t) { return t.toStdString(); }
+
+// One command invocation: parser with --help / --json and the one-line error path.
+struct Invocation {
+  api::CommandIO& io;
+  QCommandLineParser parser;
+  QString usage;
+
+  Invocation(api::CommandIO& io_, const QString& name, const QString& description) : io(io_) {
+    usage = "handeye evolve " + name;
+    parser.setApplicationDescription(description);
+    parser.setSingleDashWordOptionMode(QCommandLineParser::ParseAsLongOptions);
+    parser.addOption({{"h", "help"}, "Show this help."});
+    parser.addOption({"json", "Print one JSON object at the end."});
+  }
+
+  /// Parses; returns an exit code when the command must end now (help or a usage error).
+  std::optional<int> parse(const QStringList& args, int minPositional, int maxPositional) {
+    QStringList full = args;
+    full.prepend(usage);
+    const bool ok = parser.parse(full);
+    io.json = io.json || parser.isSet("json");
+    if (ok && parser.isSet("help")) {
+      QString text = parser.helpText();
+      text.replace(QRegularExpression("^Usage: \\S+"), "Usage: " + usage);
+      io.out << text;
+      io.out.flush();
+      return 0;
+    }
+    if (!ok) return error(parser.errorText().toLower());
+    const int n = int(parser.positionalArguments().size());
+    if (n < minPositional) return error("missing arguments; usage: " + usage + " " + positionalSyntax);
+    if (maxPositional >= 0 && n > maxPositional)
+      return error("unexpected argument '" + parser.positionalArguments().at(maxPositional) +
+                   "'; usage: " + usage + " " + positionalSyntax);
+    return std::nullopt;
+  }
+
+  void positional(const QString& name, const QString& help, const QString& syntax) {
+    parser.addPositionalArgument(name, help, syntax);
+    positionalSyntax += (positionalSyntax.isEmpty() ? "" : " ") + syntax;
+  }
+
+  QStringList pos() const { return parser.positionalArguments(); }
+
+  /// Prints a one-line error (and the JSON object when --json) and returns 1.
+  int error(const QString& message) {
+    QString line = message.simplified();
+    io.err << line << '\n';
+    io.err.flush();
+    if (io.json) {
+      io.out << q(json{{"ok", false}, {"error", s(line)}}.dump()) << '\n';
+      io.out.flush();
+    }
+    return 1;
+  }
+  int error(const std::string& message) { return error(q(message)); }
+  int error(const char* message) { return error(QString::fromUtf8(message)); }
+
+  QString positionalSyntax;
+};
+
+// ---- option parsing --------------------------------------------------------------------------
+
+Result<std::int64_t> intOption(const QString& opt, const QString& text, std::int64_t min) {
+  bool ok = false;
+  const qlonglong v = text.toLongLong(&ok);
+  if (!ok || v < min)
+    return fail("--" + s(opt) + " '" + s(text) + "' is not an integer >= " + std::to_string(min));
+  return std::int64_t(v);
+}
+Result<double> realOption(const QString& opt, const QString& text, double min) {
+  bool ok = false;
+  const double v = text.toDouble(&ok);
+  if (!ok || !std::isfinite(v) || v < min)
+    return fail("--" + s(opt) + " '" + s(text) + "' is not a number >= " + std::to_string(min));
+  return v;
+}
+
+Result<Id> runIdArgument(const QString& text) {
+  bool ok = false;
+  const qlonglong v = text.toLongLong(&ok);
+  if (!ok || v <= 0) return fail("run '" + s(text) + "' is not a run id (a positive integer)");
+  return Id(v);
+}
+
+// Opens a project that must exist (Project::open would also report it; this names the file).
+Result<std::unique_ptr<project::Project>> openProject(const QString& path, bool readOnly) {
+  if (!QFileInfo::exists(path)) return fail("project '" + s(path) + "' does not exist");
+  auto p = project::Project::open(s(path), readOnly);
+  if (!p.ok()) return fail(p.message());
+  return std::move(*p);
+}
+
+// ---- run / resume output ---------------------------------------------------------------------
+
+json scoreObject(const cgp::Score& sc) {
+  return json{{"fitness", sc.fitness}, {"mcc", sc.mcc}, {"iou", sc.iou}};
+}
+
+int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
+  const auto& sm = o.summary;
+  if (inv.io.json) {
+    json j{{"ok", true},
+           {"run", o.runId},
+           {"status", o.status},
+           {"stopReason", sm.stopReason},
+           {"evaluations", sm.evaluations},
+           {"generations", sm.generations},
+           {"seconds", sm.seconds},
+           {"train", scoreObject(sm.train)},
+           {"validation", hasValidation ? scoreObject(sm.validation) : json(nullptr)},
+           {"genomeArtefact", o.genomeArtefact},
+           {"genome", json::parse(cgp::toJson(sm.best))}};
+    inv.io.out << q(j.dump()) << '\n';
+  } else {
+    inv.io.out << "run " << o.runId << ' ' << q(o.status) << " (" << q(sm.stopReason) << "): "
+               << sm.evaluations << " evaluations, " << sm.generations << " generations, "
+               << QString::number(sm.seconds, 'f', 1) << " s\n";
+    inv.io.out << "best training   MCC " << QString::number(sm.train.mcc, 'f', 4) << "  IoU "
+               << QString::number(sm.train.iou, 'f', 4) << '\n';
+    if (hasValidation)
+      inv.io.out << "best validation MCC " << QString::number(sm.validation.mcc, 'f', 4)
+                 << "  IoU " << QString::number(sm.validation.iou, 'f', 4) << '\n';
+    else
+      inv.io.out << "no validation images\n";
+    if (o.status == "paused")
+      inv.io.out << "resume with: handeye evolve resume <project> " << o.runId << '\n';
+  }
+  inv.io.out.flush();
+  return 0;
+}
+
+// Ctrl-C pauses the active run at the next epoch (resumable) instead of killing it mid-write.
+RunController* g_interruptTarget = nullptr;
+extern "C" void onInterrupt(int) {
+  if (g_interruptTarget) g_interruptTarget->requestPause();
+}
+struct InterruptScope {
+  void (*previous)(int) = nullptr;
+  explicit InterruptScope(RunController& c) {
+    g_interruptTarget = &c;
+    previous = std::signal(SIGINT, onInterrupt);
+  }
+  ~InterruptScope() {
+    std::signal(SIGINT, previous ? previous : SIG_DFL);
+    g_interruptTarget = nullptr;
+  }
+};
+
+RunController::ProgressFn progressPrinter(api::CommandIO& io,
+                                          std::unique_ptr<api::ProgressPrinter>& printer) {
+  return [&io, &printer](const RunProgress& p) {
+    if (!printer) printer = std::make_unique<api::ProgressPrinter>(io, "run " + QString::number(p.runId));
+    if (p.maxEvaluations > 0)
+      printer->update(p.evaluations, p.maxEvaluations);
+    else if (p.maxSeconds > 0)
+      printer->update(qint64(p.seconds), qint64(std::ceil(p.maxSeconds)));
+    else
+      printer->update(p.evaluations, 0);
+  };
+}
+
+// ---- evolve run ------------------------------------------------------------------------------
+
+int runCommand(const QStringList& args, api::CommandIO& io) {
+  Invocation inv(io, "run", "Evolves a CGP-IP filter for one class of a project, storing every "
+                            "epoch (statistics, new bests, checkpoint) as it happens.");
+  inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  const cgp::EvolveParams defaults;
+  inv.parser.addOptions({
+      {"seed", "Random seed (default 1).", "N"},
+      {"islands", "Number of islands (default 8).", "N"},
+      {"nodes", "Genome length in nodes (default 50).", "N"},
+      {"max-evaluations", "Stop after N evaluations (default 100000, 0 = no limit).", "N"},
+      {"max-seconds", "Stop after S seconds (0 = no limit; breaks reproducibility).", "S"},
+      {"target-fitness", "Stop when the best fitness 1-|MCC| is <= F (default 0).", "F"},
+      {"threads", "Worker threads (default 0 = all cores).", "N"},
+      {"class", "Label class to learn (default: the only class that has masks).", "NAME"},
+      {"working-size", "Evaluate at WxH instead of the images' size.", "WxH"},
+      {"functions", "Comma-separated function subset (default: all).", "a,b,c"},
+      {"allow-no-validation", "Allow a dataset without validation images."},
+  });
+  if (auto rc = inv.parse(args, 1, 1)) return *rc;
+  const QString projectPath = inv.pos().at(0);
+
+  RunRequest req;
+  cgp::EvolveParams& p = req.params;
+  auto takeInt = [&](const char* name, auto& field, std::int64_t min) -> Result<void> {
+    if (!inv.parser.isSet(name)) return success();
+    HANDEYE_TRY(v, intOption(name, inv.parser.value(name), min));
+    if (*v > std::int64_t(std::numeric_limits<std::remove_reference_t<decltype(field)>>::max()))
+      return fail("--" + std::string(name) + " '" + s(inv.parser.value(name)) + "' is too large");
+    field = static_cast<std::remove_reference_t<decltype(field)>>(*v);
+    return success();
+  };
+  for (auto r : {takeInt("seed", p.seed, 0), takeInt("islands", p.islands, 1),
+                 takeInt("nodes", p.nodes, 1), takeInt("max-evaluations", p.maxEvaluations, 0),
+                 takeInt("threads", p.threads, 0)})
+    if (!r.ok()) return inv.error(r.message());
+  if (inv.parser.isSet("max-seconds")) {
+    auto v = realOption("max-seconds", inv.parser.value("max-seconds"), 0.0);
+    if (!v.ok()) return inv.error(v.message());
+    p.maxSeconds = *v;
+  }
+  if (inv.parser.isSet("target-fitness")) {
+    auto v = realOption("target-fitness", inv.parser.value("target-fitness"), 0.0);
+    if (!v.ok()) return inv.error(v.message());
+    p.targetFitness = *v;
+  }
+  if (inv.parser.isSet("working-size")) {
+    auto v = parseSize(s(inv.parser.value("working-size")));
+    if (!v.ok()) return inv.error(v.message());
+    p.workingSize = *v;
+  }
+  if (inv.parser.isSet("functions")) {
+    for (const QString& f : inv.parser.value("functions").split(',', Qt::SkipEmptyParts))
+      p.functions.push_back(s(f.trimmed()));
+    if (p.functions.empty()) return inv.error("--functions names no function");
+  }
+  req.className = s(inv.parser.value("class"));
+  req.allowNoValidation = inv.parser.isSet("allow-no-validation");
+
+  // Checked here so a missing file is never created by the open below.
+  {
+    auto opened = openProject(projectPath, true);
+    if (!opened.ok()) return inv.error(opened.message());
+  }
+  RunController controller(s(projectPath));
+  InterruptScope interrupt(controller);
+  std::unique_ptr<api::ProgressPrinter> printer;
+  auto outcome = controller.start(req, progressPrinter(io, printer));
+  if (printer) printer->finish();
+  if (!outcome.ok()) return inv.error(outcome.message());
+  return printOutcome(inv, *outcome, outcome->validationImages > 0);
+}
+
+// ---- evolve resume ---------------------------------------------------------------------------
+
+int resumeCommand(const QStringList& args, api::CommandIO& io) {
+  Invocation inv(io, "resume", "Continues a paused or interrupted run from its latest "
+                               "checkpoint; the result equals an uninterrupted run.");
+  inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  inv.positional("run", "The run id (see evolve status).", "RUN");
+  if (auto rc = inv.parse(args, 2, 2)) return *rc;
+  auto id = runIdArgument(inv.pos().at(1));
+  if (!id.ok()) return inv.error(id.message());
+  {
+    auto opened = openProject(inv.pos().at(0), true);
+    if (!opened.ok()) return inv.error(opened.message());
+    auto run = findRun(**opened, *id);
+    if (!run.ok()) return inv.error(run.message());
+  }
+  RunController controller(s(inv.pos().at(0)));
+  InterruptScope interrupt(controller);
+  std::unique_ptr<api::ProgressPrinter> printer;
+  auto outcome = controller.resume(*id, progressPrinter(io, printer));
+  if (printer) printer->finish();
+  if (!outcome.ok()) return inv.error(outcome.message());
+  return printOutcome(inv, *outcome, outcome->validationImages > 0);
+}
+
+// ---- evolve status ---------------------------------------------------------------------------
+
+struct RunFigures {
+  std::int64_t generations = 0;
+  std::int64_t evaluations = 0;
+  std::int64_t statRows = 0;
+  std::optional<project::BestRecord> best;
+  std::int64_t bestCount = 0;
+  std::optional<project::Checkpoint> checkpoint;
+};
+
+Result<RunFigures> figuresOf(project::Project& p, Id run) {
+  RunFigures f;
+  HANDEYE_TRY(stats, p.generationStats(run));
+  f.statRows = std::int64_t(stats->size());
+  for (const auto& st : *stats) {
+    f.generations = std::max(f.generations, st.generation);
+    f.evaluations = std::max(f.evaluations, st.evaluations);
+  }
+  HANDEYE_TRY(bests, p.bests(run));
+  f.bestCount = std::int64_t(bests->size());
+  if (!bests->empty()) f.best = bests->back();
+  HANDEYE_TRY(cp, p.latestCheckpoint(run));
+  if (cp->has_value()) f.checkpoint = **cp;
+  return f;
+}
+
+int statusCommand(const QStringList& args, api::CommandIO& io) {
+  Invocation inv(io, "status", "Lists the runs of a project, or shows one run in detail.");
+  inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  inv.positional("run", "A run id for the detail view.", "[RUN]");
+  if (auto rc = inv.parse(args, 1, 2)) return *rc;
+  auto opened = openProject(inv.pos().at(0), true);
+  if (!opened.ok()) return inv.error(opened.message());
+  project::Project& p = **opened;
+
+  auto runJson = [&](const project::RunRecord& r, const RunFigures& f) {
+    json j{{"run", r.id},
+           {"status", r.status},
+           {"class", r.className},
+           {"seed", r.seed},
+           {"engineVersion", r.engineVersion},
+           {"created", r.created},
+           {"updated", r.updated},
+           {"generations", f.generations},
+           {"evaluations", f.evaluations},
+           {"bests", f.bestCount}};
+    if (f.best)
+      j["best"] = {{"generation", f.best->generation},   {"evaluations", f.best->evaluations},
+                   {"trainFitness", f.best->trainFitness}, {"trainMcc", f.best->trainMcc},
+                   {"trainIou", f.best->trainIou},         {"validationMcc", f.best->validationMcc},
+                   {"validationIou", f.best->validationIou}};
+    if (f.checkpoint)
+      j["latestCheckpoint"] = {{"generation", f.checkpoint->generation},
+                               {"evaluations", f.checkpoint->evaluations},
+                               {"created", f.checkpoint->created}};
+    return j;
+  };
+
+  if (inv.pos().size() == 1) {
+    auto runs = p.runs();
+    if (!runs.ok()) return inv.error(runs.message());
+    json all = json::array();
+    if (!io.json && runs->empty()) io.out << "no runs in '" << inv.pos().at(0) << "'\n";
+    for (const auto& r : *runs) {
+      auto f = figuresOf(p, r.id);
+      if (!f.ok()) return inv.error(f.message());
+      if (io.json) {
+        all.push_back(runJson(r, *f));
+        continue;
+      }
+      io.out << "run " << r.id << "  " << q(r.status).leftJustified(8) << "  " << q(r.className)
+             << "  seed " << r.seed << "  generations " << f->generations << "  evaluations "
+             << f->evaluations;
+      if (f->best)
+        io.out << "  train MCC " << QString::number(f->best->trainMcc, 'f', 4)
+               << "  validation MCC " << QString::number(f->best->validationMcc, 'f', 4);
+      io.out << "  " << q(r.created) << '\n';
+    }
+    if (io.json) io.out << q(json{{"ok", true}, {"runs", all}}.dump()) << '\n';
+    io.out.flush();
+    return 0;
+  }
+
+  auto id = runIdArgument(inv.pos().at(1));
+  if (!id.ok()) return inv.error(id.message());
+  auto run = findRun(p, *id);
+  if (!run.ok()) return inv.error(run.message());
+  auto f = figuresOf(p, *id);
+  if (!f.ok()) return inv.error(f.message());
+  if (io.json) {
+    json j = runJson(*run, *f);
+    j["ok"] = true;
+    j["settings"] = json::parse(run->settingsJson, nullptr, false);
+    json ds = json::parse(run->datasetJson, nullptr, false);
+    if (!ds.is_discarded())
+      j["dataset"] = {{"train", ds.value("train", 0)}, {"validation", ds.value("validation", 0)}};
+    j["result"] = run->resultJson.empty() ? json(nullptr)
+                                          : json::parse(run->resultJson, nullptr, false);
+    io.out << q(j.dump()) << '\n';
+    io.out.flush();
+    return 0;
+  }
+  const json settings = json::parse(run->settingsJson, nullptr, false);
+  const json ds = json::parse(run->datasetJson, nullptr, false);
+  io.out << "run " << run->id << '\n';
+  io.out << "  status:          " << q(run->status) << '\n';
+  io.out << "  class:           " << q(run->className) << '\n';
+  io.out << "  seed:            " << run->seed << '\n';
+  io.out << "  engine version:  " << q(run->engineVersion) << '\n';
+  io.out << "  created:         " << q(run->created) << "  updated " << q(run->updated) << '\n';
+  if (!settings.is_discarded() && settings.is_object())
+    io.out << "  settings:        " << q(settings.dump()) << '\n';
+  if (!ds.is_discarded() && ds.is_object())
+    io.out << "  dataset:         " << ds.value("train", 0) << " training, "
+           << ds.value("validation", 0) << " validation images\n";
+  io.out << "  generations:     " << f->generations << '\n';
+  io.out << "  evaluations:     " << f->evaluations << '\n';
+  io.out << "  statistics rows: " << f->statRows << '\n';
+  io.out << "  new bests:       " << f->bestCount << '\n';
+  if (f->best) {
+    io.out << "  best:            fitness " << QString::number(f->best->trainFitness, 'f', 4)
+           << " at generation " << f->best->generation << '\n';
+    io.out << "  training MCC     " << QString::number(f->best->trainMcc, 'f', 4) << "  IoU "
+           << QString::number(f->best->trainIou, 'f', 4) << '\n';
+    io.out << "  validation MCC   " << QString::number(f->best->validationMcc, 'f', 4)
+           << "  IoU " << QString::number(f->best->validationIou, 'f', 4) << '\n';
+  }
+  if (f->checkpoint)
+    io.out << "  checkpoint:      generation " << f->checkpoint->generation << ", "
+           << f->checkpoint->evaluations << " evaluations, " << q(f->checkpoint->created)
+           << '\n';
+  else
+    io.out << "  checkpoint:      none\n";
+  if (!run->resultJson.empty()) io.out << "  result:          " << q(run->resultJson) << '\n';
+  io.out.flush();
+  return 0;
+}
+
+// ---- evolve export / graph / apply -----------------------------------------------------------
+
+int exportCommand(const QStringList& args, api::CommandIO& io) {
+  Invocation inv(io, "export", "Exports the best filter of a run as a standalone C++ folder "
+                               "(filter.cpp, cgpruntime, main.cpp, CMakeLists.txt) and stores it "
+                               "as an artefact.");
+  inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  inv.positional("run", "The run id.", "RUN");
+  inv.parser.addOption({"out", "Output folder (must be new, empty or an earlier export).", "DIR"});
+  inv.parser.addOption({"name", "Name of the exported filter (default run<id>_<class>).", "NAME"});
+  if (auto rc = inv.parse(args, 2, 2)) return *rc;
+  if (!inv.parser.isSet("out")) return inv.error("missing --out DIR");
+  auto id = runIdArgument(inv.pos().at(1));
+  if (!id.ok()) return inv.error(id.message());
+  {
+    auto opened = openProject(inv.pos().at(0), true);
+    if (!opened.ok()) return inv.error(opened.message());
+  }
+  auto opened = openProject(inv.pos().at(0), false);
+  if (!opened.ok()) return inv.error(opened.message());
+  auto r = exportRun(**opened, *id, s(inv.parser.value("out")), s(inv.parser.value("name")));
+  if (!r.ok()) return inv.error(r.message());
+  if (io.json) {
+    json files = r->files;
+    io.out << q(json{{"ok", true}, {"run", *id}, {"dir", r->dir.string()}, {"files", files},
+                     {"artefact", r->artefactId}}
+                    .dump())
+           << '\n';
+  } else {
+    io.out << "exported run " << *id << " to " << q(r->dir.string()) << " (" << r->files.size()
+           << " files, artefact " << r->artefactId << ")\n";
+    io.out << "build it with: cmake -S " << q(r->dir.string()) << " -B " << q(r->dir.string())
+           << "/build && cmake --build " << q(r->dir.string()) << "/build\n";
+  }
+  io.out.flush();
+  return 0;
+}
+
+int graphCommand(const QStringList& args, api::CommandIO& io) {
+  Invocation inv(io, "graph", "Draws the active graph of a run's best genome (Fig. 9) with a "
+                              "thumbnail of every node's output on one image.");
+  inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  inv.positional("run", "The run id.", "RUN");
+  inv.parser.addOption({"out", "Output file: .svg, .png or .dot.", "FILE"});
+  inv.parser.addOption({"image", "Project image shown in the thumbnails (default: the first "
+                                 "training image of the run).", "NAME"});
+  if (auto rc = inv.parse(args, 2, 2)) return *rc;
+  if (!inv.parser.isSet("out")) return inv.error("missing --out FILE.svg|png|dot");
+  auto id = runIdArgument(inv.pos().at(1));
+  if (!id.ok()) return inv.error(id.message());
+  auto opened = openProject(inv.pos().at(0), true);
+  if (!opened.ok()) return inv.error(opened.message());
+  auto r = graphOfRun(**opened, *id, s(inv.parser.value("out")), s(inv.parser.value("image")));
+  if (!r.ok()) return inv.error(r.message());
+  if (io.json)
+    io.out << q(json{{"ok", true}, {"run", *id}, {"out", s(inv.parser.value("out"))},
+                     {"image", *r}}
+                    .dump())
+           << '\n';
+  else
+    io.out << "wrote " << inv.parser.value("out") << " (thumbnails of '" << q(*r) << "')\n";
+  io.out.flush();
+  return 0;
+}
+
+int applyCommand(const QStringList& args, api::CommandIO& io) {
+  Invocation inv(io, "apply", "Applies a run's best filter (or a genome JSON file) to images; "
+                              "writes <stem>.png masks and <stem>_overlay.png (Fig. 5 colours) "
+                              "where a ground truth exists.");
+  inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  inv.positional("source", "A run id or a genome JSON file.", "RUN|GENOME.json");
+  inv.positional("images", "Image files or project image names.", "IMAGES...");
+  inv.parser.addOption({"out", "Output folder (created when missing).", "DIR"});
+  if (auto rc = inv.parse(args, 3, -1)) return *rc;
+  if (!inv.parser.isSet("out")) return inv.error("missing --out DIR");
+  auto opened = openProject(inv.pos().at(0), true);
+  if (!opened.ok()) return inv.error(opened.message());
+  std::vector<std::string> images;
+  for (int i = 2; i < inv.pos().size(); ++i) images.push_back(s(inv.pos().at(i)));
+  ApplySource src;
+  const QString source = inv.pos().at(1);
+  bool isNumber = false;
+  source.toLongLong(&isNumber);
+  if (isNumber) {
+    auto id = runIdArgument(source);
+    if (!id.ok()) return inv.error(id.message());
+    src.runId = *id;
+  } else {
+    src.genomeFile = s(source);
+  }
+  auto r = applyToImages(**opened, src, images, s(inv.parser.value("out")));
+  if (!r.ok()) return inv.error(r.message());
+  if (io.json) {
+    json items = json::array();
+    for (const auto& it : *r) {
+      json j{{"image", it.image}, {"mask", it.maskFile.string()}, {"foreground", it.foreground}};
+      if (!it.overlayFile.empty()) {
+        j["overlay"] = it.overlayFile.string();
+        j["mcc"] = it.mcc;
+        j["iou"] = it.iou;
+      }
+      items.push_back(j);
+    }
+    io.out << q(json{{"ok", true}, {"images", items}}.dump()) << '\n';
+  } else {
+    for (const auto& it : *r) {
+      io.out << q(it.image) << " -> " << q(it.maskFile.string());
+      if (!it.overlayFile.empty())
+        io.out << ", " << q(it.overlayFile.string()) << "  MCC " << QString::number(it.mcc, 'f', 4)
+               << "  IoU " << QString::number(it.iou, 'f', 4);
+      io.out << '\n';
+    }
+  }
+  io.out.flush();
+  return 0;
+}
+
+}  // namespace
+
+QList<api::Command> evolveCommands() {
+  return {
+      {"evolve", "run", "Evolve a CGP-IP filter for a class of a project", runCommand},
+      {"evolve", "status", "List runs, or show one run in detail", statusCommand},
+      {"evolve", "resume", "Continue a paused or interrupted run from its checkpoint",
+       resumeCommand},
+      {"evolve", "export", "Export a run's best filter as standalone C++", exportCommand},
+      {"evolve", "graph", "Draw a run's best filter as a graph (svg, png, dot)", graphCommand},
+      {"evolve", "apply", "Apply a run's best filter to images", applyCommand},
+  };
+}
+
+}  // namespace handeye::evolution
