@@ -3,3 +3,8 @@ file(GLOB demo_sources CONFIGURE_DEPENDS src/*.cpp)
 handeye_add_library(demo SOURCES ${demo_sources}
   PUBLIC_LIBS handeye::common handeye::project opencv_core
   PRIVATE_LIBS handeye::imaging opencv_imgproc)
+
+# demo_contact_sheet OUT.png [SEED]: both tasks with their ground truth (docs/demo-tasks.png).
+add_executable(demo_contact_sheet tools/contactsheet.cpp)
+target_link_libraries(demo_contact_sheet PRIVATE handeye::demo handeye::imaging opencv_imgproc)
+handeye_warnings(demo_contact_sheet)
