@@ -53,8 +53,11 @@ function(handeye_add_plugin name)
     handeye_warnings(handeye_${name}_widget)
   endif()
   add_library(${name} MODULE ${ARG_PLUGIN} ${meta})
+  # Installed plugins live in lib/handeye/plugins and find handeye_api in lib/ ($ORIGIN/../..);
+  # build-tree plugins use CMake's absolute build RPATH.
   set_target_properties(${name} PROPERTIES AUTOMOC ON PREFIX "lib"
-                        LIBRARY_OUTPUT_DIRECTORY ${HANDEYE_PLUGIN_OUTPUT_DIR})
+                        LIBRARY_OUTPUT_DIRECTORY ${HANDEYE_PLUGIN_OUTPUT_DIR}
+                        INSTALL_RPATH "$ORIGIN/../..")
   target_link_libraries(${name} PRIVATE handeye::api)
   if(ARG_LOGIC)
     target_link_libraries(${name} PRIVATE handeye_${name}_logic)

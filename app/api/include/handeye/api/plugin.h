@@ -34,6 +34,9 @@ class IPlugin {
   virtual QWidget* createPage(HostContext* host, QWidget* parent) { return nullptr; }
 };
 
+/// The plugin IID this host accepts (the value of HANDEYE_PLUGIN_IID).
+const char* pluginIid();
+
 }  // namespace handeye::api
 
 #define HANDEYE_PLUGIN_IID "org.handeye.Plugin/1"

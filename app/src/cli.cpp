@@ -1,0 +1,277 @@
+// Dispatch of `handeye [global options] <command> ...` and the helpers every command uses.
+#include "cli.h"
+
+#include "hostcontextimpl.h"
+#include "pluginmanager.h"
+
+#include <QApplication>
+#include <QCoreApplication>
+#include <QFileInfo>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QTextStream>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <exception>
+#include <memory>
+
+#ifndef HANDEYE_VERSION
+#define HANDEYE_VERSION "0.0.0"
+#endif
+
+namespace handeye::app {
+
+namespace {
+
+struct Builtin {
+  QString group;
+  QString name;
+  QString summary;
+};
+
+const QList<Builtin>& builtins() {
+  static const QList<Builtin> list = {
+      {"project", "create", "create an empty project file"},
+      {"project", "info", "summarise a project (images, classes, masks, runs)"},
+      {"project", "import-images", "import every image of a folder [--role]"},
+      {"project", "import-masks", "import mask files named like their images [--class]"},
+      {"project", "export-masks", "write the latest masks as PNGs [--class] [--coco] [--polygons]"},
+      {"demo", "create", "create the synthetic demo project [--seed N]"},
+      {"plugins", "", "list loaded and failed plugins [--json]"},
+      {"screenshot", "", "render a page of the main window to a PNG (no display needed)"},
+  };
+  return list;
+}
+
+void printTopHelp(api::CommandIO& io, const PluginManager* plugins) {
+  QTextStream& o = io.out;
+  o << "handeye " << HANDEYE_VERSION
+    << " - label masks, evolve CGP-IP image filters, export them for robots\n\n"
+    << "Usage: handeye [--plugin-dir DIR]...                   open the main window\n"
+    << "       handeye [--plugin-dir DIR]... <command> [options] run a command headless\n\n"
+    << "Global options:\n"
+    << "  --plugin-dir DIR  also load plugins from DIR (repeatable; HANDEYE_PLUGIN_PATH too)\n"
+    << "  --help            this help; `handeye <command> --help` for a command\n"
+    << "  --version         print the version\n\n"
+    << "Commands:\n";
+  auto line = [&](const QString& cmd, const QString& summary) {
+    o << "  " << cmd.leftJustified(26) << ' ' << summary << '\n';
+  };
+  for (const Builtin& b : builtins())
+    line(b.name.isEmpty() ? b.group : b.group + ' ' + b.name, b.summary);
+  if (plugins) {
+    for (const LoadedPlugin& p : plugins->loaded())
+      for (const api::Command& c : p.commands) line(c.group + ' ' + c.name, c.summary);
+    if (!plugins->failed().isEmpty())
+      o << "\n" << plugins->failed().size()
+        << " plugin(s) failed to load; `handeye plugins` says why\n";
+  }
+  o << "\nEvery command takes --help and --json (one JSON object on stdout at the end).\n";
+  o.flush();
+}
+
+}  // namespace
+
+int reportError(api::CommandIO& io, const QString& message, int code) {
+  QString oneLine = message;
+  oneLine.replace(QLatin1Char('\n'), QLatin1String("; "));
+  io.err << "error: " << oneLine << '\n';
+  io.err.flush();
+  if (io.json) printJson(io, QJsonObject{{"ok", false}, {"error", oneLine}});
+  return code;
+}
+
+void printJson(api::CommandIO& io, const QJsonObject& object) {
+  io.out << QJsonDocument(object).toJson(QJsonDocument::Compact) << '\n';
+  io.out.flush();
+}
+
+int parseCommandLine(QCommandLineParser& parser, const QString& usage, const QStringList& args,
+                     api::CommandIO& io, int minPositional, int maxPositional) {
+  const QCommandLineOption help(QStringList{"h", "help"}, "show this help");
+  const QCommandLineOption json("json", "print one JSON object at the end");
+  parser.addOption(help);
+  parser.addOption(json);
+  parser.setSingleDashWordOptionMode(QCommandLineParser::ParseAsLongOptions);
+  if (!parser.parse(QStringList{"handeye"} + args))
+    return reportError(io, parser.errorText() + QStringLiteral(" (try: handeye %1 --help)").arg(usage.section(' ', 0, 1)),
+                       kExitUsage);
+  io.json = parser.isSet(json);
+  if (parser.isSet(help)) {
+    QStringList lines = parser.helpText().split('\n');
+    if (!lines.isEmpty()) lines.removeFirst();  // Qt's own "Usage:" line names the binary path
+    io.out << "Usage: handeye " << usage << '\n' << lines.join('\n');
+    io.out.flush();
+    return kExitOk;
+  }
+  const int n = int(parser.positionalArguments().size());
+  if (n < minPositional || n > maxPositional) {
+    io.json = parser.isSet(json);
+    return reportError(io,
+                       QStringLiteral("expected %1 argument(s), got %2; usage: handeye %3")
+                           .arg(minPositional == maxPositional
+                                    ? QString::number(minPositional)
+                                    : QStringLiteral("%1 to %2").arg(minPositional).arg(maxPositional))
+                           .arg(n)
+                           .arg(usage),
+                       kExitUsage);
+  }
+  return -1;
+}
+
+int runPluginsCommand(const QStringList& args, api::CommandIO& io, const PluginManager& plugins) {
+  QCommandLineParser parser;
+  parser.setApplicationDescription("List the plugins found: loaded ones with their commands and "
+                                   "page, failed ones with the reason.");
+  if (int rc = parseCommandLine(parser, "plugins [--json]", args, io, 0, 0); rc >= 0) return rc;
+  if (io.json) {
+    printJson(io, plugins.toJson());
+    return kExitOk;
+  }
+  io.out << "loaded (" << plugins.loaded().size() << "):\n";
+  for (const LoadedPlugin& p : plugins.loaded()) {
+    QStringList commands;
+    for (const api::Command& c : p.commands) commands << c.group + ' ' + c.name;
+    io.out << "  " << p.id << "  " << p.name << ' ' << p.version << "  " << p.file << '\n';
+    if (!commands.isEmpty()) io.out << "      commands: " << commands.join(", ") << '\n';
+    if (!p.pageTitle.isEmpty()) io.out << "      page: " << p.pageTitle << '\n';
+  }
+  io.out << "failed (" << plugins.failed().size() << "):\n";
+  for (const FailedPlugin& f : plugins.failed()) io.out << "  " << f.file << ": " << f.reason << '\n';
+  io.out.flush();
+  return kExitOk;
+}
+
+int runMain(int argc, char** argv) {
+  QStringList raw;
+  for (int i = 1; i < argc; ++i) raw << QString::fromLocal8Bit(argv[i]);
+
+  // Global options come out first so that every command sees only its own arguments.
+  QStringList pluginDirs;
+  QStringList rest;
+  QString globalError;
+  for (qsizetype i = 0; i < raw.size(); ++i) {
+    const QString& a = raw[i];
+    if (a == QLatin1String("--plugin-dir")) {
+      if (i + 1 >= raw.size()) {
+        globalError = QStringLiteral("--plugin-dir needs a directory");
+        break;
+      }
+      pluginDirs << raw[++i];
+    } else if (a.startsWith(QLatin1String("--plugin-dir="))) {
+      pluginDirs << a.mid(int(qstrlen("--plugin-dir=")));
+    } else {
+      rest << a;
+    }
+  }
+
+  QString command = rest.isEmpty() ? QString() : rest.first();
+  const bool wantsGui = command.isEmpty() || command.endsWith(QLatin1String(".handeye"));
+  const bool wantsScreenshot = command == QLatin1String("screenshot");
+  if (wantsScreenshot && qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM"))
+    qputenv("QT_QPA_PLATFORM", "offscreen");
+
+  std::unique_ptr<QCoreApplication> app;
+  if (wantsGui || wantsScreenshot)
+    app = std::make_unique<QApplication>(argc, argv);
+  else
+    app = std::make_unique<QCoreApplication>(argc, argv);
+  QCoreApplication::setOrganizationName("handeye");
+  QCoreApplication::setApplicationName("handeye");
+  QCoreApplication::setApplicationVersion(HANDEYE_VERSION);
+
+  QTextStream out(stdout);
+  QTextStream err(stderr);
+  api::CommandIO io{out, err, rest.contains(QLatin1String("--json")), isatty(2) == 1};
+
+  if (!globalError.isEmpty()) return reportError(io, globalError, kExitUsage);
+  for (const QString& dir : pluginDirs) {
+    const QFileInfo info(dir);
+    if (!info.exists())
+      return reportError(io, QStringLiteral("plugin directory '%1' does not exist").arg(dir), kExitUsage);
+    if (!info.isDir())
+      return reportError(io, QStringLiteral("plugin directory '%1' is not a directory").arg(dir), kExitUsage);
+  }
+
+  if (command == QLatin1String("--version") || command == QLatin1String("-v")) {
+    if (io.json)
+      printJson(io, QJsonObject{{"version", HANDEYE_VERSION}, {"pluginApi", api::kApiVersion}});
+    else
+      out << "handeye " << HANDEYE_VERSION << " (plugin API " << api::kApiVersion << ")\n";
+    return kExitOk;
+  }
+
+  // Built-in commands that need no plugins start fast and never load foreign code.
+  const QStringList sub = rest.mid(2);
+  try {
+    if (command == QLatin1String("project") || command == QLatin1String("demo")) {
+      if (rest.size() < 2 || rest[1].startsWith('-')) {
+        if (rest.size() >= 2 && (rest[1] == QLatin1String("--help") || rest[1] == QLatin1String("-h"))) {
+          printTopHelp(io, nullptr);
+          return kExitOk;
+        }
+        return reportError(io, QStringLiteral("'%1' needs a subcommand (try: handeye --help)").arg(command),
+                           kExitUsage);
+      }
+      return command == QLatin1String("project") ? runProjectCommand(rest[1], sub, io)
+                                                 : runDemoCommand(rest[1], sub, io);
+    }
+
+    HostContextImpl host;
+    PluginManager plugins;
+    plugins.loadFrom(PluginManager::defaultDirectories() + pluginDirs, &host);
+
+    if (command.isEmpty() || wantsGui) return runGui(plugins, host, command);
+    if (command == QLatin1String("--help") || command == QLatin1String("-h") ||
+        command == QLatin1String("help")) {
+      printTopHelp(io, &plugins);
+      return kExitOk;
+    }
+    if (command == QLatin1String("plugins")) return runPluginsCommand(rest.mid(1), io, plugins);
+    if (command == QLatin1String("screenshot"))
+      return runScreenshotCommand(rest.mid(1), io, plugins, host);
+
+    // Plugin commands: handeye <group> <name> ...
+    QStringList groupCommands;
+    for (const LoadedPlugin& p : plugins.loaded()) {
+      for (const api::Command& c : p.commands) {
+        if (c.group != command) continue;
+        groupCommands << c.name;
+        if (rest.size() >= 2 && c.name == rest[1]) {
+          try {
+            const int rc = c.run(sub, io);
+            host.jobs()->waitForAll();
+            out.flush();
+            err.flush();
+            return rc;
+          } catch (const std::exception& e) {
+            return reportError(io, QStringLiteral("command '%1 %2' of plugin '%3' threw: %4")
+                                       .arg(c.group, c.name, p.id, QString::fromUtf8(e.what())));
+          } catch (...) {
+            return reportError(io, QStringLiteral("command '%1 %2' of plugin '%3' threw an unknown exception")
+                                       .arg(c.group, c.name, p.id));
+          }
+        }
+      }
+    }
+    if (!groupCommands.isEmpty()) {
+      if (rest.size() < 2)
+        return reportError(io, QStringLiteral("'%1' needs a subcommand: %2").arg(command, groupCommands.join(", ")),
+                           kExitUsage);
+      return reportError(io, QStringLiteral("'%1' has no subcommand '%2'; it has: %3")
+                                 .arg(command, rest[1], groupCommands.join(", ")),
+                         kExitUsage);
+    }
+    QString hint;
+    for (const FailedPlugin& f : plugins.failed())
+      hint += QStringLiteral("; plugin '%1' failed to load: %2").arg(QFileInfo(f.file).fileName(), f.reason);
+    return reportError(io, QStringLiteral("unknown command '%1' (try: handeye --help)%2").arg(command, hint),
+                       kExitUsage);
+  } catch (const std::exception& e) {
+    return reportError(io, QStringLiteral("internal error: %1").arg(QString::fromUtf8(e.what())));
+  }
+}
+
+}  // namespace handeye::app

@@ -1,0 +1,352 @@
+#include "mainwindow.h"
+
+#include "hostcontextimpl.h"
+#include "pluginmanager.h"
+
+#include <handeye/project/project.h>
+
+#include <QAction>
+#include <QApplication>
+#include <QDialog>
+#include <QDialogButtonBox>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QListWidget>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSettings>
+#include <QStackedWidget>
+#include <QStatusBar>
+#include <QTableWidget>
+#include <QToolButton>
+#include <QVBoxLayout>
+
+#include <exception>
+
+namespace handeye::app {
+
+namespace {
+constexpr int kMaxRecent = 8;
+const char* kRecentKey = "recentProjects";
+const QString kWelcomeId = QStringLiteral("welcome");
+}  // namespace
+
+MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* parent)
+    : QMainWindow(parent), m_plugins(plugins), m_host(host) {
+  auto* central = new QWidget(this);
+  auto* layout = new QHBoxLayout(central);
+  layout->setContentsMargins(0, 0, 0, 0);
+  layout->setSpacing(0);
+  m_modes = new QListWidget(central);
+  m_modes->setObjectName("modeBar");
+  m_modes->setFixedWidth(120);
+  m_modes->setSpacing(2);
+  m_modes->setStyleSheet(
+      "QListWidget#modeBar { background: #2b2f36; color: #e6e6e6; border: none; font-weight: bold; }"
+      "QListWidget#modeBar::item { padding: 14px 8px; }"
+      "QListWidget#modeBar::item:selected { background: #4a6fa5; color: white; }");
+  m_stack = new QStackedWidget(central);
+  layout->addWidget(m_modes);
+  layout->addWidget(m_stack, 1);
+  setCentralWidget(central);
+
+  buildWelcome();
+  for (const LoadedPlugin* p : m_plugins.withPages()) {
+    m_ids << p->id;
+    m_modes->addItem(p->pageTitle);
+    auto* placeholder = new QWidget(m_stack);
+    m_stack->addWidget(placeholder);
+  }
+  connect(m_modes, &QListWidget::currentRowChanged, this, &MainWindow::onModeChanged);
+
+  auto* jobsBox = new QWidget(this);
+  m_jobsLayout = new QHBoxLayout(jobsBox);
+  m_jobsLayout->setContentsMargins(0, 0, 0, 0);
+  statusBar()->addPermanentWidget(jobsBox);
+  connect(m_host.jobs(), &api::JobRunner::jobStarted, this, &MainWindow::onJobStarted);
+  connect(&m_host, &HostContextImpl::statusRequested, this,
+          [this](const QString& m) { statusBar()->showMessage(m, 5000); });
+
+  buildMenus();
+  m_modes->setCurrentRow(0);
+  resize(1280, 800);
+  updateTitle();
+  if (!m_plugins.failed().isEmpty())
+    statusBar()->showMessage(tr("%n plugin(s) failed to load (Help > Plugins)", nullptr,
+                                int(m_plugins.failed().size())),
+                             10000);
+}
+
+MainWindow::~MainWindow() = default;
+
+void MainWindow::buildWelcome() {
+  m_welcome = new QWidget(m_stack);
+  m_welcome->setObjectName("welcomePage");
+  auto* v = new QVBoxLayout(m_welcome);
+  v->setContentsMargins(48, 40, 48, 40);
+  auto* title = new QLabel("<h1>handeye</h1>", m_welcome);
+  auto* text = new QLabel(
+      tr("Label masks by hand, evolve CGP-IP image filters that find a robot's hands, and export "
+         "them as small C++ artefacts a robot runs. Every action here is also a headless command "
+         "(<tt>handeye --help</tt>)."),
+      m_welcome);
+  text->setWordWrap(true);
+  auto* buttons = new QHBoxLayout;
+  auto* newButton = new QPushButton(tr("New Project..."), m_welcome);
+  auto* openButton = new QPushButton(tr("Open Project..."), m_welcome);
+  connect(newButton, &QPushButton::clicked, this, &MainWindow::newProjectDialog);
+  connect(openButton, &QPushButton::clicked, this, &MainWindow::openProjectDialog);
+  buttons->addWidget(newButton);
+  buttons->addWidget(openButton);
+  buttons->addStretch(1);
+  m_welcomeRecent = new QLabel(m_welcome);
+  m_welcomeRecent->setTextFormat(Qt::RichText);
+  connect(m_welcomeRecent, &QLabel::linkActivated, this, [this](const QString& path) {
+    QString error;
+    if (!openProject(path, &error)) QMessageBox::warning(this, tr("Open project"), error);
+  });
+  QStringList pluginLines;
+  for (const LoadedPlugin& p : m_plugins.loaded())
+    pluginLines << QStringLiteral("<li><b>%1</b> %2 &mdash; %3</li>")
+                       .arg(p.name.toHtmlEscaped(), p.version.toHtmlEscaped(), p.description.toHtmlEscaped());
+  for (const FailedPlugin& f : m_plugins.failed())
+    pluginLines << QStringLiteral("<li><span style='color:#b03030'>%1: %2</span></li>")
+                       .arg(QFileInfo(f.file).fileName().toHtmlEscaped(), f.reason.toHtmlEscaped());
+  auto* pluginsLabel = new QLabel(QStringLiteral("<h3>Plugins</h3><ul>%1</ul>").arg(pluginLines.join("")), m_welcome);
+  pluginsLabel->setWordWrap(true);
+  v->addWidget(title);
+  v->addWidget(text);
+  v->addSpacing(12);
+  v->addLayout(buttons);
+  v->addSpacing(12);
+  v->addWidget(m_welcomeRecent);
+  v->addWidget(pluginsLabel);
+  v->addStretch(1);
+  m_ids << kWelcomeId;
+  m_modes->addItem(tr("Welcome"));
+  m_stack->addWidget(m_welcome);
+  m_pages.insert(kWelcomeId, m_welcome);
+}
+
+void MainWindow::buildMenus() {
+  QMenu* file = menuBar()->addMenu(tr("&File"));
+  QAction* newAction = file->addAction(tr("&New Project..."), this, &MainWindow::newProjectDialog);
+  newAction->setShortcut(QKeySequence::New);
+  QAction* openAction = file->addAction(tr("&Open Project..."), this, &MainWindow::openProjectDialog);
+  openAction->setShortcut(QKeySequence::Open);
+  m_recentMenu = file->addMenu(tr("Open &Recent"));
+  file->addSeparator();
+  QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
+  quit->setShortcut(QKeySequence::Quit);
+  QMenu* help = menuBar()->addMenu(tr("&Help"));
+  help->addAction(tr("&Plugins..."), this, &MainWindow::showPluginsDialog);
+  help->addAction(tr("&About handeye"), this, [this] {
+    QMessageBox::about(this, tr("About handeye"),
+                       tr("handeye %1\nPlugin API %2").arg(QCoreApplication::applicationVersion()).arg(api::kApiVersion));
+  });
+  rebuildRecentMenu();
+}
+
+QStringList MainWindow::recentProjects() const {
+  return QSettings().value(kRecentKey).toStringList();
+}
+
+void MainWindow::addRecent(const QString& path) {
+  QSettings settings;
+  QStringList list = settings.value(kRecentKey).toStringList();
+  list.removeAll(path);
+  list.prepend(path);
+  while (list.size() > kMaxRecent) list.removeLast();
+  settings.setValue(kRecentKey, list);
+  rebuildRecentMenu();
+}
+
+void MainWindow::rebuildRecentMenu() {
+  const QStringList list = recentProjects();
+  m_recentMenu->clear();
+  QStringList links;
+  for (const QString& path : list) {
+    m_recentMenu->addAction(path, this, [this, path] {
+      QString error;
+      if (!openProject(path, &error)) QMessageBox::warning(this, tr("Open project"), error);
+    });
+    links << QStringLiteral("<a href=\"%1\">%2</a>").arg(path.toHtmlEscaped(), path.toHtmlEscaped());
+  }
+  m_recentMenu->setEnabled(!list.isEmpty());
+  m_welcomeRecent->setText(list.isEmpty() ? tr("<h3>Recent projects</h3>none yet")
+                                          : tr("<h3>Recent projects</h3>") + links.join("<br>"));
+}
+
+bool MainWindow::openProject(const QString& path, QString* error) {
+  // Validate with core/project (read-only: opening to look must never change the file).
+  auto opened = project::Project::open(path.toStdString(), true);
+  if (!opened) {
+    if (error) *error = QString::fromStdString(opened.message());
+    statusBar()->showMessage(QString::fromStdString(opened.message()), 8000);
+    return false;
+  }
+  const QString absolute = QFileInfo(path).absoluteFilePath();
+  opened.value().reset();
+  m_host.setProjectPath(absolute);
+  addRecent(absolute);
+  setWindowModified(false);
+  updateTitle();
+  statusBar()->showMessage(tr("opened %1").arg(absolute), 4000);
+  return true;
+}
+
+bool MainWindow::createProject(const QString& path, QString* error) {
+  auto created = project::Project::create(path.toStdString());
+  if (!created) {
+    if (error) *error = QString::fromStdString(created.message());
+    return false;
+  }
+  created.value().reset();
+  return openProject(path, error);
+}
+
+void MainWindow::newProjectDialog() {
+  const QString path = QFileDialog::getSaveFileName(this, tr("New project"), {}, tr("handeye projects (*.handeye)"));
+  if (path.isEmpty()) return;
+  QString file = path.endsWith(QLatin1String(".handeye")) ? path : path + QStringLiteral(".handeye");
+  QString error;
+  if (!createProject(file, &error)) QMessageBox::warning(this, tr("New project"), error);
+}
+
+void MainWindow::openProjectDialog() {
+  const QString path = QFileDialog::getOpenFileName(this, tr("Open project"), {}, tr("handeye projects (*.handeye)"));
+  if (path.isEmpty()) return;
+  QString error;
+  if (!openProject(path, &error)) QMessageBox::warning(this, tr("Open project"), error);
+}
+
+void MainWindow::updateTitle() {
+  const QString path = m_host.projectPath();
+  const QString name = path.isEmpty() ? tr("no project") : QFileInfo(path).fileName();
+  setWindowTitle(QStringLiteral("handeye \u2014 %1 [*]").arg(name));
+}
+
+QStringList MainWindow::pageIds() const { return m_ids; }
+
+QString MainWindow::currentPageId() const {
+  const int row = m_modes->currentRow();
+  return row >= 0 && row < m_ids.size() ? m_ids[row] : QString();
+}
+
+QWidget* MainWindow::page(const QString& id) {
+  if (auto it = m_pages.find(id); it != m_pages.end()) return it.value();
+  const int row = int(m_ids.indexOf(id));
+  const LoadedPlugin* plugin = m_plugins.find(id);
+  if (row < 0 || !plugin) return nullptr;
+  QWidget* created = nullptr;
+  QString problem;
+  try {
+    created = plugin->plugin->createPage(&m_host, m_stack);
+    if (!created) problem = tr("plugin '%1' created no page").arg(id);
+  } catch (const std::exception& e) {
+    problem = tr("plugin '%1' failed to create its page: %2").arg(id, QString::fromUtf8(e.what()));
+  } catch (...) {
+    problem = tr("plugin '%1' failed to create its page").arg(id);
+  }
+  if (!created) {
+    auto* label = new QLabel(problem, m_stack);
+    label->setAlignment(Qt::AlignCenter);
+    created = label;
+    m_host.log(problem);
+  }
+  QWidget* placeholder = m_stack->widget(row);
+  m_stack->insertWidget(row, created);
+  m_stack->removeWidget(placeholder);
+  placeholder->deleteLater();
+  m_pages.insert(id, created);
+  return created;
+}
+
+bool MainWindow::showPage(const QString& id) {
+  const int row = int(m_ids.indexOf(id));
+  if (row < 0) return false;
+  m_modes->setCurrentRow(row);
+  onModeChanged(row);
+  return true;
+}
+
+void MainWindow::onModeChanged(int row) {
+  if (row < 0 || row >= m_ids.size()) return;
+  QWidget* w = page(m_ids[row]);
+  if (w) m_stack->setCurrentWidget(w);
+}
+
+void MainWindow::onJobStarted(api::Job* job) {
+  auto* box = new QWidget(this);
+  auto* h = new QHBoxLayout(box);
+  h->setContentsMargins(4, 0, 4, 0);
+  auto* label = new QLabel(job->title(), box);
+  auto* bar = new QProgressBar(box);
+  bar->setMaximumWidth(160);
+  bar->setRange(0, 0);
+  auto* cancel = new QToolButton(box);
+  cancel->setText(QStringLiteral("\u2715"));
+  cancel->setToolTip(tr("cancel %1").arg(job->title()));
+  h->addWidget(label);
+  h->addWidget(bar);
+  h->addWidget(cancel);
+  m_jobsLayout->addWidget(box);
+  connect(cancel, &QToolButton::clicked, job, [job, cancel] {
+    job->requestCancel();
+    cancel->setEnabled(false);
+  });
+  connect(job, &api::Job::progressChanged, bar, [bar](qint64 done, qint64 total) {
+    if (total <= 0) {
+      bar->setRange(0, 0);
+      return;
+    }
+    bar->setRange(0, 1000);
+    bar->setValue(int(1000.0 * double(done) / double(total)));
+  });
+  connect(job, &api::Job::finished, this, [this, box, title = job->title()](bool ok, const QString& message) {
+    statusBar()->showMessage(ok ? tr("%1 finished").arg(title) : message, 6000);
+    box->deleteLater();
+  });
+}
+
+void MainWindow::showPluginsDialog() {
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("Plugins"));
+  auto* v = new QVBoxLayout(&dialog);
+  auto* table = new QTableWidget(0, 4, &dialog);
+  table->setHorizontalHeaderLabels({tr("Plugin"), tr("Version"), tr("Status"), tr("File")});
+  table->horizontalHeader()->setStretchLastSection(true);
+  table->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  for (const LoadedPlugin& p : m_plugins.loaded()) {
+    const int r = table->rowCount();
+    table->insertRow(r);
+    table->setItem(r, 0, new QTableWidgetItem(p.name + " (" + p.id + ")"));
+    table->setItem(r, 1, new QTableWidgetItem(p.version));
+    table->setItem(r, 2, new QTableWidgetItem(tr("loaded")));
+    table->setItem(r, 3, new QTableWidgetItem(p.file));
+  }
+  for (const FailedPlugin& f : m_plugins.failed()) {
+    const int r = table->rowCount();
+    table->insertRow(r);
+    table->setItem(r, 0, new QTableWidgetItem(QFileInfo(f.file).fileName()));
+    table->setItem(r, 1, new QTableWidgetItem(QString()));
+    auto* status = new QTableWidgetItem(tr("failed: %1").arg(f.reason));
+    status->setForeground(QColor(176, 48, 48));
+    table->setItem(r, 2, status);
+    table->setItem(r, 3, new QTableWidgetItem(f.file));
+  }
+  table->resizeColumnsToContents();
+  v->addWidget(table);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close, &dialog);
+  connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  v->addWidget(buttons);
+  dialog.resize(900, 360);
+  dialog.exec();
+}
+
+}  // namespace handeye::app

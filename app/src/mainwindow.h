@@ -1,0 +1,72 @@
+#pragma once
+// The main window: a left mode bar with one page per plugin (created on demand, like Qt Creator
+// modes), project New / Open / Recent, a Plugins dialog and a status bar with running jobs.
+
+#include <QMainWindow>
+#include <QMap>
+#include <QString>
+
+class QListWidget;
+class QStackedWidget;
+class QMenu;
+class QHBoxLayout;
+class QLabel;
+
+namespace handeye::api {
+class Job;
+}
+
+namespace handeye::app {
+
+class PluginManager;
+class HostContextImpl;
+
+/// The handeye main window.
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+ public:
+  /// Builds the window over loaded plugins; pages are created when first shown.
+  MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  /// Opens an existing project (checked with core/project); false with `error` set on failure.
+  bool openProject(const QString& path, QString* error = nullptr);
+  /// Creates a new project file and opens it; false with `error` set on failure.
+  bool createProject(const QString& path, QString* error = nullptr);
+  /// Shows the page of the plugin with this id ("welcome" for the start page); false when none.
+  bool showPage(const QString& id);
+  /// Ids of the pages in mode-bar order, "welcome" first.
+  QStringList pageIds() const;
+  /// The id of the page being shown.
+  QString currentPageId() const;
+  /// The page widget of a plugin, created on demand; nullptr when the plugin has none.
+  QWidget* page(const QString& id);
+  /// Recent projects (most recent first), from QSettings.
+  QStringList recentProjects() const;
+  /// Opens the Plugins dialog (modal).
+  void showPluginsDialog();
+
+ private:
+  void buildMenus();
+  void buildWelcome();
+  void addRecent(const QString& path);
+  void rebuildRecentMenu();
+  void updateTitle();
+  void onJobStarted(api::Job* job);
+  void onModeChanged(int row);
+  void newProjectDialog();
+  void openProjectDialog();
+
+  PluginManager& m_plugins;
+  HostContextImpl& m_host;
+  QListWidget* m_modes = nullptr;
+  QStackedWidget* m_stack = nullptr;
+  QMenu* m_recentMenu = nullptr;
+  QWidget* m_welcome = nullptr;
+  QLabel* m_welcomeRecent = nullptr;
+  QHBoxLayout* m_jobsLayout = nullptr;
+  QStringList m_ids;                 // page ids by mode-bar row
+  QMap<QString, QWidget*> m_pages;   // created pages (placeholder until then)
+};
+
+}  // namespace handeye::app

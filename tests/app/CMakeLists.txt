@@ -1,0 +1,25 @@
+# The host's tests: CLI end-to-end (the real binary through QProcess), plugin loading with the
+# deliberately broken plugins, the job runner, and the main window offscreen.
+function(handeye_app_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE Qt6::Test ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    HANDEYE_BIN="$<TARGET_FILE:handeye>"
+    HANDEYE_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/lib/handeye/test-plugins"
+    HANDEYE_PLUGIN_OUTPUT_DIR="${HANDEYE_PLUGIN_OUTPUT_DIR}")
+  set_target_properties(${name} PROPERTIES AUTOMOC ON)
+  add_dependencies(${name} handeye handeye_test_plugins)
+  handeye_warnings(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 120
+    ENVIRONMENT "QT_QPA_PLATFORM=offscreen;HANDEYE_PLUGIN_PATH=")
+endfunction()
+
+handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
+  LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs SQLite::SQLite3)
+handeye_app_test(test_app_kill SOURCES test_kill.cpp testutil.h
+  LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs)
+handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app)
+handeye_app_test(test_app_jobs SOURCES test_jobs.cpp LIBS handeye::api_core)
+handeye_app_test(test_app_gui SOURCES test_gui.cpp testutil.h LIBS handeye::app Qt6::Widgets)

@@ -1,0 +1,320 @@
+// End-to-end tests of the handeye command line: the real binary on temporary projects, every bad
+// input of the foundation issue with its exit code, its one-line message and an untouched file.
+#include "testutil.h"
+
+#include <handeye/project/project.h>
+
+#include <QDir>
+#include <QFileInfo>
+#include <QJsonArray>
+#include <QTest>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <sqlite3.h>
+#include <unistd.h>
+
+using handeye::test::fileBytes;
+using handeye::test::Run;
+using handeye::test::runHandeye;
+using handeye::test::writeBytes;
+
+namespace {
+
+/// A textured test image, different for every index.
+cv::Mat makeImage(int index, int w = 64, int h = 48) {
+  cv::Mat image(h, w, CV_8UC3);
+  cv::RNG rng(1000 + index);
+  rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+  return image;
+}
+
+/// A mask with a filled rectangle depending on the index.
+cv::Mat makeMask(int index, int w = 64, int h = 48) {
+  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  mask(cv::Rect(4 + index, 6, 20, 15 + index)).setTo(255);
+  return mask;
+}
+
+void writeImages(const QString& dir, int count) {
+  QDir().mkpath(dir);
+  for (int i = 0; i < count; ++i)
+    QVERIFY(cv::imwrite(QStringLiteral("%1/img_%2.png").arg(dir).arg(i, 3, 10, QChar('0')).toStdString(),
+                        makeImage(i)));
+}
+
+/// Asserts a failed run: non-zero exit, exactly one stderr line, naming `needle` and `problem`.
+#define EXPECT_ONE_LINE_ERROR(run, needle, problem)                                        \
+  do {                                                                                     \
+    QVERIFY2(!(run).crashed, qPrintable((run).err));                                       \
+    QVERIFY2((run).exitCode != 0, qPrintable((run).out));                                  \
+    QCOMPARE((run).errLines().size(), 1);                                                  \
+    QVERIFY2((run).err.contains(needle), qPrintable((run).err));                           \
+    QVERIFY2((run).err.contains(problem, Qt::CaseInsensitive), qPrintable((run).err));     \
+  } while (0)
+
+}  // namespace
+
+class CliTest : public QObject {
+  Q_OBJECT
+ private:
+  QTemporaryDir m_tmp;
+  QString path(const QString& name) const { return m_tmp.filePath(name); }
+  /// Creates a project with `images` imported images; returns its path.
+  QString makeProject(const QString& name, int images) {
+    const QString file = path(name);
+    Run c = runHandeye({"project", "create", file});
+    if (c.exitCode != 0) qWarning("%s", qPrintable(c.err));
+    if (images > 0) {
+      const QString dir = path(name + "-images");
+      writeImages(dir, images);
+      Run r = runHandeye({"project", "import-images", file, dir});
+      if (r.exitCode != 0) qWarning("%s", qPrintable(r.err));
+    }
+    return file;
+  }
+
+ private slots:
+  void initTestCase() { QVERIFY(m_tmp.isValid()); }
+
+  void versionAndHelp() {
+    Run v = runHandeye({"--version"});
+    QCOMPARE(v.exitCode, 0);
+    QVERIFY(v.out.startsWith("handeye "));
+    Run vj = runHandeye({"--version", "--json"});
+    QCOMPARE(vj.json().value("pluginApi").toInt(), 1);
+    Run h = runHandeye({"--help"});
+    QCOMPARE(h.exitCode, 0);
+    for (const char* cmd : {"project create", "project import-images", "demo create", "screenshot", "plugins"})
+      QVERIFY2(h.out.contains(cmd), cmd);
+    Run ch = runHandeye({"project", "import-images", "--help"});
+    QCOMPARE(ch.exitCode, 0);
+    QVERIFY(ch.out.contains("Usage: handeye project import-images"));
+    QVERIFY(ch.out.contains("--role"));
+  }
+
+  void unknownCommandAndUsage() {
+    Run r = runHandeye({"frobnicate"});
+    EXPECT_ONE_LINE_ERROR(r, "frobnicate", "unknown command");
+    Run s = runHandeye({"project", "explode"});
+    EXPECT_ONE_LINE_ERROR(s, "explode", "no subcommand");
+    Run a = runHandeye({"project", "info"});
+    EXPECT_ONE_LINE_ERROR(a, "project info", "expected 1");
+    QCOMPARE(a.exitCode, 2);
+    Run o = runHandeye({"project", "info", "--bogus", "x.handeye"});
+    EXPECT_ONE_LINE_ERROR(o, "bogus", "unknown option");
+  }
+
+  void createInfoImportExportRoundTrip() {
+    const QString file = path("round.handeye");
+    Run c = runHandeye({"project", "create", file, "--json"});
+    QVERIFY2(c.exitCode == 0, qPrintable(c.err));
+    QCOMPARE(c.json().value("schema").toInt(), handeye::project::Project::kSchemaVersion);
+    QVERIFY(QFileInfo::exists(file));
+
+    const QString images = path("round-images");
+    writeImages(images, 4);
+    Run imp = runHandeye({"project", "import-images", file, images, "--role", "validation"});
+    QVERIFY2(imp.exitCode == 0, qPrintable(imp.err));
+    QCOMPARE(imp.out.count("imported "), 4);
+    QVERIFY(imp.out.contains("imported img_002"));
+
+    const QString masks = path("round-masks");
+    QDir().mkpath(masks);
+    for (int i = 0; i < 4; ++i)
+      QVERIFY(cv::imwrite(QStringLiteral("%1/img_%2.png").arg(masks).arg(i, 3, 10, QChar('0')).toStdString(),
+                          makeMask(i)));
+    Run im = runHandeye({"project", "import-masks", file, masks, "--class", "hand", "--json"});
+    QVERIFY2(im.exitCode == 0, qPrintable(im.err + im.out));
+    QVERIFY2(im.json().value("ok").toBool(), qPrintable(im.out));
+
+    Run info = runHandeye({"project", "info", file, "--json"});
+    QVERIFY2(info.exitCode == 0, qPrintable(info.err));
+    const QJsonObject j = info.json();
+    QCOMPARE(j.value("images").toInt(), 4);
+    QCOMPARE(j.value("roles").toObject().value("validation").toInt(), 4);
+    const QJsonArray classes = j.value("classes").toArray();
+    QCOMPARE(classes.size(), 1);
+    QCOMPARE(classes[0].toObject().value("name").toString(), QString("hand"));
+    QCOMPARE(classes[0].toObject().value("masks").toInt(), 4);
+    Run infoText = runHandeye({"project", "info", file});
+    QVERIFY(infoText.out.contains("hand (4"));
+
+    const QString out = path("round-export");
+    const QString coco = path("round-coco.json");
+    Run ex = runHandeye({"project", "export-masks", file, out, "--class", "hand", "--coco", coco, "--json"});
+    QVERIFY2(ex.exitCode == 0, qPrintable(ex.err));
+    for (int i = 0; i < 4; ++i) {
+      const QString name = QStringLiteral("img_%1").arg(i, 3, 10, QChar('0'));
+      QStringList found = QDir(out).entryList({name + "*.png"}, QDir::Files, QDir::Name);
+      if (found.isEmpty()) found = QDir(out + "/hand").entryList({name + "*.png"}, QDir::Files, QDir::Name);
+      QVERIFY2(!found.isEmpty(), qPrintable(name));
+      const QString exported = QFileInfo::exists(out + "/" + found[0]) ? out + "/" + found[0] : out + "/hand/" + found[0];
+      const cv::Mat back = cv::imread(exported.toStdString(), cv::IMREAD_GRAYSCALE);
+      QVERIFY(!back.empty());
+      QCOMPARE(cv::countNonZero(back != makeMask(i)), 0);
+    }
+    const QJsonObject cocoJson = QJsonDocument::fromJson(fileBytes(coco)).object();
+    QCOMPARE(cocoJson.value("images").toArray().size(), 4);
+    QCOMPARE(cocoJson.value("annotations").toArray().size(), 4);
+  }
+
+  void demoCreate() {
+    const QString file = path("demo.handeye");
+    Run d = runHandeye({"demo", "create", file, "--seed", "3", "--json"});
+    QVERIFY2(d.exitCode == 0, qPrintable(d.err));
+    const QJsonObject j = d.json();
+    QVERIFY(j.value("images").toInt() > 0);
+    QVERIFY(j.value("classes").toArray().contains(QJsonValue("icub-fingertips")));
+    const QByteArray before = fileBytes(file);
+    Run again = runHandeye({"demo", "create", file});
+    EXPECT_ONE_LINE_ERROR(again, "demo.handeye", "exist");
+    QCOMPARE(fileBytes(file), before);
+    Run badSeed = runHandeye({"demo", "create", path("demo2.handeye"), "--seed", "minus"});
+    EXPECT_ONE_LINE_ERROR(badSeed, "minus", "seed");
+    QVERIFY(!QFileInfo::exists(path("demo2.handeye")));
+  }
+
+  void missingProjectFile() {
+    const QString file = path("nope.handeye");
+    Run r = runHandeye({"project", "info", file});
+    EXPECT_ONE_LINE_ERROR(r, "nope.handeye", "not");
+    QVERIFY(!QFileInfo::exists(file));
+    Run j = runHandeye({"project", "info", file, "--json"});
+    QCOMPARE(j.json().value("ok").toBool(true), false);
+    QVERIFY(j.json().value("error").toString().contains("nope.handeye"));
+  }
+
+  void fileThatIsNotSqlite() {
+    const QString file = path("text.handeye");
+    QVERIFY(writeBytes(file, "this is a text file, not a database\n"));
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "info", file});
+    EXPECT_ONE_LINE_ERROR(r, "text.handeye", "not a handeye project");
+    Run i = runHandeye({"project", "import-images", file, path("round-images")});
+    EXPECT_ONE_LINE_ERROR(i, "text.handeye", "not a handeye project");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void truncatedProject() {
+    const QString file = makeProject("trunc.handeye", 6);
+    QByteArray bytes = fileBytes(file);
+    QVERIFY(bytes.size() > 8192);
+    bytes.truncate(bytes.size() / 2 + 100);
+    QVERIFY(writeBytes(file, bytes));
+    Run r = runHandeye({"project", "info", file});
+    EXPECT_ONE_LINE_ERROR(r, "trunc.handeye", "");
+    QCOMPARE(fileBytes(file), bytes);
+    Run i = runHandeye({"project", "import-images", file, path("round-images")});
+    QVERIFY(i.exitCode != 0);
+    QCOMPARE(fileBytes(file), bytes);
+  }
+
+  void corruptProject() {
+    const QString file = makeProject("corrupt.handeye", 6);
+    QByteArray bytes = fileBytes(file);
+    // Scribble over the second half (page contents) but keep the header intact.
+    for (qsizetype k = bytes.size() / 2; k < bytes.size(); k += 7) bytes[k] = char(0xA5);
+    QVERIFY(writeBytes(file, bytes));
+    Run r = runHandeye({"project", "info", file});
+    EXPECT_ONE_LINE_ERROR(r, "corrupt.handeye", "");
+    QCOMPARE(fileBytes(file), bytes);
+  }
+
+  void projectFromNewerSchema() {
+    const QString file = makeProject("future.handeye", 1);
+    sqlite3* db = nullptr;
+    QCOMPARE(sqlite3_open(file.toUtf8().constData(), &db), SQLITE_OK);
+    QCOMPARE(sqlite3_exec(db, "PRAGMA user_version=99", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "info", file});
+    EXPECT_ONE_LINE_ERROR(r, "future.handeye", "99");
+    Run i = runHandeye({"project", "import-images", file, path("round-images")});
+    EXPECT_ONE_LINE_ERROR(i, "future.handeye", "99");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void readOnlyLocation() {
+    // Under a regular file: no process, root or not, can create this.
+    const QString blocker = path("iamafile");
+    QVERIFY(writeBytes(blocker, "x"));
+    Run r = runHandeye({"project", "create", blocker + "/sub/p.handeye"});
+    EXPECT_ONE_LINE_ERROR(r, "p.handeye", "");
+    QCOMPARE(fileBytes(blocker), QByteArray("x"));
+    if (::geteuid() != 0) {
+      const QString locked = path("locked");
+      QVERIFY(QDir().mkpath(locked));
+      QVERIFY(QFile::setPermissions(locked, QFileDevice::ReadOwner | QFileDevice::ExeOwner));
+      Run p = runHandeye({"project", "create", locked + "/p.handeye"});
+      EXPECT_ONE_LINE_ERROR(p, "p.handeye", "");
+      QVERIFY(!QFileInfo::exists(locked + "/p.handeye"));
+      QFile::setPermissions(locked, QFileDevice::ReadOwner | QFileDevice::WriteOwner | QFileDevice::ExeOwner);
+    }
+  }
+
+  void createRefusesExistingFile() {
+    const QString file = makeProject("exists.handeye", 1);
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "create", file});
+    EXPECT_ONE_LINE_ERROR(r, "exists.handeye", "exist");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void imageThatDoesNotDecode() {
+    const QString file = makeProject("undecodable.handeye", 2);
+    const QString dir = path("bad-images");
+    writeImages(dir, 2);
+    QVERIFY(writeBytes(dir + "/broken.png", "\x89PNG\r\n\x1a\n this is not really a png"));
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "import-images", file, dir});
+    EXPECT_ONE_LINE_ERROR(r, "broken.png", "");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void maskOfDifferentSize() {
+    const QString file = makeProject("masksize.handeye", 2);
+    const QString dir = path("masksize-masks");
+    QDir().mkpath(dir);
+    QVERIFY(cv::imwrite((dir + "/img_000.png").toStdString(), makeMask(0)));
+    QVERIFY(cv::imwrite((dir + "/img_001.png").toStdString(), cv::Mat(10, 20, CV_8UC1, cv::Scalar(255))));
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "import-masks", file, dir, "--class", "hand"});
+    EXPECT_ONE_LINE_ERROR(r, "img_001", "20x10");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void emptyFolder() {
+    const QString file = makeProject("emptyfolder.handeye", 1);
+    const QString dir = path("nothing-here");
+    QVERIFY(QDir().mkpath(dir));
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "import-images", file, dir});
+    EXPECT_ONE_LINE_ERROR(r, "nothing-here", "");
+    QCOMPARE(fileBytes(file), before);
+    Run missing = runHandeye({"project", "import-images", file, path("no-such-folder")});
+    EXPECT_ONE_LINE_ERROR(missing, "no-such-folder", "");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void badRole() {
+    const QString file = makeProject("badrole.handeye", 0);
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "import-images", file, path("round-images"), "--role", "testing"});
+    EXPECT_ONE_LINE_ERROR(r, "testing", "role");
+    QCOMPARE(fileBytes(file), before);
+  }
+
+  void pluginDirectoryThatDoesNotExist() {
+    const QString dir = path("no-plugins-here");
+    Run r = runHandeye({"--plugin-dir", dir, "plugins"});
+    EXPECT_ONE_LINE_ERROR(r, "no-plugins-here", "does not exist");
+    QCOMPARE(r.exitCode, 2);
+    Run c = runHandeye({"--plugin-dir", dir, "project", "info", path("x.handeye")});
+    EXPECT_ONE_LINE_ERROR(c, "no-plugins-here", "does not exist");
+  }
+};
+
+QTEST_GUILESS_MAIN(CliTest)
+#include "test_cli.moc"

@@ -1,0 +1,168 @@
+// The main window offscreen: modes and pages, project open / refuse, title, jobs in the status
+// bar, and `handeye screenshot` writing a real picture.
+#include "testutil.h"
+
+#include "hostcontextimpl.h"
+#include "mainwindow.h"
+#include "pluginmanager.h"
+
+#include <handeye/project/project.h>
+
+#include <QApplication>
+#include <QImage>
+#include <QLabel>
+#include <QProgressBar>
+#include <QStandardPaths>
+#include <QStatusBar>
+#include <QTest>
+
+#include <atomic>
+#include <thread>
+
+using handeye::app::HostContextImpl;
+using handeye::app::MainWindow;
+using handeye::app::PluginManager;
+using handeye::test::Run;
+using handeye::test::runHandeye;
+
+namespace {
+
+/// Variance of the grey values of an image (0 for a uniform picture).
+double greyVariance(const QImage& image) {
+  const QImage g = image.convertToFormat(QImage::Format_Grayscale8);
+  double sum = 0, sum2 = 0;
+  const double n = double(g.width()) * g.height();
+  for (int y = 0; y < g.height(); ++y) {
+    const uchar* row = g.constScanLine(y);
+    for (int x = 0; x < g.width(); ++x) {
+      sum += row[x];
+      sum2 += double(row[x]) * row[x];
+    }
+  }
+  const double mean = sum / n;
+  return sum2 / n - mean * mean;
+}
+
+}  // namespace
+
+class GuiTest : public QObject {
+  Q_OBJECT
+ private:
+  QTemporaryDir m_tmp;
+  HostContextImpl* m_host = nullptr;
+  PluginManager* m_plugins = nullptr;
+
+ private slots:
+  void initTestCase() {
+    QStandardPaths::setTestModeEnabled(true);
+    QVERIFY(m_tmp.isValid());
+    m_host = new HostContextImpl(this);
+    m_host->setEchoToStderr(false);
+    m_plugins = new PluginManager;
+    m_plugins->loadFrom({HANDEYE_PLUGIN_OUTPUT_DIR, HANDEYE_TEST_PLUGIN_DIR}, m_host);
+    QVERIFY(m_plugins->find("testpage"));
+  }
+  void cleanupTestCase() { delete m_plugins; }
+
+  void windowShowsPluginPages() {
+    MainWindow window(*m_plugins, *m_host);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    QCOMPARE(window.pageIds().first(), QString("welcome"));
+    QVERIFY(window.pageIds().contains("testpage"));
+    QCOMPARE(window.currentPageId(), QString("welcome"));
+    QVERIFY(window.windowTitle().startsWith(QString::fromUtf8("handeye \u2014 no project")));
+    QVERIFY(!window.showPage("nosuch"));
+    QVERIFY(window.showPage("testpage"));
+    QCOMPARE(window.currentPageId(), QString("testpage"));
+    QWidget* page = window.page("testpage");
+    QVERIFY(page);
+    QCOMPARE(page->objectName(), QString("testpagePage"));
+    QVERIFY(page->isVisible());
+    QCOMPARE(window.page("testpage"), page);  // created once
+    const QImage shot = page->grab().toImage();
+    QVERIFY(greyVariance(shot) > 10.0);
+  }
+
+  void openProjectUpdatesTitleAndPages() {
+    const QString file = m_tmp.filePath("gui.handeye");
+    {
+      auto created = handeye::project::Project::create(file.toStdString());
+      QVERIFY2(created.ok(), created.message().c_str());
+    }
+    MainWindow window(*m_plugins, *m_host);
+    window.show();
+    QVERIFY(window.showPage("testpage"));
+    auto* label = window.page("testpage")->findChild<QLabel*>("projectLabel");
+    QVERIFY(label);
+    QString error;
+    QVERIFY2(window.openProject(file, &error), qPrintable(error));
+    QVERIFY(window.windowTitle().contains("gui.handeye"));
+    QVERIFY(label->text().contains("gui.handeye"));
+    QCOMPARE(m_host->projectPath(), QFileInfo(file).absoluteFilePath());
+    QCOMPARE(window.recentProjects().value(0), QFileInfo(file).absoluteFilePath());
+    window.setWindowModified(true);
+    QVERIFY(window.isWindowModified());
+
+    // A file that is not a project is refused and the open project stays.
+    const QString bad = m_tmp.filePath("bad.handeye");
+    QVERIFY(handeye::test::writeBytes(bad, "not sqlite"));
+    QVERIFY(!window.openProject(bad, &error));
+    QVERIFY2(error.contains("bad.handeye"), qPrintable(error));
+    QVERIFY(window.windowTitle().contains("gui.handeye"));
+    QCOMPARE(handeye::test::fileBytes(bad), QByteArray("not sqlite"));
+
+    // New project through the same path the dialog uses; an existing file is refused.
+    QVERIFY(!window.createProject(file, &error));
+    QVERIFY(window.createProject(m_tmp.filePath("second.handeye"), &error));
+    QVERIFY(window.windowTitle().contains("second.handeye"));
+  }
+
+  void runningJobsShowInStatusBar() {
+    MainWindow window(*m_plugins, *m_host);
+    window.show();
+    std::atomic<bool> release{false};
+    m_host->jobs()->start("test job", [&release](handeye::api::Job& job) {
+      job.setProgress(1, 4);
+      while (!release.load() && !job.isCancelRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      return QString();
+    });
+    QTRY_COMPARE(window.statusBar()->findChildren<QProgressBar*>().size(), 1);
+    QProgressBar* bar = window.statusBar()->findChildren<QProgressBar*>().first();
+    QTRY_COMPARE(bar->value(), 250);
+    release = true;
+    m_host->jobs()->waitForAll();
+    QTRY_COMPARE(window.statusBar()->findChildren<QProgressBar*>().size(), 0);
+  }
+
+  void screenshotCommandWritesAPicture() {
+    const QString out = m_tmp.filePath("shot.png");
+    Run r = runHandeye({"--plugin-dir", HANDEYE_TEST_PLUGIN_DIR, "screenshot", "--page", "testpage", "--out", out,
+                        "--size", "800x600", "--json"},
+                       m_tmp.filePath("config"));
+    QVERIFY2(r.exitCode == 0, qPrintable(r.err));
+    QCOMPARE(r.json().value("width").toInt(), 800);
+    QImage image(out);
+    QVERIFY(!image.isNull());
+    QCOMPARE(image.size(), QSize(800, 600));
+    QVERIFY(greyVariance(image) > 10.0);
+
+    Run welcome = runHandeye({"screenshot", "--out", m_tmp.filePath("welcome.png")}, m_tmp.filePath("config"));
+    QVERIFY2(welcome.exitCode == 0, qPrintable(welcome.err));
+    QVERIFY(greyVariance(QImage(m_tmp.filePath("welcome.png"))) > 1.0);
+
+    Run none = runHandeye({"--plugin-dir", HANDEYE_TEST_PLUGIN_DIR, "screenshot", "--page", "x", "--out",
+                           m_tmp.filePath("x.png")},
+                          m_tmp.filePath("config"));
+    QVERIFY(none.exitCode != 0);
+    QCOMPARE(none.errLines().size(), 1);
+    QVERIFY2(none.err.contains("no page named 'x'; pages: welcome"), qPrintable(none.err));
+    QVERIFY(none.err.contains("testpage"));
+    QVERIFY(!QFileInfo::exists(m_tmp.filePath("x.png")));
+    Run badSize = runHandeye({"screenshot", "--out", m_tmp.filePath("y.png"), "--size", "big"});
+    QVERIFY(badSize.err.contains("--size 'big'"));
+  }
+};
+
+QTEST_MAIN(GuiTest)
+#include "test_gui.moc"

@@ -1,0 +1,93 @@
+// Job and JobRunner: progress reaches the owning thread, cancellation, failures, waitForAll.
+#include <handeye/api/hostcontext.h>
+
+#include <QSignalSpy>
+#include <QTest>
+
+#include <atomic>
+#include <stdexcept>
+#include <thread>
+
+using handeye::api::Job;
+using handeye::api::JobRunner;
+
+class JobsTest : public QObject {
+  Q_OBJECT
+ private slots:
+  void progressAndSuccess() {
+    JobRunner runner;
+    QSignalSpy started(&runner, &JobRunner::jobStarted);
+    QSignalSpy finishedRunner(&runner, &JobRunner::jobFinished);
+    std::atomic<bool> go{false};
+    Job* job = runner.start("sum", [&go](Job& j) {
+      while (!go.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      for (int i = 1; i <= 10; ++i) j.setProgress(i, 10);
+      return QString();
+    });
+    QSignalSpy progress(job, &Job::progressChanged);
+    QSignalSpy finished(job, &Job::finished);
+    qint64 doneAtEnd = -1;
+    connect(job, &Job::finished, this, [&doneAtEnd, job] { doneAtEnd = job->done(); });
+    go = true;
+    QCOMPARE(job->title(), QString("sum"));
+    QCOMPARE(started.size(), 1);
+    runner.waitForAll();
+    QCOMPARE(finishedRunner.size(), 1);
+    QCOMPARE(finished.size(), 1);
+    QCOMPARE(finished[0][0].toBool(), true);
+    QVERIFY(!progress.isEmpty());
+    QCOMPARE(progress.last()[0].toLongLong(), 10);
+    QCOMPARE(doneAtEnd, 10);
+    QVERIFY(runner.running().isEmpty());
+  }
+
+  void cancelStopsTheWork() {
+    JobRunner runner;
+    std::atomic<int> loops{0};
+    Job* job = runner.start("forever", [&loops](Job& j) {
+      while (!j.isCancelRequested()) {
+        ++loops;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      return QString();
+    });
+    QSignalSpy finished(job, &Job::finished);
+    QTRY_VERIFY(loops.load() > 0);
+    QCOMPARE(runner.running().size(), 1);
+    job->requestCancel();
+    runner.waitForAll();
+    QCOMPARE(finished.size(), 1);
+    QCOMPARE(finished[0][0].toBool(), false);
+    QCOMPARE(finished[0][1].toString(), QString("job 'forever' was cancelled"));
+  }
+
+  void errorsAndExceptionsBecomeMessages() {
+    JobRunner runner;
+    Job* failing = runner.start("failing", [](Job&) { return QString("image 'a.png' does not decode"); });
+    Job* throwing = runner.start("throwing", [](Job&) -> QString { throw std::runtime_error("boom"); });
+    QSignalSpy f1(failing, &Job::finished);
+    QSignalSpy f2(throwing, &Job::finished);
+    runner.waitForAll();
+    QCOMPARE(f1.size(), 1);
+    QCOMPARE(f1[0][1].toString(), QString("image 'a.png' does not decode"));
+    QCOMPARE(f2.size(), 1);
+    QCOMPARE(f2[0][0].toBool(), false);
+    QCOMPARE(f2[0][1].toString(), QString("job 'throwing' failed: boom"));
+  }
+
+  void destructorCancelsRunningJobs() {
+    std::atomic<bool> sawCancel{false};
+    {
+      JobRunner runner;
+      runner.start("long", [&sawCancel](Job& j) {
+        while (!j.isCancelRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        sawCancel = true;
+        return QString();
+      });
+    }
+    QVERIFY(sawCancel.load());
+  }
+};
+
+QTEST_GUILESS_MAIN(JobsTest)
+#include "test_jobs.moc"
