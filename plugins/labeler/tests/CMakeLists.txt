@@ -1,0 +1,1 @@
+# Labeler tests: logic (GoogleTest, no display) and page (QtTest, offscreen).
