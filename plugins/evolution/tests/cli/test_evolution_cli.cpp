@@ -1,0 +1,460 @@
+// `handeye evolve ...` end to end: the real binary and plugin on temporary projects. Covers the
+// happy path (run, status, export, graph, apply), resume after SIGKILL giving the uninterrupted
+// result, and every bad input (message, exit code, no stored row changed).
+#include <handeye/cgp/evolution.h>
+#include <handeye/demo/demo.h>
+#include <handeye/project/project.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <QCoreApplication>
+#include <QProcess>
+
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+namespace fs = std::filesystem;
+using namespace handeye;
+using project::Project;
+using project::Role;
+using nlohmann::json;
+
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    m_path = fs::temp_directory_path() / ("handeye_evo_cli_" + std::to_string(rd()));
+    fs::create_directories(m_path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(m_path, ec);
+  }
+  const fs::path& path() const { return m_path; }
+  std::string str(const std::string& name) const { return (m_path / name).string(); }
+
+ private:
+  fs::path m_path;
+};
+
+struct Output {
+  int exitCode = -1;
+  std::string out, err;
+};
+
+Output handeye(const QStringList& args, int timeoutMs = 240000) {
+  QProcess p;
+  p.start(QStringLiteral(HANDEYE_BIN), args);
+  Output o;
+  if (!p.waitForStarted(10000)) {
+    o.err = "cannot start " HANDEYE_BIN;
+    return o;
+  }
+  p.waitForFinished(timeoutMs);
+  o.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
+  o.out = p.readAllStandardOutput().toStdString();
+  o.err = p.readAllStandardError().toStdString();
+  return o;
+}
+
+QStringList evolve(std::initializer_list<QString> args) {
+  QStringList l{"evolve"};
+  for (const auto& a : args) l << a;
+  return l;
+}
+QString q(const fs::path& p) { return QString::fromStdString(p.string()); }
+
+fs::path demoTemplate() {
+  static TempDir dir;
+  static fs::path file = [] {
+    fs::path f = dir.path() / "demo.handeye";
+    auto r = demo::createDemoProject(f, 1);
+    EXPECT_TRUE(r.ok()) << r.message();
+    return f;
+  }();
+  return file;
+}
+fs::path copyDemo(const TempDir& dir, const std::string& name = "demo.handeye") {
+  fs::path out = dir.path() / name;
+  fs::copy_file(demoTemplate(), out);
+  return out;
+}
+
+// Everything a command could change, counted through the Project API.
+struct Rows {
+  std::size_t runs = 0, artefacts = 0, stats = 0, bests = 0;
+  std::vector<std::string> statuses;
+  bool operator==(const Rows&) const = default;
+};
+Rows countRows(const fs::path& file) {
+  Rows rows;
+  auto p = Project::open(file, true);
+  EXPECT_TRUE(p.ok()) << p.message();
+  if (!p.ok()) return rows;
+  auto runs = (*p)->runs();
+  rows.runs = runs->size();
+  rows.artefacts = (*p)->artefacts()->size();
+  for (const auto& r : *runs) {
+    rows.stats += (*p)->generationStats(r.id)->size();
+    rows.bests += (*p)->bests(r.id)->size();
+    rows.statuses.push_back(r.status);
+  }
+  return rows;
+}
+
+// One-line error, exit code 1, message contained, nothing stored changed.
+void expectRefused(const fs::path& project, const QStringList& args, const std::string& message) {
+  const Rows before = fs::exists(project) ? countRows(project) : Rows{};
+  Output o = handeye(args);
+  EXPECT_EQ(o.exitCode, 1) << args.join(' ').toStdString() << "\n" << o.err;
+  EXPECT_NE(o.err.find(message), std::string::npos)
+      << args.join(' ').toStdString() << "\nstderr: " << o.err;
+  std::string line = o.err;
+  while (!line.empty() && line.back() == '\n') line.pop_back();
+  EXPECT_EQ(line.find('\n'), std::string::npos) << "not one line: " << o.err;
+  if (fs::exists(project)) EXPECT_EQ(countRows(project), before) << args.join(' ').toStdString();
+}
+
+QStringList smallRun(const fs::path& project, const QString& evaluations = "160") {
+  return evolve({"run", q(project), "--class", "icub-fingertips", "--islands", "2", "--nodes",
+                 "20", "--max-evaluations", evaluations, "--working-size", "80x60", "--threads",
+                 "2", "--seed", "3"});
+}
+
+struct Spec {
+  std::string name;
+  cv::Size size{40, 30};
+  Role role = Role::Train;
+  int maskValue = -1;  // -1 square, 0 all background, 255 all foreground
+};
+fs::path makeProject(const TempDir& dir, const std::vector<Spec>& specs) {
+  fs::path file = dir.path() / "small.handeye";
+  auto p = Project::create(file);
+  auto cls = (*p)->addClass("blob");
+  int i = 0;
+  for (const auto& s : specs) {
+    cv::Mat img(s.size, CV_8UC3, cv::Scalar::all(30));
+    cv::rectangle(img, cv::Rect(4, 4, 10 + i, 10 + i), cv::Scalar::all(220), cv::FILLED);
+    ++i;
+    auto id = (*p)->addImage(s.name, img, s.role);
+    cv::Mat mask(s.size, CV_8UC1, cv::Scalar(0));
+    if (s.maskValue < 0)
+      cv::rectangle(mask, cv::Rect(4, 4, 9 + i, 9 + i), cv::Scalar(255), cv::FILLED);
+    else
+      mask.setTo(s.maskValue);
+    EXPECT_TRUE((*p)->saveMask(*id, *cls, mask).ok());
+  }
+  return file;
+}
+
+json statRows(const fs::path& file, project::Id run) {
+  auto p = Project::open(file, true);
+  json rows = json::array();
+  auto stats = (*p)->generationStats(run);
+  EXPECT_TRUE(stats.ok()) << stats.message();
+  if (stats.ok())
+    for (const auto& s : *stats)
+    rows.push_back({s.island, s.generation, s.evaluations, s.bestFitness, s.meanFitness});
+  return rows;
+}
+
+}  // namespace
+
+TEST(EvolveCli, EveryCommandAnswersHelp) {
+  for (const char* cmd : {"run", "status", "resume", "export", "graph", "apply"}) {
+    Output o = handeye(evolve({cmd, "--help"}));
+    EXPECT_EQ(o.exitCode, 0) << cmd << o.err;
+    EXPECT_NE(o.out.find(std::string("Usage: handeye evolve ") + cmd), std::string::npos)
+        << o.out;
+    EXPECT_NE(o.out.find("--json"), std::string::npos) << cmd;
+  }
+  Output o = handeye(evolve({"run", "--help"}));
+  for (const char* opt : {"--seed", "--islands", "--nodes", "--max-evaluations", "--max-seconds",
+                          "--target-fitness", "--threads", "--class", "--working-size",
+                          "--functions", "--allow-no-validation"})
+    EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
+}
+
+TEST(EvolveCli, RunStatusExportGraphApply) {
+  TempDir dir;
+  fs::path project = copyDemo(dir);
+  Output run = handeye(smallRun(project) << "--json");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  json j = json::parse(run.out);
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["status"], "finished");
+  const int id = j["run"].get<int>();
+  EXPECT_GE(j["evaluations"].get<int>(), 160);
+  EXPECT_GE(j["train"]["mcc"].get<double>(), 0.0);
+  EXPECT_FALSE(j["validation"].is_null());
+  EXPECT_NE(run.err.find("run " + std::to_string(id) + ":"), std::string::npos)
+      << "no progress lines: " << run.err;
+  {
+    auto p = Project::open(project, true);
+    auto bests = (*p)->bests(id);
+    ASSERT_FALSE(bests->empty());
+    EXPECT_DOUBLE_EQ(bests->back().trainMcc, j["train"]["mcc"].get<double>());
+    EXPECT_DOUBLE_EQ(bests->back().validationMcc, j["validation"]["mcc"].get<double>());
+  }
+
+  // Text output names the run, evaluations and both MCCs.
+  Output text = handeye(smallRun(project, "80"));
+  ASSERT_EQ(text.exitCode, 0) << text.err;
+  EXPECT_NE(text.out.find("best training   MCC"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("best validation MCC"), std::string::npos) << text.out;
+
+  Output list = handeye(evolve({"status", q(project), "--json"}));
+  ASSERT_EQ(list.exitCode, 0) << list.err;
+  json lj = json::parse(list.out);
+  ASSERT_EQ(lj["runs"].size(), 2u);
+  EXPECT_EQ(lj["runs"][0]["status"], "finished");
+  Output lines = handeye(evolve({"status", q(project)}));
+  EXPECT_EQ(std::count(lines.out.begin(), lines.out.end(), '\n'), 2) << lines.out;
+  Output detail = handeye(evolve({"status", q(project), QString::number(id)}));
+  ASSERT_EQ(detail.exitCode, 0) << detail.err;
+  EXPECT_NE(detail.out.find("status:          finished"), std::string::npos) << detail.out;
+  EXPECT_NE(detail.out.find("checkpoint:      generation"), std::string::npos) << detail.out;
+  Output dj = handeye(evolve({"status", q(project), QString::number(id), "--json"}));
+  json d = json::parse(dj.out);
+  EXPECT_EQ(d["evaluations"], j["evaluations"]);
+  EXPECT_EQ(d["generations"], j["generations"]);
+
+  const Rows beforeExport = countRows(project);
+  Output ex = handeye(evolve({"export", q(project), QString::number(id), "--out",
+                              q(dir.path() / "export"), "--json"}));
+  ASSERT_EQ(ex.exitCode, 0) << ex.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "export" / "filter.cpp"));
+  EXPECT_TRUE(fs::exists(dir.path() / "export" / "CMakeLists.txt"));
+  EXPECT_EQ(countRows(project).artefacts, beforeExport.artefacts + 1);
+
+  Output dot = handeye(evolve({"graph", q(project), QString::number(id), "--out",
+                               q(dir.path() / "graph.dot")}));
+  ASSERT_EQ(dot.exitCode, 0) << dot.err;
+  EXPECT_GT(fs::file_size(dir.path() / "graph.dot"), 0u);
+  if (fs::exists("/usr/bin/dot")) {
+    Output svg = handeye(evolve({"graph", q(project), QString::number(id), "--out",
+                                 q(dir.path() / "graph.svg"), "--image", "icub_01"}));
+    ASSERT_EQ(svg.exitCode, 0) << svg.err;
+    std::ifstream in(dir.path() / "graph.svg");
+    std::string t((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_NE(t.find("<svg"), std::string::npos);
+  }
+
+  Output ap = handeye(evolve({"apply", q(project), QString::number(id), "icub_01", "icub_12",
+                              "--out", q(dir.path() / "masks"), "--json"}));
+  ASSERT_EQ(ap.exitCode, 0) << ap.err;
+  for (const char* f : {"icub_01.png", "icub_01_overlay.png", "icub_12.png", "icub_12_overlay.png"})
+    EXPECT_TRUE(fs::exists(dir.path() / "masks" / f)) << f;
+  json aj = json::parse(ap.out);
+  EXPECT_EQ(aj["images"].size(), 2u);
+
+  // A genome file exported with the run applies too.
+  Output ag = handeye(evolve({"apply", q(project), q(dir.path() / "export" / "genome.json"),
+                              "icub_01", "--out", q(dir.path() / "masks2")}));
+  ASSERT_EQ(ag.exitCode, 0) << ag.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "masks2" / "icub_01.png"));
+}
+
+TEST(EvolveCli, ResumeAfterSigkillEqualsUninterruptedRun) {
+  TempDir dir;
+  fs::path killed = copyDemo(dir, "killed.handeye");
+  fs::path whole = copyDemo(dir, "whole.handeye");
+  auto args = [](const fs::path& p) {
+    return evolve({"run", q(p), "--class", "icub-fingertips", "--islands", "2", "--nodes", "30",
+                   "--max-evaluations", "4000", "--working-size", "160x120", "--threads", "1",
+                   "--seed", "11"});
+  };
+  QProcess child;
+  child.start(QStringLiteral(HANDEYE_BIN), args(killed));
+  ASSERT_TRUE(child.waitForStarted(10000));
+  // Wait for at least two stored checkpoints (generation >= 2 sync intervals), then SIGKILL.
+  bool seen = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (child.state() == QProcess::NotRunning) break;
+    if (fs::exists(killed)) {
+      auto p = Project::open(killed, true);
+      if (p.ok()) {
+        auto runs = (*p)->runs();
+        if (runs.ok() && !runs->empty()) {
+          auto cp = (*p)->latestCheckpoint(runs->front().id);
+          if (cp.ok() && cp->has_value() && (*cp)->generation >= 20) {
+            seen = true;
+            break;
+          }
+        }
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(seen) << "the run ended or stalled before two checkpoints were stored: "
+                    << child.readAllStandardError().toStdString();
+  ASSERT_EQ(child.state(), QProcess::Running) << "finished before it could be killed";
+  child.kill();  // SIGKILL on Unix
+  ASSERT_TRUE(child.waitForFinished(10000));
+  EXPECT_EQ(child.exitStatus(), QProcess::CrashExit);
+
+  auto p = Project::open(killed, true);
+  ASSERT_TRUE(p.ok()) << p.message();
+  EXPECT_EQ((*p)->integrityCheck().value(), "ok");
+  const project::Id id = (*p)->runs()->front().id;
+  EXPECT_EQ((*p)->run(id)->status, "running");  // interrupted, never finished
+  const auto cpBefore = (*p)->latestCheckpoint(id).value();
+  ASSERT_TRUE(cpBefore.has_value());
+  EXPECT_LT(cpBefore->evaluations, 4000);
+  p = Project::open(whole, true);  // release the killed file
+
+  Output resumed = handeye(evolve({"resume", q(killed), QString::number(id), "--json"}));
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
+  Output full = handeye(args(whole) << "--json");
+  ASSERT_EQ(full.exitCode, 0) << full.err;
+  json r = json::parse(resumed.out), f = json::parse(full.out);
+  EXPECT_EQ(r["status"], "finished");
+  EXPECT_EQ(r["genome"], f["genome"]);
+  EXPECT_EQ(r["train"]["fitness"], f["train"]["fitness"]);
+  EXPECT_EQ(r["validation"]["mcc"], f["validation"]["mcc"]);
+  EXPECT_EQ(r["evaluations"], f["evaluations"]);
+
+  auto a = Project::open(killed, true);
+  auto b = Project::open(whole, true);
+  auto bestA = (*a)->bests(id).value(), bestB = (*b)->bests(f["run"].get<int>()).value();
+  ASSERT_FALSE(bestA.empty());
+  EXPECT_EQ(bestA.back().genomeJson, bestB.back().genomeJson);
+  EXPECT_EQ(bestA.back().trainFitness, bestB.back().trainFitness);
+  EXPECT_EQ(statRows(killed, id), statRows(whole, f["run"].get<int>()));
+}
+
+TEST(EvolveCli, BadInputIsRefusedWithOneLineAndNothingStored) {
+  TempDir dir;
+  fs::path project = copyDemo(dir);
+  expectRefused(dir.path() / "absent.handeye",
+                evolve({"run", q(dir.path() / "absent.handeye")}), "does not exist");
+  EXPECT_FALSE(fs::exists(dir.path() / "absent.handeye"));
+  expectRefused(project, evolve({"run", q(project)}), "choose one with --class");
+  expectRefused(project, evolve({"run", q(project), "--class", "hand"}),
+                "class 'hand' does not exist in 'demo.handeye'");
+  expectRefused(project, evolve({"run", q(project), "--seed", "abc"}),
+                "--seed 'abc' is not an integer");
+  expectRefused(project, evolve({"run", q(project), "--working-size", "12"}),
+                "working size '12' is not WxH");
+  expectRefused(project,
+                evolve({"run", q(project), "--class", "icub-fingertips", "--functions", "foo"}),
+                "foo");
+  expectRefused(project, evolve({"run", q(project), "--bogus"}), "unknown option");
+  {
+    auto p = Project::open(project);
+    ASSERT_TRUE((*p)->addClass("empty").ok());
+  }
+  expectRefused(project, evolve({"run", q(project), "--class", "empty"}),
+                "class 'empty' has no masks in 'demo.handeye'");
+
+  // Run ids that do not exist.
+  for (const QString& cmd : {"status", "resume"})
+    expectRefused(project, evolve({cmd, q(project), "99"}),
+                  "run 99 does not exist in 'demo.handeye'");
+  expectRefused(project, evolve({"export", q(project), "99", "--out", q(dir.path() / "e")}),
+                "run 99 does not exist");
+  EXPECT_FALSE(fs::exists(dir.path() / "e"));
+  expectRefused(project, evolve({"graph", q(project), "99", "--out", q(dir.path() / "g.svg")}),
+                "run 99 does not exist");
+  expectRefused(project,
+                evolve({"apply", q(project), "99", "icub_01", "--out", q(dir.path() / "m")}),
+                "run 99 does not exist");
+  expectRefused(project, evolve({"resume", q(project), "x7"}), "run 'x7' is not a run id");
+  expectRefused(project, evolve({"export", q(project), "1"}), "missing --out");
+
+  // An engine-version mismatch is refused on resume.
+  project::Id old = 0;
+  {
+    auto p = Project::open(project);
+    project::RunRecord r;
+    r.status = "paused";
+    r.className = "icub-fingertips";
+    r.engineVersion = "0";
+    r.settingsJson = cgp::toJson(cgp::EvolveParams{});
+    r.datasetJson = "{}";
+    old = (*p)->createRun(r).value();
+  }
+  expectRefused(project, evolve({"resume", q(project), QString::number(old)}),
+                "run " + std::to_string(old) + " was written by engine version 0; this build is " +
+                    cgp::kEngineVersion);
+
+  // Genome files: truncated, unknown function, out-of-range gene.
+  cgp::Genome g;
+  g.nodes.resize(4);
+  g.threshold = 50;
+  const std::string good = cgp::toJson(g);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir.path() / name) << text;
+    return q(dir.path() / name);
+  };
+  json unknown = json::parse(good), range = json::parse(good);
+  unknown["nodes"][2]["f"] = "foo";
+  range["nodes"][1]["gf"] = 99;
+  const std::pair<QString, std::string> genomes[] = {
+      {write("trunc.json", good.substr(0, good.size() - 9)), "truncated"},
+      {write("unknown.json", unknown.dump()), "unknown function 'foo'"},
+      {write("range.json", range.dump()), "gaborFreq = 99 is outside [0, 16]"},
+  };
+  for (const auto& [file, msg] : genomes) {
+    expectRefused(project,
+                  evolve({"apply", q(project), file, "icub_01", "--out", q(dir.path() / "am")}),
+                  msg);
+    EXPECT_FALSE(fs::exists(dir.path() / "am"));
+  }
+  expectRefused(project,
+                evolve({"apply", q(project), write("good.json", good), "nothing_here", "--out",
+                        q(dir.path() / "am")}),
+                "image 'nothing_here' is neither a file nor an image of 'demo.handeye'");
+  EXPECT_FALSE(fs::exists(dir.path() / "am"));
+
+  // --json errors are one JSON object too.
+  Output o = handeye(evolve({"status", q(project), "99", "--json"}));
+  EXPECT_EQ(o.exitCode, 1);
+  json e = json::parse(o.out);
+  EXPECT_EQ(e["ok"], false);
+  EXPECT_NE(e["error"].get<std::string>().find("run 99"), std::string::npos);
+}
+
+TEST(EvolveCli, BadDatasetsAreRefused) {
+  struct Case {
+    const char* what;
+    std::vector<Spec> specs;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"all background", {{"a", {40, 30}, Role::Train, 0}, {"v", {40, 30}, Role::Validation}},
+       "all background"},
+      {"all foreground", {{"a", {40, 30}, Role::Train, 255}, {"v", {40, 30}, Role::Validation}},
+       "all foreground"},
+      {"different sizes", {{"a"}, {"b", {44, 30}}, {"v", {40, 30}, Role::Validation}}, "one size"},
+      {"empty validation", {{"a"}, {"b"}}, "validation set is empty"},
+  };
+  for (const auto& c : cases) {
+    TempDir dir;
+    fs::path project = makeProject(dir, c.specs);
+    SCOPED_TRACE(c.what);
+    expectRefused(project, evolve({"run", q(project), "--max-evaluations", "80"}), c.message);
+  }
+  TempDir dir;
+  fs::path project = makeProject(dir, {{"a"}, {"b"}});
+  Output o = handeye(evolve({"run", q(project), "--allow-no-validation", "--max-evaluations",
+                             "80", "--islands", "2", "--nodes", "10"}));
+  EXPECT_EQ(o.exitCode, 0) << o.err;
+  EXPECT_NE(o.out.find("no validation images"), std::string::npos) << o.out;
+  EXPECT_EQ(countRows(project).runs, 1u);
+}
+
+int main(int argc, char** argv) {
+  QCoreApplication app(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
