@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,7 @@ struct IslandStat {
   std::int64_t evaluations = 0;  ///< of the whole run so far
   double bestFitness = 1.0;
   double meanFitness = 1.0;      ///< mean over parent and offspring of that generation
+  int skipped = 0;  ///< offspring of this generation that got the parent's fitness unevaluated
 };
 /// A new overall best, with validation scored at the moment it appeared.
 struct NewBest {
@@ -102,16 +104,57 @@ struct Epoch {
   std::vector<IslandStat> stats;
   std::vector<NewBest> bests;
   std::string checkpointJson;
+  std::int64_t skipped = 0;  ///< of `evaluations`, how many were skipped-unchanged offspring
 };
 struct Summary {
   std::int64_t evaluations = 0;
   std::int64_t generations = 0;
   double seconds = 0.0;
   std::string stopReason;  ///< "target fitness", "max evaluations", "max seconds", "cancelled"
+  std::int64_t skipped = 0;  ///< of `evaluations`, how many were skipped-unchanged offspring
   Genome best;
   Score train;
   Score validation;
 };
+
+/// The engine's own random number generator: mt19937_64 with portable uniform helpers (the
+/// std distributions differ between standard libraries, this does not).
+class Rng {
+ public:
+  /// Seeds from a run seed and a stream index (one stream per island).
+  explicit Rng(std::uint64_t seed = 1, std::uint64_t stream = 0);
+  /// Uniform integer in [lo, hi] (inclusive), unbiased (rejection sampling).
+  int uniformInt(int lo, int hi);
+  /// Uniform real in [0, 1) with 53 random bits.
+  double uniform01();
+  /// Uniform real in [lo, hi).
+  double uniformReal(double lo, double hi) { return lo + (hi - lo) * uniform01(); }
+  /// The generator's state as text (operator<<) and back; false when `state` is malformed.
+  std::string state() const;
+  bool setState(const std::string& state);
+
+ private:
+  std::uint64_t next();
+  std::mt19937_64 m_engine;
+};
+
+/// Ranges the mutation operator draws from; documented choices where paper 000 is silent.
+struct MutationSpec {
+  std::vector<int> functions;  ///< allowed function indices (cgprt::functions()); never empty
+  int nodes = 50;
+  double rate = 0.10;           ///< fraction of node genes mutated per offspring
+  double thresholdRate = 0.01;  ///< probability the threshold gene is redrawn
+};
+/// Builds the mutation spec of a run; fails on an unknown function name ("unknown function 'x'").
+Result<MutationSpec> mutationSpec(const EvolveParams& params);
+/// A random genome: functions uniform from the subset, connections uniform in
+/// [1, nodes + kInputCount], p0 uniform in [-16, 16], integers uniform in their Table II ranges,
+/// threshold uniform in [0, 255]. Reals are rounded to float so both threshold paths agree.
+Genome randomGenome(const MutationSpec& spec, Rng& rng);
+/// Point mutation: round(rate * 8 * nodes) node genes chosen uniformly (with replacement) are
+/// redrawn as in randomGenome, except p0, which moves by a uniform step in [-2, 2] (clamped to
+/// [-255, 255]); the threshold is redrawn in [0, 255] with probability thresholdRate.
+Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 
 class Evolution {
  public:

@@ -1,0 +1,120 @@
+// JSON of run settings and of the genomes a checkpoint holds. Doubles are written by
+// nlohmann-json with round-trip precision, so a resumed run continues bit-exactly.
+#include "engineio.h"
+
+#include <cgpruntime.h>
+
+#include <cmath>
+
+namespace handeye::cgp {
+namespace detail {
+
+nlohmann::json paramsToObject(const EvolveParams& p) {
+  return nlohmann::json{{"format", "handeye-cgp-params"},
+                        {"version", 1},
+                        {"islands", p.islands},
+                        {"nodes", p.nodes},
+                        {"offspring", p.offspring},
+                        {"mutationRate", p.mutationRate},
+                        {"thresholdMutationRate", p.thresholdMutationRate},
+                        {"syncInterval", p.syncInterval},
+                        {"seed", p.seed},
+                        {"maxEvaluations", p.maxEvaluations},
+                        {"maxSeconds", p.maxSeconds},
+                        {"targetFitness", p.targetFitness},
+                        {"threads", p.threads},
+                        {"functions", p.functions},
+                        {"workingSize", {p.workingSize.width, p.workingSize.height}}};
+}
+
+Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
+  if (!j.is_object()) return fail("params JSON is not an object");
+  EvolveParams p;
+  std::string key;
+  try {
+    auto read = [&](const char* name, auto& field) {
+      key = name;
+      if (j.contains(name)) j.at(name).get_to(field);
+    };
+    read("islands", p.islands);
+    read("nodes", p.nodes);
+    read("offspring", p.offspring);
+    read("mutationRate", p.mutationRate);
+    read("thresholdMutationRate", p.thresholdMutationRate);
+    read("syncInterval", p.syncInterval);
+    read("seed", p.seed);
+    read("maxEvaluations", p.maxEvaluations);
+    read("maxSeconds", p.maxSeconds);
+    read("targetFitness", p.targetFitness);
+    read("threads", p.threads);
+    read("functions", p.functions);
+    key = "workingSize";
+    if (j.contains("workingSize")) {
+      const auto& w = j.at("workingSize");
+      if (!w.is_array() || w.size() != 2) return fail("params JSON: 'workingSize' must be [width, height]");
+      p.workingSize = cv::Size(w.at(0).get<int>(), w.at(1).get<int>());
+    }
+  } catch (const nlohmann::json::exception& e) {
+    return fail("params JSON: '" + key + "' has the wrong type (" + e.what() + ")");
+  }
+  return p;
+}
+
+nlohmann::json genomeToObject(const Genome& g) {
+  nlohmann::json nodes = nlohmann::json::array();
+  for (const Node& n : g.nodes)
+    nodes.push_back({cgprt::functions()[n.function].name, n.con0, n.con1, n.p0, n.p1, n.p2,
+                     n.gaborFreq, n.gaborOrient});
+  return {{"threshold", g.threshold}, {"inverted", g.inverted}, {"nodes", nodes}};
+}
+
+Result<Genome> genomeFromObject(const nlohmann::json& j, const std::string& what) {
+  Genome g;
+  try {
+    g.threshold = j.at("threshold").get<double>();
+    g.inverted = j.at("inverted").get<bool>();
+    const auto& nodes = j.at("nodes");
+    if (!nodes.is_array() || nodes.empty()) return fail(what + " has no nodes");
+    for (size_t i = 0; i < nodes.size(); ++i) {
+      const auto& a = nodes[i];
+      if (!a.is_array() || a.size() != 8) return fail(what + ": node " + std::to_string(i) + " is malformed");
+      Node n;
+      const std::string name = a[0].get<std::string>();
+      n.function = cgprt::findFunction(name);
+      if (n.function < 0)
+        return fail(what + ": node " + std::to_string(i) + " has unknown function '" + name + "'");
+      n.con0 = a[1].get<int>();
+      n.con1 = a[2].get<int>();
+      n.p0 = a[3].get<double>();
+      n.p1 = a[4].get<int>();
+      n.p2 = a[5].get<int>();
+      n.gaborFreq = a[6].get<int>();
+      n.gaborOrient = a[7].get<int>();
+      const int maxCon = static_cast<int>(nodes.size()) + kInputCount;
+      if (n.con0 < 1 || n.con0 > maxCon || n.con1 < 1 || n.con1 > maxCon)
+        return fail(what + ": node " + std::to_string(i) + " has a connection outside [1, " +
+                    std::to_string(maxCon) + "]");
+      if (n.p1 < kIntParamMin || n.p1 > kIntParamMax || n.p2 < kIntParamMin || n.p2 > kIntParamMax ||
+          n.gaborFreq < kGaborFreqMin || n.gaborFreq > kGaborFreqMax ||
+          n.gaborOrient < kGaborOrientMin || n.gaborOrient > kGaborOrientMax || !std::isfinite(n.p0))
+        return fail(what + ": node " + std::to_string(i) + " has a parameter outside Table II's range");
+      g.nodes.push_back(n);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    return fail(what + " is malformed (" + std::string(e.what()) + ")");
+  }
+  if (!std::isfinite(g.threshold)) return fail(what + " has a non-finite threshold");
+  return g;
+}
+
+}  // namespace detail
+
+std::string toJson(const EvolveParams& p) { return detail::paramsToObject(p).dump(); }
+
+Result<EvolveParams> paramsFromJson(const std::string& json) {
+  nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
+  if (j.is_discarded()) return fail("params JSON does not parse");
+  return detail::paramsFromObject(j);
+}
+
+}  // namespace handeye::cgp

@@ -1,0 +1,413 @@
+// The island model of paper 000, III.C: per island a 1+4 ES with neutral drift; islands evolve
+// an epoch of `syncInterval` generations independently (on a thread pool), then synchronise
+// with the shared best in island order. Every random draw of an island comes from its own Rng,
+// and synchronisation is sequential, so the result does not depend on the number of threads.
+#include <handeye/cgp/evaluator.h>
+#include <handeye/cgp/evolution.h>
+
+#include "engineio.h"
+
+#include <opencv2/core.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+namespace handeye::cgp {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Island {
+  Rng rng;
+  std::unique_ptr<Evaluator> evaluator;
+  Genome parent;
+  Score score;
+  std::int64_t skipped = 0;  ///< skipped offspring of the current epoch
+  std::vector<IslandStat> rows;
+  std::string error;
+};
+
+struct SharedBest {
+  bool valid = false;
+  int island = 0;
+  Genome genome;
+  Score train;
+  Score validation;
+};
+
+Result<void> checkParams(const EvolveParams& p) {
+  auto range = [](const char* name, double v, double lo, double hi) -> Result<void> {
+    if (!(v >= lo && v <= hi))
+      return fail(std::string(name) + " = " + std::to_string(v) + " is outside [" + std::to_string(lo) +
+                  ", " + std::to_string(hi) + "]");
+    return success();
+  };
+  HANDEYE_TRY(a, range("islands", p.islands, 1, 1024));
+  HANDEYE_TRY(b, range("nodes", p.nodes, 1, 10000));
+  HANDEYE_TRY(c, range("offspring", p.offspring, 1, 1000));
+  HANDEYE_TRY(d, range("mutationRate", p.mutationRate, 0, 1));
+  HANDEYE_TRY(e, range("thresholdMutationRate", p.thresholdMutationRate, 0, 1));
+  HANDEYE_TRY(f, range("syncInterval", p.syncInterval, 1, 1000000));
+  HANDEYE_TRY(g, range("threads", p.threads, 0, 1024));
+  if (!(p.mutationRate > 0)) return fail("mutationRate must be greater than 0");
+  if (!std::isfinite(p.maxSeconds)) return fail("maxSeconds must be finite");
+  if (!std::isfinite(p.targetFitness)) return fail("targetFitness must be finite");
+  return success();
+}
+
+Result<void> checkDataset(const Dataset& d) {
+  if (d.train.empty()) return fail("the dataset has no training image");
+  const cv::Size size = d.train.front().mask.size();
+  auto check = [&](const Sample& s) -> Result<void> {
+    if (s.mask.empty() || s.mask.type() != CV_8UC1)
+      return fail("sample '" + s.name + "' has no 8-bit mask");
+    if (s.mask.size() != size)
+      return fail("sample '" + s.name + "' is not the size of '" + d.train.front().name + "'");
+    for (const cv::Mat& m : s.inputs)
+      if (m.size() != size || m.type() != CV_32FC1)
+        return fail("sample '" + s.name + "' has an input plane that is not CV_32FC1 at mask size");
+    return success();
+  };
+  for (const Sample& s : d.train) {
+    HANDEYE_TRY(r, check(s));
+  }
+  for (const Sample& s : d.validation) {
+    HANDEYE_TRY(r, check(s));
+  }
+  return success();
+}
+
+class EvolutionImpl final : public Evolution {
+ public:
+  EvolutionImpl(EvolveParams params, MutationSpec spec, Dataset dataset)
+      : m_params(std::move(params)), m_spec(std::move(spec)), m_data(std::move(dataset)) {
+    m_islands.resize(static_cast<size_t>(m_params.islands));
+    for (size_t i = 0; i < m_islands.size(); ++i) {
+      m_islands[i].rng = Rng(m_params.seed, i);
+      m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train);
+    }
+    if (!m_data.validation.empty()) m_validation = std::make_unique<Evaluator>(m_data.validation);
+  }
+
+  /// Random initial parents (their scoring is not counted as evaluations).
+  void initialise() {
+    for (Island& is : m_islands) {
+      is.parent = randomGenome(m_spec, is.rng);
+      is.score = is.evaluator->setParent(is.parent);
+      is.parent.inverted = is.score.inverted;
+    }
+  }
+
+  Result<void> restore(const nlohmann::json& j) {
+    try {
+      m_generation = j.at("generation").get<std::int64_t>();
+      m_evaluations = j.at("evaluations").get<std::int64_t>();
+      m_skipped = j.at("skipped").get<std::int64_t>();
+      m_secondsBefore = j.at("seconds").get<double>();
+      const auto& islands = j.at("islands");
+      if (!islands.is_array() || islands.size() != m_islands.size())
+        return fail("checkpoint has " + std::to_string(islands.size()) + " islands but its params say " +
+                    std::to_string(m_islands.size()));
+      for (size_t i = 0; i < m_islands.size(); ++i) {
+        Island& is = m_islands[i];
+        const std::string what = "checkpoint island " + std::to_string(i);
+        HANDEYE_TRY(g, detail::genomeFromObject(islands[i].at("parent"), what));
+        if (static_cast<int>(g->nodes.size()) != m_params.nodes)
+          return fail(what + " has " + std::to_string(g->nodes.size()) + " nodes, not " +
+                      std::to_string(m_params.nodes));
+        if (!is.rng.setState(islands[i].at("rng").get<std::string>()))
+          return fail(what + " has a malformed random state");
+        is.parent = g.value();
+        // Rebuilding the parent cache is not an evaluation.
+        is.score = is.evaluator->setParent(is.parent);
+        is.parent.inverted = is.score.inverted;
+        const double stored = islands[i].at("fitness").get<double>();
+        if (stored != is.score.fitness)
+          return fail(what + "'s parent scores " + std::to_string(is.score.fitness) +
+                      " on this dataset but " + std::to_string(stored) +
+                      " in the checkpoint; resume needs the run's own dataset");
+      }
+      const auto& best = j.at("best");
+      if (!best.is_null()) {
+        HANDEYE_TRY(g, detail::genomeFromObject(best.at("genome"), "checkpoint best"));
+        m_best.valid = true;
+        m_best.island = best.at("island").get<int>();
+        m_best.genome = g.value();
+        Evaluator e(m_data.train);
+        m_best.train = e.setParent(m_best.genome);
+        m_best.genome.inverted = m_best.train.inverted;
+        m_best.validation = scoreValidation(m_best.genome);
+      }
+    } catch (const nlohmann::json::exception& e) {
+      return fail("checkpoint is malformed (" + std::string(e.what()) + ")");
+    }
+    return success();
+  }
+
+  const EvolveParams& params() const override { return m_params; }
+
+  Result<Summary> run(const std::function<bool(const Epoch&)>& onEpoch,
+                      const std::atomic<bool>* cancel) override {
+    // OpenCV's own threads would only oversubscribe the islands' workers; results are the same.
+    const int cvThreads = cv::getNumThreads();
+    cv::setNumThreads(1);
+    const Clock::time_point start = Clock::now();
+    auto seconds = [&] {
+      return m_secondsBefore + std::chrono::duration<double>(Clock::now() - start).count();
+    };
+    Summary summary;
+    for (;;) {
+      std::vector<NewBest> bests;
+      Result<void> r = runEpoch();
+      if (!r.ok()) {
+        cv::setNumThreads(cvThreads);
+        m_secondsBefore = seconds();
+        return r.error();
+      }
+      const double now = seconds();
+      synchronise(bests, now);
+      Epoch epoch;
+      epoch.generation = m_generation;
+      epoch.evaluations = m_evaluations;
+      epoch.skipped = m_skipped;
+      epoch.seconds = now;
+      for (Island& is : m_islands) {
+        epoch.stats.insert(epoch.stats.end(), is.rows.begin(), is.rows.end());
+        is.rows.clear();
+      }
+      epoch.bests = std::move(bests);
+      epoch.checkpointJson = checkpoint(now);
+      bool keepGoing = true;
+      if (onEpoch) keepGoing = onEpoch(epoch);
+      std::string reason;
+      if (!keepGoing || (cancel != nullptr && cancel->load()))
+        reason = "cancelled";
+      else if (m_best.valid && m_best.train.fitness <= m_params.targetFitness)
+        reason = "target fitness";
+      else if (m_params.maxEvaluations > 0 && m_evaluations >= m_params.maxEvaluations)
+        reason = "max evaluations";
+      else if (m_params.maxSeconds > 0 && seconds() >= m_params.maxSeconds)
+        reason = "max seconds";
+      if (!reason.empty()) {
+        summary.stopReason = reason;
+        break;
+      }
+    }
+    cv::setNumThreads(cvThreads);
+    m_secondsBefore = seconds();
+    summary.evaluations = m_evaluations;
+    summary.skipped = m_skipped;
+    summary.generations = m_generation;
+    summary.seconds = m_secondsBefore;
+    summary.best = m_best.genome;
+    summary.train = m_best.train;
+    summary.validation = m_best.validation;
+    return summary;
+  }
+
+ private:
+  /// One generation of island `is` (1 + offspring ES); `generation` is the run's count after it.
+  void generation(Island& is, std::int64_t gen) {
+    const int lambda = m_params.offspring;
+    double sum = is.score.fitness;
+    int skipped = 0;
+    int chosen = -1;
+    double chosenFitness = std::numeric_limits<double>::infinity();
+    Genome chosenGenome;
+    for (int k = 0; k < lambda; ++k) {
+      Genome child = mutate(is.parent, m_spec, is.rng);
+      bool wasSkipped = false;
+      const Score s = is.evaluator->evaluate(child, &wasSkipped);
+      skipped += wasSkipped ? 1 : 0;
+      sum += s.fitness;
+      // Best offspring; ties go to the later one (neutral drift).
+      if (s.fitness <= chosenFitness) {
+        chosen = k;
+        chosenFitness = s.fitness;
+        chosenGenome = std::move(child);
+        is.evaluator->keepLast();
+      }
+    }
+    if (chosen >= 0 && chosenFitness <= is.score.fitness) {
+      is.evaluator->acceptKept();
+      is.score = is.evaluator->parentScore();
+      is.parent = std::move(chosenGenome);
+      is.parent.inverted = is.score.inverted;
+    }
+    is.skipped += skipped;
+    IslandStat row;
+    row.island = static_cast<int>(&is - m_islands.data());
+    row.generation = gen;
+    // Islands advance in lockstep, so the run's count at this generation is exact.
+    row.evaluations = gen * static_cast<std::int64_t>(m_islands.size()) * lambda;
+    row.bestFitness = is.score.fitness;
+    row.meanFitness = sum / (lambda + 1);
+    row.skipped = skipped;
+    is.rows.push_back(row);
+  }
+
+  void runIslandEpoch(Island& is) {
+    try {
+      for (int g = 1; g <= m_params.syncInterval; ++g) generation(is, m_generation + g);
+    } catch (const cv::Exception& e) {
+      is.error = std::string("an OpenCV function failed: ") + e.what();
+    } catch (const std::exception& e) {
+      is.error = e.what();
+    }
+  }
+
+  Result<void> runEpoch() {
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    const int threads = std::min<int>(m_params.threads > 0 ? m_params.threads : static_cast<int>(hw),
+                                      static_cast<int>(m_islands.size()));
+    if (threads <= 1) {
+      for (Island& is : m_islands) runIslandEpoch(is);
+    } else {
+      std::atomic<size_t> next{0};
+      std::vector<std::thread> pool;
+      for (int t = 0; t < threads; ++t)
+        pool.emplace_back([&] {
+          cv::setNumThreads(1);
+          for (size_t i = next++; i < m_islands.size(); i = next++) runIslandEpoch(m_islands[i]);
+        });
+      for (std::thread& t : pool) t.join();
+    }
+    for (size_t i = 0; i < m_islands.size(); ++i)
+      if (!m_islands[i].error.empty()) return fail("island " + std::to_string(i) + ": " + m_islands[i].error);
+    m_generation += m_params.syncInterval;
+    const std::int64_t perEpoch =
+        static_cast<std::int64_t>(m_islands.size()) * m_params.offspring * m_params.syncInterval;
+    m_evaluations += perEpoch;
+    for (Island& is : m_islands) {
+      m_skipped += is.skipped;
+      is.skipped = 0;
+    }
+    return success();
+  }
+
+  Score scoreValidation(const Genome& g) {
+    if (!m_validation) return Score{};
+    return m_validation->setParent(g);
+  }
+
+  /// In island order: an island strictly better than the shared best becomes it (a new best,
+  /// validated now); an island strictly worse adopts it. Ties change nothing.
+  void synchronise(std::vector<NewBest>& bests, double now) {
+    for (size_t i = 0; i < m_islands.size(); ++i) {
+      Island& is = m_islands[i];
+      if (!m_best.valid || is.score.fitness < m_best.train.fitness) {
+        m_best.valid = true;
+        m_best.island = static_cast<int>(i);
+        m_best.genome = is.parent;
+        m_best.train = is.score;
+        m_best.validation = scoreValidation(is.parent);
+        NewBest nb;
+        nb.generation = m_generation;
+        nb.evaluations = m_evaluations;
+        nb.island = static_cast<int>(i);
+        nb.seconds = now;
+        nb.genome = m_best.genome;
+        nb.train = m_best.train;
+        nb.validation = m_best.validation;
+        bests.push_back(std::move(nb));
+      } else if (m_best.train.fitness < is.score.fitness) {
+        // Adopting rebuilds the island's parent cache; not an evaluation.
+        is.score = is.evaluator->adopt(m_best.genome);
+        is.parent = m_best.genome;
+        is.parent.inverted = is.score.inverted;
+      }
+    }
+  }
+
+  std::string checkpoint(double now) const {
+    nlohmann::json islands = nlohmann::json::array();
+    for (const Island& is : m_islands)
+      islands.push_back({{"parent", detail::genomeToObject(is.parent)},
+                         {"fitness", is.score.fitness},
+                         {"rng", is.rng.state()}});
+    nlohmann::json best = nullptr;
+    if (m_best.valid)
+      best = {{"genome", detail::genomeToObject(m_best.genome)},
+              {"island", m_best.island},
+              {"fitness", m_best.train.fitness}};
+    const cv::Size size = m_data.train.front().mask.size();
+    nlohmann::json j = {{"format", "handeye-cgp-checkpoint"},
+                        {"engine", kEngineVersion},
+                        {"params", detail::paramsToObject(m_params)},
+                        {"dataset",
+                         {{"train", m_data.train.size()},
+                          {"validation", m_data.validation.size()},
+                          {"width", size.width},
+                          {"height", size.height}}},
+                        {"generation", m_generation},
+                        {"evaluations", m_evaluations},
+                        {"skipped", m_skipped},
+                        {"seconds", now},
+                        {"islands", islands},
+                        {"best", best}};
+    return j.dump();
+  }
+
+  EvolveParams m_params;
+  MutationSpec m_spec;
+  Dataset m_data;
+  std::vector<Island> m_islands;
+  std::unique_ptr<Evaluator> m_validation;
+  SharedBest m_best;
+  std::int64_t m_generation = 0;
+  std::int64_t m_evaluations = 0;
+  std::int64_t m_skipped = 0;
+  double m_secondsBefore = 0.0;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Evolution>> Evolution::create(const EvolveParams& params, Dataset dataset) {
+  HANDEYE_TRY(p, checkParams(params));
+  HANDEYE_TRY(d, checkDataset(dataset));
+  HANDEYE_TRY(spec, mutationSpec(params));
+  try {
+    auto e = std::make_unique<EvolutionImpl>(params, spec.value(), std::move(dataset));
+    e->initialise();
+    return std::unique_ptr<Evolution>(std::move(e));
+  } catch (const cv::Exception& e) {
+    return fail(std::string("the initial population cannot be evaluated: ") + e.what());
+  }
+}
+
+Result<std::unique_ptr<Evolution>> Evolution::resume(const std::string& checkpointJson,
+                                                     Dataset dataset) {
+  const nlohmann::json j = nlohmann::json::parse(checkpointJson, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return fail("checkpoint JSON does not parse");
+  if (j.value("format", std::string()) != "handeye-cgp-checkpoint")
+    return fail("checkpoint JSON is not a handeye-cgp-checkpoint");
+  if (j.value("engine", std::string()) != kEngineVersion)
+    return fail("checkpoint was written by engine version '" + j.value("engine", std::string()) +
+                "', this is version '" + kEngineVersion + "'");
+  if (!j.contains("params")) return fail("checkpoint has no params");
+  HANDEYE_TRY(params, detail::paramsFromObject(j.at("params")));
+  HANDEYE_TRY(p, checkParams(params.value()));
+  HANDEYE_TRY(d, checkDataset(dataset));
+  HANDEYE_TRY(spec, mutationSpec(params.value()));
+  try {
+    const auto& ds = j.at("dataset");
+    const cv::Size size = dataset.train.front().mask.size();
+    if (ds.at("train").get<size_t>() != dataset.train.size() || ds.at("width").get<int>() != size.width ||
+        ds.at("height").get<int>() != size.height)
+      return fail("checkpoint was taken on " + std::to_string(ds.at("train").get<size_t>()) +
+                  " training images of " + std::to_string(ds.at("width").get<int>()) + "x" +
+                  std::to_string(ds.at("height").get<int>()) + ", not on this dataset");
+    auto e = std::make_unique<EvolutionImpl>(params.value(), spec.value(), std::move(dataset));
+    HANDEYE_TRY(r, e->restore(j));
+    return std::unique_ptr<Evolution>(std::move(e));
+  } catch (const nlohmann::json::exception& e) {
+    return fail("checkpoint is malformed (" + std::string(e.what()) + ")");
+  } catch (const cv::Exception& e) {
+    return fail(std::string("the checkpoint's genomes cannot be evaluated: ") + e.what());
+  }
+}
+
+}  // namespace handeye::cgp

@@ -1,0 +1,589 @@
+// Tests of the CGP-IP engine (evaluator, evolution, dataset). Tiny synthetic images keep the
+// whole suite fast; nothing here compares against numbers copied from a run.
+#include <handeye/cgp/evaluator.h>
+#include <handeye/cgp/evolution.h>
+#include <handeye/imaging/imaging.h>
+
+#include <cgpruntime.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <atomic>
+#include <cstring>
+#include <random>
+
+using namespace handeye;
+using namespace handeye::cgp;
+
+namespace {
+
+// A textured scene with a bright square (the foreground) and a few distractor blobs.
+LabelledImage scene(const std::string& name, int seed, cv::Size size = {40, 30}, bool validation = false) {
+  cv::RNG rng(static_cast<std::uint64_t>(seed) * 7919u + 13u);
+  LabelledImage li;
+  li.name = name;
+  li.validation = validation;
+  li.image = cv::Mat(size, CV_8UC3);
+  rng.fill(li.image, cv::RNG::UNIFORM, cv::Scalar::all(20), cv::Scalar::all(90));
+  for (int k = 0; k < 3; ++k)
+    cv::circle(li.image, {rng.uniform(0, size.width), rng.uniform(0, size.height)}, rng.uniform(2, 6),
+               cv::Scalar(rng.uniform(0, 255), rng.uniform(0, 255), rng.uniform(0, 120)), -1);
+  li.mask = cv::Mat::zeros(size, CV_8UC1);
+  const int s = size.height / 3;
+  const cv::Rect r(rng.uniform(0, size.width - s), rng.uniform(0, size.height - s), s, s);
+  li.image(r).setTo(cv::Scalar(230, 235, 240));
+  li.mask(r).setTo(255);
+  return li;
+}
+
+Dataset dataset(int train, int validation, int seed = 1, cv::Size size = {40, 30}) {
+  std::vector<LabelledImage> images;
+  // (names built with append: GCC 12 warns falsely on "t" + std::to_string(i), -Wrestrict)
+  for (int i = 0; i < train; ++i) {
+    std::string name = "t";
+    name.append(std::to_string(i));
+    images.push_back(scene(name, seed + i, size));
+  }
+  for (int i = 0; i < validation; ++i) {
+    std::string name = "v";
+    name.append(std::to_string(i));
+    images.push_back(scene(name, seed + 100 + i, size, true));
+  }
+  auto d = makeDataset(images, {}, validation > 0);
+  EXPECT_TRUE(d.ok()) << d.message();
+  return d.value();
+}
+
+bool identical(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int y = 0; y < a.rows; ++y)
+    if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+  return true;
+}
+
+bool sameConfusion(const imaging::Confusion& a, const imaging::Confusion& b) {
+  return a.tp == b.tp && a.fp == b.fp && a.tn == b.tn && a.fn == b.fn;
+}
+
+EvolveParams smallParams() {
+  EvolveParams p;
+  p.islands = 4;
+  p.nodes = 20;
+  p.seed = 42;
+  p.maxEvaluations = 0;
+  p.targetFitness = -1.0;  // never: these runs stop by epoch count
+  p.threads = 1;
+  return p;
+}
+
+// Everything of an epoch except wall-clock time.
+std::string epochKey(const Epoch& e) {
+  std::string k = std::to_string(e.generation) + "/" + std::to_string(e.evaluations) + "/" +
+                  std::to_string(e.skipped) + ";";
+  char buf[96];
+  for (const IslandStat& s : e.stats) {
+    std::snprintf(buf, sizeof buf, "%d,%lld,%lld,%.17g,%.17g,%d;", s.island,
+                  static_cast<long long>(s.generation), static_cast<long long>(s.evaluations),
+                  s.bestFitness, s.meanFitness, s.skipped);
+    k += buf;
+  }
+  for (const NewBest& b : e.bests) {
+    std::snprintf(buf, sizeof buf, "B%d,%lld,%.17g;", b.island, static_cast<long long>(b.generation),
+                  b.train.fitness);
+    k += buf + toJson(b.genome);
+  }
+  return k;
+}
+
+struct RunLog {
+  std::vector<std::string> epochs;
+  std::vector<std::string> checkpoints;
+  std::vector<Epoch> raw;
+  Summary summary;
+};
+
+RunLog runFor(Evolution& e, int epochs) {
+  RunLog log;
+  int n = 0;
+  auto r = e.run([&](const Epoch& ep) {
+    log.epochs.push_back(epochKey(ep));
+    log.checkpoints.push_back(ep.checkpointJson);
+    log.raw.push_back(ep);
+    return ++n < epochs;
+  });
+  EXPECT_TRUE(r.ok()) << r.message();
+  if (r.ok()) log.summary = r.value();
+  return log;
+}
+
+}  // namespace
+
+// ---- dataset ----------------------------------------------------------------------------
+
+TEST(Dataset, BuildsSevenPlanesAndBinaryMasks) {
+  auto d = makeDataset({scene("a", 1), scene("b", 2), scene("c", 3, {40, 30}, true)});
+  ASSERT_TRUE(d.ok()) << d.message();
+  ASSERT_EQ(d->train.size(), 2u);
+  ASSERT_EQ(d->validation.size(), 1u);
+  EXPECT_EQ(d->validation[0].name, "c");
+  for (const cv::Mat& m : d->train[0].inputs) {
+    EXPECT_EQ(m.type(), CV_32FC1);
+    EXPECT_EQ(m.size(), cv::Size(40, 30));
+  }
+  cv::Mat notBinary = (d->train[0].mask != 0) & (d->train[0].mask != 255);
+  EXPECT_EQ(cv::countNonZero(notBinary), 0);
+}
+
+TEST(Dataset, WorkingSizeResizesInputsAndMasks) {
+  auto d = makeDataset({scene("a", 1), scene("v", 2, {40, 30}, true)}, {20, 15});
+  ASSERT_TRUE(d.ok()) << d.message();
+  EXPECT_EQ(d->train[0].inputs[3].size(), cv::Size(20, 15));
+  EXPECT_EQ(d->train[0].mask.size(), cv::Size(20, 15));
+}
+
+TEST(Dataset, NoTrainingMask) {
+  LabelledImage a = scene("a", 1);
+  a.mask = cv::Mat();
+  EXPECT_EQ(makeDataset({a, scene("v", 2, {40, 30}, true)}).message(), "no training image has a mask");
+  EXPECT_EQ(makeDataset({}).message(), "no training image has a mask");
+}
+
+TEST(Dataset, AllBackgroundAndAllForeground) {
+  LabelledImage a = scene("a", 1);
+  a.mask.setTo(0);
+  EXPECT_EQ(makeDataset({a}, {}, false).message(), "the masks of the training images are all background");
+  a.mask.setTo(255);
+  EXPECT_EQ(makeDataset({a}, {}, false).message(), "the masks of the training images are all foreground");
+}
+
+TEST(Dataset, ImagesOfDifferentSizes) {
+  EXPECT_EQ(makeDataset({scene("a", 1, {32, 24}), scene("b", 2, {64, 48})}, {}, false).message(),
+            "image 'b' is 64x48 but 'a' is 32x24; all images of a run must have one size");
+}
+
+TEST(Dataset, MaskOfWrongSize) {
+  LabelledImage a = scene("x", 1, {64, 48});
+  a.mask = cv::Mat::zeros(24, 32, CV_8UC1);
+  EXPECT_EQ(makeDataset({a}, {}, false).message(), "mask of 'x' is 32x24 but its image is 64x48");
+}
+
+TEST(Dataset, ValidationRequired) {
+  EXPECT_EQ(makeDataset({scene("a", 1)}).message(),
+            "the validation set is empty (mark at least one image as validation)");
+  EXPECT_TRUE(makeDataset({scene("a", 1)}, {}, false).ok());
+}
+
+TEST(Dataset, EmptyImageAndBadTypes) {
+  LabelledImage a = scene("e", 1);
+  a.image = cv::Mat();
+  EXPECT_EQ(makeDataset({a}, {}, false).message(), "image 'e' is empty");
+  LabelledImage b = scene("m", 1);
+  b.mask.convertTo(b.mask, CV_32F);
+  EXPECT_EQ(makeDataset({b}, {}, false).message(), "mask of 'm' is not an 8-bit single-channel image");
+}
+
+// ---- rng, mutation, params ------------------------------------------------------------------
+
+TEST(Rng, RangeAndStateRoundTrip) {
+  Rng r(5, 2);
+  int lo = 100, hi = -100;
+  for (int i = 0; i < 5000; ++i) {
+    const int v = r.uniformInt(-3, 4);
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+    const double u = r.uniform01();
+    ASSERT_GE(u, 0.0);
+    ASSERT_LT(u, 1.0);
+  }
+  EXPECT_EQ(lo, -3);
+  EXPECT_EQ(hi, 4);
+  const std::string s = r.state();
+  const int a = r.uniformInt(0, 1000000);
+  Rng q;
+  ASSERT_TRUE(q.setState(s));
+  EXPECT_EQ(q.uniformInt(0, 1000000), a);
+  EXPECT_FALSE(q.setState("not a state"));
+  EXPECT_NE(Rng(5, 0).uniformInt(0, 1 << 30), Rng(5, 1).uniformInt(0, 1 << 30));
+}
+
+TEST(Mutation, ChangesAboutTenPercentOfGenesAndStaysValid) {
+  EvolveParams p;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  Rng rng(3);
+  Genome g = randomGenome(*spec, rng);
+  ASSERT_TRUE(validate(g).ok()) << validate(g).message();
+  int changedTotal = 0;
+  for (int k = 0; k < 200; ++k) {
+    Genome c = mutate(g, *spec, rng);
+    ASSERT_TRUE(validate(c).ok()) << validate(c).message();
+    for (size_t i = 0; i < g.nodes.size(); ++i) {
+      const Node& a = g.nodes[i];
+      const Node& b = c.nodes[i];
+      changedTotal += (a.function != b.function) + (a.con0 != b.con0) + (a.con1 != b.con1) +
+                      (a.p0 != b.p0) + (a.p1 != b.p1) + (a.p2 != b.p2) + (a.gaborFreq != b.gaborFreq) +
+                      (a.gaborOrient != b.gaborOrient);
+    }
+  }
+  // 40 of 400 genes drawn per offspring; some draws repeat a gene or its value.
+  const double mean = changedTotal / 200.0;
+  EXPECT_GT(mean, 30.0);
+  EXPECT_LE(mean, 40.0);
+}
+
+TEST(Mutation, FunctionSubsetAndUnknownName) {
+  EvolveParams p;
+  p.functions = {"gauss", "INP", "add"};
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok()) << spec.message();
+  Rng rng(1);
+  Genome g = randomGenome(*spec, rng);
+  for (int k = 0; k < 20; ++k) g = mutate(g, *spec, rng);
+  for (const Node& n : g.nodes) {
+    const std::string name = cgprt::functions()[n.function].name;
+    EXPECT_TRUE(name == "gauss" || name == "INP" || name == "add") << name;
+  }
+  p.functions = {"gauss", "nosuch"};
+  EXPECT_EQ(mutationSpec(p).message(), "unknown function 'nosuch'");
+}
+
+TEST(Params, JsonRoundTripAndErrors) {
+  EvolveParams p;
+  p.islands = 3;
+  p.seed = 0xFFFFFFFFFFFFull;
+  p.functions = {"gauss", "INP"};
+  p.workingSize = {160, 120};
+  p.targetFitness = 0.125;
+  auto q = paramsFromJson(toJson(p));
+  ASSERT_TRUE(q.ok()) << q.message();
+  EXPECT_EQ(q->islands, 3);
+  EXPECT_EQ(q->seed, p.seed);
+  EXPECT_EQ(q->functions, p.functions);
+  EXPECT_EQ(q->workingSize, p.workingSize);
+  EXPECT_EQ(q->targetFitness, 0.125);
+  EXPECT_EQ(paramsFromJson("{").message(), "params JSON does not parse");
+  EXPECT_NE(paramsFromJson(R"({"islands":"many"})").message().find("'islands'"), std::string::npos);
+}
+
+// ---- evaluator ------------------------------------------------------------------------------
+
+TEST(Evaluator, DecodeAgreesWithActiveNodes) {
+  EvolveParams p;
+  auto spec = mutationSpec(p);
+  Rng rng(11);
+  Plan plan;
+  for (int k = 0; k < 300; ++k) {
+    const Genome g = randomGenome(*spec, rng);
+    decode(g, plan);
+    EXPECT_EQ(plan.active, activeNodes(g));
+  }
+}
+
+// The core guarantee: the fast path gives bit-identical node outputs and confusion to the plain
+// runFilter + thresholdOutput path, along real accept/reject traces, skipped children included.
+TEST(Evaluator, BitIdenticalToPlainOnMutationTraces) {
+  const Dataset d = dataset(2, 0, 5, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  int checked = 0, skippedSeen = 0, reusedSeen = 0;
+  for (int trace = 0; trace < 6; ++trace) {
+    Rng rng(100 + trace);
+    Evaluator fast(d.train);
+    Genome parent = randomGenome(*spec, rng);
+    Score ps = fast.setParent(parent);
+    for (int gen = 0; gen < 90; ++gen) {
+      double bestFit = 2.0;
+      Genome best;
+      for (int k = 0; k < 4; ++k) {
+        Genome child = mutate(parent, *spec, rng);
+        const std::int64_t before = fast.nodeEvaluations();
+        bool skipped = false;
+        const Score s = fast.evaluate(child, &skipped);
+        skippedSeen += skipped;
+        const std::int64_t ran = fast.nodeEvaluations() - before;
+        if (!skipped && ran < static_cast<std::int64_t>(d.train.size()) * 2) ++reusedSeen;
+        Genome plainChild = child;
+        const Score plain = scoreGenome(plainChild, d.train);
+        ASSERT_EQ(s.fitness, plain.fitness) << "trace " << trace << " gen " << gen;
+        ASSERT_EQ(s.inverted, plain.inverted);
+        ASSERT_TRUE(sameConfusion(s.confusion, plain.confusion));
+        for (size_t i = 0; i < d.train.size(); ++i) {
+          plainChild.inverted = false;
+          const cv::Mat ref = runFilter(plainChild, d.train[i].inputs);
+          ASSERT_TRUE(identical(fast.lastOutput(static_cast<int>(i)), ref))
+              << "trace " << trace << " gen " << gen << " child " << k;
+        }
+        ++checked;
+        if (s.fitness <= bestFit) {
+          bestFit = s.fitness;
+          best = child;
+          fast.keepLast();
+        }
+      }
+      if (bestFit <= ps.fitness) {
+        fast.acceptKept();
+        parent = best;
+        ps = fast.parentScore();
+        ASSERT_EQ(ps.fitness, bestFit);
+      }
+    }
+  }
+  EXPECT_EQ(checked, 6 * 90 * 4);
+  EXPECT_GT(skippedSeen, 0);
+  EXPECT_GT(reusedSeen, 0);
+}
+
+TEST(Evaluator, SkipsNeutralChangesAndReusesUnchangedNodes) {
+  const Dataset d = dataset(2, 0, 9, {32, 24});
+  const int gauss = cgprt::findFunction("gauss");
+  const int add = cgprt::findFunction("add");
+  const int inp = cgprt::findFunction("INP");
+  ASSERT_GE(gauss, 0);
+  ASSERT_GE(add, 0);
+  ASSERT_GE(inp, 0);
+  // node 0: INP -> input 0; node 1: gauss(node 0); node 2 (inactive): gauss; node 3 = out:
+  // add(node 1, input). Connection 2 of node 3 reads node 1; connection 5 reads input 1.
+  Genome g;
+  g.nodes.resize(4);
+  g.nodes[0].function = inp;
+  g.nodes[1] = Node{gauss, 1, 1, 0.0, 2, 0, 0, 0};
+  g.nodes[2] = Node{gauss, 1, 1, 0.0, 3, 0, 0, 0};
+  g.nodes[3] = Node{add, 2, 5, 0.0, 0, 0, 0, 0};
+  g.threshold = 100;
+  Evaluator e(d.train);
+  const Score parent = e.setParent(g);
+
+  Genome inactive = g;  // an inactive node and a gene `add` does not read
+  inactive.nodes[2].p1 = 7;
+  inactive.nodes[3].p1 = 9;
+  bool skipped = false;
+  std::int64_t before = e.nodeEvaluations();
+  Score s = e.evaluate(inactive, &skipped);
+  EXPECT_TRUE(skipped);
+  EXPECT_EQ(e.nodeEvaluations(), before);
+  EXPECT_EQ(s.fitness, parent.fitness);
+
+  Genome thresholdOnly = g;  // same images, new threshold: nothing recomputed, re-counted
+  thresholdOnly.threshold = 140;
+  before = e.nodeEvaluations();
+  s = e.evaluate(thresholdOnly, &skipped);
+  EXPECT_FALSE(skipped);
+  EXPECT_EQ(e.nodeEvaluations(), before);
+  EXPECT_EQ(s.fitness, scoreGenome(thresholdOnly, d.train).fitness);
+
+  Genome outputChanged = g;  // only the output node recomputes (node 1 reused)
+  outputChanged.nodes[3].con1 = 6;
+  before = e.nodeEvaluations();
+  s = e.evaluate(outputChanged, &skipped);
+  EXPECT_FALSE(skipped);
+  EXPECT_EQ(e.nodeEvaluations() - before, static_cast<std::int64_t>(d.train.size()));
+  EXPECT_EQ(s.fitness, scoreGenome(outputChanged, d.train).fitness);
+
+  Genome paramChanged = g;  // gauss reads p1: node 1 and the output recompute
+  paramChanged.nodes[1].p1 = 4;
+  before = e.nodeEvaluations();
+  s = e.evaluate(paramChanged, &skipped);
+  EXPECT_EQ(e.nodeEvaluations() - before, 2 * static_cast<std::int64_t>(d.train.size()));
+  EXPECT_EQ(s.fitness, scoreGenome(paramChanged, d.train).fitness);
+
+  // With both optimisations off every active kernel runs every time.
+  Evaluator plain(d.train, EvaluatorOptions{false, false});
+  plain.setParent(g);
+  before = plain.nodeEvaluations();
+  s = plain.evaluate(inactive, &skipped);
+  EXPECT_FALSE(skipped);
+  EXPECT_EQ(plain.nodeEvaluations() - before, 2 * static_cast<std::int64_t>(d.train.size()));
+  EXPECT_EQ(s.fitness, parent.fitness);
+}
+
+TEST(Evaluator, InvertedWhenMccNegative) {
+  const Dataset d = dataset(2, 0, 3);
+  const int inp = cgprt::findFunction("INP");
+  Genome g;
+  g.nodes.resize(1);
+  g.nodes[0].function = inp;  // grey input: the square is bright
+  g.threshold = 200;
+  Evaluator e(d.train);
+  const Score up = e.setParent(g);
+  EXPECT_FALSE(up.inverted);
+  EXPECT_GT(up.mcc, 0.9);
+  // thresholdInv of the grey input (square -> 0): negative MCC, recovered by inversion.
+  const int inv = cgprt::findFunction("thresholdInv");
+  ASSERT_GE(inv, 0);
+  Genome h;
+  h.nodes.resize(2);
+  h.nodes[0].function = inp;
+  h.nodes[1] = Node{inv, 1, 1, 200.0, 0, 0, 0, 0};
+  h.threshold = 100;
+  const Score down = e.setParent(h);
+  EXPECT_TRUE(down.inverted);
+  EXPECT_NEAR(down.mcc, up.mcc, 0.05);
+  EXPECT_EQ(down.fitness, scoreGenome(h, d.train).fitness);
+  EXPECT_TRUE(scoreGenome(h, d.train).inverted);
+}
+
+TEST(Evaluator, ConfusionAboveMatchesThresholdOutputAtAwkwardThresholds) {
+  cv::Mat out(16, 16, CV_32FC1);
+  cv::randu(out, 99.0, 101.0);
+  out.at<float>(0, 0) = 100.3f;
+  cv::Mat mask = cv::Mat::zeros(16, 16, CV_8UC1);
+  mask(cv::Rect(0, 0, 8, 8)).setTo(255);
+  for (double t : {100.3, static_cast<double>(100.3f), 100.0, 99.5000001, -1.0}) {
+    Genome g;
+    g.threshold = t;
+    const auto a = confusionAbove(out, t, mask);
+    const auto b = imaging::confusion(thresholdOutput(g, out), mask);
+    EXPECT_TRUE(sameConfusion(a, b)) << t;
+  }
+}
+
+// ---- evolution ------------------------------------------------------------------------------
+
+TEST(Evolution, CreateChecksParams) {
+  EvolveParams p = smallParams();
+  p.islands = 0;
+  auto e = Evolution::create(p, dataset(1, 0));
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.message().find("islands"), std::string::npos);
+  p = smallParams();
+  p.functions = {"frobnicate"};
+  EXPECT_EQ(Evolution::create(p, dataset(1, 0)).message(), "unknown function 'frobnicate'");
+  EXPECT_EQ(Evolution::create(smallParams(), Dataset{}).message(), "the dataset has no training image");
+}
+
+TEST(Evolution, IdenticalForAnyThreadCount) {
+  const Dataset d = dataset(2, 1, 21, {32, 24});
+  EvolveParams p = smallParams();
+  p.threads = 1;
+  auto a = Evolution::create(p, d);
+  p.threads = 3;
+  auto b = Evolution::create(p, d);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const RunLog la = runFor(**a, 3);
+  const RunLog lb = runFor(**b, 3);
+  ASSERT_EQ(la.epochs.size(), 3u);
+  EXPECT_EQ(la.epochs, lb.epochs);
+  EXPECT_EQ(la.summary.best, lb.summary.best);
+  EXPECT_EQ(la.summary.train.fitness, lb.summary.train.fitness);
+  EXPECT_EQ(la.summary.stopReason, "cancelled");
+  // Each epoch has syncInterval rows per island and counts evaluations exactly.
+  EXPECT_EQ(la.raw[0].stats.size(), static_cast<size_t>(p.islands * p.syncInterval));
+  EXPECT_EQ(la.raw[2].evaluations, 3 * p.islands * p.offspring * p.syncInterval);
+  EXPECT_EQ(la.raw[2].generation, 3 * p.syncInterval);
+  ASSERT_FALSE(la.raw[0].bests.empty());
+  for (const Epoch& e : la.raw)
+    for (const IslandStat& s : e.stats) EXPECT_LE(s.bestFitness, s.meanFitness + 1e-12);
+}
+
+TEST(Evolution, ResumeContinuesExactly) {
+  const Dataset d = dataset(2, 1, 31, {32, 24});
+  EvolveParams p = smallParams();
+  p.threads = 2;
+  auto whole = Evolution::create(p, d);
+  ASSERT_TRUE(whole.ok());
+  const RunLog full = runFor(**whole, 6);
+  ASSERT_EQ(full.epochs.size(), 6u);
+
+  auto first = Evolution::create(p, d);
+  ASSERT_TRUE(first.ok());
+  const RunLog head = runFor(**first, 3);
+  ASSERT_EQ(head.epochs.size(), 3u);
+  auto resumed = Evolution::resume(head.checkpoints.back(), d);
+  ASSERT_TRUE(resumed.ok()) << resumed.message();
+  const RunLog tail = runFor(**resumed, 3);
+  ASSERT_EQ(tail.epochs.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(head.epochs[static_cast<size_t>(i)], full.epochs[static_cast<size_t>(i)]);
+    EXPECT_EQ(tail.epochs[static_cast<size_t>(i)], full.epochs[static_cast<size_t>(i + 3)]) << i;
+  }
+  EXPECT_EQ(tail.summary.best, full.summary.best);
+  EXPECT_EQ(tail.summary.evaluations, full.summary.evaluations);
+  EXPECT_EQ(tail.summary.skipped, full.summary.skipped);
+  EXPECT_EQ(tail.summary.validation.fitness, full.summary.validation.fitness);
+}
+
+TEST(Evolution, ResumeRefusesBadCheckpoints) {
+  const Dataset d = dataset(2, 1, 31, {32, 24});
+  EXPECT_EQ(Evolution::resume("{nope", d).message(), "checkpoint JSON does not parse");
+  EXPECT_EQ(Evolution::resume(R"({"format":"other"})", d).message(),
+            "checkpoint JSON is not a handeye-cgp-checkpoint");
+  auto e = Evolution::create(smallParams(), d);
+  ASSERT_TRUE(e.ok());
+  const RunLog log = runFor(**e, 1);
+  ASSERT_EQ(log.checkpoints.size(), 1u);
+  const auto other = dataset(3, 1, 31, {32, 24});
+  EXPECT_NE(Evolution::resume(log.checkpoints[0], other).message().find("not on this dataset"),
+            std::string::npos);
+  nlohmann::json j = nlohmann::json::parse(log.checkpoints[0]);
+  j["islands"][1]["rng"] = "garbage";
+  EXPECT_EQ(Evolution::resume(j.dump(), d).message(), "checkpoint island 1 has a malformed random state");
+}
+
+TEST(Evolution, MaxEvaluationsStopsWithinOneEpoch) {
+  EvolveParams p = smallParams();
+  p.islands = 2;
+  p.maxEvaluations = 100;  // 80 per epoch
+  auto e = Evolution::create(p, dataset(1, 0, 41, {32, 24}));
+  ASSERT_TRUE(e.ok());
+  int epochs = 0;
+  auto s = (*e)->run([&](const Epoch&) { return ++epochs < 100; });
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(s->stopReason, "max evaluations");
+  EXPECT_GE(s->evaluations, 100);
+  EXPECT_LT(s->evaluations, 100 + 80);
+  EXPECT_EQ(epochs, 2);
+  EXPECT_LE(s->skipped, s->evaluations);
+}
+
+TEST(Evolution, CancelFlagStopsAfterTheEpoch) {
+  std::atomic<bool> cancel{true};
+  auto e = Evolution::create(smallParams(), dataset(1, 0, 43, {32, 24}));
+  ASSERT_TRUE(e.ok());
+  auto s = (*e)->run(nullptr, &cancel);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->stopReason, "cancelled");
+  EXPECT_EQ(s->generations, smallParams().syncInterval);
+}
+
+// A bright square on a dark texture: evolution must find it quickly and stop on the target.
+TEST(Evolution, SolvesEasyTaskAndStopsOnTargetFitness) {
+  EvolveParams p;
+  p.islands = 4;
+  p.nodes = 20;
+  p.seed = 7;
+  p.threads = 2;
+  p.targetFitness = 0.05;
+  p.maxEvaluations = 8000;
+  auto e = Evolution::create(p, dataset(3, 1, 51));
+  ASSERT_TRUE(e.ok());
+  auto s = (*e)->run(nullptr);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(s->stopReason, "target fitness");
+  EXPECT_GT(s->train.mcc, 0.95);
+  EXPECT_LE(s->train.fitness, 0.05);
+  EXPECT_EQ(s->best.inverted, s->train.inverted);
+  // The best genome, scored plainly, gives the reported fitness.
+  const Dataset d = dataset(3, 1, 51);
+  EXPECT_EQ(scoreGenome(s->best, d.train).fitness, s->train.fitness);
+  EXPECT_EQ(scoreGenome(s->best, d.validation).fitness, s->validation.fitness);
+}
+
+TEST(Evolution, ValidationNeverAffectsSelection) {
+  const Dataset a = dataset(2, 1, 61, {32, 24});
+  Dataset b = a;
+  b.validation = dataset(1, 2, 999, {32, 24}).validation;
+  EvolveParams p = smallParams();
+  auto ea = Evolution::create(p, a);
+  auto eb = Evolution::create(p, b);
+  ASSERT_TRUE(ea.ok() && eb.ok());
+  const RunLog la = runFor(**ea, 3);
+  const RunLog lb = runFor(**eb, 3);
+  EXPECT_EQ(la.epochs, lb.epochs);
+  EXPECT_EQ(la.summary.best, lb.summary.best);
+  EXPECT_NE(la.summary.validation.confusion.tp + la.summary.validation.confusion.fn,
+            lb.summary.validation.confusion.tp + lb.summary.validation.confusion.fn);
+}
