@@ -51,27 +51,55 @@ struct Source {
 Source resolve(int node, int con);
 
 /// Indices of the active nodes (reachable from the output through the connections each
-/// function actually reads), ascending.
+/// function actually reads: con0 when its `uses` has kUsesA, con1 when kUsesB; input-selection
+/// nodes read no node), ascending. The output node (the last) is always active. Empty for an
+/// empty genome. Function indices outside the table are treated as reading nothing.
 std::vector<int> activeNodes(const Genome& g);
 
-/// Checks ranges: function index, connections in [1, nodes + kInputCount], Table II parameter
-/// ranges, finite p0 and threshold. Message names the node and gene.
+/// For every node, the program input an active input-selection node (INP / INPP / SKIP)
+/// returns, or -1 (other functions, inactive nodes). The input pointer depends on the genome
+/// only, so exports fold these nodes to `in[k]`. See runFilter for the pointer rule.
+std::vector<int> selectedInputs(const Genome& g);
+
+/// Name of function `index` in cgprt::functions(), or "?" when out of range.
+std::string functionName(int index);
+
+/// Checks ranges: at least one node, function index, connections in [1, nodes + kInputCount],
+/// Table II parameter ranges, finite p0 and threshold. Message names the node and gene, e.g.
+/// "node 3: p1 = 40 is outside [-16, 16]", "node 0: con1 = 0 is outside [1, 57]",
+/// "node 5: p0 is not finite", "threshold is not finite", "the genome has no nodes".
 Result<void> validate(const Genome& g);
 
 /// Serialises to JSON with function *names* (not indices): {"format":"handeye-cgp-genome",
 /// "version":1,"threshold":..,"inverted":..,"nodes":[{"f":"gauss","c0":1,"c1":3,"p0":..,
 /// "p1":..,"p2":..,"gf":..,"go":..},...]}.
 std::string toJson(const Genome& g);
-/// Parses and validates; "genome JSON is truncated at byte 120", "node 7 has unknown function
-/// 'foo'", "node 3: p1 = 40 is outside [-16, 16]".
+/// Parses and validates. Errors: "genome JSON is truncated or malformed: <parser message>",
+/// "genome JSON is not an object", "genome JSON has format 'x', expected 'handeye-cgp-genome'",
+/// "genome JSON version 2 is not supported (this handeye reads version 1)", "genome JSON has no
+/// field 'nodes'", "node 2 has no field 'p1'", "node 2: field 'p1' is not an integer",
+/// "node 7 has unknown function 'foo'", and validate()'s messages for out-of-range genes.
 Result<Genome> fromJson(const std::string& json);
 
 /// Plain reference evaluation (no caching): evaluates the active nodes forward on one image's
 /// inputs (CV_32FC1, all one size) and returns the output node's image (CV_32FC1).
 /// When `nodeOutputs` is given it receives every node's image (empty for inactive nodes).
+/// The genome must be valid (validate()); inputs must be non-empty. These are THE semantics
+/// (the fast evaluator and exported programs match them bit for bit):
+/// - active nodes run in ascending index order; a connection resolves with resolve();
+/// - input pointer: ptr = 0 at the start of every image; an active INP node returns
+///   input[ptr] then ptr = (ptr + 1) mod 7; INPP returns input[ptr] then ptr = (ptr - 1) mod 7;
+///   SKIP sets ptr = (ptr + p1) mod 7 (non-negative remainder) then returns input[ptr];
+///   inactive input-selection nodes do not move the pointer;
+/// - any other function f: a = source of con0 when f reads a (kUsesA), else inputs[0] (a only
+///   carries the size, e.g. for "const"); b = source of con1 when f reads b (kUsesB), else a;
+///   the node's image is cgprt::apply(f, a, b, params) with a fresh dst and Scratch;
+/// - the returned image is never shared with an input (an input-selection output is cloned).
 cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& inputs,
                   std::vector<cv::Mat>* nodeOutputs = nullptr);
-/// Thresholds a filter output with the genome's threshold / inversion into a 0/255 CV_8UC1 mask.
+/// Thresholds a filter output with the genome's threshold / inversion into a 0/255 CV_8UC1 mask:
+/// pixel v is foreground (255) when double(v) > threshold, or double(v) <= threshold when
+/// inverted. Empty output gives an empty mask.
 cv::Mat thresholdOutput(const Genome& g, const cv::Mat& output);
 
 }  // namespace handeye::cgp

@@ -1,0 +1,179 @@
+// THE EXPORT BUILD TEST: exports are configured and built with CMake exactly as a robot would,
+// run on PNG files, and their masks (and raw float outputs) must equal applyFilter in-process
+// bit for bit. Registered as ctest "cgp_export_build" (label slow, timeout 600 s).
+#include "testgenomes.h"
+
+#include <handeye/cgp/apply.h>
+#include <handeye/cgp/export.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+using namespace handeye::cgp;
+using namespace testing_cgp;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string quoted(const fs::path& p) {
+  std::string s = "'";
+  for (char c : p.string()) s += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return s + "'";
+}
+
+std::string readAll(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+std::string tail(const std::string& s, std::size_t n = 4000) {
+  return s.size() <= n ? s : s.substr(s.size() - n);
+}
+
+// Runs a shell command with its output in `log`; returns its exit status.
+int run(const std::string& command, const fs::path& log) {
+  const int rc = std::system((command + " > " + quoted(log) + " 2>&1").c_str());
+  return rc == -1 ? -1 : WEXITSTATUS(rc);
+}
+
+// The test images: BGR scenes at two sizes and a grey one, written as PNG.
+std::vector<fs::path> writeImages(const fs::path& dir) {
+  fs::create_directories(dir);
+  std::vector<fs::path> paths;
+  const std::vector<std::pair<cv::Size, std::uint64_t>> scenes = {{{96, 72}, 21}, {{96, 72}, 22}, {{64, 48}, 23}};
+  for (const auto& [size, seed] : scenes) {
+    paths.push_back(dir / ("scene_" + std::to_string(seed) + ".png"));
+    cv::imwrite(paths.back().string(), syntheticImage(size, seed));
+  }
+  cv::Mat grey;
+  cv::cvtColor(syntheticImage({80, 60}, 24), grey, cv::COLOR_BGR2GRAY);
+  paths.push_back(dir / "grey_24.png");
+  cv::imwrite(paths.back().string(), grey);
+  return paths;
+}
+
+// A threshold that splits the genome's output on `image` roughly in half (a mixed mask tests
+// more than an all-background one).
+double medianThreshold(const Genome& g, const cv::Mat& image, cv::Size working) {
+  const auto r = applyFilter(g, image, working);
+  if (!r) return 0.0;
+  std::vector<float> v(r->output.begin<float>(), r->output.end<float>());
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return static_cast<double>(v[v.size() / 2]);
+}
+
+bool sameBytes(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int y = 0; y < a.rows; ++y)
+    if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+  return true;
+}
+
+cv::Mat readRaw(const fs::path& p) {
+  const std::string bytes = readAll(p);
+  if (bytes.size() < 8) return {};
+  std::int32_t size[2];
+  std::memcpy(size, bytes.data(), 8);
+  if (bytes.size() != 8 + static_cast<std::size_t>(size[0]) * size[1] * 4) return {};
+  cv::Mat m(size[1], size[0], CV_32FC1);
+  std::memcpy(m.data, bytes.data() + 8, bytes.size() - 8);
+  return m;
+}
+
+// Exports, builds and runs one genome; compares every output with applyFilter.
+void buildAndCompare(const Genome& g, const ExportOptions& options, const std::string& label) {
+  const fs::path work = fs::path(HANDEYE_TEST_WORK_DIR) / ("build_" + label);
+  fs::remove_all(work);
+  const std::vector<fs::path> images = writeImages(work / "images");
+  const fs::path dir = work / "export";
+  const auto exported = exportFilter(g, dir, options);
+  ASSERT_TRUE(exported) << exported.message();
+
+  const std::string cmake = quoted(HANDEYE_CMAKE_COMMAND);
+  ASSERT_EQ(run(cmake + " -S " + quoted(dir) + " -B " + quoted(dir / "build") +
+                    " -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=" + quoted(HANDEYE_CXX_COMPILER),
+                work / "configure.log"),
+            0)
+      << tail(readAll(work / "configure.log"));
+  ASSERT_EQ(run(cmake + " --build " + quoted(dir / "build") + " -j2", work / "build.log"), 0)
+      << tail(readAll(work / "build.log"));
+  const fs::path binary = dir / "build" / options.name;
+  ASSERT_TRUE(fs::exists(binary));
+
+  const fs::path out = work / "masks";
+  std::string command = quoted(binary) + " --raw " + quoted(out);
+  for (const fs::path& p : images) command += " " + quoted(p);
+  ASSERT_EQ(run(command, work / "run.log"), 0) << readAll(work / "run.log");
+
+  for (const fs::path& p : images) {
+    SCOPED_TRACE(p.filename().string());
+    const cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
+    const auto expected = applyFilter(g, image, options.working);
+    ASSERT_TRUE(expected) << expected.message();
+    const std::string stem = p.stem().string();
+    const cv::Mat maskWorking = cv::imread((out / (stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+    EXPECT_TRUE(sameBytes(maskWorking, expected->maskWorking));
+    const bool resized = expected->mask.size() != expected->maskWorking.size();
+    EXPECT_EQ(fs::exists(out / (stem + "_full.png")), resized);
+    if (resized) {
+      const cv::Mat full = cv::imread((out / (stem + "_full.png")).string(), cv::IMREAD_UNCHANGED);
+      EXPECT_TRUE(sameBytes(full, expected->mask));
+    }
+    EXPECT_TRUE(sameBytes(readRaw(out / (stem + ".f32")), expected->output));
+    // And the plain path on the same inputs.
+    std::array<cv::Mat, 7> in;
+    cgprt::splitInputs(image, options.working.empty() ? image.size() : options.working, in);
+    EXPECT_TRUE(sameBytes(thresholdOutput(g, runFilter(g, in)), maskWorking));
+  }
+}
+
+}  // namespace
+
+TEST(ExportBuild, ChainOfEveryFunctionBuildsAndMatchesInProcess) {
+  Genome g = chainOfEveryFunction();
+  ASSERT_TRUE(validate(g)) << validate(g).message();
+  ASSERT_EQ(activeNodes(g).size(), g.nodes.size());
+  ASSERT_GE(g.nodes.size(), 60u);
+  const cv::Mat first = syntheticImage({96, 72}, 21);
+  g.threshold = medianThreshold(g, first, {});
+  ExportOptions o;
+  o.name = "every_function";
+  o.className = "EveryFunction";
+  // Every non-selection function appears once in the code.
+  const std::string code = exportedFilterSource(g, o);
+  for (const Node& n : g.nodes) {
+    const cgprt::FunctionInfo& f = cgprt::functions()[n.function];
+    if (f.uses & cgprt::kInputSelect) continue;
+    const std::string call = std::string("cgprt::fn::") + (std::string(f.name) == "const" ? "constant" : f.name) + "(";
+    EXPECT_NE(code.find(call), std::string::npos) << call;
+  }
+  buildAndCompare(g, o, "chain");
+}
+
+TEST(ExportBuild, RandomGenomeAtAWorkingSizeBuildsAndMatchesInProcess) {
+  Genome g;
+  std::size_t active = 0;
+  for (std::uint64_t seed = 100; seed < 400 && active < 15; ++seed) {
+    g = randomGenome(seed, 50, 5);
+    active = activeNodes(g).size();
+  }
+  ASSERT_GE(active, 15u);
+  ASSERT_TRUE(validate(g));
+  const cv::Size working(64, 48);
+  g.threshold = medianThreshold(g, syntheticImage({96, 72}, 21), working);
+  ExportOptions o;
+  o.name = "random-50";
+  o.working = working;
+  o.source = "random genome of the export build test";
+  o.scores = {{"active nodes", std::to_string(active)}};
+  buildAndCompare(g, o, "random");
+}
