@@ -32,6 +32,7 @@ using Impl = void (*)(const cv::Mat& a, const cv::Mat& b, const Params& p, cv::M
 // flow at <= 80: enough for hand-sized blobs, and it bounds their worst-case cost.
 constexpr int kSmallWidth = 160;
 constexpr int kTinyWidth = 80;
+constexpr int kGrabCutWidth = 32;
 
 int iabs(int v) { return v < 0 ? -v : v; }
 int clampInt(int v, int lo, int hi) { return std::min(std::max(v, lo), hi); }
@@ -91,7 +92,11 @@ void kDiv(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch
     const float* pa = a.ptr<float>(y);
     const float* pb = b.ptr<float>(y);
     float* pd = d.ptr<float>(y);
-    for (int x = 0; x < a.cols; ++x) pd[x] = pb[x] != 0.0f ? pa[x] / pb[x] : 0.0f;
+    for (int x = 0; x < a.cols; ++x) {  // branch-free so that it vectorises
+      const bool zero = pb[x] == 0.0f;
+      const float q = pa[x] / (zero ? 1.0f : pb[x]);
+      pd[x] = zero ? 0.0f : q;
+    }
   }
 }
 void kExp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
@@ -170,14 +175,21 @@ void kLocalNormalize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat&
   cv::blur(a, s.t[0], cv::Size(k, k));  // local mean
   cv::multiply(a, a, s.t[1]);
   cv::blur(s.t[1], s.t[1], cv::Size(k, k));  // local mean of squares
-  cv::multiply(s.t[0], s.t[0], s.t[2]);
-  cv::subtract(s.t[1], s.t[2], s.t[1]);
-  cv::max(s.t[1], 0.0, s.t[1]);
-  cv::sqrt(s.t[1], s.t[1]);
-  // + 0.01 keeps flat regions (std = 0) at 0 instead of dividing by zero.
-  cv::add(s.t[1], cv::Scalar::all(0.01), s.t[1]);
-  cv::subtract(a, s.t[0], s.t[2]);
-  cv::divide(s.t[2], s.t[1], d);
+  for (int y = 0; y < a.rows; ++y) {  // variance, written over the mean of squares
+    const float* m = s.t[0].ptr<float>(y);
+    float* sq = s.t[1].ptr<float>(y);
+    for (int x = 0; x < a.cols; ++x) sq[x] = std::max(sq[x] - m[x] * m[x], 0.0f);
+  }
+  cv::sqrt(s.t[1], s.t[1]);  // SIMD; std::sqrt in the loop would not vectorise (errno)
+  d.create(a.size(), CV_32FC1);
+  for (int y = 0; y < a.rows; ++y) {
+    const float* pa = a.ptr<float>(y);
+    const float* m = s.t[0].ptr<float>(y);
+    const float* sd = s.t[1].ptr<float>(y);
+    float* pd = d.ptr<float>(y);
+    // + 0.01 keeps flat regions (std = 0) at 0 instead of dividing by zero.
+    for (int x = 0; x < a.cols; ++x) pd[x] = (pa[x] - m[x]) / (sd[x] + 0.01f);
+  }
 }
 
 // ---- filters ------------------------------------------------------------------------------
@@ -266,21 +278,36 @@ void kRunConvolutionKernel(const cv::Mat& a, const cv::Mat&, const Params& p, cv
   cv::filter2D(a, d, CV_32F, convolutionKernel(index));
 }
 
-// Gabor kernels for every (frequency, orientation) gene pair, built once.
-// Wavelength lambda = 2 + 0.75 * gf pixels (gf in [0, 16] -> [2, 14]), orientation
-// theta = go * pi / 8 (go in [-8, 8]), sigma = lambda / 2, aspect 0.5, phase 0, half-size
-// min(7, ceil(2 sigma)) so the largest kernel is 15x15.
-const cv::Mat& gaborKernel(const Params& p) {
-  static const std::vector<cv::Mat> bank = [] {
-    std::vector<cv::Mat> k;
+// Gabor filter with an isotropic Gaussian envelope, computed exactly as two separable passes:
+// g(x, y) = e^{-(x^2+y^2)/(2 sigma^2)} cos(kx x + ky y)
+//         = [e^{-x^2/2s^2} cos(kx x)][e^{-y^2/2s^2} cos(ky y)] - [.. sin(kx x)][.. sin(ky y)].
+// Wavelength lambda = 2 + 0.75 gf pixels (gf in [0, 16] -> [2, 14]), orientation
+// theta = go pi / 8 (go in [-8, 8]), kx = 2 pi cos(theta) / lambda, ky = 2 pi sin(theta) /
+// lambda, sigma = lambda / 2, phase 0, half-size min(7, ceil(2 sigma)) (at most 15 taps).
+struct GaborTaps {
+  cv::Mat cosX, cosY, sinX, sinY;  // CV_32F column vectors
+};
+const GaborTaps& gaborTaps(const Params& p) {
+  static const std::vector<GaborTaps> bank = [] {
+    std::vector<GaborTaps> k;
     for (int f = 0; f <= 16; ++f) {
       for (int o = -8; o <= 8; ++o) {
         const double lambda = 2.0 + 0.75 * f;
         const double sigma = 0.5 * lambda;
         const int half = std::min(7, int(std::ceil(2.0 * sigma)));
         const double theta = o * std::numbers::pi / 8.0;
-        k.push_back(cv::getGaborKernel(cv::Size(2 * half + 1, 2 * half + 1), sigma, theta,
-                                       lambda, 0.5, 0.0, CV_32F));
+        const double kx = 2.0 * std::numbers::pi * std::cos(theta) / lambda;
+        const double ky = 2.0 * std::numbers::pi * std::sin(theta) / lambda;
+        GaborTaps t{cv::Mat(2 * half + 1, 1, CV_32F), cv::Mat(2 * half + 1, 1, CV_32F),
+                    cv::Mat(2 * half + 1, 1, CV_32F), cv::Mat(2 * half + 1, 1, CV_32F)};
+        for (int i = -half; i <= half; ++i) {
+          const double g = std::exp(-double(i) * i / (2.0 * sigma * sigma));
+          t.cosX.at<float>(i + half) = float(g * std::cos(kx * i));
+          t.sinX.at<float>(i + half) = float(g * std::sin(kx * i));
+          t.cosY.at<float>(i + half) = float(g * std::cos(ky * i));
+          t.sinY.at<float>(i + half) = float(g * std::sin(ky * i));
+        }
+        k.push_back(std::move(t));
       }
     }
     return k;
@@ -289,13 +316,20 @@ const cv::Mat& gaborKernel(const Params& p) {
   const int o = clampInt(p.gaborOrient, -8, 8);
   return bank[static_cast<std::size_t>(f * 17 + (o + 8))];
 }
-void kGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
-  cv::filter2D(a, d, CV_32F, gaborKernel(p));
+void gaborFilter(const cv::Mat& a, const Params& p, cv::Mat& d, cv::Mat& tmp) {
+  const GaborTaps& t = gaborTaps(p);
+  // sepFilter2D correlates; the sin taps are odd in both axes, so their product is unchanged.
+  cv::sepFilter2D(a, d, CV_32F, t.cosX, t.cosY);
+  cv::sepFilter2D(a, tmp, CV_32F, t.sinX, t.sinY);
+  cv::subtract(d, tmp, d);
+}
+void kGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  gaborFilter(a, p, d, s.t[0]);
 }
 void kResizeThenGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
                       Scratch& s) {
   cv::resize(a, s.t[0], cv::Size((a.cols + 1) / 2, (a.rows + 1) / 2), 0, 0, cv::INTER_AREA);
-  cv::filter2D(s.t[0], s.t[1], CV_32F, gaborKernel(p));
+  gaborFilter(s.t[0], p, s.t[1], s.t[2]);
   cv::resize(s.t[1], d, a.size(), 0, 0, cv::INTER_LINEAR);
 }
 
@@ -466,11 +500,19 @@ void kDctInv(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratc
 // ---- detectors (8-bit, reduced resolution) ------------------------------------------------
 
 void kCanny(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
-  to8u(a, s.t[0]);
+  // At <= 160 columns: hysteresis on a noisy full-resolution image costs milliseconds.
+  const int f = smallFactor(a, kSmallWidth);
+  downsample(a, f, s.t[2]);
+  to8u(s.t[2], s.t[0]);
   const double low = 8.0 * radius(p.p1);
   const double high = low + 8.0 * radius(p.p2) + 8.0;
   cv::Canny(s.t[0], s.t[1], low, high, 3);
-  s.t[1].convertTo(d, CV_32F);
+  if (f > 1) {
+    cv::resize(s.t[1], s.t[3], a.size(), 0, 0, cv::INTER_NEAREST);
+    s.t[3].convertTo(d, CV_32F);
+  } else {
+    s.t[1].convertTo(d, CV_32F);
+  }
 }
 
 void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
@@ -482,7 +524,7 @@ void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
   if (img.cols < 8 || img.rows < 8) return;
   std::vector<cv::Vec3f> circles;
   const double cannyHigh = 40.0 + 5.0 * (gene16(p.p1) + 16);  // [40, 200]
-  const double votes = 10.0 + (gene16(p.p2) + 16);            // [10, 42]
+  const double votes = 5.0 + radius(p.p2);                    // [5, 21]
   const int maxRadius = std::max(4, std::min(img.cols, img.rows) / 3);
   cv::HoughCircles(img, circles, cv::HOUGH_GRADIENT, 1.0, std::max(4, img.rows / 8), cannyHigh,
                    votes, 2, maxRadius);
@@ -554,8 +596,10 @@ void kSift(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratc
 }
 
 void kGrabCut(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
-  // Quarter resolution, mask seeded from a > mean(a) as probable fore-/background, 1 iteration.
-  const cv::Size small(std::max(1, a.cols / 4), std::max(1, a.rows / 4));
+  // At <= 32 columns (GMM + graph cut cost grows fast), mask seeded from a > mean(a) as probable
+  // fore-/background, 1 iteration.
+  const int f = smallFactor(a, kGrabCutWidth);
+  const cv::Size small(std::max(1, a.cols / f), std::max(1, a.rows / f));
   cv::resize(a, s.t[0], small, 0, 0, cv::INTER_AREA);
   const double mean = cv::mean(s.t[0])[0];
   cv::compare(s.t[0], mean, s.t[1], cv::CMP_GT);  // 255 = seed foreground
