@@ -4,4 +4,5 @@ target_include_directories(handeye_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/
 
 add_subdirectory(imaging)
 add_subdirectory(project)
+add_subdirectory(interchange)
 add_subdirectory(cgp)

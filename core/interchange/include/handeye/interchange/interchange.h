@@ -1,0 +1,98 @@
+#pragma once
+// Import and export between a project and files other tools read and write: folders of images,
+// folders of mask PNGs, COCO instance JSON (RLE or polygons) and labelme JSON. The CLI
+// (`handeye project import-images|import-masks|export-masks ...`) and the labeler page call
+// these same functions. No Qt.
+//
+// Every import checks all its input first and writes nothing when any of it is wrong; every
+// export writes each file through a temporary file and a rename, so a failed export never
+// leaves a half-written file behind.
+//
+// Coordinates: COCO polygons and bboxes use pixel corners (pixel (x, y) covers [x, x+1) x
+// [y, y+1)); labelme points are pixel centres (as labelme draws them) and are shifted by half a
+// pixel on import. RLE is the exact format; polygon export is exact for handeye's own importer
+// (even-odd filling of the crack boundary, holes included), while pycocotools unions polygons
+// and so fills holes.
+
+#include <handeye/common/result.h>
+#include <handeye/project/project.h>
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace handeye::interchange {
+
+/// Called after each item is committed: its name, how many are done, how many in total.
+using Progress = std::function<void(const std::string& name, int done, int total)>;
+
+/// True when the extension is one of png, jpg, jpeg, bmp, tif, tiff (any case).
+bool isImageFile(const std::filesystem::path& file);
+
+/// Image files (by extension) directly in `dir`, sorted by file name. Fails with
+/// "folder 'x' does not exist", "'x' is not a folder" or
+/// "folder 'x' has no images (png, jpg, jpeg, bmp, tif, tiff)".
+Result<std::vector<std::filesystem::path>> listImageFiles(const std::filesystem::path& dir);
+
+/// Imports every image of `dir` under its file stem. Decodes and checks all files first
+/// ("image 'x/b.png' does not decode", two files with one stem, a stem the project already
+/// uses for other pixels, too large): on any error nothing is written. Then commits each image
+/// in its own transaction and calls `onImported` after each commit. Re-importing identical
+/// pixels is a no-op that still counts. Returns the number of images imported.
+Result<int> importImages(project::Project& project, const std::filesystem::path& dir,
+                         project::Role role = project::Role::Train, Progress onImported = {});
+
+/// Outcome of a mask import.
+struct MaskImport {
+  int imported = 0;                  ///< masks saved as new revisions
+  std::vector<std::string> skipped;  ///< files (or entries) that match no project image
+  std::vector<std::string> warnings; ///< other things ignored, e.g. unsupported labelme shapes
+};
+
+/// Imports mask files of `dir` as the class `className` (created if missing): a mask belongs
+/// to the image with the same file stem; any non-zero pixel is foreground. Every mask is
+/// checked first ("mask 'm/img_004.png' is 640x480 but its image 'img_004' is 320x240",
+/// "does not decode"); on error nothing is written. Masks are saved in one transaction with
+/// note "import"; masks without an image are listed in `skipped`.
+Result<MaskImport> importMasks(project::Project& project, const std::filesystem::path& dir,
+                               const std::string& className, Progress onImported = {});
+
+/// Writes the latest mask of each image as `dir/<class>/<image>.png` (0/255), for one class or
+/// all classes when `className` is empty. Returns the number of files written. Fails for an
+/// unknown class ("class 'x' does not exist") or an unwritable folder.
+Result<int> exportMasks(project::Project& project, const std::filesystem::path& dir,
+                        const std::string& className = {});
+
+/// Writes every project image as `dir/<image>.png` (lossless). Returns the number written.
+Result<int> exportImages(project::Project& project, const std::filesystem::path& dir);
+
+/// Writes a COCO instances JSON: images (file_name "<image>.png"), categories (one per class,
+/// or only `className`), and one annotation per latest mask with bbox [x, y, w, h], area and
+/// either an RLE segmentation {"size": [h, w], "counts": "<pycocotools string>"} with
+/// iscrowd 1, or polygons (iscrowd 0; empty masks are left out).
+Result<void> exportCoco(project::Project& project, const std::filesystem::path& file,
+                        const std::string& className = {}, bool polygons = false);
+
+/// Reads a COCO instances JSON back: images are matched to project images by file stem
+/// (unmatched ones are listed in `skipped`), categories become classes (created if missing;
+/// only `className` when it is non-empty), RLE (compressed string or uncompressed list) and
+/// polygon segmentations are decoded and the annotations of one (image, category) united.
+/// Sizes are checked against the project images. Nothing is written on any error; otherwise
+/// all masks are saved in one transaction with note "import coco".
+Result<MaskImport> importCoco(project::Project& project, const std::filesystem::path& file,
+                              const std::string& className = {}, Progress onImported = {});
+
+/// Reads labelme JSON (one file or every *.json in a folder): shapes of type polygon,
+/// rectangle and circle are filled into the mask of their `label` (only `className` when it is
+/// non-empty; classes are created if missing); `imagePath` is matched to a project image by
+/// stem. Errors name the file: "labelme 'a.json': polygon 2 has point (700, 20) outside the
+/// 640x480 image", "labelme 'a.json' is not valid JSON: <parser message>". Nothing is saved on
+/// any error; otherwise one transaction with note "import labelme".
+Result<MaskImport> importLabelme(project::Project& project, const std::filesystem::path& path,
+                                 const std::string& className = {}, Progress onImported = {});
+
+/// Writes `bytes` to `file` through a temporary file in the same folder and a rename.
+Result<void> writeFileAtomically(const std::filesystem::path& file, const std::string& bytes);
+
+}  // namespace handeye::interchange

@@ -1,0 +1,260 @@
+// COCO instances JSON: export with RLE or polygon segmentations, import of both.
+
+#include "shared.h"
+
+#include <handeye/imaging/imaging.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <ctime>
+#include <map>
+#include <set>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace handeye::interchange {
+
+using detail::quoted;
+using detail::sizeText;
+
+namespace {
+
+std::string nowUtc() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+json bboxOf(const cv::Mat& mask) {
+  std::vector<cv::Point> points;
+  cv::findNonZero(mask, points);
+  if (points.empty()) return json::array({0, 0, 0, 0});
+  const cv::Rect r = cv::boundingRect(points);
+  return json::array({r.x, r.y, r.width, r.height});
+}
+
+}  // namespace
+
+Result<void> exportCoco(project::Project& project, const fs::path& file,
+                        const std::string& className, bool polygons) {
+  try {
+    HANDEYE_TRY(classes, project.classes());
+    std::vector<project::LabelClass> chosen;
+    for (const auto& c : classes.value()) {
+      if (className.empty() || c.name == className) chosen.push_back(c);
+    }
+    if (!className.empty() && chosen.empty()) {
+      return fail("class '" + className + "' does not exist");
+    }
+    HANDEYE_TRY(images, project.images());
+    json doc;
+    doc["info"] = {{"description", "exported by handeye"},
+                   {"date_created", nowUtc()},
+                   {"version", "1.0"}};
+    doc["licenses"] = json::array();
+    json jsonImages = json::array();
+    for (const auto& i : images.value()) {
+      jsonImages.push_back({{"id", i.id},
+                            {"file_name", i.name + ".png"},
+                            {"width", i.width},
+                            {"height", i.height},
+                            {"handeye_role", project::roleName(i.role)}});
+    }
+    doc["images"] = jsonImages;
+    json categories = json::array();
+    json annotations = json::array();
+    std::int64_t annotationId = 1;
+    for (const auto& c : chosen) {
+      categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", ""},
+                            {"color", c.color}});
+      HANDEYE_TRY(latest, project.latestMasks(c.id));
+      for (const auto& info : latest.value()) {
+        HANDEYE_TRY(loaded, project.loadMask(info.imageId, c.id, info.revision));
+        if (!loaded.value()) continue;
+        const cv::Mat mask = imaging::resizeMask(*loaded.value(), loaded.value()->size());
+        const int area = cv::countNonZero(mask);
+        json a = {{"id", annotationId},
+                  {"image_id", info.imageId},
+                  {"category_id", c.id},
+                  {"area", area},
+                  {"bbox", bboxOf(mask)}};
+        if (polygons) {
+          if (area == 0) continue;  // a polygon list cannot say "empty"
+          a["segmentation"] = imaging::maskPolygons(mask);
+          a["iscrowd"] = 0;
+        } else {
+          const imaging::Rle rle = imaging::encodeRle(mask);
+          a["segmentation"] = {{"size", {rle.height, rle.width}},
+                               {"counts", imaging::rleToString(rle)}};
+          a["iscrowd"] = 1;
+        }
+        annotations.push_back(std::move(a));
+        ++annotationId;
+      }
+    }
+    doc["categories"] = categories;
+    doc["annotations"] = annotations;
+    return writeFileAtomically(file, doc.dump(1));
+  } catch (const std::exception& e) {
+    return fail("cannot export coco " + quoted(file) + ": " + e.what());
+  }
+}
+
+namespace {
+
+// Decodes one annotation's segmentation into a mask of the image's size.
+Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
+                                   const std::string& where) {
+  if (seg.is_object()) {
+    if (!seg.contains("size") || !seg["size"].is_array() || seg["size"].size() != 2 ||
+        !seg.contains("counts")) {
+      return fail(where + ": rle segmentation needs \"size\" [h, w] and \"counts\"");
+    }
+    const int h = seg["size"][0].get<int>(), w = seg["size"][1].get<int>();
+    if (h != height || w != width) {
+      return fail(where + ": rle size is " + sizeText(w, h) + " but the image is " +
+                  sizeText(width, height));
+    }
+    imaging::Rle rle;
+    if (seg["counts"].is_string()) {
+      auto parsed = imaging::rleFromString(seg["counts"].get<std::string>(), h, w);
+      if (!parsed) return fail(where + ": " + parsed.message());
+      rle = parsed.value();
+    } else if (seg["counts"].is_array()) {
+      rle.height = h;
+      rle.width = w;
+      for (const json& c : seg["counts"]) {
+        if (!c.is_number_integer() || c.get<long long>() < 0) {
+          return fail(where + ": rle counts must be non-negative integers");
+        }
+        rle.counts.push_back(static_cast<std::uint32_t>(c.get<long long>()));
+      }
+    } else {
+      return fail(where + ": rle counts must be a string or a list");
+    }
+    auto mask = imaging::decodeRle(rle);
+    if (!mask) return fail(where + ": " + mask.message());
+    return mask.value();
+  }
+  if (seg.is_array()) {
+    std::vector<std::vector<double>> polys;
+    for (const json& p : seg) {
+      if (!p.is_array()) return fail(where + ": a polygon must be a list of numbers");
+      std::vector<double> flat;
+      for (const json& v : p) {
+        if (!v.is_number()) return fail(where + ": a polygon must be a list of numbers");
+        flat.push_back(v.get<double>());
+      }
+      polys.push_back(std::move(flat));
+    }
+    auto mask = imaging::rasterisePolygons({width, height}, polys);
+    if (!mask) return fail(where + ": " + mask.message());
+    return mask.value();
+  }
+  return fail(where + ": segmentation must be an rle object or a list of polygons");
+}
+
+}  // namespace
+
+Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
+                              const std::string& className, Progress onImported) {
+  HANDEYE_TRY(text, detail::readFile(file));
+  const std::string name = "coco " + quoted(file);
+  json doc;
+  try {
+    doc = json::parse(text.value());
+  } catch (const json::parse_error& e) {
+    return fail(name + " is not valid JSON: " + e.what());
+  }
+  try {
+    if (!doc.is_object() || !doc.contains("images") || !doc["images"].is_array() ||
+        !doc.contains("annotations") || !doc["annotations"].is_array() ||
+        !doc.contains("categories") || !doc["categories"].is_array()) {
+      return fail(name + " has no \"images\", \"annotations\" and \"categories\" lists");
+    }
+    HANDEYE_TRY(known, detail::imagesByName(project));
+    MaskImport report;
+    // COCO image id -> project image (matched by file stem).
+    std::map<long long, project::ImageInfo> imageOf;
+    std::set<long long> unmatched;
+    for (const json& i : doc["images"]) {
+      const long long id = i.at("id").get<long long>();
+      const std::string stem = fs::path(i.at("file_name").get<std::string>()).stem().string();
+      auto match = known.value().find(stem);
+      if (match == known.value().end()) {
+        report.skipped.push_back(i.at("file_name").get<std::string>());
+        unmatched.insert(id);
+        continue;
+      }
+      const auto& info = match->second;
+      if (i.contains("width") && i.contains("height") &&
+          (i["width"].get<int>() != info.width || i["height"].get<int>() != info.height)) {
+        return fail(name + ": image '" + stem + "' is " +
+                    sizeText(i["width"].get<int>(), i["height"].get<int>()) +
+                    " but the project image is " + sizeText(info.width, info.height));
+      }
+      imageOf.emplace(id, info);
+    }
+    std::map<long long, std::pair<std::string, std::string>> categoryOf;  // name, colour
+    std::map<std::string, std::string> colors;
+    for (const json& c : doc["categories"]) {
+      const std::string cname = c.at("name").get<std::string>();
+      const std::string color = c.contains("color") && c["color"].is_string()
+                                    ? c["color"].get<std::string>()
+                                    : std::string();
+      categoryOf[c.at("id").get<long long>()] = {cname, color};
+      colors[cname] = color;
+    }
+    if (!className.empty()) {
+      bool found = false;
+      for (const auto& [id, c] : categoryOf) found = found || c.first == className;
+      if (!found) return fail(name + " has no category '" + className + "'");
+    }
+    // Union of every annotation of one (image, category), in first-seen order.
+    std::map<std::pair<long long, std::string>, std::size_t> slot;
+    std::vector<detail::PendingMask> pending;
+    int index = 0;
+    for (const json& a : doc["annotations"]) {
+      ++index;
+      const std::string where = name + ": annotation " + std::to_string(index);
+      const long long imageId = a.at("image_id").get<long long>();
+      const long long categoryId = a.at("category_id").get<long long>();
+      auto category = categoryOf.find(categoryId);
+      if (category == categoryOf.end()) {
+        return fail(where + " has unknown category_id " + std::to_string(categoryId));
+      }
+      if (!className.empty() && category->second.first != className) continue;
+      auto image = imageOf.find(imageId);
+      if (image == imageOf.end()) {
+        if (unmatched.count(imageId)) continue;
+        return fail(where + " has unknown image_id " + std::to_string(imageId));
+      }
+      if (!a.contains("segmentation")) return fail(where + " has no segmentation");
+      HANDEYE_TRY(mask, decodeSegmentation(a["segmentation"], image->second.width,
+                                           image->second.height, where));
+      const auto key = std::make_pair(imageId, category->second.first);
+      auto s = slot.find(key);
+      if (s == slot.end()) {
+        slot.emplace(key, pending.size());
+        pending.push_back({image->second.id, image->second.name, category->second.first,
+                           mask.value()});
+      } else {
+        cv::bitwise_or(pending[s->second].mask, mask.value(), pending[s->second].mask);
+      }
+    }
+    HANDEYE_TRY(saved, detail::saveMasks(project, pending, colors, "import coco", onImported));
+    report.imported = saved.value();
+    return report;
+  } catch (const json::exception& e) {
+    return fail(name + " is not a coco instances file: " + e.what());
+  } catch (const cv::Exception& e) {
+    return fail(name + ": " + e.what());
+  }
+}
+
+}  // namespace handeye::interchange

@@ -1,0 +1,245 @@
+// Folders of images and mask PNGs, and atomic file writes.
+
+#include "shared.h"
+
+#include <handeye/imaging/imaging.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+
+namespace fs = std::filesystem;
+
+namespace handeye::interchange {
+
+using detail::quoted;
+using detail::sizeText;
+
+namespace {
+
+constexpr int kMaxSide = 8192;  // project::Project::addImage refuses larger images
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+// Decoded, checked image waiting to be committed.
+struct PendingImage {
+  std::string name;
+  cv::Mat pixels;
+};
+
+}  // namespace
+
+bool isImageFile(const fs::path& file) {
+  static const std::set<std::string> kExtensions = {".png", ".jpg",  ".jpeg", ".bmp",
+                                                    ".tif", ".tiff"};
+  return kExtensions.count(lower(file.extension().string())) > 0;
+}
+
+Result<std::vector<fs::path>> listImageFiles(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return fail("folder " + quoted(dir) + " does not exist");
+  if (!fs::is_directory(dir, ec)) return fail(quoted(dir) + " is not a folder");
+  std::vector<fs::path> files;
+  fs::directory_iterator it(dir, ec);
+  if (ec) return fail("cannot list folder " + quoted(dir) + ": " + ec.message());
+  for (const fs::directory_entry& e : it) {
+    std::error_code fileEc;
+    if (e.is_regular_file(fileEc) && isImageFile(e.path())) {
+      files.push_back(dir / e.path().filename());
+    }
+  }
+  if (files.empty()) {
+    return fail("folder " + quoted(dir) + " has no images (png, jpg, jpeg, bmp, tif, tiff)");
+  }
+  std::sort(files.begin(), files.end(),
+            [](const fs::path& a, const fs::path& b) { return a.filename() < b.filename(); });
+  return files;
+}
+
+Result<int> importImages(project::Project& project, const fs::path& dir, project::Role role,
+                         Progress onImported) {
+  HANDEYE_TRY(files, listImageFiles(dir));
+  HANDEYE_TRY(known, detail::imagesByName(project));
+  // Phase 1: decode and check everything; nothing is written when any file is wrong.
+  std::vector<PendingImage> pending;
+  std::map<std::string, fs::path> stems;
+  for (const fs::path& file : files.value()) {
+    const std::string stem = file.stem().string();
+    auto twin = stems.find(stem);
+    if (twin != stems.end()) {
+      return fail("folder " + quoted(dir) + " has two images named '" + stem + "' (" +
+                  twin->second.filename().string() + ", " + file.filename().string() + ")");
+    }
+    stems.emplace(stem, file);
+    auto pixels = imaging::readImage(file.string());
+    if (!pixels) return pixels.error();
+    const cv::Mat& m = pixels.value();
+    if (m.cols > kMaxSide || m.rows > kMaxSide) {
+      return fail("image " + quoted(file) + " is " + sizeText(m.cols, m.rows) +
+                  ", larger than " + sizeText(kMaxSide, kMaxSide));
+    }
+    auto existing = known.value().find(stem);
+    if (existing != known.value().end()) {
+      HANDEYE_TRY(stored, project.loadImage(existing->second.id));
+      const cv::Mat& s = stored.value();
+      const bool same = s.size() == m.size() && s.type() == m.type() &&
+                        cv::norm(s, m, cv::NORM_INF) == 0.0;
+      if (!same) {
+        return fail("image " + quoted(file) + ": the project already has a different image named '" +
+                    stem + "'");
+      }
+    }
+    pending.push_back({stem, m});
+  }
+  // Phase 2: one transaction per image, so that a killed import keeps every image it reported.
+  const int total = static_cast<int>(pending.size());
+  for (int i = 0; i < total; ++i) {
+    auto added = project.transaction([&]() -> Result<void> {
+      HANDEYE_TRY(id, project.addImage(pending[i].name, pending[i].pixels, role));
+      return success();
+    });
+    if (!added) return fail("cannot import " + quoted(files.value()[i]) + ": " + added.message());
+    if (onImported) onImported(pending[i].name, i + 1, total);
+  }
+  return total;
+}
+
+Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
+                               const std::string& className, Progress onImported) {
+  if (className.empty()) return fail("a class name is needed to import masks");
+  HANDEYE_TRY(files, listImageFiles(dir));
+  HANDEYE_TRY(known, detail::imagesByName(project));
+  MaskImport report;
+  std::vector<detail::PendingMask> pending;
+  std::set<std::string> seen;
+  for (const fs::path& file : files.value()) {
+    const std::string stem = file.stem().string();
+    auto image = known.value().find(stem);
+    if (image == known.value().end()) {
+      report.skipped.push_back(file.filename().string());
+      continue;
+    }
+    if (!seen.insert(stem).second) {
+      return fail("folder " + quoted(dir) + " has two masks for image '" + stem + "'");
+    }
+    auto mask = imaging::readMask(file.string());
+    if (!mask) return mask.error();
+    const auto& info = image->second;
+    if (mask.value().cols != info.width || mask.value().rows != info.height) {
+      return fail("mask " + quoted(file) + " is " + sizeText(mask.value().cols, mask.value().rows) +
+                  " but its image '" + stem + "' is " + sizeText(info.width, info.height));
+    }
+    pending.push_back({info.id, info.name, className, mask.value()});
+  }
+  HANDEYE_TRY(saved, detail::saveMasks(project, pending, {}, "import", onImported));
+  report.imported = saved.value();
+  return report;
+}
+
+Result<void> writeFileAtomically(const fs::path& file, const std::string& bytes) {
+  const fs::path dir = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    return fail("cannot write " + quoted(file) + ": folder " + quoted(dir) + " does not exist");
+  }
+  const fs::path temp = dir / ("." + file.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) return fail("cannot write " + quoted(file) + ": " + std::strerror(errno));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) {
+      const std::string reason = std::strerror(errno);
+      out.close();
+      fs::remove(temp, ec);
+      return fail("cannot write " + quoted(file) + ": " + reason);
+    }
+  }
+  fs::rename(temp, file, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    return fail("cannot write " + quoted(file) + ": " + ec.message());
+  }
+  return success();
+}
+
+namespace {
+
+Result<void> writePngAtomically(const fs::path& file, const cv::Mat& image) {
+  std::vector<std::uint8_t> bytes;
+  try {
+    if (!cv::imencode(".png", image, bytes)) return fail("cannot encode " + quoted(file) + " as png");
+  } catch (const cv::Exception& e) {
+    return fail("cannot encode " + quoted(file) + " as png: " + e.what());
+  }
+  return writeFileAtomically(file, std::string(bytes.begin(), bytes.end()));
+}
+
+Result<void> makeFolder(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    return fail("cannot create folder " + quoted(dir) + ": " +
+                (ec ? ec.message() : std::string("a file is in the way")));
+  }
+  return success();
+}
+
+}  // namespace
+
+Result<int> exportMasks(project::Project& project, const fs::path& dir,
+                        const std::string& className) {
+  HANDEYE_TRY(classes, project.classes());
+  std::vector<project::LabelClass> chosen;
+  for (const auto& c : classes.value()) {
+    if (className.empty() || c.name == className) chosen.push_back(c);
+  }
+  if (!className.empty() && chosen.empty()) return fail("class '" + className + "' does not exist");
+  HANDEYE_TRY(images, project.images());
+  std::map<project::Id, std::string> names;
+  for (const auto& i : images.value()) names.emplace(i.id, i.name);
+  int written = 0;
+  for (const auto& c : chosen) {
+    HANDEYE_TRY(latest, project.latestMasks(c.id));
+    if (latest.value().empty()) continue;
+    const fs::path folder = dir / c.name;
+    HANDEYE_TRY(made, makeFolder(folder));
+    for (const auto& info : latest.value()) {
+      HANDEYE_TRY(mask, project.loadMask(info.imageId, c.id, info.revision));
+      if (!mask.value()) continue;
+      HANDEYE_TRY(ok, writePngAtomically(folder / (names[info.imageId] + ".png"),
+                                         imaging::resizeMask(*mask.value(),
+                                                             mask.value()->size())));
+      ++written;
+    }
+  }
+  return written;
+}
+
+Result<int> exportImages(project::Project& project, const fs::path& dir) {
+  HANDEYE_TRY(images, project.images());
+  HANDEYE_TRY(made, makeFolder(dir));
+  int written = 0;
+  for (const auto& info : images.value()) {
+    HANDEYE_TRY(pixels, project.loadImage(info.id));
+    HANDEYE_TRY(ok, writePngAtomically(dir / (info.name + ".png"), pixels.value()));
+    ++written;
+  }
+  return written;
+}
+
+}  // namespace handeye::interchange

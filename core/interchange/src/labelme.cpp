@@ -1,0 +1,193 @@
+// labelme JSON import (polygon, rectangle and circle shapes).
+
+#include "shared.h"
+
+#include <handeye/imaging/imaging.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace handeye::interchange {
+
+using detail::quoted;
+using detail::sizeText;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string numberText(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// One labelme file, parsed and rasterised but not saved.
+Result<void> readLabelmeFile(const fs::path& file, const std::map<std::string, project::ImageInfo>& known,
+                             const std::string& className, std::vector<detail::PendingMask>& pending,
+                             MaskImport& report) {
+  const std::string name = "labelme " + quoted(file);
+  HANDEYE_TRY(text, detail::readFile(file));
+  json doc;
+  try {
+    doc = json::parse(text.value());
+  } catch (const json::parse_error& e) {
+    return fail(name + " is not valid JSON: " + e.what());
+  }
+  try {
+    if (!doc.is_object() || !doc.contains("shapes") || !doc["shapes"].is_array()) {
+      return fail(name + " has no \"shapes\" list");
+    }
+    // imagePath is relative to the JSON file in labelme; only its stem matters here.
+    std::string stem = file.stem().string();
+    if (doc.contains("imagePath") && doc["imagePath"].is_string() &&
+        !doc["imagePath"].get<std::string>().empty()) {
+      std::string p = doc["imagePath"].get<std::string>();
+      std::replace(p.begin(), p.end(), '\\', '/');  // files written on Windows
+      stem = fs::path(p).stem().string();
+    }
+    auto image = known.find(stem);
+    if (image == known.end()) {
+      report.skipped.push_back(file.filename().string());
+      return success();
+    }
+    const project::ImageInfo& info = image->second;
+    if (doc.contains("imageWidth") && doc.contains("imageHeight") &&
+        doc["imageWidth"].is_number() && doc["imageHeight"].is_number() &&
+        (doc["imageWidth"].get<int>() != info.width ||
+         doc["imageHeight"].get<int>() != info.height)) {
+      return fail(name + " is for a " +
+                  sizeText(doc["imageWidth"].get<int>(), doc["imageHeight"].get<int>()) +
+                  " image but '" + stem + "' is " + sizeText(info.width, info.height));
+    }
+    const cv::Size size(info.width, info.height);
+    std::map<std::string, cv::Mat> byLabel;
+    std::vector<std::string> order;
+    int index = 0;
+    for (const json& shape : doc["shapes"]) {
+      ++index;
+      const std::string type = shape.value("shape_type", std::string("polygon"));
+      const std::string label = shape.at("label").get<std::string>();
+      if (!className.empty() && label != className) continue;
+      const std::string what = type + " " + std::to_string(index);
+      std::vector<cv::Point2d> pts;
+      for (const json& p : shape.at("points")) {
+        if (!p.is_array() || p.size() < 2 || !p[0].is_number() || !p[1].is_number()) {
+          return fail(name + ": " + what + " has a point that is not [x, y]");
+        }
+        pts.emplace_back(p[0].get<double>(), p[1].get<double>());
+      }
+      for (const cv::Point2d& p : pts) {
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || p.x < 0 || p.y < 0 ||
+            p.x > size.width || p.y > size.height) {
+          return fail(name + ": " + what + " has point (" + numberText(p.x) + ", " +
+                      numberText(p.y) + ") outside the " + sizeText(size.width, size.height) +
+                      " image");
+        }
+      }
+      // labelme points are pixel centres: shift to handeye's pixel-corner convention.
+      std::vector<double> flat;
+      auto add = [&](double x, double y) {
+        flat.push_back(std::clamp(x + 0.5, 0.0, static_cast<double>(size.width)));
+        flat.push_back(std::clamp(y + 0.5, 0.0, static_cast<double>(size.height)));
+      };
+      if (type == "polygon") {
+        if (pts.size() < 3) {
+          return fail(name + ": " + what + " has " + std::to_string(pts.size()) +
+                      " points, at least 3 are needed");
+        }
+        for (const auto& p : pts) add(p.x, p.y);
+      } else if (type == "rectangle") {
+        if (pts.size() != 2) return fail(name + ": " + what + " needs 2 points");
+        const double x0 = std::min(pts[0].x, pts[1].x), x1 = std::max(pts[0].x, pts[1].x);
+        const double y0 = std::min(pts[0].y, pts[1].y), y1 = std::max(pts[0].y, pts[1].y);
+        // labelme fills the corner pixels too: the rectangle covers [x0, x1] in pixel centres.
+        add(x0 - 0.5, y0 - 0.5);
+        add(x1 + 0.5, y0 - 0.5);
+        add(x1 + 0.5, y1 + 0.5);
+        add(x0 - 0.5, y1 + 0.5);
+      } else if (type == "circle") {
+        if (pts.size() != 2) return fail(name + ": " + what + " needs 2 points");
+        const double r = std::hypot(pts[1].x - pts[0].x, pts[1].y - pts[0].y);
+        const int n = std::max(16, static_cast<int>(std::ceil(2 * kPi * r)));
+        for (int k = 0; k < n; ++k) {
+          const double t = 2 * kPi * k / n;
+          add(pts[0].x + (r + 0.5) * std::cos(t), pts[0].y + (r + 0.5) * std::sin(t));
+        }
+      } else {
+        report.warnings.push_back(file.filename().string() + ": " + what + " ignored (" +
+                                  type + " has no area)");
+        continue;
+      }
+      auto filled = imaging::rasterisePolygons(size, {flat});
+      if (!filled) return fail(name + ": " + what + ": " + filled.message());
+      auto it = byLabel.find(label);
+      if (it == byLabel.end()) {
+        byLabel.emplace(label, filled.value());
+        order.push_back(label);
+      } else {
+        // Shapes of one label unite (labelme has no holes within one label).
+        cv::bitwise_or(it->second, filled.value(), it->second);
+      }
+    }
+    for (const std::string& label : order) {
+      pending.push_back({info.id, info.name, label, byLabel[label]});
+    }
+    return success();
+  } catch (const json::exception& e) {
+    return fail(name + " is not a labelme file: " + e.what());
+  } catch (const cv::Exception& e) {
+    return fail(name + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+Result<MaskImport> importLabelme(project::Project& project, const fs::path& path,
+                                 const std::string& className, Progress onImported) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return fail("labelme " + quoted(path) + " does not exist");
+  std::vector<fs::path> files;
+  if (fs::is_directory(path, ec)) {
+    for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) {
+      if (e.is_regular_file() && e.path().extension() == ".json") {
+        files.push_back(path / e.path().filename());
+      }
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) return fail("folder " + quoted(path) + " has no labelme .json files");
+  } else {
+    files.push_back(path);
+  }
+  HANDEYE_TRY(known, detail::imagesByName(project));
+  MaskImport report;
+  std::vector<detail::PendingMask> pending;
+  for (const fs::path& f : files) {
+    HANDEYE_TRY(ok, readLabelmeFile(f, known.value(), className, pending, report));
+  }
+  // Two files for one image and label unite as well.
+  std::vector<detail::PendingMask> merged;
+  for (auto& m : pending) {
+    auto same = std::find_if(merged.begin(), merged.end(), [&](const detail::PendingMask& o) {
+      return o.image == m.image && o.className == m.className;
+    });
+    if (same == merged.end()) {
+      merged.push_back(m);
+    } else {
+      cv::bitwise_or(same->mask, m.mask, same->mask);
+    }
+  }
+  HANDEYE_TRY(saved, detail::saveMasks(project, merged, {}, "import labelme", onImported));
+  report.imported = saved.value();
+  return report;
+}
+
+}  // namespace handeye::interchange

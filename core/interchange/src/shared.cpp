@@ -1,0 +1,76 @@
+#include "shared.h"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace handeye::interchange::detail {
+
+std::string sizeText(int width, int height) {
+  return std::to_string(width) + "x" + std::to_string(height);
+}
+
+std::string quoted(const std::filesystem::path& p) {
+  // Appending (not "'" + s) avoids a GCC 12 -Wrestrict false positive.
+  std::string s(1, '\'');
+  s += p.string();
+  s += '\'';
+  return s;
+}
+
+Result<std::map<std::string, project::ImageInfo>> imagesByName(project::Project& project) {
+  HANDEYE_TRY(list, project.images());
+  std::map<std::string, project::ImageInfo> out;
+  for (const auto& info : list.value()) out.emplace(info.name, info);
+  return out;
+}
+
+Result<std::string> readFile(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return fail("cannot read " + quoted(file) + ": " + std::strerror(errno));
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) return fail("cannot read " + quoted(file) + ": " + std::strerror(errno));
+  return s.str();
+}
+
+Result<int> saveMasks(project::Project& project, const std::vector<PendingMask>& masks,
+                      const std::map<std::string, std::string>& colors, const std::string& note,
+                      const Progress& onImported) {
+  // Distinct, pleasant defaults for classes an import creates.
+  static const char* kPalette[] = {"#ff0000", "#00c8ff", "#ff5000", "#40d040",
+                                   "#c040ff", "#ffd000", "#00a080", "#ff40a0"};
+  auto result = project.transaction([&]() -> Result<void> {
+    std::map<std::string, project::Id> classIds;
+    HANDEYE_TRY(existing, project.classes());
+    std::size_t created = existing.value().size();
+    for (const auto& c : existing.value()) classIds.emplace(c.name, c.id);
+    for (const PendingMask& m : masks) {
+      if (classIds.count(m.className)) continue;
+      auto color = colors.find(m.className);
+      const std::string chosen = color != colors.end() && !color->second.empty()
+                                     ? color->second
+                                     : kPalette[created++ % (sizeof kPalette / sizeof *kPalette)];
+      HANDEYE_TRY(id, project.addClass(m.className, chosen));
+      classIds.emplace(m.className, id.value());
+    }
+    for (const PendingMask& m : masks) {
+      auto saved = project.saveMask(m.image, classIds.at(m.className), m.mask, note);
+      if (!saved) {
+        return fail("cannot save the mask of '" + m.imageName + "' (class '" + m.className +
+                    "'): " + saved.message());
+      }
+    }
+    return success();
+  });
+  if (!result) return result.error();
+  const int total = static_cast<int>(masks.size());
+  if (onImported) {
+    for (int i = 0; i < total; ++i) onImported(masks[i].imageName, i + 1, total);
+  }
+  return total;
+}
+
+}  // namespace handeye::interchange::detail
