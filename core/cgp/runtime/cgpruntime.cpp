@@ -10,6 +10,7 @@
 //  - expensive detectors work on a copy area-downsampled to at most kSmallWidth columns.
 //  - every result goes through sanitize(); cv::Exception inside a kernel gives a zero image.
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -795,7 +796,18 @@ void sanitize(cv::Mat& m) {
   const int cols = m.cols * m.channels();
   for (int y = 0; y < m.rows; ++y) {
     float* p = m.ptr<float>(y);
-    for (int x = 0; x < cols; ++x) {
+    int x = 0;
+#if CV_SIMD128
+    // OpenCV universal intrinsics: fast whatever the exported code's optimisation flags.
+    const cv::v_float32x4 lo = cv::v_setall_f32(-kLimit), hi = cv::v_setall_f32(kLimit);
+    const cv::v_float32x4 zero = cv::v_setzero_f32();
+    for (; x + 4 <= cols; x += 4) {
+      cv::v_float32x4 v = cv::v_load(p + x);
+      v = cv::v_select(v == v, v, zero);  // NaN != NaN
+      cv::v_store(p + x, cv::v_min(cv::v_max(v, lo), hi));
+    }
+#endif
+    for (; x < cols; ++x) {
       float v = p[x] == p[x] ? p[x] : 0.0f;  // NaN -> 0
       v = v < kLimit ? v : kLimit;
       v = v > -kLimit ? v : -kLimit;
