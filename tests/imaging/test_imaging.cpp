@@ -2,6 +2,7 @@
 
 #include <handeye/imaging/imaging.h>
 
+#include <cgpruntime.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -107,6 +108,22 @@ TEST(Channels, WorkingSizeResizesFirst) {
   planes[2].convertTo(red, CV_32F);
   EXPECT_EQ(r.value()[1].size(), cv::Size(30, 20));
   EXPECT_EQ(cv::norm(r.value()[1], red, cv::NORM_INF), 0.0);
+}
+
+TEST(Channels, IdenticalToTheCgpRuntimeSplit) {
+  // Exported filters call cgprt::splitInputs: the inputs must match bit for bit.
+  cv::Mat img(37, 53, CV_8UC3);
+  cv::randu(img, 0, 256);
+  for (cv::Size working : {cv::Size(), cv::Size(20, 14)}) {
+    auto r = inputChannels(img, working);
+    ASSERT_TRUE(r.ok());
+    std::array<cv::Mat, 7> expected;
+    cgprt::splitInputs(img, working, expected);
+    for (int k = 0; k < kChannelCount; ++k) {
+      ASSERT_EQ(r.value()[k].size(), expected[k].size());
+      EXPECT_EQ(cv::norm(r.value()[k], expected[k], cv::NORM_INF), 0.0) << channelName(Channel(k));
+    }
+  }
 }
 
 TEST(Channels, RejectsBadInput) {

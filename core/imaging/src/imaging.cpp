@@ -1,6 +1,6 @@
 #include <handeye/imaging/imaging.h>
 
-#include "splitinputs.h"
+#include <cgpruntime.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,21 +72,13 @@ Result<std::array<cv::Mat, kChannelCount>> inputChannels(const cv::Mat& image, c
   if (working.width < 0 || working.height < 0 || (working.width == 0) != (working.height == 0)) {
     return fail("working size " + sizeText(working.width, working.height) + " is not valid");
   }
+  // The CGP runtime's own split, so that exported filters see exactly these inputs.
   std::array<cv::Mat, kChannelCount> out;
-  try {
-    cv::Mat bgr;
-    // A grey image becomes B = G = R = grey, so H = S = 0 and V = grey (see the header).
-    if (image.channels() == 1) {
-      cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
-    } else if (image.channels() == 4) {
-      cv::cvtColor(image, bgr, cv::COLOR_BGRA2BGR);
-    } else {
-      bgr = image;
+  cgprt::splitInputs(image, working, out);
+  for (const cv::Mat& m : out) {
+    if (m.empty()) {
+      return fail("cannot split image " + sizeText(image.cols, image.rows) + " into channels");
     }
-    detail::splitInputs(bgr, working, out);
-  } catch (const cv::Exception& e) {
-    return fail("cannot split image " + sizeText(image.cols, image.rows) +
-                " into channels: " + e.what());
   }
   return out;
 }
