@@ -123,6 +123,12 @@ class ProjectTest : public ::testing::Test {
 
 bool isRoot() { return ::geteuid() == 0; }
 
+/// A refused open leaves no -wal / -shm side files behind (the file had none before).
+void expectNoSidecars(const fs::path& p) {
+  EXPECT_FALSE(fs::exists(p.string() + "-wal")) << p;
+  EXPECT_FALSE(fs::exists(p.string() + "-shm")) << p;
+}
+
 // ---- sha256 and roles -------------------------------------------------------------------------
 
 TEST(Sha256, KnownVectors) {
@@ -261,12 +267,14 @@ TEST_F(ProjectTest, OpenRefusesTruncatedProjectUntouched) {
   ASSERT_GT(bytes.size(), 8 * 4096u);
   bytes.resize(bytes.size() / 2);
   writeBytes(full, bytes);
+  expectNoSidecars(full);
   for (bool readOnly : {false, true}) {
     auto r = Project::open(full, readOnly);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.message().rfind("project '" + full.string() + "' is corrupt: ", 0), 0u)
         << r.message();
     EXPECT_EQ(fileBytes(full), bytes);
+    expectNoSidecars(full);
   }
 }
 
@@ -278,6 +286,9 @@ TEST_F(ProjectTest, OpenRefusesCorruptedPagesUntouched) {
   const std::int64_t pageSize = rawInt(db, "PRAGMA page_size");
   const std::int64_t root = rawInt(db, "SELECT rootpage FROM sqlite_schema WHERE name = 'masks'");
   sqlite3_close(db);
+  // That read-only connection left empty side files behind (SQLite does so); start without them.
+  fs::remove(full.string() + "-wal");
+  fs::remove(full.string() + "-shm");
   ASSERT_GT(root, 1);
   // Overwrite the b-tree root page of the masks table with garbage.
   for (std::int64_t i = (root - 1) * pageSize; i < root * pageSize; ++i) bytes[i] = char(0xa5);
@@ -288,6 +299,7 @@ TEST_F(ProjectTest, OpenRefusesCorruptedPagesUntouched) {
       << r.message();
   EXPECT_EQ(r.message().find('\n'), std::string::npos) << "only the first line is reported";
   EXPECT_EQ(fileBytes(full), bytes);
+  expectNoSidecars(full);
 }
 
 TEST_F(ProjectTest, OpenRefusesNewerSchemaUntouched) {
@@ -303,6 +315,7 @@ TEST_F(ProjectTest, OpenRefusesNewerSchemaUntouched) {
     EXPECT_EQ(r.message(), "project '" + full.string() +
                                "' has schema version 7; this build reads up to 2");
     EXPECT_EQ(fileBytes(full), before);
+    expectNoSidecars(full);
   }
 }
 
@@ -408,6 +421,24 @@ TEST_F(ProjectTest, WritableOpenOfReadOnlyFileFailsWhenNotRoot) {
   auto ro = Project::open(full, true);
   EXPECT_TRUE(ro.ok()) << ro.message();
   fs::permissions(full, fs::perms::owner_all);
+}
+
+TEST_F(ProjectTest, ReadOnlyFolderWithoutShmIsExplainedWhenNotRoot) {
+  if (isRoot()) GTEST_SKIP() << "root writes into read-only folders";
+  const fs::path folder = m_dir / "ro";
+  fs::create_directory(folder);
+  {
+    auto p = Project::create(folder / "p.handeye");
+    ASSERT_TRUE(p.ok()) << p.message();
+  }
+  const auto before = fileBytes(folder / "p.handeye");
+  fs::permissions(folder, fs::perms::owner_read | fs::perms::owner_exec);
+  auto r = Project::open(folder / "p.handeye", true);
+  fs::permissions(folder, fs::perms::owner_all);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("its folder is read-only and it has no -shm file"), std::string::npos)
+      << r.message();
+  EXPECT_EQ(fileBytes(folder / "p.handeye"), before);
 }
 
 // ---- images -----------------------------------------------------------------------------------
@@ -756,6 +787,26 @@ TEST_F(ProjectTest, LargeMaskRoundTrip) {
   auto back = p->loadMask(*img, *cls);
   ASSERT_TRUE(back.ok() && back->has_value());
   EXPECT_TRUE(sameMat(**back, mask));
+}
+
+TEST_F(ProjectTest, OddSizedMasksRoundTrip) {
+  // Masks are stored as 1-bit PNGs: widths that are not a multiple of 8 must survive the packing.
+  auto p = make();
+  auto cls = p->addClass("hand");
+  ASSERT_TRUE(cls.ok());
+  for (cv::Size size : {cv::Size(1, 1), cv::Size(33, 17), cv::Size(7, 300), cv::Size(1001, 3)}) {
+    auto img = p->addImage("img_" + std::to_string(size.width) + "x" + std::to_string(size.height),
+                           randomImage(size.width, size.height, CV_8UC1, std::uint64_t(size.area())));
+    ASSERT_TRUE(img.ok()) << img.message();
+    cv::Mat mask = randomImage(size.width, size.height, CV_8UC1, 77);
+    auto saved = p->saveMask(*img, *cls, mask);
+    ASSERT_TRUE(saved.ok()) << saved.message();
+    EXPECT_EQ(saved->foreground, cv::countNonZero(mask));
+    auto back = p->loadMask(*img, *cls);
+    ASSERT_TRUE(back.ok() && back->has_value()) << back.message();
+    cv::Mat expected = mask != 0;
+    EXPECT_TRUE(sameMat(**back, expected)) << size;
+  }
 }
 
 // ---- transactions -----------------------------------------------------------------------------

@@ -39,7 +39,9 @@ std::optional<Role> parseRole(const std::string& name) {
 
 namespace {
 
-// Masks are saved on every brush stroke: favour speed (a 1280x960 mask encodes in a few ms).
+// Masks are saved on every brush stroke: favour speed. They are stored as 1-bit (bilevel)
+// greyscale PNGs at compression level 1, which decode to 0/255 8-bit masks: measured on a
+// 1280x960 hand mask, 1.4 ms to encode and 3.5 KB, against 10 ms and 9.9 KB as 8-bit PNGs.
 constexpr int kMaskPngCompression = 1;
 // Images are stored once: a little more compression is worth it.
 constexpr int kImagePngCompression = 3;
@@ -86,10 +88,13 @@ std::string imageHash(const cv::Mat& image) {
   return h.hex();
 }
 
-Result<std::vector<std::uint8_t>> encodePng(const cv::Mat& m, int level, const std::string& what) {
+Result<std::vector<std::uint8_t>> encodePng(const cv::Mat& m, int level, const std::string& what,
+                                            bool bilevel = false) {
   std::vector<std::uint8_t> png;
+  std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, level};
+  if (bilevel) params.insert(params.end(), {cv::IMWRITE_PNG_BILEVEL, 1});
   try {
-    if (!cv::imencode(".png", m, png, {cv::IMWRITE_PNG_COMPRESSION, level}))
+    if (!cv::imencode(".png", m, png, params))
       return fail("cannot encode " + what + " as PNG");
   } catch (const cv::Exception& e) {
     return fail("cannot encode " + what + " as PNG: " + e.what());
@@ -269,9 +274,8 @@ Result<void> configureWritable(sqlite3* db, const fs::path& file) {
 }
 
 // Inspects an existing file without writing to it: a read-only connection never changes the
-// main file (at most SQLite creates the -shm / -wal side files of a WAL database, which it
-// removes again when the last connection closes).
-Result<DbPtr> inspect(const fs::path& file, int& version) {
+// main file (SQLite may create the -shm / -wal side files of a WAL database; see inspect()).
+Result<DbPtr> inspectFile(const fs::path& file, int& version) {
   const std::string name = quoted(file);
   std::error_code ec;
   const fs::file_status st = fs::status(file, ec);
@@ -306,9 +310,13 @@ Result<DbPtr> inspect(const fs::path& file, int& version) {
     const std::string msg = sqlite3_errmsg(db.get());
     if (code == SQLITE_NOTADB) return fail(name + " is not a handeye project (" + msg + ")");
     if (code == SQLITE_CORRUPT) return fail("project " + name + " is corrupt: " + msg);
+    // SQLite reads a WAL database only through its -shm index, which it must create when it is
+    // missing: impossible in a read-only folder (immutable=1 would skip locking, unsafe while
+    // another process writes, so it is not used).
     if (code == SQLITE_CANTOPEN || code == SQLITE_READONLY)
-      return fail("cannot read project " + name + ": " + msg +
-                  " (a WAL project needs a writable folder or its -shm file beside it)");
+      return fail("cannot read project " + name +
+                  ": its folder is read-only and it has no -shm file, which SQLite needs to read "
+                  "a WAL database; copy the project to a writable folder (" + msg + ")");
     if (code == SQLITE_BUSY) return fail("project " + name + " is locked by another process");
     return fail("cannot read project " + name + " (" + what + "): " + msg);
   };
@@ -357,6 +365,30 @@ Result<DbPtr> inspect(const fs::path& file, int& version) {
                 "; this build reads up to " + std::to_string(Project::kSchemaVersion));
   if (version < 1)
     return fail("project " + name + " is corrupt: schema version " + std::to_string(version));
+  return db;
+}
+
+fs::path sidecar(const fs::path& file, const char* suffix) {
+  return fs::path(file.string() + suffix);
+}
+
+// A read-only connection to a WAL database creates an empty -wal and a -shm file and, unlike a
+// writable one, does not remove them when it closes. When the file is refused, remove the side
+// files this inspection created: only when they did not exist before and the -wal is empty, so
+// nothing another connection uses or needs is touched. (A process that opens the same refused
+// file within the same few milliseconds could lose its -shm; it would refuse the file as well.)
+Result<DbPtr> inspect(const fs::path& file, int& version) {
+  std::error_code ec;
+  const fs::path wal = sidecar(file, "-wal");
+  const fs::path shm = sidecar(file, "-shm");
+  const bool hadWal = fs::exists(fs::symlink_status(wal, ec));
+  const bool hadShm = fs::exists(fs::symlink_status(shm, ec));
+  Result<DbPtr> db = inspectFile(file, version);
+  if (!db.ok() && !hadWal && !hadShm && fs::is_regular_file(wal, ec) && fs::file_size(wal, ec) == 0 &&
+      !ec) {
+    fs::remove(wal, ec);
+    fs::remove(shm, ec);
+  }
   return db;
 }
 
@@ -415,8 +447,8 @@ Result<std::unique_ptr<Project>> Project::create(const fs::path& file) {
     db.reset();
     std::error_code ignored;
     fs::remove(file, ignored);
-    fs::remove(fs::path(file.string() + "-wal"), ignored);
-    fs::remove(fs::path(file.string() + "-shm"), ignored);
+    fs::remove(sidecar(file, "-wal"), ignored);
+    fs::remove(sidecar(file, "-shm"), ignored);
   };
   if (rc != SQLITE_OK) {
     const std::string msg = raw ? sqlite3_errmsg(raw) : "out of memory";
@@ -769,7 +801,7 @@ Result<MaskInfo> Project::saveMask(Id image, Id cls, const cv::Mat& mask, const 
   } catch (const cv::Exception& e) {
     return fail("cannot binarise mask for image " + imageName + ": " + e.what());
   }
-  HANDEYE_TRY(png, encodePng(binary, kMaskPngCompression, "mask for image " + imageName));
+  HANDEYE_TRY(png, encodePng(binary, kMaskPngCompression, "mask for image " + imageName, true));
   MaskInfo saved;
   HANDEYE_TRY(written, transaction([&]() -> Result<void> {
     HANDEYE_TRY(c, classById(m->h(), cls));

@@ -21,8 +21,8 @@ CREATE TABLE images (
   height    INTEGER NOT NULL CHECK (height BETWEEN 1 AND 8192),
   channels  INTEGER NOT NULL CHECK (channels IN (1, 3)),
   role      TEXT    NOT NULL DEFAULT 'train' CHECK (role IN ('train', 'validation', 'unused')),
-  png       BLOB    NOT NULL,
-  created   TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(
+  created   TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(,
+  png       BLOB    NOT NULL  -- last: reading a column after a blob walks its overflow pages
 );
 CREATE TRIGGER images_pixels_are_immutable
   BEFORE UPDATE OF name, hash, width, height, channels, png ON images
@@ -40,10 +40,10 @@ CREATE TABLE masks (
   image_id    INTEGER NOT NULL REFERENCES images (id),
   class_id    INTEGER NOT NULL REFERENCES label_classes (id) ON DELETE CASCADE,
   revision    INTEGER NOT NULL CHECK (revision >= 1),
-  png         BLOB    NOT NULL,
   foreground  INTEGER NOT NULL CHECK (foreground >= 0),
   note        TEXT    NOT NULL DEFAULT '',
   created     TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(,
+  png         BLOB    NOT NULL,  -- 1-bit greyscale PNG, decodes to 0/255
   UNIQUE (image_id, class_id, revision)
 );
 -- maskCountOfClass, latestMasks and the cascade of deleteClass look masks up by class.
@@ -57,8 +57,8 @@ CREATE TABLE artefacts (
   kind      TEXT    NOT NULL CHECK (length(kind) > 0),
   name      TEXT    NOT NULL CHECK (length(name) > 0),
   meta      TEXT    NOT NULL DEFAULT '{}' CHECK (json_valid(meta)),
-  data      BLOB    NOT NULL,
-  created   TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(
+  created   TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(,
+  data      BLOB    NOT NULL
 );
 CREATE INDEX artefacts_by_kind ON artefacts (kind, id);
 )sql";
@@ -113,8 +113,8 @@ CREATE TABLE run_checkpoints (
   run_id       INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
   generation   INTEGER NOT NULL,
   evaluations  INTEGER NOT NULL,
-  state        TEXT    NOT NULL,
-  created      TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(
+  created      TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(,
+  state        TEXT    NOT NULL
 );
 CREATE INDEX run_checkpoints_by_run ON run_checkpoints (run_id, id);
 
