@@ -93,7 +93,16 @@ void kDiv(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch
     const float* pa = a.ptr<float>(y);
     const float* pb = b.ptr<float>(y);
     float* pd = d.ptr<float>(y);
-    for (int x = 0; x < a.cols; ++x) {  // branch-free so that it vectorises
+    int x = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f);
+    for (; x + 4 <= a.cols; x += 4) {
+      const cv::v_float32x4 num = cv::v_load(pa + x), den = cv::v_load(pb + x);
+      const cv::v_float32x4 isZero = den == zero;
+      cv::v_store(pd + x, cv::v_select(isZero, zero, num / cv::v_select(isZero, one, den)));
+    }
+#endif
+    for (; x < a.cols; ++x) {
       const bool zero = pb[x] == 0.0f;
       const float q = pa[x] / (zero ? 1.0f : pb[x]);
       pd[x] = zero ? 0.0f : q;

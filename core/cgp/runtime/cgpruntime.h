@@ -60,6 +60,10 @@ int findFunction(std::string_view name);
 inline constexpr float kLimit = 1.0e6f;
 void sanitize(cv::Mat& m);
 
+// Kernel behaviour in detail (functions engineer): dst may be the same Mat as a or b; a b that
+// is empty or not of a's size is replaced by a; non-CV_32FC1 inputs are converted (first
+// channel); an empty a gives an empty dst; "const" reads only a's size, not its pixels; an
+// OpenCV exception inside a kernel gives an all-zero dst. Kernels never throw.
 /// Applies function `index` (not an input-selection one).
 inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p, cv::Mat& dst,
                   Scratch& s) {
