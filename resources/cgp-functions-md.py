@@ -30,8 +30,8 @@ Conventions:
 - "normalised to 8 bits" means min-max normalisation to [0, 255] (`cv::normalize`,
   `NORM_MINMAX`, `CV_8U`); a constant image becomes 0.
 - Detectors that need 8-bit images work on a copy area-downsampled (`INTER_AREA`, integer
-  factor) to at most 160 columns (canny, findCircles, goodFeaturesToTrack), 80 columns
-  (sIFTa, opticFlow) or 40 columns (grabCut), which bounds their cost.
+  factor) to at most 160 columns (canny, goodFeaturesToTrack), 80 columns
+  (findCircles, sIFTa, opticFlow) or 32 columns (grabCut), which bounds their cost.
 - Deterministic: no randomness except grabCut's k-means, which runs from a fixed RNG state.
 - `reads` lists what a function depends on (a, b = connection 0, 1; p0, p1, p2, gf, go = genes;
   inp = the input pointer). Genes a function does not read do not change its output.

@@ -1,5 +1,7 @@
 // Times every CGP-IP function (cgprt::functions()) on a 320x240 CV_32F scene, with steady-state
 // buffers (dst and Scratch reused), to find functions too slow for >= 250 evaluations/s.
+// Variants: typical genes, largest genes, and uniform noise with the lowest genes (lowest
+// detector thresholds: the worst case for canny, findShapes, findCircles, corners, SIFT).
 // Run: bench_cgp_functions [--benchmark_filter=gauss]
 
 #include "cgpruntime.h"
@@ -7,6 +9,7 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/imgproc.hpp>
 
+#include <cstdint>
 #include <string>
 
 namespace {
@@ -26,8 +29,16 @@ cv::Mat scene(int shift) {
   return img;
 }
 
-void runFunction(benchmark::State& state, int index, cgprt::Params params) {
-  const cv::Mat a = scene(0), b = scene(3);
+// Uniform noise: the worst case for detectors (many edges, contours, corners).
+cv::Mat noise(std::uint64_t seed) {
+  cv::Mat img(240, 320, CV_32FC1);
+  cv::RNG rng(seed);
+  rng.fill(img, cv::RNG::UNIFORM, 0.0, 255.0);
+  return img;
+}
+
+void runFunction(benchmark::State& state, int index, cgprt::Params params, bool worst) {
+  const cv::Mat a = worst ? noise(1) : scene(0), b = worst ? noise(2) : scene(3);
   cv::Mat dst;
   cgprt::Scratch scratch;
   for (auto _ : state) {
@@ -42,14 +53,18 @@ int main(int argc, char** argv) {
   cv::setNumThreads(1);  // per-core figures, as the engine runs one evaluation per thread
   const cgprt::Params typical{.p0 = 100.0, .p1 = 5, .p2 = -3, .gaborFreq = 8, .gaborOrient = 3};
   const cgprt::Params largest{.p0 = 2.5, .p1 = 16, .p2 = 16, .gaborFreq = 16, .gaborOrient = 8};
+  const cgprt::Params lowest{.p0 = 0.0, .p1 = 0, .p2 = 0, .gaborFreq = 0, .gaborOrient = 0};
   for (int i = 0; i < cgprt::functionCount(); ++i) {
     const auto& f = cgprt::functions()[i];
     if (!f.kernel) continue;
     benchmark::RegisterBenchmark((std::string(f.name) + "/typical").c_str(), runFunction, i,
-                                 typical)
+                                 typical, false)
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark((std::string(f.name) + "/largest").c_str(), runFunction, i,
-                                 largest)
+                                 largest, false)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark((std::string(f.name) + "/noise_lowest").c_str(), runFunction,
+                                 i, lowest, true)
         ->Unit(benchmark::kMicrosecond);
   }
   benchmark::Initialize(&argc, argv);

@@ -526,7 +526,9 @@ void kCanny(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scrat
 }
 
 void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
-  const int f = smallFactor(a, kSmallWidth);
+  // HOUGH_GRADIENT_ALT at <= 80 columns: plain HOUGH_GRADIENT takes hundreds of milliseconds
+  // on noise or texture (it checks every candidate centre against every edge pixel).
+  const int f = smallFactor(a, kTinyWidth);
   downsample(a, f, s.t[0]);
   to8u(s.t[0], s.t[1]);
   const cv::Mat& img = s.t[1];
@@ -534,10 +536,10 @@ void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
   if (img.cols < 8 || img.rows < 8) return;
   std::vector<cv::Vec3f> circles;
   const double cannyHigh = 40.0 + 5.0 * (gene16(p.p1) + 16);  // [40, 200]
-  const double votes = 5.0 + radius(p.p2);                    // [5, 21]
+  const double perfectness = 0.5 + 0.025 * radius(p.p2);     // [0.5, 0.9]
   const int maxRadius = std::max(4, std::min(img.cols, img.rows) / 3);
-  cv::HoughCircles(img, circles, cv::HOUGH_GRADIENT, 1.0, std::max(4, img.rows / 8), cannyHigh,
-                   votes, 2, maxRadius);
+  cv::HoughCircles(img, circles, cv::HOUGH_GRADIENT_ALT, 1.5, std::max(4, img.rows / 8),
+                   cannyHigh, perfectness, 2, maxRadius);
   const std::size_t n = std::min<std::size_t>(circles.size(), 32);
   for (std::size_t i = 0; i < n; ++i) {
     const cv::Point c(int(std::lround(circles[i][0] * f)), int(std::lround(circles[i][1] * f)));
