@@ -134,13 +134,22 @@ class Project {
   /// Opens an existing project, migrating an older schema forward (one transaction per step).
   /// Refuses (and leaves byte-identical) a missing file, a non-SQLite file, a file failing
   /// `PRAGMA quick_check`, and a file from a newer schema ("... schema 7, this build reads up to 2").
+  /// The file is inspected through a read-only connection before anything is written.
+  /// readOnly = true opens with SQLITE_OPEN_READONLY and never migrates (an older file then
+  /// reads, but the run API reports the missing tables). It works on a read-only file; SQLite
+  /// still needs the -shm index beside a WAL project, so a read-only folder without one fails
+  /// with "... its folder is read-only and it has no -shm file ...". A read-only connection
+  /// leaves the (empty) -wal / -shm side files behind when it closes; they are harmless.
   static Result<std::unique_ptr<Project>> open(const std::filesystem::path& file,
                                                bool readOnly = false);
+  /// Closes the connection (the last writable connection checkpoints and removes the -wal).
   ~Project();
   Project(const Project&) = delete;
   Project& operator=(const Project&) = delete;
 
+  /// The file this project was opened from.
   const std::filesystem::path& path() const;
+  /// True when opened with readOnly = true: every write API then fails with a message.
   bool readOnly() const;
   /// PRAGMA user_version of the file.
   int schemaVersion() const;
@@ -150,7 +159,8 @@ class Project {
   Result<std::string> journalMode();
 
   /// Runs fn inside one transaction (nested calls join the outer one); rolls back when fn
-  /// returns an error or throws.
+  /// returns an error or throws. The outer level is BEGIN IMMEDIATE (waits up to 5 s for another
+  /// writer); a nested level is a SAVEPOINT, so a failed nested call undoes only its own part.
   Result<void> transaction(const std::function<Result<void>()>& fn);
 
   // ---- images ----
@@ -158,28 +168,37 @@ class Project {
   /// same id (content hash) and update nothing. A name already used by other pixels is an error.
   /// Refuses empty images and images larger than 8192x8192.
   Result<Id> addImage(const std::string& name, const cv::Mat& image, Role role = Role::Train);
+  /// All images, in insertion order.
   Result<std::vector<ImageInfo>> images();
+  /// One image's metadata; "image 42 does not exist" for an unknown id.
   Result<ImageInfo> image(Id id);
+  /// The image with this name, std::nullopt when there is none.
   Result<std::optional<ImageInfo>> imageByName(const std::string& name);
   /// Decodes the stored image (8-bit, 1 or 3 channels, BGR).
   Result<cv::Mat> loadImage(Id id);
+  /// Changes an image's train / validation / unused role (metadata, updated in place).
   Result<void> setRole(Id image, Role role);
 
   // ---- label classes ----
   /// Adds a class; empty or duplicate names are refused ("class name 'hand' is already used").
   Result<Id> addClass(const std::string& name, const std::string& color = "#ff0000");
+  /// Renames a class; empty, duplicate names and unknown ids are refused.
   Result<void> renameClass(Id id, const std::string& name);
+  /// Changes a class's colour ("#rrggbb", stored lower-case).
   Result<void> recolorClass(Id id, const std::string& color);
   /// Number of mask revisions (all images) that deleting the class would remove.
   Result<int> maskCountOfClass(Id id);
   /// Deletes the class and all its mask revisions in one transaction.
   Result<void> deleteClass(Id id);
+  /// All classes, in insertion order.
   Result<std::vector<LabelClass>> classes();
+  /// The class with this name, std::nullopt when there is none.
   Result<std::optional<LabelClass>> classByName(const std::string& name);
 
   // ---- masks ----
   /// Appends a new revision of the mask of (image, class); non-zero pixels are foreground and
   /// are stored as 255. The mask must be 8-bit single-channel and the size of its image.
+  /// (Stored as a 1-bit PNG; loadMask decodes it to CV_8UC1 0/255. Revisions are never updated.)
   Result<MaskInfo> saveMask(Id image, Id cls, const cv::Mat& mask, const std::string& note = {});
   /// The latest revision (revision <= 0) or the given one; std::nullopt when none exists.
   Result<std::optional<cv::Mat>> loadMask(Id image, Id cls, int revision = 0);
@@ -191,16 +210,24 @@ class Project {
   Result<MaskInfo> restoreMaskRevision(Id image, Id cls, int revision);
 
   // ---- artefacts ----
+  /// Stores an artefact; kind and name must be non-empty and metaJson valid JSON ("" = "{}").
   Result<Id> addArtefact(const std::string& kind, const std::string& name,
                          const std::vector<std::uint8_t>& data, const std::string& metaJson = "{}");
   /// Artefacts (without data) of one kind, or all when kind is empty, newest first.
   Result<std::vector<Artefact>> artefacts(const std::string& kind = {});
+  /// One artefact with its data; "artefact 42 does not exist" for an unknown id.
   Result<Artefact> artefact(Id id);
 
   // ---- evolution runs ----
+  /// Inserts a run (id, created, updated are set here; an empty status means "running").
   Result<Id> createRun(const RunRecord& run);
+  /// Sets status (one of RunRecord::status's values) and `updated`; an empty resultJson keeps the
+  /// stored result. The run row is the only run row ever updated; stats, bests and checkpoints
+  /// are insert-only. Unknown run: "run 42 does not exist".
   Result<void> setRunStatus(Id run, const std::string& status, const std::string& resultJson = {});
+  /// All runs, oldest first.
   Result<std::vector<RunRecord>> runs();
+  /// One run; "run 42 does not exist" for an unknown id.
   Result<RunRecord> run(Id id);
   /// Stores one epoch (stats, new bests, checkpoint) in one transaction.
   Result<void> writeEpoch(Id run, const EpochWrite& epoch);
