@@ -102,7 +102,7 @@ cv::Mat add(const cv::Mat& a, const cv::Mat& b, const Params& p);
 cv::Mat addc(const cv::Mat& a, const Params& p);
 /// (a + b) / 2
 cv::Mat avg(const cv::Mat& a, const cv::Mat& b, const Params& p);
-/// Canny edges (0 / 255) of a normalised to 8 bits; thresholds from p1, p2
+/// Canny edges (0 / 255) of a at <= 160 columns normalised to 8 bits; thresholds from p1, p2
 cv::Mat canny(const cv::Mat& a, const Params& p);
 /// Forward DCT of a (even-padded, cropped back)
 cv::Mat dCTFwdReal(const cv::Mat& a, const Params& p);
@@ -120,7 +120,7 @@ cv::Mat exp(const cv::Mat& a, const Params& p);
 cv::Mat findCircles(const cv::Mat& a, const Params& p);
 /// Outer contours of a > mean(a) with area >= p1^2, filled
 cv::Mat findShapes(const cv::Mat& a, const Params& p);
-/// Gabor filter, wavelength from gaborFreq, orientation from gaborOrient
+/// Gabor filter (isotropic envelope), wavelength 2 + 0.75 gaborFreq, angle gaborOrient pi / 8
 cv::Mat gabor(const cv::Mat& a, const Params& p);
 /// Gaussian blur, kernel 2|p1|+1
 cv::Mat gauss(const cv::Mat& a, const Params& p);
@@ -184,11 +184,11 @@ cv::Mat shiftLeft(const cv::Mat& a, const Params& p);
 cv::Mat shiftRight(const cv::Mat& a, const Params& p);
 /// Moves content one pixel up
 cv::Mat shiftUp(const cv::Mat& a, const Params& p);
-/// Bilateral filter, diameter from p1, colour sigma from p2
+/// Bilateral filter, diameter 3 (|p1| <= 8) or 5, colour sigma 5 (|p2| + 1)
 cv::Mat smoothBilataral(const cv::Mat& a, const Params& p);
 /// Box blur with a (2|p1|+1) x (2|p2|+1) kernel
 cv::Mat smoothBlur(const cv::Mat& a, const Params& p);
-/// Median blur 3x3 (|p1| < 2) or 5x5
+/// Median blur 3x3 (|p1| <= 8) or 5x5
 cv::Mat smoothMedian(const cv::Mat& a, const Params& p);
 /// |d/dx| + |d/dy| (Sobel, aperture from p1)
 cv::Mat sobel(const cv::Mat& a, const Params& p);
