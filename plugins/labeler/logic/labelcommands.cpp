@@ -92,10 +92,17 @@ int importLabelmeCommand(const QStringList& args, api::CommandIO& io) {
   if (!cls) return failWith(io, cls.message());
   auto n = importLabelmeFile(**proj, cls->id, p.positionalArguments()[1].toStdString());
   if (!n) return failWith(io, n.message());
-  if (io.json || p.isSet(QStringLiteral("json")))
-    printJson(io, QJsonObject{{"imported", n.value()}, {"class", q(cls->name)}});
-  else
-    io.out << "imported " << n.value() << " mask(s) into class '" << q(cls->name) << "'\n";
+  QJsonArray skipped, warnings;
+  for (const auto& s : n->skipped) skipped.append(q(s));
+  for (const auto& w : n->warnings) warnings.append(q(w));
+  if (io.json || p.isSet(QStringLiteral("json"))) {
+    printJson(io, QJsonObject{{"imported", n->imported}, {"class", q(cls->name)},
+                              {"skipped", skipped}, {"warnings", warnings}});
+  } else {
+    for (const auto& s : n->skipped) io.err << "skipped: " << q(s) << "\n";
+    for (const auto& w : n->warnings) io.err << "warning: " << q(w) << "\n";
+    io.out << "imported " << n->imported << " mask(s) into class '" << q(cls->name) << "'\n";
+  }
   return 0;
 }
 

@@ -6,17 +6,25 @@
 #include <handeye/project/project.h>
 
 #include <string>
+#include <vector>
 
 namespace handeye::labeler {
 
+/// What an import did.
+struct ImportSummary {
+  int imported = 0;                   ///< masks saved as new revisions
+  std::vector<std::string> skipped;   ///< entries that match no project image
+  std::vector<std::string> warnings;  ///< other things ignored (e.g. unsupported shapes)
+};
+
 /// Imports a labelme JSON file (polygons of the image it names) as a new mask revision of
-/// `cls`. Returns the number of masks saved. Polygons outside the image, malformed JSON or an
+/// `cls`. Polygons outside the image, malformed JSON or an
 /// unknown image fail and save nothing.
-Result<int> importLabelmeFile(project::Project& p, project::Id cls, const std::string& path);
+Result<ImportSummary> importLabelmeFile(project::Project& p, project::Id cls, const std::string& path);
 /// Imports a folder of PNG masks matched to images by file stem; wrong sizes fail, nothing saved.
-Result<int> importMaskFolder(project::Project& p, project::Id cls, const std::string& dir);
+Result<ImportSummary> importMaskFolder(project::Project& p, project::Id cls, const std::string& dir);
 /// Imports COCO JSON annotations (polygons or RLE) into `cls`.
-Result<int> importCocoFile(project::Project& p, project::Id cls, const std::string& path);
+Result<ImportSummary> importCocoFile(project::Project& p, project::Id cls, const std::string& path);
 /// Writes the latest mask of every image of `cls` as <image>.png into `dir`.
 Result<int> exportMaskFolder(project::Project& p, project::Id cls, const std::string& dir);
 /// Writes the latest masks of `cls` as COCO JSON (RLE).

@@ -372,34 +372,34 @@ Result<int> withClass(project::Project* p, project::Id cls) {
 }
 }  // namespace
 
-Result<int> LabelSession::importMaskFolder(const QString& dir) {
+Result<ImportSummary> LabelSession::importMaskFolder(const QString& dir) {
   HANDEYE_TRY(ok, withClass(m_project.get(), m_classId));
   HANDEYE_TRY(flushed, flush());
   HANDEYE_TRY(n, labeler::importMaskFolder(*m_project, m_classId, dir.toStdString()));
   HANDEYE_TRY(reloaded, reload());
   HANDEYE_TRY(loaded, loadCurrent());
   emit currentChanged();
-  return n.value();
+  return std::move(n.value());
 }
 
-Result<int> LabelSession::importLabelme(const QString& file) {
+Result<ImportSummary> LabelSession::importLabelme(const QString& file) {
   HANDEYE_TRY(ok, withClass(m_project.get(), m_classId));
   HANDEYE_TRY(flushed, flush());
   HANDEYE_TRY(n, importLabelmeFile(*m_project, m_classId, file.toStdString()));
   HANDEYE_TRY(reloaded, reload());
   HANDEYE_TRY(loaded, loadCurrent());
   emit currentChanged();
-  return n.value();
+  return std::move(n.value());
 }
 
-Result<int> LabelSession::importCoco(const QString& file) {
+Result<ImportSummary> LabelSession::importCoco(const QString& file) {
   HANDEYE_TRY(ok, withClass(m_project.get(), m_classId));
   HANDEYE_TRY(flushed, flush());
   HANDEYE_TRY(n, importCocoFile(*m_project, m_classId, file.toStdString()));
   HANDEYE_TRY(reloaded, reload());
   HANDEYE_TRY(loaded, loadCurrent());
   emit currentChanged();
-  return n.value();
+  return std::move(n.value());
 }
 
 Result<int> LabelSession::exportMaskFolder(const QString& dir) {

@@ -3,6 +3,7 @@
 // edited and its autosave. The page is a thin view of it; tests drive it without widgets.
 // QtCore only (QObject signals, a QTimer for the autosave debounce).
 
+#include "labelio.h"
 #include "maskedit.h"
 
 #include <handeye/common/result.h>
@@ -136,11 +137,11 @@ class LabelSession : public QObject {
 
   // ---- import / export (core/interchange) ----
   /// Imports a folder of PNG masks (matched to images by name) into the current class.
-  Result<int> importMaskFolder(const QString& dir);
+  Result<ImportSummary> importMaskFolder(const QString& dir);
   /// Imports a labelme JSON file (polygons) as a mask of the image it names, current class.
-  Result<int> importLabelme(const QString& file);
+  Result<ImportSummary> importLabelme(const QString& file);
   /// Imports COCO JSON annotations of the current class.
-  Result<int> importCoco(const QString& file);
+  Result<ImportSummary> importCoco(const QString& file);
   /// Exports the latest masks of the current class as PNGs into `dir`.
   Result<int> exportMaskFolder(const QString& dir);
   /// Exports the latest masks of the current class as COCO JSON.

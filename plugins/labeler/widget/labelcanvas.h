@@ -51,6 +51,8 @@ class LabelCanvas : public QWidget {
   void fitToWindow();
   /// Maps a widget position to image coordinates.
   QPointF toImage(const QPointF& widgetPos) const;
+  /// Maps an image position (pixel centre at +0.5) to widget coordinates.
+  QPointF toWidgetPoint(const QPointF& imagePos) const { return m_offset + imagePos * m_zoom; }
   /// Maps an image rectangle to the widget rectangle covering it.
   QRect toWidget(const QRect& imageRect) const;
 

@@ -570,12 +570,27 @@ void LabelerPage::importMasks(int kind) {
     path = QFileDialog::getOpenFileName(this, kind == 1 ? tr("Import COCO JSON") : tr("Import labelme JSON"),
                                         QString(), tr("JSON (*.json)"));
   if (path.isEmpty()) return;
-  (void)saveNow();
-  Result<int> r = kind == 0 ? m_session->importMaskFolder(path)
-                  : kind == 1 ? m_session->importCoco(path)
-                              : m_session->importLabelme(path);
-  if (!r) return showError(q(r.message()));
-  if (m_host) m_host->showStatus(tr("imported %1 masks").arg(r.value()));
+  (void)importFrom(kind, path);
+}
+
+Result<ImportSummary> LabelerPage::importFrom(int kind, const QString& path) {
+  auto saved = saveNow();
+  if (!saved) return saved.error();
+  Result<ImportSummary> r = kind == 0   ? m_session->importMaskFolder(path)
+                            : kind == 1 ? m_session->importCoco(path)
+                                        : m_session->importLabelme(path);
+  if (!r) {
+    showError(q(r.message()));
+    return r;
+  }
+  QString text = tr("imported %1 masks").arg(r->imported);
+  if (!r->skipped.empty()) text += tr(", %1 skipped (no such image)").arg(r->skipped.size());
+  if (!r->warnings.empty()) text += tr(", %1 warnings").arg(r->warnings.size());
+  if (m_host) {
+    m_host->showStatus(text);
+    for (const auto& w : r->warnings) m_host->log(QStringLiteral("labeler: ") + q(w));
+  }
+  return r;
 }
 
 void LabelerPage::exportMasks(int kind) {

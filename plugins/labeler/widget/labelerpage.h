@@ -46,6 +46,9 @@ class LabelerPage : public QWidget {
   Result<void> deleteClassFromUi(project::Id cls);
   /// Accepts the filter prediction as the mask (one undoable edit).
   Result<void> acceptPrediction();
+  /// Imports masks into the current class: kind 0 = PNG folder, 1 = COCO JSON, 2 = labelme
+  /// JSON. Errors are shown in the error box and nothing is saved.
+  Result<ImportSummary> importFrom(int kind, const QString& path);
   /// Moves to the previous / next image (saving first).
   void stepImage(int delta);
 

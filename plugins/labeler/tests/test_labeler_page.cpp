@@ -1,0 +1,321 @@
+// Page tests: the real LabelerPage on a temporary project under QT_QPA_PLATFORM=offscreen,
+// driven with QTest mouse / key events; asserts on mask pixels, stored revisions and pixels of
+// the grabbed page.
+
+#include "labelerpage.h"
+#include "testproject.h"
+
+#include <handeye/cgp/genome.h>
+#include <cgpruntime.h>
+
+#include <QListWidget>
+#include <QMessageBox>
+#include <QTemporaryDir>
+#include <QUndoGroup>
+#include <QUndoStack>
+#include <QtTest>
+
+#include <opencv2/imgproc.hpp>
+
+using namespace handeye;
+using namespace handeye::labeler;
+
+namespace {
+
+/// A minimal real host: a project path, a job runner, a log.
+class TestHost : public api::HostContext {
+ public:
+  QString path;
+  QStringList lines;
+  QStringList statuses;
+  api::JobRunner runner;
+  QString projectPath() const override { return path; }
+  api::JobRunner* jobs() override { return &runner; }
+  void log(const QString& line) override { lines << line; }
+  void showStatus(const QString& message) override { statuses << message; }
+};
+
+int storedRevisions(const std::string& path, project::Id img, project::Id cls) {
+  auto p = project::Project::open(path, true);
+  if (!p) return -1;
+  auto revs = (*p)->maskRevisions(img, cls);
+  return revs ? static_cast<int>(revs->size()) : -1;
+}
+
+cv::Mat storedMask(const std::string& path, project::Id img, project::Id cls) {
+  auto p = project::Project::open(path, true);
+  if (!p) return {};
+  auto m = (*p)->loadMask(img, cls);
+  return m && m->has_value() ? **m : cv::Mat();
+}
+
+bool equal(const cv::Mat& a, const cv::Mat& b) {
+  return !a.empty() && a.size() == b.size() && cv::countNonZero(a != b) == 0;
+}
+
+// Counts pixels of `img` that look like the red class colour blended over a dark background.
+int reddish(const QImage& img) {
+  int n = 0;
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
+      const QColor c = img.pixelColor(x, y);
+      if (c.red() > 110 && c.green() < 60 && c.blue() < 60) ++n;
+    }
+  return n;
+}
+
+}  // namespace
+
+class TestLabelerPage : public QObject {
+  Q_OBJECT
+
+ private:
+  QTemporaryDir m_dir;
+  std::string m_path;
+  TestHost* m_host = nullptr;
+  LabelerPage* m_page = nullptr;
+
+  QPoint at(int x, int y) {
+    return m_page->canvas()->toWidgetPoint(QPointF(x + 0.5, y + 0.5)).toPoint();
+  }
+  void stroke(const std::vector<QPoint>& imagePoints) {
+    LabelCanvas* c = m_page->canvas();
+    QTest::mousePress(c, Qt::LeftButton, {}, at(imagePoints[0].x(), imagePoints[0].y()));
+    for (const QPoint& p : imagePoints) QTest::mouseMove(c, at(p.x(), p.y()));
+    QTest::mouseRelease(c, Qt::LeftButton, {}, at(imagePoints.back().x(), imagePoints.back().y()));
+  }
+
+ private slots:
+  void init() {
+    QVERIFY(m_dir.isValid());
+    static int n = 0;
+    m_path = labtest::makeProject(m_dir, 3, {160, 120}, "page" + std::to_string(++n) + ".handeye");
+    QVERIFY(!m_path.empty());
+    m_host = new TestHost;
+    m_host->path = QString::fromStdString(m_path);
+    m_page = new LabelerPage(m_host);
+    m_page->resize(1000, 640);
+    m_page->show();
+    QVERIFY(QTest::qWaitForWindowExposed(m_page));
+    m_page->canvas()->fitToWindow();
+    QVERIFY(m_page->session()->isOpen());
+  }
+
+  void cleanup() {
+    delete m_page;
+    delete m_host;
+    m_page = nullptr;
+    m_host = nullptr;
+  }
+
+  void strokeUndoRedoSwitchAndAutosave() {
+    LabelSession* s = m_page->session();
+    const project::Id img0 = s->currentImageId();
+    const project::Id cls = s->currentClassId();
+    m_page->canvas()->setBrushRadius(4);
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    stroke({{20, 30}, {40, 30}, {60, 35}, {80, 40}});
+    const cv::Mat painted = s->mask().clone();
+    QCOMPARE(painted.at<uchar>(30, 20), uchar(255));
+    QCOMPARE(painted.at<uchar>(40, 80), uchar(255));
+    QCOMPARE(painted.at<uchar>(100, 20), uchar(0));
+    QVERIFY(s->hasUnsavedChanges());
+    QCOMPARE(m_page->saveStateText(), QStringLiteral("unsaved changes"));
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 1);
+    // Autosave: one new revision within 2 s of the stroke's end.
+    QTRY_COMPARE_WITH_TIMEOUT(storedRevisions(m_path, img0, cls), 1, 2000);
+    QVERIFY(equal(storedMask(m_path, img0, cls), painted));
+    QTRY_COMPARE(m_page->saveStateText(), QStringLiteral("saved"));
+
+    m_page->undoGroup()->undo();
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    QTRY_COMPARE_WITH_TIMEOUT(storedRevisions(m_path, img0, cls), 2, 2000);
+    QCOMPARE(cv::countNonZero(storedMask(m_path, img0, cls)), 0);
+    m_page->undoGroup()->redo();
+    QVERIFY(equal(s->mask(), painted));
+
+    // Switching images flushes the pending redo at once and shows the other image's mask.
+    m_page->stepImage(1);
+    QCOMPARE(s->currentIndex(), 1);
+    QCOMPARE(storedRevisions(m_path, img0, cls), 3);
+    QVERIFY(equal(storedMask(m_path, img0, cls), painted));
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    QVERIFY(m_page->undoGroup()->activeStack() != nullptr);
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 0);
+    m_page->stepImage(-1);
+    QVERIFY(equal(s->mask(), painted));
+    // The undo history of image 0 survived the switch.
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 1);
+    QVERIFY(m_page->undoGroup()->canUndo());
+    m_page->undoGroup()->undo();
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    QVERIFY(m_page->saveNow().ok());
+    QCOMPARE(storedRevisions(m_path, img0, cls), 4);
+    // The strip shows the label state.
+    QVERIFY(m_page->strip()->item(0)->text().contains(QStringLiteral("rev 4")));
+    QVERIFY(m_page->strip()->item(1)->text().contains(QStringLiteral("no mask")));
+  }
+
+  void keysMoveBetweenImagesAndCloseAPolygon() {
+    LabelSession* s = m_page->session();
+    m_page->activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(m_page));
+    m_page->canvas()->setFocus();
+    QTest::keyClick(m_page->canvas(), Qt::Key_D);
+    QCOMPARE(s->currentIndex(), 1);
+    QTest::keyClick(m_page->canvas(), Qt::Key_PageUp);
+    QCOMPARE(s->currentIndex(), 0);
+    QTest::keyClick(m_page->canvas(), Qt::Key_P);
+    QCOMPARE(m_page->canvas()->tool(), Tool::PolygonFill);
+    for (const QPoint& p : {QPoint(10, 10), QPoint(29, 10), QPoint(29, 19), QPoint(10, 19)})
+      QTest::mouseClick(m_page->canvas(), Qt::LeftButton, {}, at(p.x(), p.y()));
+    QCOMPARE(m_page->canvas()->polygonPoints(), 4);
+    QTest::keyClick(m_page->canvas(), Qt::Key_Return);
+    QCOMPARE(m_page->canvas()->polygonPoints(), 0);
+    QCOMPARE(cv::countNonZero(s->mask()), 20 * 10);
+    QCOMPARE(cv::countNonZero(s->mask()(cv::Rect(10, 10, 20, 10))), 20 * 10);
+    // Esc drops an open polygon without an edit.
+    QTest::mouseClick(m_page->canvas(), Qt::LeftButton, {}, at(50, 50));
+    QTest::keyClick(m_page->canvas(), Qt::Key_Escape);
+    QCOMPARE(m_page->canvas()->polygonPoints(), 0);
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 1);
+    // [ and ] change the brush size; F1 toggles the help overlay.
+    const int r = m_page->canvas()->brushRadius();
+    QTest::keyClick(m_page->canvas(), Qt::Key_BracketRight);
+    QVERIFY(m_page->canvas()->brushRadius() > r);
+    QTest::keyClick(m_page->canvas(), Qt::Key_F1);
+    QVERIFY(m_page->canvas()->helpVisible());
+    QTest::keyClick(m_page->canvas(), Qt::Key_M);
+    QVERIFY(!m_page->canvas()->maskVisible());
+  }
+
+  void classErrorsChangeNothing() {
+    LabelSession* s = m_page->session();
+    const auto before = s->project()->classes()->size();
+    QVERIFY(!m_page->addClassFromUi(QString()).ok());
+    QTRY_VERIFY(m_page->errorBox()->isVisible());
+    QCOMPARE(m_page->errorBox()->text(), QStringLiteral("class name is empty"));
+    m_page->errorBox()->close();
+    QVERIFY(!m_page->addClassFromUi(QStringLiteral("hand")).ok());
+    QCOMPARE(m_page->errorBox()->text(), QStringLiteral("class name 'hand' is already used"));
+    QCOMPARE(s->project()->classes()->size(), before);
+    QCOMPARE(m_page->classList()->count(), static_cast<int>(before));
+    QVERIFY(m_page->addClassFromUi(QStringLiteral("cup")).ok());
+    QCOMPARE(m_page->classList()->count(), static_cast<int>(before) + 1);
+  }
+
+  void deleteClassAsksWithTheRevisionCount() {
+    LabelSession* s = m_page->session();
+    stroke({{30, 30}, {35, 35}});
+    QVERIFY(m_page->saveNow().ok());
+    QString asked;
+    m_page->setConfirm([&](const QString& q) { asked = q; return false; });
+    QVERIFY(m_page->deleteClassFromUi(s->currentClassId()).ok());
+    QCOMPARE(asked, QStringLiteral("Delete class 'hand' and its 1 mask revisions?"));
+    QCOMPARE(s->classes().size(), std::size_t(1));
+    m_page->setConfirm([](const QString&) { return true; });
+    QVERIFY(m_page->deleteClassFromUi(s->currentClassId()).ok());
+    QCOMPARE(s->classes().size(), std::size_t(0));
+    QCOMPARE(s->project()->classes()->size(), std::size_t(0));
+  }
+
+  void predictionOverlayAndAccept() {
+    LabelSession* s = m_page->session();
+    cgp::Genome g;
+    cgp::Node n;
+    n.function = cgprt::findFunction("max");
+    QVERIFY(n.function >= 0);
+    g.nodes.push_back(n);  // max(grey, grey): the grey input
+    g.threshold = 128;     // the bright square only
+    QVERIFY(s->loadGenome(cgp::toJson(g), QStringLiteral("grey>128")).ok());
+    cv::Mat grey;
+    cv::cvtColor(s->image(), grey, cv::COLOR_BGR2GRAY);
+    const cv::Mat expected = grey > 128;
+    QVERIFY(equal(s->prediction(), expected));
+    QVERIFY(m_page->acceptPrediction().ok());
+    QVERIFY(equal(s->mask(), expected));
+    m_page->undoGroup()->undo();
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    m_page->undoGroup()->redo();
+    QVERIFY(equal(s->mask(), expected));
+    // The prediction follows the current image.
+    m_page->stepImage(1);
+    cv::cvtColor(s->image(), grey, cv::COLOR_BGR2GRAY);
+    QVERIFY(equal(s->prediction(), grey > 128));
+  }
+
+  void floodFillAndGrabCutTools() {
+    LabelSession* s = m_page->session();
+    m_page->canvas()->setTool(Tool::FloodFill);
+    m_page->canvas()->setTolerance(40);
+    // The bright square of img_0 is at (40, 30) size 53x40; click inside it.
+    QTest::mouseClick(m_page->canvas(), Qt::LeftButton, {}, at(60, 45));
+    QCOMPARE(cv::countNonZero(s->mask()), 53 * 40);
+    QCOMPARE(cv::countNonZero(s->mask()(cv::Rect(40, 30, 53, 40))), 53 * 40);
+    m_page->undoGroup()->undo();
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+
+    m_page->canvas()->setTool(Tool::GrabCut);
+    m_page->canvas()->setBrushRadius(6);
+    stroke({{55, 45}, {75, 50}});
+    QCOMPARE(cv::countNonZero(s->mask()), 0);  // waits for a background stroke
+    LabelCanvas* c = m_page->canvas();
+    QTest::mousePress(c, Qt::RightButton, {}, at(20, 15));
+    for (const QPoint& p : {QPoint(140, 15), QPoint(140, 100), QPoint(20, 100), QPoint(20, 15)})
+      QTest::mouseMove(c, at(p.x(), p.y()));
+    QTest::mouseRelease(c, Qt::RightButton, {}, at(20, 15));
+    cv::Mat truth = cv::Mat::zeros(120, 160, CV_8UC1);
+    truth(cv::Rect(40, 30, 53, 40)).setTo(255);
+    const double iou = double(cv::countNonZero(s->mask() & truth)) / cv::countNonZero(s->mask() | truth);
+    QVERIFY2(iou > 0.9, qPrintable(QString::number(iou)));
+  }
+
+  void screenshotShowsTheOverlay() {
+    const QImage before = m_page->grab().toImage();
+    const int redBefore = reddish(before);
+    m_page->canvas()->setBrushRadius(15);
+    stroke({{20, 90}, {60, 95}, {100, 100}});
+    const QImage after = m_page->grab().toImage();
+    const int redAfter = reddish(after);
+    // The stroke covers about 80 x 30 image pixels, each several screen pixels wide.
+    QVERIFY2(redAfter - redBefore > 2000, qPrintable(QStringLiteral("%1 -> %2").arg(redBefore).arg(redAfter)));
+    if (qEnvironmentVariableIsSet("HANDEYE_WRITE_SCREENSHOT")) QVERIFY(after.save(HANDEYE_SCREENSHOT_PATH));
+  }
+
+  void closingThePageFlushesPendingSaves() {
+    LabelSession* s = m_page->session();
+    const project::Id img = s->currentImageId();
+    const project::Id cls = s->currentClassId();
+    stroke({{10, 10}, {20, 20}});
+    const cv::Mat painted = s->mask().clone();
+    QVERIFY(s->hasUnsavedChanges());
+    delete m_page;
+    m_page = nullptr;
+    QCOMPARE(storedRevisions(m_path, img, cls), 1);
+    QVERIFY(equal(storedMask(m_path, img, cls), painted));
+  }
+
+  void switchingProjectsFlushesFirst() {
+    LabelSession* s = m_page->session();
+    const project::Id img = s->currentImageId();
+    const project::Id cls = s->currentClassId();
+    stroke({{10, 10}, {20, 20}});
+    const std::string other = labtest::makeProject(m_dir, 2, {80, 60}, "other.handeye");
+    m_host->path = QString::fromStdString(other);
+    emit m_host->projectChanged(m_host->path);
+    QCOMPARE(storedRevisions(m_path, img, cls), 1);
+    QCOMPARE(s->images().size(), std::size_t(2));
+    QCOMPARE(s->mask().cols, 80);
+    QVERIFY(!m_page->undoGroup()->canUndo());
+  }
+
+  void badProjectShowsAnError() {
+    QVERIFY(!m_page->openProject(m_dir.filePath(QStringLiteral("nope.handeye"))).ok());
+    QTRY_VERIFY(m_page->errorBox()->isVisible());
+    QVERIFY(!m_page->errorBox()->text().isEmpty());
+    QVERIFY(!QFile::exists(m_dir.filePath(QStringLiteral("nope.handeye"))));
+  }
+};
+
+QTEST_MAIN(TestLabelerPage)
+#include "test_labeler_page.moc"
