@@ -299,6 +299,23 @@ TEST_P(EveryFunction, DeterministicAcrossCallsScratchAndThreads) {
   }
 }
 
+// The engine may run OpenCV single-threaded per worker while an exported filter runs with
+// OpenCV's default thread pool: both must compute the same pixels.
+TEST_P(EveryFunction, SameResultWithOneOrManyOpenCvThreads) {
+  const int index = GetParam();
+  const cv::Mat a = sceneImage(240, 320), b = sceneImage(240, 320, 3);
+  const Params p{1.5, 4, -2, 6, 3};
+  const int saved = cv::getNumThreads();
+  cgprt::Scratch s;
+  cv::Mat single, multi;
+  cv::setNumThreads(1);
+  cgprt::apply(index, a, b, p, single, s);
+  cv::setNumThreads(4);
+  cgprt::apply(index, a, b, p, multi, s);
+  cv::setNumThreads(saved);
+  EXPECT_TRUE(bitIdentical(single, multi));
+}
+
 TEST_P(EveryFunction, InPlaceDestinationGivesTheSameResult) {
   const int index = GetParam();
   const cv::Mat a = sceneImage(48, 64), b = sceneImage(48, 64, 2);
