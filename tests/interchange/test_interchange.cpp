@@ -1,0 +1,556 @@
+// Tests of core/interchange: image / mask folders, COCO (RLE and polygons), labelme; round
+// trips into fresh projects and every error path leaving the project unchanged.
+
+#include <handeye/imaging/imaging.h>
+#include <handeye/interchange/interchange.h>
+#include <handeye/project/project.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace fs = std::filesystem;
+namespace ix = handeye::interchange;
+using handeye::project::Id;
+using handeye::project::Project;
+using handeye::project::Role;
+using nlohmann::json;
+
+namespace {
+
+class Interchange : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    m_dir = fs::temp_directory_path() /
+            ("handeye_ix_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+
+  std::unique_ptr<Project> newProject(const std::string& name) {
+    auto p = Project::create(m_dir / (name + ".handeye"));
+    EXPECT_TRUE(p.ok()) << p.message();
+    return std::move(p).value();
+  }
+
+  fs::path m_dir;
+};
+
+cv::Mat randomImage(std::mt19937& rng, cv::Size size) {
+  cv::Mat m(size, CV_8UC3);
+  std::uniform_int_distribution<int> v(0, 255);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      m.at<cv::Vec3b>(y, x) = cv::Vec3b(v(rng), v(rng), v(rng));
+  return m;
+}
+
+// Blobs with holes and a 1-px line: hard cases for polygons.
+cv::Mat randomMask(std::mt19937& rng, cv::Size size) {
+  cv::Mat m(size, CV_8UC1, cv::Scalar(0));
+  std::uniform_int_distribution<int> px(0, size.width - 1), py(0, size.height - 1), r(3, 12);
+  for (int i = 0; i < 4; ++i) cv::circle(m, {px(rng), py(rng)}, r(rng), 255, cv::FILLED);
+  for (int i = 0; i < 3; ++i) cv::circle(m, {px(rng), py(rng)}, r(rng) / 3, 0, cv::FILLED);
+  cv::line(m, {px(rng), py(rng)}, {px(rng), py(rng)}, 255, 1);
+  return m;
+}
+
+bool same(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0.0;
+}
+
+// Total number of mask revisions in the project: an unchanged project keeps this count.
+int revisionCount(Project& p) {
+  int n = 0;
+  auto images = p.images();
+  auto classes = p.classes();
+  EXPECT_TRUE(images.ok() && classes.ok());
+  for (const auto& i : images.value())
+    for (const auto& c : classes.value()) {
+      auto r = p.maskRevisions(i.id, c.id);
+      EXPECT_TRUE(r.ok());
+      n += static_cast<int>(r.value().size());
+    }
+  return n;
+}
+
+int classCount(Project& p) {
+  auto c = p.classes();
+  EXPECT_TRUE(c.ok());
+  return static_cast<int>(c.value().size());
+}
+
+void writeText(const fs::path& f, const std::string& text) { std::ofstream(f) << text; }
+
+// A project with `n` random images "img_001".. and one class with random masks.
+struct Fixture {
+  std::vector<cv::Mat> images;
+  std::vector<cv::Mat> masks;
+  std::vector<Id> ids;
+  Id cls = 0;
+};
+
+Fixture populate(Project& p, int n, std::uint32_t seed, const std::string& className = "hand") {
+  std::mt19937 rng(seed);
+  Fixture f;
+  auto cls = p.addClass(className, "#00ff00");
+  EXPECT_TRUE(cls.ok()) << cls.message();
+  f.cls = cls.value();
+  for (int i = 0; i < n; ++i) {
+    const cv::Size size(40 + 7 * i, 30 + 3 * i);
+    f.images.push_back(randomImage(rng, size));
+    f.masks.push_back(randomMask(rng, size));
+    char name[16];
+    std::snprintf(name, sizeof name, "img_%03d", i + 1);
+    auto id = p.addImage(name, f.images.back(), i == n - 1 ? Role::Validation : Role::Train);
+    EXPECT_TRUE(id.ok()) << id.message();
+    f.ids.push_back(id.value());
+    auto saved = p.saveMask(id.value(), f.cls, f.masks.back(), "test");
+    EXPECT_TRUE(saved.ok()) << saved.message();
+  }
+  return f;
+}
+
+// Copies the images (not the masks) of `from` into `to` through an image folder.
+void copyImages(Project& from, Project& to, const fs::path& folder) {
+  auto exported = ix::exportImages(from, folder);
+  ASSERT_TRUE(exported.ok()) << exported.message();
+  auto imported = ix::importImages(to, folder);
+  ASSERT_TRUE(imported.ok()) << imported.message();
+  EXPECT_EQ(imported.value(), exported.value());
+}
+
+cv::Mat maskOf(Project& p, const std::string& image, const std::string& cls) {
+  auto i = p.imageByName(image);
+  auto c = p.classByName(cls);
+  if (!i.ok() || !i.value() || !c.ok() || !c.value()) return cv::Mat();
+  auto m = p.loadMask(i.value()->id, c.value()->id);
+  if (!m.ok() || !m.value()) return cv::Mat();
+  return *m.value();
+}
+
+}  // namespace
+
+TEST_F(Interchange, ListImageFilesSortsAndFilters) {
+  cv::Mat img(4, 4, CV_8UC3, cv::Scalar(1, 2, 3));
+  for (const char* n : {"c.png", "a.JPG", "b.bmp", "d.tiff"}) cv::imwrite((m_dir / n).string(), img);
+  writeText(m_dir / "notes.txt", "x");
+  fs::create_directories(m_dir / "sub.png");  // a folder with an image-like name
+  auto files = ix::listImageFiles(m_dir);
+  ASSERT_TRUE(files.ok()) << files.message();
+  ASSERT_EQ(files.value().size(), 4u);
+  EXPECT_EQ(files.value()[0].filename(), "a.JPG");
+  EXPECT_EQ(files.value()[3].filename(), "d.tiff");
+  EXPECT_TRUE(ix::isImageFile("x.Jpeg"));
+  EXPECT_FALSE(ix::isImageFile("x.gif"));
+}
+
+TEST_F(Interchange, ListImageFilesErrors) {
+  const fs::path missing = m_dir / "nope";
+  EXPECT_EQ(ix::listImageFiles(missing).message(),
+            "folder '" + missing.string() + "' does not exist");
+  const fs::path empty = m_dir / "empty";
+  fs::create_directories(empty);
+  writeText(empty / "readme.md", "x");
+  EXPECT_EQ(ix::listImageFiles(empty).message(),
+            "folder '" + empty.string() + "' has no images (png, jpg, jpeg, bmp, tif, tiff)");
+  writeText(m_dir / "file.txt", "x");
+  EXPECT_EQ(ix::listImageFiles(m_dir / "file.txt").message(),
+            "'" + (m_dir / "file.txt").string() + "' is not a folder");
+}
+
+TEST_F(Interchange, ImportImagesCommitsEachAndReports) {
+  std::mt19937 rng(1);
+  const fs::path dir = m_dir / "x";
+  fs::create_directories(dir);
+  std::vector<cv::Mat> pics;
+  for (int i = 0; i < 3; ++i) {
+    pics.push_back(randomImage(rng, {20 + i, 10}));
+    const std::string name = std::string("p").append(std::to_string(i)).append(".png");
+    cv::imwrite((dir / name).string(), pics.back());
+  }
+  auto p = newProject("a");
+  std::vector<std::string> seen;
+  auto n = ix::importImages(*p, dir, Role::Validation,
+                            [&](const std::string& name, int done, int total) {
+                              EXPECT_EQ(total, 3);
+                              EXPECT_EQ(done, static_cast<int>(seen.size()) + 1);
+                              // Committed before the callback: visible already.
+                              auto info = p->imageByName(name);
+                              EXPECT_TRUE(info.ok() && info.value().has_value());
+                              seen.push_back(name);
+                            });
+  ASSERT_TRUE(n.ok()) << n.message();
+  EXPECT_EQ(n.value(), 3);
+  EXPECT_EQ(seen, (std::vector<std::string>{"p0", "p1", "p2"}));
+  auto info = p->imageByName("p1");
+  ASSERT_TRUE(info.ok() && info.value());
+  EXPECT_EQ(info.value()->role, Role::Validation);
+  auto back = p->loadImage(info.value()->id);
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(same(back.value(), pics[1]));
+  // Importing the same folder again changes nothing and still succeeds.
+  auto again = ix::importImages(*p, dir);
+  ASSERT_TRUE(again.ok()) << again.message();
+  EXPECT_EQ(p->images().value().size(), 3u);
+}
+
+TEST_F(Interchange, ImportImagesChecksEverythingFirst) {
+  std::mt19937 rng(2);
+  const fs::path dir = m_dir / "x";
+  fs::create_directories(dir);
+  cv::imwrite((dir / "a.png").string(), randomImage(rng, {8, 8}));
+  writeText(dir / "b.png", "this is not a png");
+  cv::imwrite((dir / "c.png").string(), randomImage(rng, {8, 8}));
+  auto p = newProject("a");
+  auto r = ix::importImages(*p, dir);
+  EXPECT_EQ(r.message(), "image '" + (dir / "b.png").string() + "' does not decode");
+  EXPECT_TRUE(p->images().value().empty());  // a.png was not written either
+
+  fs::remove(dir / "b.png");
+  cv::imwrite((dir / "a.bmp").string(), randomImage(rng, {8, 8}));
+  r = ix::importImages(*p, dir);
+  EXPECT_EQ(r.message(), "folder '" + dir.string() + "' has two images named 'a' (a.bmp, a.png)");
+  EXPECT_TRUE(p->images().value().empty());
+
+  fs::remove(dir / "a.bmp");
+  ASSERT_TRUE(p->addImage("c", randomImage(rng, {8, 8})).ok());
+  r = ix::importImages(*p, dir);
+  EXPECT_EQ(r.message(), "image '" + (dir / "c.png").string() +
+                             "': the project already has a different image named 'c'");
+  EXPECT_EQ(p->images().value().size(), 1u);
+}
+
+TEST_F(Interchange, ImportMasksMatchesByStem) {
+  auto p = newProject("a");
+  std::mt19937 rng(3);
+  const cv::Mat img = randomImage(rng, {32, 24});
+  auto id = p->addImage("img_004", img);
+  ASSERT_TRUE(id.ok());
+  const fs::path dir = m_dir / "m";
+  fs::create_directories(dir);
+  cv::Mat mask = randomMask(rng, {32, 24});
+  cv::Mat colour;
+  cv::cvtColor(mask, colour, cv::COLOR_GRAY2BGR);
+  colour.setTo(cv::Scalar(0, 0, 7), mask);  // any non-zero channel is foreground
+  cv::imwrite((dir / "img_004.png").string(), colour);
+  cv::imwrite((dir / "orphan.png").string(), mask);
+  std::vector<std::string> seen;
+  auto r = ix::importMasks(*p, dir, "finger",
+                           [&](const std::string& name, int, int) { seen.push_back(name); });
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 1);
+  EXPECT_EQ(r.value().skipped, (std::vector<std::string>{"orphan.png"}));
+  EXPECT_EQ(seen, (std::vector<std::string>{"img_004"}));
+  auto cls = p->classByName("finger");
+  ASSERT_TRUE(cls.ok() && cls.value());
+  EXPECT_TRUE(same(maskOf(*p, "img_004", "finger"), mask));
+  auto revs = p->maskRevisions(id.value(), cls.value()->id);
+  ASSERT_TRUE(revs.ok());
+  EXPECT_EQ(revs.value().back().note, "import");
+}
+
+TEST_F(Interchange, ImportMasksSizeMismatchWritesNothing) {
+  auto p = newProject("a");
+  std::mt19937 rng(4);
+  ASSERT_TRUE(p->addImage("img_001", randomImage(rng, {64, 48})).ok());
+  ASSERT_TRUE(p->addImage("img_004", randomImage(rng, {32, 24})).ok());
+  const fs::path dir = m_dir / "m";
+  fs::create_directories(dir);
+  cv::imwrite((dir / "img_001.png").string(), randomMask(rng, {64, 48}));
+  cv::imwrite((dir / "img_004.png").string(), randomMask(rng, {64, 48}));
+  const int before = revisionCount(*p);
+  auto r = ix::importMasks(*p, dir, "hand");
+  EXPECT_EQ(r.message(), "mask '" + (dir / "img_004.png").string() +
+                             "' is 64x48 but its image 'img_004' is 32x24");
+  EXPECT_EQ(revisionCount(*p), before);
+  EXPECT_EQ(classCount(*p), 0);  // the class is not created either
+  EXPECT_FALSE(ix::importMasks(*p, dir, "").ok());
+  writeText(dir / "img_001.png", "garbage");
+  EXPECT_EQ(ix::importMasks(*p, dir, "hand").message(),
+            "mask '" + (dir / "img_001.png").string() + "' does not decode");
+}
+
+TEST_F(Interchange, ExportMasksRoundTripsPixels) {
+  auto a = newProject("a");
+  const Fixture f = populate(*a, 4, 10);
+  auto n = ix::exportMasks(*a, m_dir / "out");
+  ASSERT_TRUE(n.ok()) << n.message();
+  EXPECT_EQ(n.value(), 4);
+  const fs::path folder = m_dir / "out" / "hand";
+  ASSERT_TRUE(fs::exists(folder / "img_002.png"));
+  cv::Mat onDisk = cv::imread((folder / "img_002.png").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(onDisk.type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero(onDisk == 255) + cv::countNonZero(onDisk == 0),
+            static_cast<int>(onDisk.total()));
+  for (const auto& e : fs::directory_iterator(folder)) {
+    EXPECT_EQ(e.path().extension(), ".png") << "left-over " << e.path();
+  }
+  auto b = newProject("b");
+  copyImages(*a, *b, m_dir / "images");
+  auto r = ix::importMasks(*b, folder, "hand");
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 4);
+  for (int i = 0; i < 4; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "img_%03d", i + 1);
+    EXPECT_TRUE(same(maskOf(*b, name, "hand"), f.masks[i])) << name;
+  }
+  EXPECT_EQ(ix::exportMasks(*a, m_dir / "out", "nope").message(), "class 'nope' does not exist");
+}
+
+TEST_F(Interchange, CocoRleRoundTripIsExact) {
+  auto a = newProject("a");
+  const Fixture f = populate(*a, 5, 20);
+  const fs::path file = m_dir / "coco.json";
+  auto w = ix::exportCoco(*a, file, "hand", false);
+  ASSERT_TRUE(w.ok()) << w.message();
+  const json doc = json::parse(std::ifstream(file));
+  ASSERT_EQ(doc["images"].size(), 5u);
+  ASSERT_EQ(doc["categories"].size(), 1u);
+  EXPECT_EQ(doc["categories"][0]["name"], "hand");
+  ASSERT_EQ(doc["annotations"].size(), 5u);
+  const json& ann = doc["annotations"][0];
+  EXPECT_EQ(ann["iscrowd"], 1);
+  ASSERT_TRUE(ann["segmentation"]["counts"].is_string());
+  EXPECT_EQ(ann["segmentation"]["size"][0], f.masks[0].rows);
+  EXPECT_EQ(ann["segmentation"]["size"][1], f.masks[0].cols);
+  EXPECT_EQ(ann["area"], cv::countNonZero(f.masks[0]));
+  std::vector<cv::Point> pts;
+  cv::findNonZero(f.masks[0], pts);
+  const cv::Rect box = cv::boundingRect(pts);
+  EXPECT_EQ(ann["bbox"], json::array({box.x, box.y, box.width, box.height}));
+
+  auto b = newProject("b");
+  copyImages(*a, *b, m_dir / "images");
+  auto r = ix::importCoco(*b, file);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 5);
+  for (int i = 0; i < 5; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "img_%03d", i + 1);
+    EXPECT_TRUE(same(maskOf(*b, name, "hand"), f.masks[i])) << name;
+  }
+  auto cls = b->classByName("hand");
+  ASSERT_TRUE(cls.ok() && cls.value());
+  EXPECT_EQ(cls.value()->color, "#00ff00");  // colour travels in the category
+}
+
+TEST_F(Interchange, CocoPolygonRoundTripIsExact) {
+  auto a = newProject("a");
+  const Fixture f = populate(*a, 4, 30);
+  const fs::path file = m_dir / "coco_poly.json";
+  ASSERT_TRUE(ix::exportCoco(*a, file, {}, true).ok());
+  const json doc = json::parse(std::ifstream(file));
+  ASSERT_FALSE(doc["annotations"].empty());
+  EXPECT_EQ(doc["annotations"][0]["iscrowd"], 0);
+  EXPECT_TRUE(doc["annotations"][0]["segmentation"].is_array());
+  auto b = newProject("b");
+  copyImages(*a, *b, m_dir / "images");
+  auto r = ix::importCoco(*b, file);
+  ASSERT_TRUE(r.ok()) << r.message();
+  for (int i = 0; i < 4; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "img_%03d", i + 1);
+    EXPECT_TRUE(same(maskOf(*b, name, "hand"), f.masks[i])) << name;
+  }
+}
+
+TEST_F(Interchange, CocoUncompressedRleAndUnionOfAnnotations) {
+  auto p = newProject("a");
+  ASSERT_TRUE(p->addImage("pic", cv::Mat(2, 3, CV_8UC3, cv::Scalar(9, 9, 9))).ok());
+  // 2x3 image; column-major counts [1, 2, 3]: pixels (1,0) and (0,1) set.
+  json doc = {
+      {"images", {{{"id", 7}, {"file_name", "sub/pic.jpg"}, {"width", 3}, {"height", 2}},
+                  {{"id", 8}, {"file_name", "unknown.png"}, {"width", 3}, {"height", 2}}}},
+      {"categories", {{{"id", 1}, {"name", "cup"}}}},
+      {"annotations",
+       {{{"id", 1}, {"image_id", 7}, {"category_id", 1},
+         {"segmentation", {{"size", {2, 3}}, {"counts", {1, 2, 3}}}}},
+        {{"id", 2}, {"image_id", 7}, {"category_id", 1},
+         {"segmentation", {{0, 0}, {1, 0}, {1, 1}, {0, 1}}}},  // placeholder, replaced below
+        {{"id", 3}, {"image_id", 8}, {"category_id", 1},
+         {"segmentation", {{"size", {2, 3}}, {"counts", {6}}}}}}}};
+  // Second annotation: the pixel (2, 1) as a polygon square at pixel corners.
+  doc["annotations"][1]["segmentation"] = json::array({json::array({2, 1, 3, 1, 3, 2, 2, 2})});
+  writeText(m_dir / "c.json", doc.dump());
+  auto r = ix::importCoco(*p, m_dir / "c.json");
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 1);
+  EXPECT_EQ(r.value().skipped, (std::vector<std::string>{"unknown.png"}));
+  const cv::Mat expected = (cv::Mat_<std::uint8_t>(2, 3) << 0, 255, 0, 255, 0, 255);
+  EXPECT_TRUE(same(maskOf(*p, "pic", "cup"), expected));
+}
+
+TEST_F(Interchange, CocoErrorsLeaveProjectUnchanged) {
+  auto p = newProject("a");
+  populate(*p, 2, 40);
+  const int before = revisionCount(*p);
+  const int classes = classCount(*p);
+  const fs::path file = m_dir / "bad.json";
+  writeText(file, "{\"images\": [");
+  auto r = ix::importCoco(*p, file);
+  EXPECT_EQ(r.message().rfind("coco '" + file.string() + "' is not valid JSON: ", 0), 0u)
+      << r.message();
+  json doc = {{"images", {{{"id", 1}, {"file_name", "img_001.png"}, {"width", 40}, {"height", 30}}}},
+              {"categories", {{{"id", 1}, {"name", "other"}}}},
+              {"annotations",
+               {{{"id", 1}, {"image_id", 1}, {"category_id", 1},
+                 {"segmentation", {{"size", {30, 40}}, {"counts", "0"}}}}}}};
+  writeText(file, doc.dump());
+  r = ix::importCoco(*p, file);
+  EXPECT_EQ(r.message(), "coco '" + file.string() +
+                             "': annotation 1: rle counts add up to 0 pixels but the mask is "
+                             "40x30 (1200 pixels)");
+  doc["annotations"][0]["segmentation"] = json::array({json::array({1, 1, 50, 1, 1, 9})});
+  writeText(file, doc.dump());
+  r = ix::importCoco(*p, file);
+  EXPECT_EQ(r.message(), "coco '" + file.string() +
+                             "': annotation 1: polygon 1 has point (50, 1) outside the 40x30 image");
+  doc["images"][0]["width"] = 41;
+  writeText(file, doc.dump());
+  r = ix::importCoco(*p, file);
+  EXPECT_EQ(r.message(), "coco '" + file.string() +
+                             "': image 'img_001' is 41x30 but the project image is 40x30");
+  doc["images"][0]["width"] = 40;
+  doc["annotations"][0]["category_id"] = 5;
+  writeText(file, doc.dump());
+  EXPECT_EQ(ix::importCoco(*p, file).message(),
+            "coco '" + file.string() + "': annotation 1 has unknown category_id 5");
+  writeText(file, "[1, 2]");
+  EXPECT_FALSE(ix::importCoco(*p, file).ok());
+  EXPECT_FALSE(ix::importCoco(*p, m_dir / "missing.json").ok());
+  EXPECT_EQ(revisionCount(*p), before);
+  EXPECT_EQ(classCount(*p), classes);
+  EXPECT_EQ(ix::exportCoco(*p, m_dir / "x.json", "nope").message(), "class 'nope' does not exist");
+}
+
+TEST_F(Interchange, LabelmeGoodFile) {
+  auto p = newProject("a");
+  ASSERT_TRUE(p->addImage("a", cv::Mat(480, 640, CV_8UC3, cv::Scalar(5, 5, 5))).ok());
+  json doc = {{"version", "5.2.1"},
+              {"imagePath", "..\\images\\a.jpg"},
+              {"imageWidth", 640},
+              {"imageHeight", 480},
+              {"imageData", nullptr},
+              {"shapes",
+               {{{"label", "hand"}, {"shape_type", "rectangle"}, {"points", {{10, 20}, {19, 29}}}},
+                {{"label", "hand"}, {"shape_type", "polygon"},
+                 {"points", {{100, 100}, {140, 100}, {140, 130}, {100, 130}}}},
+                {{"label", "cup"}, {"shape_type", "circle"}, {"points", {{300, 300}, {310, 300}}}},
+                {{"label", "hand"}, {"shape_type", "point"}, {"points", {{5, 5}}}}}}};
+  const fs::path file = m_dir / "a.json";
+  writeText(file, doc.dump());
+  auto r = ix::importLabelme(*p, file);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 2);
+  EXPECT_EQ(r.value().warnings.size(), 1u);  // the point shape
+  const cv::Mat hand = maskOf(*p, "a", "hand");
+  ASSERT_FALSE(hand.empty());
+  // Rectangle corners are inclusive pixel centres: 10x10 pixels.
+  EXPECT_EQ(cv::countNonZero(hand(cv::Rect(0, 0, 60, 60))), 100);
+  EXPECT_EQ(hand.at<std::uint8_t>(20, 10), 255);
+  EXPECT_EQ(hand.at<std::uint8_t>(29, 19), 255);
+  EXPECT_EQ(hand.at<std::uint8_t>(30, 19), 0);
+  // The polygon covers pixels whose centres lie inside it.
+  EXPECT_EQ(hand.at<std::uint8_t>(115, 120), 255);
+  EXPECT_EQ(hand.at<std::uint8_t>(99, 120), 0);
+  const cv::Mat cup = maskOf(*p, "a", "cup");
+  ASSERT_FALSE(cup.empty());
+  const double area = cv::countNonZero(cup);
+  EXPECT_NEAR(area, 3.14159 * 10.5 * 10.5, 30);
+  EXPECT_EQ(cup.at<std::uint8_t>(300, 300), 255);
+  // A class filter takes only that label.
+  auto only = ix::importLabelme(*p, file, "cup");
+  ASSERT_TRUE(only.ok());
+  EXPECT_EQ(only.value().imported, 1);
+}
+
+TEST_F(Interchange, LabelmeErrorsSaveNothing) {
+  auto p = newProject("a");
+  ASSERT_TRUE(p->addImage("a", cv::Mat(480, 640, CV_8UC3, cv::Scalar(5, 5, 5))).ok());
+  const fs::path dir = m_dir / "lm";
+  fs::create_directories(dir);
+  json good = {{"imagePath", "a.png"},
+               {"shapes", {{{"label", "hand"}, {"points", {{1, 1}, {9, 1}, {9, 9}}}}}}};
+  writeText(dir / "1.json", good.dump());
+  json bad = good;
+  bad["shapes"].push_back({{"label", "hand"}, {"shape_type", "polygon"},
+                           {"points", {{10, 10}, {700, 20}, {30, 40}}}});
+  writeText(dir / "a.json", bad.dump());
+  auto r = ix::importLabelme(*p, dir);
+  EXPECT_EQ(r.message(), "labelme '" + (dir / "a.json").string() +
+                             "': polygon 2 has point (700, 20) outside the 640x480 image");
+  EXPECT_EQ(revisionCount(*p), 0);
+  EXPECT_EQ(classCount(*p), 0);
+  writeText(dir / "a.json", "{\"shapes\": [ oops");
+  r = ix::importLabelme(*p, dir);
+  EXPECT_EQ(r.message().rfind("labelme '" + (dir / "a.json").string() + "' is not valid JSON: ", 0),
+            0u)
+      << r.message();
+  EXPECT_NE(r.message().find("parse error"), std::string::npos);
+  EXPECT_EQ(revisionCount(*p), 0);
+  bad = good;
+  bad["imageWidth"] = 320;
+  bad["imageHeight"] = 240;
+  writeText(dir / "a.json", bad.dump());
+  EXPECT_EQ(ix::importLabelme(*p, dir / "a.json").message(),
+            "labelme '" + (dir / "a.json").string() + "' is for a 320x240 image but 'a' is 640x480");
+  bad = good;
+  bad["shapes"][0]["points"] = {{1, 1}, {2, 2}};
+  writeText(dir / "a.json", bad.dump());
+  EXPECT_EQ(ix::importLabelme(*p, dir / "a.json").message(),
+            "labelme '" + (dir / "a.json").string() +
+                "': polygon 1 has 2 points, at least 3 are needed");
+  EXPECT_EQ(revisionCount(*p), 0);
+  EXPECT_EQ(ix::importLabelme(*p, m_dir / "none").message(),
+            "labelme '" + (m_dir / "none").string() + "' does not exist");
+  // With the bad file gone the folder imports, and an unknown image is reported, not fatal.
+  fs::remove(dir / "a.json");
+  json other = good;
+  other["imagePath"] = "zzz.png";
+  writeText(dir / "2.json", other.dump());
+  r = ix::importLabelme(*p, dir);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 1);
+  EXPECT_EQ(r.value().skipped, (std::vector<std::string>{"2.json"}));
+  EXPECT_EQ(revisionCount(*p), 1);
+}
+
+TEST_F(Interchange, AtomicWritesLeaveNoHalfFile) {
+  const fs::path file = m_dir / "out.json";
+  ASSERT_TRUE(ix::writeFileAtomically(file, "first").ok());
+  ASSERT_TRUE(ix::writeFileAtomically(file, "second").ok());
+  std::ifstream in(file);
+  std::string text;
+  in >> text;
+  EXPECT_EQ(text, "second");
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(m_dir)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);  // no temporary file left
+  const fs::path nowhere = m_dir / "missing" / "x.json";
+  EXPECT_EQ(ix::writeFileAtomically(nowhere, "x").message(),
+            "cannot write '" + nowhere.string() + "': folder '" + (m_dir / "missing").string() +
+                "' does not exist");
+  // An export into a folder that cannot be written fails and leaves the old file untouched.
+  if (::geteuid() != 0) {
+    fs::permissions(m_dir, fs::perms::owner_read | fs::perms::owner_exec);
+    EXPECT_FALSE(ix::writeFileAtomically(file, "third").ok());
+    fs::permissions(m_dir, fs::perms::owner_all);
+    std::ifstream again(file);
+    again >> text;
+    EXPECT_EQ(text, "second");
+  }
+}
