@@ -36,6 +36,10 @@ set(HANDEYE_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/handeye/plugins)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 add_subdirectory(core)
+# core/interchange (import / export) until core/CMakeLists.txt adds it itself.
+if(NOT TARGET handeye_interchange AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/interchange/CMakeLists.txt)
+  add_subdirectory(core/interchange)
+endif()
 add_subdirectory(projects)
 add_subdirectory(app)
 option(HANDEYE_BUILD_PLUGINS "Build the plugins under plugins/" ON)

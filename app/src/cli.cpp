@@ -37,6 +37,8 @@ const QList<Builtin>& builtins() {
       {"project", "info", "summarise a project (images, classes, masks, runs)"},
       {"project", "import-images", "import every image of a folder [--role]"},
       {"project", "import-masks", "import mask files named like their images [--class]"},
+      {"project", "import-coco", "import masks from a COCO instances JSON [--class]"},
+      {"project", "import-labelme", "import masks from labelme JSON files [--class]"},
       {"project", "export-masks", "write the latest masks as PNGs [--class] [--coco] [--polygons]"},
       {"demo", "create", "create the synthetic demo project [--seed N]"},
       {"plugins", "", "list loaded and failed plugins [--json]"},
@@ -72,7 +74,51 @@ void printTopHelp(api::CommandIO& io, const PluginManager* plugins) {
   o.flush();
 }
 
+/// Qt's chatter that says nothing about the user's input (headless runs as root, offscreen
+/// platform limits) would break the one-line error rule; everything else is passed through.
+void quietQtMessages(QtMsgType type, const QMessageLogContext& context, const QString& message) {
+  if (type == QtDebugMsg || type == QtInfoMsg) return;
+  if (message.startsWith(QLatin1String("QStandardPaths: XDG_RUNTIME_DIR not set")) ||
+      message.startsWith(QLatin1String("QStandardPaths: runtime directory")) ||
+      message.contains(QLatin1String("does not support propagateSizeHints")))
+    return;
+  const QByteArray text = message.toLocal8Bit();
+  std::fprintf(stderr, "%s%s\n", context.category && qstrcmp(context.category, "default") != 0
+                                     ? (QByteArray(context.category) + ": ").constData()
+                                     : "",
+               text.constData());
+}
+
 }  // namespace
+
+ThirdPartyStderrFilter::ThirdPartyStderrFilter() {
+  std::fflush(stderr);
+  m_capture = std::tmpfile();
+  if (!m_capture) return;
+  m_saved = ::dup(2);
+  if (m_saved < 0 || ::dup2(::fileno(m_capture), 2) < 0) {
+    if (m_saved >= 0) ::close(m_saved);
+    m_saved = -1;
+    std::fclose(m_capture);
+    m_capture = nullptr;
+  }
+}
+
+ThirdPartyStderrFilter::~ThirdPartyStderrFilter() {
+  if (!m_capture) return;
+  std::fflush(stderr);
+  ::dup2(m_saved, 2);
+  ::close(m_saved);
+  std::rewind(m_capture);
+  char line[4096];
+  while (std::fgets(line, sizeof line, m_capture)) {
+    const QByteArray text(line);
+    if (text.startsWith("libpng error") || text.startsWith("libpng warning")) continue;
+    std::fputs(line, stderr);
+  }
+  std::fflush(stderr);
+  std::fclose(m_capture);
+}
 
 int reportError(api::CommandIO& io, const QString& message, int code) {
   QString oneLine = message;
@@ -173,6 +219,7 @@ int runMain(int argc, char** argv) {
   if (wantsScreenshot && qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM"))
     qputenv("QT_QPA_PLATFORM", "offscreen");
 
+  qInstallMessageHandler(quietQtMessages);
   std::unique_ptr<QCoreApplication> app;
   if (wantsGui || wantsScreenshot)
     app = std::make_unique<QApplication>(argc, argv);
@@ -183,7 +230,11 @@ int runMain(int argc, char** argv) {
   QCoreApplication::setApplicationVersion(HANDEYE_VERSION);
 
   QTextStream out(stdout);
-  QTextStream err(stderr);
+  // The host's own stderr output goes through a duplicate of descriptor 2, so that
+  // ThirdPartyStderrFilter can capture what libraries write to descriptor 2 meanwhile.
+  const int errFd = ::dup(2);
+  std::FILE* errFile = errFd >= 0 ? ::fdopen(errFd, "w") : nullptr;
+  QTextStream err(errFile ? errFile : stderr);
   api::CommandIO io{out, err, rest.contains(QLatin1String("--json")), isatty(2) == 1};
 
   if (!globalError.isEmpty()) return reportError(io, globalError, kExitUsage);

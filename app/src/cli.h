@@ -8,6 +8,8 @@
 #include <QString>
 #include <QStringList>
 
+#include <cstdio>
+
 namespace handeye::app {
 
 class PluginManager;
@@ -31,6 +33,22 @@ int reportError(api::CommandIO& io, const QString& message, int code = kExitFail
 
 /// Prints one compact JSON object line to io.out.
 void printJson(api::CommandIO& io, const QJsonObject& object);
+
+/// While alive, output that libraries write straight to file descriptor 2 (libpng's "libpng
+/// error: ..." lines for a broken PNG, which OpenCV cannot silence) is captured; on destruction it
+/// is replayed to stderr without those decoder lines, so an error stays one line. The host's own
+/// messages go through CommandIO::err, which writes to a duplicate of the original descriptor.
+class ThirdPartyStderrFilter {
+ public:
+  ThirdPartyStderrFilter();
+  ~ThirdPartyStderrFilter();
+  ThirdPartyStderrFilter(const ThirdPartyStderrFilter&) = delete;
+  ThirdPartyStderrFilter& operator=(const ThirdPartyStderrFilter&) = delete;
+
+ private:
+  int m_saved = -1;
+  std::FILE* m_capture = nullptr;
+};
 
 /// `handeye project <sub> ...`; returns the exit code.
 int runProjectCommand(const QString& sub, const QStringList& args, api::CommandIO& io);

@@ -12,9 +12,11 @@
 #include <QDir>
 #include <QFileInfo>
 #include <QJsonArray>
+#include <QJsonDocument>
 
 #include <filesystem>
 #include <map>
+#include <optional>
 
 namespace handeye::app {
 
@@ -113,13 +115,206 @@ int projectInfo(const QStringList& args, api::CommandIO& io) {
 }
 
 #ifdef HANDEYE_HAVE_INTERCHANGE
-#include "projectimport.inc"
+/// Prints a mask import's outcome.
+int reportMaskImport(api::CommandIO& io, const QString& file, const QString& className,
+                     const interchange::MaskImport& done) {
+  QJsonArray skipped, warnings;
+  for (const auto& s : done.skipped) skipped.append(fromStd(s));
+  for (const auto& w : done.warnings) warnings.append(fromStd(w));
+  if (io.json) {
+    printJson(io, QJsonObject{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
+                              {"class", className}, {"imported", done.imported},
+                              {"skipped", skipped}, {"warnings", warnings}});
+    return kExitOk;
+  }
+  io.out << "imported " << done.imported << " mask(s)"
+         << (className.isEmpty() ? QString() : QStringLiteral(" of class '%1'").arg(className)) << '\n';
+  for (const auto& s : done.skipped) io.out << "skipped " << fromStd(s) << " (no image of that name)\n";
+  for (const auto& w : done.warnings) io.out << "warning: " << fromStd(w) << '\n';
+  io.out.flush();
+  return kExitOk;
+}
+
+/// A progress callback that draws the bar (or plain lines) on stderr.
+interchange::Progress progressTo(api::ProgressPrinter& printer) {
+  return [&printer](const std::string&, int done, int total) { printer.update(done, total); };
+}
+
+int projectImportImages(const QStringList& args, api::CommandIO& io) {
+  QCommandLineParser p;
+  p.setApplicationDescription("Import every image (png, jpg, jpeg, bmp, tif, tiff) of a folder under its "
+                              "file stem. All files are decoded and checked first; on any error nothing "
+                              "is written. Each image is then committed on its own and reported as "
+                              "'imported <name>' (a JSON line each with --json).");
+  p.addPositionalArgument("PROJECT", "the .handeye file");
+  p.addPositionalArgument("DIR", "folder of images");
+  const QCommandLineOption roleOpt("role", "train (default), validation or unused", "ROLE", "train");
+  p.addOption(roleOpt);
+  if (int rc = parseCommandLine(p, "project import-images PROJECT DIR [--role ROLE]", args, io, 2, 2); rc >= 0)
+    return rc;
+  const auto role = project::parseRole(p.value(roleOpt).toStdString());
+  if (!role)
+    return reportError(io, QStringLiteral("--role '%1' is not a role (train, validation, unused)").arg(p.value(roleOpt)),
+                       kExitUsage);
+  const QString file = p.positionalArguments().at(0);
+  const QString dir = p.positionalArguments().at(1);
+  auto opened = openProject(file, false);
+  if (!opened) return reportError(io, fromStd(opened.message()));
+  std::optional<ThirdPartyStderrFilter> quiet(std::in_place);
+  api::ProgressPrinter printer(io, QStringLiteral("importing"));
+  QJsonArray names;
+  auto imported = interchange::importImages(
+      *opened.value(), toPath(dir), *role, [&](const std::string& name, int done, int total) {
+        // One line per committed image, flushed at once: a reader (or a kill) sees exactly
+        // what is stored.
+        if (io.json)
+          io.out << QJsonDocument(QJsonObject{{"imported", fromStd(name)}, {"done", done}, {"total", total}})
+                        .toJson(QJsonDocument::Compact)
+                 << '\n';
+        else
+          io.out << "imported " << fromStd(name) << '\n';
+        io.out.flush();
+        names.append(fromStd(name));
+        if (io.errIsTerminal) printer.update(done, total);
+      });
+  printer.finish();
+  quiet.reset();
+  if (!imported) return reportError(io, fromStd(imported.message()));
+  if (io.json)
+    printJson(io, QJsonObject{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
+                              {"role", QString::fromLatin1(project::roleName(*role))},
+                              {"imported", imported.value()}, {"images", names}});
+  else
+    io.out << imported.value() << " image(s) imported into " << file << " as " << project::roleName(*role) << '\n';
+  return kExitOk;
+}
+
+int projectImportMasks(const QStringList& args, api::CommandIO& io) {
+  QCommandLineParser p;
+  p.setApplicationDescription("Import mask files (any non-zero pixel is foreground) named like their "
+                              "images, as one class (created if missing). All masks are checked first; "
+                              "on any error nothing is written.");
+  p.addPositionalArgument("PROJECT", "the .handeye file");
+  p.addPositionalArgument("DIR", "folder of mask images");
+  const QCommandLineOption classOpt("class", "label class (default: hand)", "NAME", "hand");
+  p.addOption(classOpt);
+  if (int rc = parseCommandLine(p, "project import-masks PROJECT DIR [--class NAME]", args, io, 2, 2); rc >= 0)
+    return rc;
+  const QString file = p.positionalArguments().at(0);
+  auto opened = openProject(file, false);
+  if (!opened) return reportError(io, fromStd(opened.message()));
+  std::optional<ThirdPartyStderrFilter> quiet(std::in_place);
+  api::ProgressPrinter printer(io, QStringLiteral("importing masks"));
+  auto done = interchange::importMasks(*opened.value(), toPath(p.positionalArguments().at(1)),
+                                       p.value(classOpt).toStdString(), progressTo(printer));
+  printer.finish();
+  quiet.reset();
+  if (!done) return reportError(io, fromStd(done.message()));
+  return reportMaskImport(io, file, p.value(classOpt), done.value());
+}
+
+int projectImportCoco(const QStringList& args, api::CommandIO& io) {
+  QCommandLineParser p;
+  p.setApplicationDescription("Import the masks of a COCO instances JSON (RLE or polygons); images are "
+                              "matched by file stem, categories become classes.");
+  p.addPositionalArgument("PROJECT", "the .handeye file");
+  p.addPositionalArgument("FILE", "COCO JSON file");
+  const QCommandLineOption classOpt("class", "only this category", "NAME");
+  p.addOption(classOpt);
+  if (int rc = parseCommandLine(p, "project import-coco PROJECT FILE [--class NAME]", args, io, 2, 2); rc >= 0)
+    return rc;
+  const QString file = p.positionalArguments().at(0);
+  auto opened = openProject(file, false);
+  if (!opened) return reportError(io, fromStd(opened.message()));
+  std::optional<ThirdPartyStderrFilter> quiet(std::in_place);
+  api::ProgressPrinter printer(io, QStringLiteral("importing coco"));
+  auto done = interchange::importCoco(*opened.value(), toPath(p.positionalArguments().at(1)),
+                                      p.value(classOpt).toStdString(), progressTo(printer));
+  printer.finish();
+  quiet.reset();
+  if (!done) return reportError(io, fromStd(done.message()));
+  return reportMaskImport(io, file, p.value(classOpt), done.value());
+}
+
+int projectImportLabelme(const QStringList& args, api::CommandIO& io) {
+  QCommandLineParser p;
+  p.setApplicationDescription("Import labelme JSON (one file or a folder of them): polygon, rectangle and "
+                              "circle shapes are filled into the mask of their label.");
+  p.addPositionalArgument("PROJECT", "the .handeye file");
+  p.addPositionalArgument("PATH", "labelme JSON file or folder");
+  const QCommandLineOption classOpt("class", "only this label", "NAME");
+  p.addOption(classOpt);
+  if (int rc = parseCommandLine(p, "project import-labelme PROJECT PATH [--class NAME]", args, io, 2, 2); rc >= 0)
+    return rc;
+  const QString file = p.positionalArguments().at(0);
+  auto opened = openProject(file, false);
+  if (!opened) return reportError(io, fromStd(opened.message()));
+  std::optional<ThirdPartyStderrFilter> quiet(std::in_place);
+  api::ProgressPrinter printer(io, QStringLiteral("importing labelme"));
+  auto done = interchange::importLabelme(*opened.value(), toPath(p.positionalArguments().at(1)),
+                                         p.value(classOpt).toStdString(), progressTo(printer));
+  printer.finish();
+  quiet.reset();
+  if (!done) return reportError(io, fromStd(done.message()));
+  return reportMaskImport(io, file, p.value(classOpt), done.value());
+}
+
+int projectExportMasks(const QStringList& args, api::CommandIO& io) {
+  QCommandLineParser p;
+  p.setApplicationDescription("Write the latest mask of every image as DIR/<class>/<image>.png (0/255), "
+                              "optionally also a COCO instances JSON (RLE, or polygons with --polygons).");
+  p.addPositionalArgument("PROJECT", "the .handeye file");
+  p.addPositionalArgument("DIR", "output folder (created)");
+  const QCommandLineOption classOpt("class", "only this class (default: all)", "NAME");
+  const QCommandLineOption cocoOpt("coco", "also write a COCO instances JSON", "FILE");
+  const QCommandLineOption polyOpt("polygons", "COCO segmentations as polygons instead of RLE");
+  const QCommandLineOption imagesOpt("images", "also write the images as DIR/images/<image>.png");
+  p.addOptions({classOpt, cocoOpt, polyOpt, imagesOpt});
+  if (int rc = parseCommandLine(p, "project export-masks PROJECT DIR [--class NAME] [--coco FILE] [--polygons]",
+                                args, io, 2, 2);
+      rc >= 0)
+    return rc;
+  if (p.isSet(polyOpt) && !p.isSet(cocoOpt))
+    return reportError(io, "--polygons needs --coco FILE", kExitUsage);
+  const QString file = p.positionalArguments().at(0);
+  const QString dir = p.positionalArguments().at(1);
+  auto opened = openProject(file, true);
+  if (!opened) return reportError(io, fromStd(opened.message()));
+  const std::string className = p.value(classOpt).toStdString();
+  ThirdPartyStderrFilter quiet;
+  auto written = interchange::exportMasks(*opened.value(), toPath(dir), className);
+  if (!written) return reportError(io, fromStd(written.message()));
+  int images = 0;
+  if (p.isSet(imagesOpt)) {
+    auto w = interchange::exportImages(*opened.value(), toPath(dir) / "images");
+    if (!w) return reportError(io, fromStd(w.message()));
+    images = w.value();
+  }
+  if (p.isSet(cocoOpt)) {
+    if (auto c = interchange::exportCoco(*opened.value(), toPath(p.value(cocoOpt)), className, p.isSet(polyOpt)); !c)
+      return reportError(io, fromStd(c.message()));
+  }
+  if (io.json) {
+    QJsonObject o{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
+                  {"dir", QFileInfo(dir).absoluteFilePath()}, {"masks", written.value()}};
+    if (p.isSet(imagesOpt)) o.insert("images", images);
+    if (p.isSet(cocoOpt)) o.insert("coco", QFileInfo(p.value(cocoOpt)).absoluteFilePath());
+    printJson(io, o);
+  } else {
+    io.out << "wrote " << written.value() << " mask(s) to " << dir << '\n';
+    if (p.isSet(imagesOpt)) io.out << "wrote " << images << " image(s) to " << dir << "/images\n";
+    if (p.isSet(cocoOpt)) io.out << "wrote COCO " << p.value(cocoOpt) << (p.isSet(polyOpt) ? " (polygons)\n" : " (RLE)\n");
+  }
+  return kExitOk;
+}
 #else
 int notBuilt(api::CommandIO& io, const QString& what) {
   return reportError(io, QStringLiteral("'project %1' is not available: this build has no core/interchange").arg(what));
 }
 int projectImportImages(const QStringList&, api::CommandIO& io) { return notBuilt(io, "import-images"); }
 int projectImportMasks(const QStringList&, api::CommandIO& io) { return notBuilt(io, "import-masks"); }
+int projectImportCoco(const QStringList&, api::CommandIO& io) { return notBuilt(io, "import-coco"); }
+int projectImportLabelme(const QStringList&, api::CommandIO& io) { return notBuilt(io, "import-labelme"); }
 int projectExportMasks(const QStringList&, api::CommandIO& io) { return notBuilt(io, "export-masks"); }
 #endif
 
@@ -130,9 +325,12 @@ int runProjectCommand(const QString& sub, const QStringList& args, api::CommandI
   if (sub == QLatin1String("info")) return projectInfo(args, io);
   if (sub == QLatin1String("import-images")) return projectImportImages(args, io);
   if (sub == QLatin1String("import-masks")) return projectImportMasks(args, io);
+  if (sub == QLatin1String("import-coco")) return projectImportCoco(args, io);
+  if (sub == QLatin1String("import-labelme")) return projectImportLabelme(args, io);
   if (sub == QLatin1String("export-masks")) return projectExportMasks(args, io);
   return reportError(io, QStringLiteral("'project' has no subcommand '%1'; it has: create, info, "
-                                        "import-images, import-masks, export-masks").arg(sub),
+                                        "import-images, import-masks, import-coco, import-labelme, "
+                                        "export-masks").arg(sub),
                      kExitUsage);
 }
 

@@ -18,6 +18,16 @@ endfunction()
 
 handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs SQLite::SQLite3)
+# Each CLI case runs several processes: register them one by one so ctest -j spreads them.
+set_tests_properties(test_app_cli PROPERTIES DISABLED ON)
+foreach(fn versionAndHelp unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
+           missingProjectFile fileThatIsNotSqlite truncatedProject corruptProject
+           projectFromNewerSchema readOnlyLocation createRefusesExistingFile imageThatDoesNotDecode
+           maskOfDifferentSize emptyFolder badRole pluginDirectoryThatDoesNotExist)
+  add_test(NAME test_app_cli.${fn} COMMAND test_app_cli ${fn})
+  set_tests_properties(test_app_cli.${fn} PROPERTIES TIMEOUT 120
+    ENVIRONMENT "QT_QPA_PLATFORM=offscreen;HANDEYE_PLUGIN_PATH=")
+endforeach()
 handeye_app_test(test_app_kill SOURCES test_kill.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs)
 handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app)

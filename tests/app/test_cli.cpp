@@ -7,6 +7,7 @@
 #include <QDir>
 #include <QFileInfo>
 #include <QJsonArray>
+#include <QRegularExpression>
 #include <QTest>
 
 #include <opencv2/core.hpp>
@@ -117,7 +118,7 @@ class CliTest : public QObject {
     writeImages(images, 4);
     Run imp = runHandeye({"project", "import-images", file, images, "--role", "validation"});
     QVERIFY2(imp.exitCode == 0, qPrintable(imp.err));
-    QCOMPARE(imp.out.count("imported "), 4);
+    QCOMPARE(imp.out.split('\n').filter(QRegularExpression("^imported img_\\d{3}$")).size(), 4);
     QVERIFY(imp.out.contains("imported img_002"));
 
     const QString masks = path("round-masks");
