@@ -5,6 +5,7 @@
 
 #include <handeye/cgp/apply.h>
 #include <handeye/cgp/export.h>
+#include <handeye/demo/demo.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -45,7 +46,7 @@ int run(const std::string& command, const fs::path& log) {
   return rc == -1 ? -1 : WEXITSTATUS(rc);
 }
 
-// The test images: BGR scenes at two sizes and a grey one, written as PNG.
+// The test images: synthetic BGR scenes at two sizes, a grey one and two demo iCub scenes.
 std::vector<fs::path> writeImages(const fs::path& dir) {
   fs::create_directories(dir);
   std::vector<fs::path> paths;
@@ -58,6 +59,12 @@ std::vector<fs::path> writeImages(const fs::path& dir) {
   cv::cvtColor(syntheticImage({80, 60}, 24), grey, cv::COLOR_BGR2GRAY);
   paths.push_back(dir / "grey_24.png");
   cv::imwrite(paths.back().string(), grey);
+  // Two scenes of the demo iCub fingertip task (320x240), the workload the engine evolves on.
+  static const std::vector<handeye::demo::DemoImage> icub = handeye::demo::icubFingertipTask();
+  for (std::size_t i : {std::size_t(0), icub.size() - 1}) {
+    paths.push_back(dir / (icub[i].name + ".png"));
+    cv::imwrite(paths.back().string(), icub[i].image);
+  }
   return paths;
 }
 
@@ -120,14 +127,14 @@ void buildAndCompare(const Genome& g, const ExportOptions& options, const std::s
     const auto expected = applyFilter(g, image, options.working);
     ASSERT_TRUE(expected) << expected.message();
     const std::string stem = p.stem().string();
-    const cv::Mat maskWorking = cv::imread((out / (stem + ".png")).string(), cv::IMREAD_UNCHANGED);
-    EXPECT_TRUE(sameBytes(maskWorking, expected->maskWorking));
+    const cv::Mat mask = cv::imread((out / (stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+    EXPECT_TRUE(sameBytes(mask, expected->mask));
+    EXPECT_EQ(mask.size(), image.size());
     const bool resized = expected->mask.size() != expected->maskWorking.size();
-    EXPECT_EQ(fs::exists(out / (stem + "_full.png")), resized);
-    if (resized) {
-      const cv::Mat full = cv::imread((out / (stem + "_full.png")).string(), cv::IMREAD_UNCHANGED);
-      EXPECT_TRUE(sameBytes(full, expected->mask));
-    }
+    EXPECT_EQ(fs::exists(out / (stem + "_working.png")), resized);
+    const cv::Mat maskWorking =
+        resized ? cv::imread((out / (stem + "_working.png")).string(), cv::IMREAD_UNCHANGED) : mask;
+    EXPECT_TRUE(sameBytes(maskWorking, expected->maskWorking));
     EXPECT_TRUE(sameBytes(readRaw(out / (stem + ".f32")), expected->output));
     // And the plain path on the same inputs.
     std::array<cv::Mat, 7> in;
