@@ -1100,6 +1100,9 @@ cv::Mat crashImage(int i) { return randomImage(192, 144, CV_8UC3, 1000 + i); }
 
 TEST_F(ProjectTest, SigkillLeavesEveryCommittedImage) {
   ASSERT_TRUE(make());  // create and close
+  // A reader in this process watches the child's commits as they happen (WAL across processes).
+  auto watcher = Project::open(file(), true);
+  ASSERT_TRUE(watcher.ok()) << watcher.message();
   int fds[2];
   ASSERT_EQ(::pipe(fds), 0);
   const pid_t pid = ::fork();
@@ -1130,8 +1133,16 @@ TEST_F(ProjectTest, SigkillLeavesEveryCommittedImage) {
     buffer.append(chunk, std::size_t(n));
     for (std::size_t nl; (nl = buffer.find('\n')) != std::string::npos; buffer.erase(0, nl + 1)) {
       const std::string line = buffer.substr(0, nl);
-      if (line.rfind("done ", 0) == 0) done.push_back(line.substr(5));
-      else ADD_FAILURE() << "child: " << line;
+      if (line.rfind("done ", 0) == 0) {
+        done.push_back(line.substr(5));
+        if (!killed) {
+          auto seen = (*watcher)->imageByName(done.back());
+          EXPECT_TRUE(seen.ok() && seen->has_value())
+              << done.back() << " was committed but is not visible to a reader: " << seen.message();
+        }
+      } else {
+        ADD_FAILURE() << "child: " << line;
+      }
     }
     if (!killed && done.size() >= 20) {
       ::kill(pid, SIGKILL);
@@ -1146,6 +1157,7 @@ TEST_F(ProjectTest, SigkillLeavesEveryCommittedImage) {
   ASSERT_TRUE(WIFSIGNALED(status));
   EXPECT_EQ(WTERMSIG(status), SIGKILL);
 
+  watcher->reset();
   auto p = Project::open(file());
   ASSERT_TRUE(p.ok()) << p.message();
   auto check = (*p)->integrityCheck();
