@@ -5,14 +5,8 @@
 #include <handeye/cgp/export.h>
 #include <handeye/imaging/imaging.h>
 
-#if __has_include(<handeye/cgp/apply.h>)
 #include <handeye/cgp/apply.h>
-#define HANDEYE_EVOLUTION_HAVE_APPLY 1
-#endif
-#if __has_include(<handeye/cgp/graph.h>)
 #include <handeye/cgp/graph.h>
-#define HANDEYE_EVOLUTION_HAVE_GRAPH 1
-#endif
 
 #include <nlohmann/json.hpp>
 
@@ -50,26 +44,6 @@ Result<std::string> readText(const fs::path& file) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-// The filter output thresholded to a 0/255 mask at the image's own size.
-Result<cv::Mat> maskOf(const RunFilter& f, const cv::Mat& image, const std::string& name) {
-#ifdef HANDEYE_EVOLUTION_HAVE_APPLY
-  auto r = cgp::applyFilter(f.genome, image, f.workingSize);
-  if (!r.ok()) return fail("applying the filter to '" + name + "' failed: " + r.message());
-  return r->mask;
-#else
-  try {
-    auto inputs = imaging::inputChannels(image, f.workingSize);
-    if (!inputs.ok()) return fail("image '" + name + "': " + inputs.message());
-    cv::Mat mask = cgp::thresholdOutput(f.genome, cgp::runFilter(f.genome, *inputs));
-    if (mask.size() != image.size())
-      cv::resize(mask, mask, image.size(), 0, 0, cv::INTER_NEAREST);
-    return mask;
-  } catch (const cv::Exception& e) {
-    return fail("applying the filter to '" + name + "' failed: " + e.what());
-  }
-#endif
 }
 
 }  // namespace
@@ -171,14 +145,9 @@ Result<std::string> graphOfRun(project::Project& project, Id runId, const fs::pa
   }
   HANDEYE_TRY(image, project.loadImage(imageId));
   HANDEYE_TRY(inputs, imaging::inputChannels(*image, filter->workingSize));
-#ifdef HANDEYE_EVOLUTION_HAVE_GRAPH
   HANDEYE_TRY(written, cgp::writeGraph(filter->genome, *inputs, out));
   (void)written;
   return used;
-#else
-  (void)inputs;
-  return fail("graph drawing is not available in this build (core/cgp has no graph.h)");
-#endif
 }
 
 Result<std::vector<ApplyItem>> applyToImages(project::Project& project, const ApplySource& source,
@@ -242,20 +211,21 @@ Result<std::vector<ApplyItem>> applyToImages(project::Project& project, const Ap
 
   std::vector<ApplyItem> out;
   for (const auto& j : jobs) {
-    HANDEYE_TRY(mask, maskOf(filter, j.image, j.arg));
+    // Same path as the exported program: inputs at the working size, mask at the image's size.
+    auto applied = cgp::applyFilter(filter.genome, j.image, filter.workingSize, j.truth);
+    if (!applied.ok())
+      return fail("applying the filter to '" + j.arg + "' failed: " + applied.message());
     ApplyItem item;
     item.image = j.arg;
     item.maskFile = outDir / (j.stem + ".png");
-    item.foreground = cv::countNonZero(*mask);
-    HANDEYE_TRY(w, imaging::writePng(item.maskFile.string(), *mask));
+    item.foreground = cv::countNonZero(applied->mask);
+    HANDEYE_TRY(w, imaging::writePng(item.maskFile.string(), applied->mask));
     (void)w;
-    if (!j.truth.empty()) {
-      const imaging::Confusion c = imaging::confusion(*mask, j.truth);
-      item.mcc = imaging::mcc(c);
-      item.iou = imaging::iou(c);
+    if (applied->hasTruth) {
+      item.mcc = imaging::mcc(applied->confusion);
+      item.iou = imaging::iou(applied->confusion);
       item.overlayFile = outDir / (j.stem + "_overlay.png");
-      HANDEYE_TRY(wo, imaging::writePng(item.overlayFile.string(),
-                                        imaging::confusionOverlay(j.image, *mask, j.truth)));
+      HANDEYE_TRY(wo, imaging::writePng(item.overlayFile.string(), applied->overlay));
       (void)wo;
     }
     out.push_back(std::move(item));

@@ -50,7 +50,7 @@ struct Output {
   std::string out, err;
 };
 
-Output handeye(const QStringList& args, int timeoutMs = 240000) {
+Output runHandeye(const QStringList& args, int timeoutMs = 240000) {
   QProcess p;
   p.start(QStringLiteral(HANDEYE_BIN), args);
   Output o;
@@ -113,14 +113,16 @@ Rows countRows(const fs::path& file) {
 // One-line error, exit code 1, message contained, nothing stored changed.
 void expectRefused(const fs::path& project, const QStringList& args, const std::string& message) {
   const Rows before = fs::exists(project) ? countRows(project) : Rows{};
-  Output o = handeye(args);
+  Output o = runHandeye(args);
   EXPECT_EQ(o.exitCode, 1) << args.join(' ').toStdString() << "\n" << o.err;
   EXPECT_NE(o.err.find(message), std::string::npos)
       << args.join(' ').toStdString() << "\nstderr: " << o.err;
   std::string line = o.err;
   while (!line.empty() && line.back() == '\n') line.pop_back();
   EXPECT_EQ(line.find('\n'), std::string::npos) << "not one line: " << o.err;
-  if (fs::exists(project)) EXPECT_EQ(countRows(project), before) << args.join(' ').toStdString();
+  if (fs::exists(project)) {
+    EXPECT_EQ(countRows(project), before) << args.join(' ').toStdString();
+  }
 }
 
 QStringList smallRun(const fs::path& project, const QString& evaluations = "160") {
@@ -170,13 +172,13 @@ json statRows(const fs::path& file, project::Id run) {
 
 TEST(EvolveCli, EveryCommandAnswersHelp) {
   for (const char* cmd : {"run", "status", "resume", "export", "graph", "apply"}) {
-    Output o = handeye(evolve({cmd, "--help"}));
+    Output o = runHandeye(evolve({cmd, "--help"}));
     EXPECT_EQ(o.exitCode, 0) << cmd << o.err;
     EXPECT_NE(o.out.find(std::string("Usage: handeye evolve ") + cmd), std::string::npos)
         << o.out;
     EXPECT_NE(o.out.find("--json"), std::string::npos) << cmd;
   }
-  Output o = handeye(evolve({"run", "--help"}));
+  Output o = runHandeye(evolve({"run", "--help"}));
   for (const char* opt : {"--seed", "--islands", "--nodes", "--max-evaluations", "--max-seconds",
                           "--target-fitness", "--threads", "--class", "--working-size",
                           "--functions", "--allow-no-validation"})
@@ -186,7 +188,7 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
 TEST(EvolveCli, RunStatusExportGraphApply) {
   TempDir dir;
   fs::path project = copyDemo(dir);
-  Output run = handeye(smallRun(project) << "--json");
+  Output run = runHandeye(smallRun(project) << "--json");
   ASSERT_EQ(run.exitCode, 0) << run.err;
   json j = json::parse(run.out);
   EXPECT_EQ(j["ok"], true);
@@ -206,41 +208,41 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   }
 
   // Text output names the run, evaluations and both MCCs.
-  Output text = handeye(smallRun(project, "80"));
+  Output text = runHandeye(smallRun(project, "80"));
   ASSERT_EQ(text.exitCode, 0) << text.err;
   EXPECT_NE(text.out.find("best training   MCC"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("best validation MCC"), std::string::npos) << text.out;
 
-  Output list = handeye(evolve({"status", q(project), "--json"}));
+  Output list = runHandeye(evolve({"status", q(project), "--json"}));
   ASSERT_EQ(list.exitCode, 0) << list.err;
   json lj = json::parse(list.out);
   ASSERT_EQ(lj["runs"].size(), 2u);
   EXPECT_EQ(lj["runs"][0]["status"], "finished");
-  Output lines = handeye(evolve({"status", q(project)}));
+  Output lines = runHandeye(evolve({"status", q(project)}));
   EXPECT_EQ(std::count(lines.out.begin(), lines.out.end(), '\n'), 2) << lines.out;
-  Output detail = handeye(evolve({"status", q(project), QString::number(id)}));
+  Output detail = runHandeye(evolve({"status", q(project), QString::number(id)}));
   ASSERT_EQ(detail.exitCode, 0) << detail.err;
   EXPECT_NE(detail.out.find("status:          finished"), std::string::npos) << detail.out;
   EXPECT_NE(detail.out.find("checkpoint:      generation"), std::string::npos) << detail.out;
-  Output dj = handeye(evolve({"status", q(project), QString::number(id), "--json"}));
+  Output dj = runHandeye(evolve({"status", q(project), QString::number(id), "--json"}));
   json d = json::parse(dj.out);
   EXPECT_EQ(d["evaluations"], j["evaluations"]);
   EXPECT_EQ(d["generations"], j["generations"]);
 
   const Rows beforeExport = countRows(project);
-  Output ex = handeye(evolve({"export", q(project), QString::number(id), "--out",
+  Output ex = runHandeye(evolve({"export", q(project), QString::number(id), "--out",
                               q(dir.path() / "export"), "--json"}));
   ASSERT_EQ(ex.exitCode, 0) << ex.err;
   EXPECT_TRUE(fs::exists(dir.path() / "export" / "filter.cpp"));
   EXPECT_TRUE(fs::exists(dir.path() / "export" / "CMakeLists.txt"));
   EXPECT_EQ(countRows(project).artefacts, beforeExport.artefacts + 1);
 
-  Output dot = handeye(evolve({"graph", q(project), QString::number(id), "--out",
+  Output dot = runHandeye(evolve({"graph", q(project), QString::number(id), "--out",
                                q(dir.path() / "graph.dot")}));
   ASSERT_EQ(dot.exitCode, 0) << dot.err;
   EXPECT_GT(fs::file_size(dir.path() / "graph.dot"), 0u);
   if (fs::exists("/usr/bin/dot")) {
-    Output svg = handeye(evolve({"graph", q(project), QString::number(id), "--out",
+    Output svg = runHandeye(evolve({"graph", q(project), QString::number(id), "--out",
                                  q(dir.path() / "graph.svg"), "--image", "icub_01"}));
     ASSERT_EQ(svg.exitCode, 0) << svg.err;
     std::ifstream in(dir.path() / "graph.svg");
@@ -248,7 +250,7 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     EXPECT_NE(t.find("<svg"), std::string::npos);
   }
 
-  Output ap = handeye(evolve({"apply", q(project), QString::number(id), "icub_01", "icub_12",
+  Output ap = runHandeye(evolve({"apply", q(project), QString::number(id), "icub_01", "icub_12",
                               "--out", q(dir.path() / "masks"), "--json"}));
   ASSERT_EQ(ap.exitCode, 0) << ap.err;
   for (const char* f : {"icub_01.png", "icub_01_overlay.png", "icub_12.png", "icub_12_overlay.png"})
@@ -257,7 +259,7 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   EXPECT_EQ(aj["images"].size(), 2u);
 
   // A genome file exported with the run applies too.
-  Output ag = handeye(evolve({"apply", q(project), q(dir.path() / "export" / "genome.json"),
+  Output ag = runHandeye(evolve({"apply", q(project), q(dir.path() / "export" / "genome.json"),
                               "icub_01", "--out", q(dir.path() / "masks2")}));
   ASSERT_EQ(ag.exitCode, 0) << ag.err;
   EXPECT_TRUE(fs::exists(dir.path() / "masks2" / "icub_01.png"));
@@ -312,9 +314,9 @@ TEST(EvolveCli, ResumeAfterSigkillEqualsUninterruptedRun) {
   EXPECT_LT(cpBefore->evaluations, 4000);
   p = Project::open(whole, true);  // release the killed file
 
-  Output resumed = handeye(evolve({"resume", q(killed), QString::number(id), "--json"}));
+  Output resumed = runHandeye(evolve({"resume", q(killed), QString::number(id), "--json"}));
   ASSERT_EQ(resumed.exitCode, 0) << resumed.err;
-  Output full = handeye(args(whole) << "--json");
+  Output full = runHandeye(args(whole) << "--json");
   ASSERT_EQ(full.exitCode, 0) << full.err;
   json r = json::parse(resumed.out), f = json::parse(full.out);
   EXPECT_EQ(r["status"], "finished");
@@ -417,7 +419,7 @@ TEST(EvolveCli, BadInputIsRefusedWithOneLineAndNothingStored) {
   EXPECT_FALSE(fs::exists(dir.path() / "am"));
 
   // --json errors are one JSON object too.
-  Output o = handeye(evolve({"status", q(project), "99", "--json"}));
+  Output o = runHandeye(evolve({"status", q(project), "99", "--json"}));
   EXPECT_EQ(o.exitCode, 1);
   json e = json::parse(o.out);
   EXPECT_EQ(e["ok"], false);
@@ -446,7 +448,7 @@ TEST(EvolveCli, BadDatasetsAreRefused) {
   }
   TempDir dir;
   fs::path project = makeProject(dir, {{"a"}, {"b"}});
-  Output o = handeye(evolve({"run", q(project), "--allow-no-validation", "--max-evaluations",
+  Output o = runHandeye(evolve({"run", q(project), "--allow-no-validation", "--max-evaluations",
                              "80", "--islands", "2", "--nodes", "10"}));
   EXPECT_EQ(o.exitCode, 0) << o.err;
   EXPECT_NE(o.out.find("no validation images"), std::string::npos) << o.out;
