@@ -43,8 +43,9 @@ namespace {
 // greyscale PNGs at compression level 1, which decode to 0/255 8-bit masks: measured on a
 // 1280x960 hand mask, 1.4 ms to encode and 3.5 KB, against 10 ms and 9.9 KB as 8-bit PNGs.
 constexpr int kMaskPngCompression = 1;
-// Images are stored once: a little more compression is worth it.
-constexpr int kImagePngCompression = 3;
+// Images: level 1 as well. Measured on a 640x480 camera-like image: level 1 encodes in 26 ms to
+// 337 KB, level 3 in 39 ms to 315 KB, level 6 in 134 ms to 295 KB; imports stay interactive.
+constexpr int kImagePngCompression = 1;
 constexpr int kMaxSide = 8192;
 constexpr int kBusyTimeoutMs = 5000;
 
