@@ -9,6 +9,8 @@
 //  - "to 8 bits" means min-max normalisation of the image to [0, 255] (a constant image gives 0).
 //  - expensive detectors work on a copy area-downsampled to at most kSmallWidth columns.
 //  - every result goes through sanitize(); cv::Exception inside a kernel gives a zero image.
+//  - Scratch roles: t[0], t[1] hold full-size CV_32F temporaries (cheap functions), t[2..5]
+//    reduced-size or 8-bit ones, so that mixing functions rarely reallocates.
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
@@ -338,9 +340,9 @@ void kGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scrat
 }
 void kResizeThenGabor(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
                       Scratch& s) {
-  cv::resize(a, s.t[0], cv::Size((a.cols + 1) / 2, (a.rows + 1) / 2), 0, 0, cv::INTER_AREA);
-  gaborFilter(s.t[0], p, s.t[1], s.t[2]);
-  cv::resize(s.t[1], d, a.size(), 0, 0, cv::INTER_LINEAR);
+  cv::resize(a, s.t[2], cv::Size((a.cols + 1) / 2, (a.rows + 1) / 2), 0, 0, cv::INTER_AREA);
+  gaborFilter(s.t[2], p, s.t[3], s.t[4]);
+  cv::resize(s.t[3], d, a.size(), 0, 0, cv::INTER_LINEAR);
 }
 
 // ---- morphology ---------------------------------------------------------------------------
@@ -441,8 +443,8 @@ void kPyrDown(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scrat
     a.copyTo(d);
     return;
   }
-  cv::pyrDown(a, s.t[0]);
-  cv::pyrUp(s.t[0], d, a.size());
+  cv::pyrDown(a, s.t[2]);
+  cv::pyrUp(s.t[2], d, a.size());
 }
 void kPyrUp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
   if (a.cols < 2 || a.rows < 2) {
@@ -454,8 +456,8 @@ void kPyrUp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch
 }
 void scaleDownUp(const cv::Mat& a, const Params& p, int down, int up, cv::Mat& d, Scratch& s) {
   const int f = radius(p.p1) + 2;
-  cv::resize(a, s.t[0], cv::Size(std::max(1, a.cols / f), std::max(1, a.rows / f)), 0, 0, down);
-  cv::resize(s.t[0], d, a.size(), 0, 0, up);
+  cv::resize(a, s.t[2], cv::Size(std::max(1, a.cols / f), std::max(1, a.rows / f)), 0, 0, down);
+  cv::resize(s.t[2], d, a.size(), 0, 0, up);
 }
 void kNearestNeighbourImg(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
                           Scratch& s) {
@@ -481,9 +483,9 @@ void kResize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scra
   // zoom out: shrink, centre, replicate the edges around it
   const int w = std::max(1, int(std::lround(a.cols * z)));
   const int h = std::max(1, int(std::lround(a.rows * z)));
-  cv::resize(a, s.t[0], cv::Size(w, h), 0, 0, cv::INTER_AREA);
+  cv::resize(a, s.t[2], cv::Size(w, h), 0, 0, cv::INTER_AREA);
   const int left = (a.cols - w) / 2, top = (a.rows - h) / 2;
-  cv::copyMakeBorder(s.t[0], d, top, a.rows - h - top, left, a.cols - w - left,
+  cv::copyMakeBorder(s.t[2], d, top, a.rows - h - top, left, a.cols - w - left,
                      cv::BORDER_REPLICATE);
 }
 
@@ -513,15 +515,15 @@ void kCanny(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scrat
   // At <= 160 columns: hysteresis on a noisy full-resolution image costs milliseconds.
   const int f = smallFactor(a, kSmallWidth);
   downsample(a, f, s.t[2]);
-  to8u(s.t[2], s.t[0]);
+  to8u(s.t[2], s.t[3]);
   const double low = 8.0 * radius(p.p1);
   const double high = low + 8.0 * radius(p.p2) + 8.0;
-  cv::Canny(s.t[0], s.t[1], low, high, 3);
+  cv::Canny(s.t[3], s.t[4], low, high, 3);
   if (f > 1) {
-    cv::resize(s.t[1], s.t[3], a.size(), 0, 0, cv::INTER_NEAREST);
-    s.t[3].convertTo(d, CV_32F);
+    cv::resize(s.t[4], s.t[5], a.size(), 0, 0, cv::INTER_NEAREST);
+    s.t[5].convertTo(d, CV_32F);
   } else {
-    s.t[1].convertTo(d, CV_32F);
+    s.t[4].convertTo(d, CV_32F);
   }
 }
 
@@ -529,9 +531,9 @@ void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
   // HOUGH_GRADIENT_ALT at <= 80 columns: plain HOUGH_GRADIENT takes hundreds of milliseconds
   // on noise or texture (it checks every candidate centre against every edge pixel).
   const int f = smallFactor(a, kTinyWidth);
-  downsample(a, f, s.t[0]);
-  to8u(s.t[0], s.t[1]);
-  const cv::Mat& img = s.t[1];
+  downsample(a, f, s.t[2]);
+  to8u(s.t[2], s.t[3]);
+  const cv::Mat& img = s.t[3];
   zeros(d, a.size());
   if (img.cols < 8 || img.rows < 8) return;
   std::vector<cv::Vec3f> circles;
@@ -550,9 +552,9 @@ void kFindCircles(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
 
 void kFindShapes(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
   const double mean = cv::mean(a)[0];
-  cv::compare(a, mean, s.t[0], cv::CMP_GT);
+  cv::compare(a, mean, s.t[5], cv::CMP_GT);
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(s.t[0], contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::findContours(s.t[5], contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
   const double minArea = double(radius(p.p1)) * radius(p.p1);
   std::vector<std::vector<cv::Point>> kept;
   for (auto& c : contours)
@@ -563,14 +565,14 @@ void kFindShapes(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, 
 
 void kGoodFeatures(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
   const int f = smallFactor(a, kSmallWidth);
-  downsample(a, f, s.t[0]);
-  to8u(s.t[0], s.t[1]);
+  downsample(a, f, s.t[2]);
+  to8u(s.t[2], s.t[3]);
   zeros(d, a.size());
-  if (s.t[1].cols < 3 || s.t[1].rows < 3) return;
+  if (s.t[3].cols < 3 || s.t[3].rows < 3) return;
   std::vector<cv::Point2f> corners;
   const int maxCorners = 10 + 2 * (gene16(p.p1) + 16);  // [10, 74]
   const double quality = 0.01 * (radius(p.p2) + 1);     // [0.01, 0.17]
-  cv::goodFeaturesToTrack(s.t[1], corners, maxCorners, quality, 3.0);
+  cv::goodFeaturesToTrack(s.t[3], corners, maxCorners, quality, 3.0);
   const int r = std::max(2, 2 * f);
   for (const auto& c : corners)
     cv::circle(d, cv::Point(int(std::lround(c.x * f)), int(std::lround(c.y * f))), r,
@@ -579,13 +581,13 @@ void kGoodFeatures(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d
 
 void kSift(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
   const int f = smallFactor(a, kTinyWidth);
-  downsample(a, f, s.t[0]);
-  to8u(s.t[0], s.t[1]);
+  downsample(a, f, s.t[2]);
+  to8u(s.t[2], s.t[3]);
   zeros(d, a.size());
-  if (s.t[1].cols < 8 || s.t[1].rows < 8) return;
+  if (s.t[3].cols < 8 || s.t[3].rows < 8) return;
   thread_local cv::Ptr<cv::SIFT> sift = cv::SIFT::create();
   std::vector<cv::KeyPoint> kps;
-  sift->detect(s.t[1], kps);
+  sift->detect(s.t[3], kps);
   // SIFT merges per-thread results in any order: sort by a total order so the kept set and
   // the drawing order are the same on every run.
   std::sort(kps.begin(), kps.end(), [](const cv::KeyPoint& x, const cv::KeyPoint& y) {
