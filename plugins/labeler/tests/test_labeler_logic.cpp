@@ -16,10 +16,12 @@
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
+#include <QFile>
 #include <QProcess>
 #include <QTemporaryDir>
 #include <QTextStream>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -544,6 +546,92 @@ TEST_F(CommandTest, HelpAnswersWithUsage) {
   CmdRun r = runCommand("revisions", {"--help"});
   EXPECT_EQ(r.code, 0);
   EXPECT_TRUE(r.out.contains("revisions PROJECT IMAGE --class NAME"));
+}
+
+namespace {
+void writeFile(const QString& path, const QByteArray& bytes) {
+  QFile f(path);
+  ASSERT_TRUE(f.open(QIODevice::WriteOnly));
+  f.write(bytes);
+}
+}  // namespace
+
+TEST_F(CommandTest, ImportLabelmePolygon) {
+  const QString json = m_dir.filePath("img_1.json");
+  writeFile(json, R"({"version":"5.0.1","flags":{},"imagePath":"img_1.png","imageHeight":120,
+    "imageWidth":160,"imageData":null,"shapes":[{"label":"hand","shape_type":"polygon",
+    "points":[[10,10],[49,10],[49,29],[10,29]],"group_id":null,"flags":{}}]})");
+  CmdRun r = runCommand("import-labelme", {m_path, json, "--class", "hand", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err.toStdString();
+  EXPECT_EQ(QJsonDocument::fromJson(r.out.toUtf8()).object()["imported"].toInt(), 1);
+  auto p = open();
+  const auto img = p->imageByName("img_1").value()->id;
+  const auto cls = p->classByName("hand").value()->id;
+  auto m = p->loadMask(img, cls);
+  ASSERT_TRUE(m.ok() && m->has_value());
+  // labelme points are pixel centres: the polygon covers about 40 x 20 pixels.
+  EXPECT_NEAR(cv::countNonZero(**m), 40 * 20, 80);
+  EXPECT_EQ((**m).at<uchar>(20, 30), 255);
+  EXPECT_EQ((**m).at<uchar>(60, 100), 0);
+}
+
+TEST_F(CommandTest, ImportLabelmeBadInputSavesNothing) {
+  const QString outside = m_dir.filePath("img_0.json");
+  writeFile(outside, R"({"imagePath":"img_0.png","imageHeight":120,"imageWidth":160,
+    "shapes":[{"label":"hand","shape_type":"polygon","points":[[10,10],[700,20],[30,40]]}]})");
+  CmdRun r = runCommand("import-labelme", {m_path, outside, "--class", "hand"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(r.err.startsWith("error: ")) << r.err.toStdString();
+  EXPECT_TRUE(r.err.contains("outside")) << r.err.toStdString();
+  EXPECT_EQ(r.err.count('\n'), 1);
+  const QString malformed = m_dir.filePath("img_2.json");
+  writeFile(malformed, R"({"imagePath":"img_2.png","shapes":[{"label":)");
+  r = runCommand("import-labelme", {m_path, malformed, "--class", "hand"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(r.err.contains("img_2.json")) << r.err.toStdString();
+  r = runCommand("import-labelme", {m_path, malformed});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.trimmed(), "error: --class NAME is required");
+  auto p = open();
+  const auto cls = p->classByName("hand").value()->id;
+  EXPECT_EQ(p->maskCountOfClass(cls).value(), 0);
+}
+
+TEST_F(SessionTest, MaskFolderOfTheWrongSizeSavesNothing) {
+  QTemporaryDir masks;
+  cv::Mat wrong = cv::Mat::zeros(48, 64, CV_8UC1);
+  wrong(cv::Rect(0, 0, 10, 10)).setTo(255);
+  ASSERT_TRUE(cv::imwrite(masks.filePath("img_0.png").toStdString(), wrong));
+  cv::Mat right = cv::Mat::zeros(120, 160, CV_8UC1);
+  ASSERT_TRUE(cv::imwrite(masks.filePath("img_1.png").toStdString(), right));
+  auto r = m_session.importMaskFolder(masks.path());
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(QString::fromStdString(r.message()).contains("64x48")) << r.message();
+  EXPECT_EQ(m_session.maskCountOfClass(m_session.currentClassId()).value(), 0);
+  // The right size imports (and is shown when it is the current image).
+  ASSERT_TRUE(cv::imwrite(masks.filePath("img_0.png").toStdString(), 255 - right));
+  auto ok = m_session.importMaskFolder(masks.path());
+  ASSERT_TRUE(ok.ok()) << ok.message();
+  EXPECT_EQ(ok->imported, 2);
+  EXPECT_EQ(cv::countNonZero(m_session.mask()), 160 * 120);
+  EXPECT_EQ(m_session.images()[0].revisions, 1);
+}
+
+TEST_F(SessionTest, ExportThenImportCocoRoundTrips) {
+  paintSegment(m_session.mask(), {40, 40}, {90, 70}, 9, false);
+  const cv::Mat painted = m_session.mask().clone();
+  m_session.maskEdited({0, 0, 160, 120}, "brush");
+  const QString file = m_dir.filePath("coco.json");
+  auto n = m_session.exportCoco(file);
+  ASSERT_TRUE(n.ok()) << n.message();
+  EXPECT_EQ(n.value(), 1);
+  m_session.mask().setTo(0);
+  m_session.maskEdited({0, 0, 160, 120}, "clear");
+  ASSERT_TRUE(m_session.flush().ok());
+  auto r = m_session.importCoco(file);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r->imported, 1);
+  EXPECT_TRUE(equal(m_session.mask(), painted));
 }
 
 // ---- crash test ------------------------------------------------------------------------------

@@ -94,6 +94,7 @@ class TestLabelerPage : public QObject {
     m_host = new TestHost;
     m_host->path = QString::fromStdString(m_path);
     m_page = new LabelerPage(m_host);
+    m_page->setWindowTitle(QStringLiteral("Labeler[*]"));
     m_page->resize(1000, 640);
     m_page->show();
     QVERIFY(QTest::qWaitForWindowExposed(m_page));
