@@ -38,11 +38,21 @@ int runScreenshotCommand(const QStringList& args, api::CommandIO& io, PluginMana
   const QCommandLineOption projectOpt("project", "project to open first", "P");
   const QCommandLineOption sizeOpt("size", "window size (default 1280x800)", "WxH", "1280x800");
   const QCommandLineOption settleOpt("settle-ms", "let the page work this long before the grab (default 300)", "MS", "300");
-  p.addOptions({pageOpt, outOpt, projectOpt, sizeOpt, settleOpt});
+  const QCommandLineOption listOpt("list-pages", "print the page names, one a line, and exit");
+  p.addOptions({pageOpt, outOpt, projectOpt, sizeOpt, settleOpt, listOpt});
   if (int rc = parseCommandLine(p, "screenshot --page NAME --out FILE.png [--project P] [--size WxH]", args,
                                 io, 0, 0);
       rc >= 0)
     return rc;
+  if (p.isSet(listOpt)) {
+    QStringList pages{QStringLiteral("welcome")};
+    for (const LoadedPlugin* plugin : plugins.withPages()) pages << plugin->id;
+    if (io.json)
+      printJson(io, QJsonObject{{"pages", QJsonArray::fromStringList(pages)}});
+    else
+      io.out << pages.join('\n') << '\n';
+    return kExitOk;
+  }
   if (!p.isSet(outOpt)) return reportError(io, "screenshot needs --out FILE.png", kExitUsage);
   const QString out = p.value(outOpt);
   static const QRegularExpression sizePattern(QStringLiteral("^(\\d{2,5})x(\\d{2,5})$"));

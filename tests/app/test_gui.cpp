@@ -159,6 +159,10 @@ class GuiTest : public QObject {
     QVERIFY2(none.err.contains("no page named 'x'; pages: welcome"), qPrintable(none.err));
     QVERIFY(none.err.contains("testpage"));
     QVERIFY(!QFileInfo::exists(m_tmp.filePath("x.png")));
+    Run list = runHandeye({"--plugin-dir", HANDEYE_TEST_PLUGIN_DIR, "screenshot", "--list-pages"});
+    QCOMPARE(list.exitCode, 0);
+    QVERIFY(list.out.split('\n', Qt::SkipEmptyParts).contains("testpage"));
+    QCOMPARE(list.out.split('\n', Qt::SkipEmptyParts).first(), QString("welcome"));
     Run badSize = runHandeye({"screenshot", "--out", m_tmp.filePath("y.png"), "--size", "big"});
     QVERIFY(badSize.err.contains("--size 'big'"));
   }

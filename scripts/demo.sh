@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# THE MAIN JOB: install, build, create the demo project, evolve a fingertip filter, export it,
+# draw it, apply it, and take a screenshot of every page. Everything lands in build/demo/.
+#   DEMO_EVALUATIONS=N   evolution budget (default 20000)    DEMO_SEED=N  seed (default 1)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+
+bash scripts/setup.sh
+bash scripts/build.sh
+
+hy="$root/build/bin/handeye"
+out="$root/build/demo"
+project="$out/demo.handeye"
+seed=${DEMO_SEED:-1}
+evaluations=${DEMO_EVALUATIONS:-20000}
+export QT_QPA_PLATFORM=${QT_QPA_PLATFORM:-offscreen}
+
+mkdir -p "$out"
+rm -f "$project" "$project-wal" "$project-shm"
+echo "== demo project"
+"$hy" demo create "$project" --seed "$seed"
+"$hy" project info "$project"
+
+echo "== plugins"
+"$hy" plugins
+
+have_evolution=0
+"$hy" plugins --json | grep -q '"id":"evolution"' && have_evolution=1
+
+if ((have_evolution)); then
+  echo "== evolve run (class icub-fingertips, $evaluations evaluations)"
+  run_json=$("$hy" evolve run "$project" --class icub-fingertips --seed "$seed" \
+    --max-evaluations "$evaluations" --working-size 160x120 --json | tail -n 1)
+  echo "$run_json"
+  run=$(sed -n 's/.*"run":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
+  [[ -n "$run" ]] || { echo "demo: could not read the run id from: $run_json" >&2; exit 1; }
+  "$hy" evolve status "$project" "$run"
+  echo "== evolve export"
+  rm -rf "$out/filter"
+  "$hy" evolve export "$project" "$run" --out "$out/filter"
+  echo "== evolve graph"
+  if command -v dot >/dev/null; then
+    "$hy" evolve graph "$project" "$run" --out "$out/graph.svg" --image icub_01
+  fi
+  "$hy" evolve graph "$project" "$run" --out "$out/graph.dot"
+  echo "== evolve apply"
+  "$hy" evolve apply "$project" "$run" icub_01 icub_12 --out "$out/applied"
+else
+  echo "== the evolution plugin is not loaded: skipping evolve run / export / graph / apply"
+fi
+
+echo "== screenshots"
+shots=()
+for page in $("$hy" screenshot --list-pages); do
+  "$hy" screenshot --project "$project" --page "$page" --out "$out/screenshot-$page.png"
+  shots+=("$out/screenshot-$page.png")
+done
+
+echo
+echo "== results in $out"
+echo "  project       $project   (open it: $hy $project)"
+if ((have_evolution)); then
+  echo "  run           $run  ($hy evolve status $project $run)"
+  echo "  filter        $out/filter/   (standalone C++: filter.cpp, CMakeLists.txt, genome.json)"
+  [[ -f "$out/graph.svg" ]] && echo "  graph         $out/graph.svg"
+  echo "  graph (dot)   $out/graph.dot"
+  echo "  applied       $out/applied/   (masks and overlays of icub_01, icub_12)"
+fi
+for s in "${shots[@]}"; do echo "  screenshot    $s"; done
