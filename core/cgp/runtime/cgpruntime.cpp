@@ -7,7 +7,7 @@
 //  - a, b are CV_32FC1 of one size; other inputs are converted / replaced by a in run<>().
 //  - integer genes p1, p2 lie in [-16, 16] (Table II); kernel radii use |p1|, |p2|.
 //  - "to 8 bits" means min-max normalisation of the image to [0, 255] (a constant image gives 0).
-//  - expensive detectors work on a copy area-downsampled to at most kSmallWidth columns.
+//  - expensive detectors work on a copy area-downsampled to a bounded width (below).
 //  - every result goes through sanitize(); cv::Exception inside a kernel gives a zero image.
 //  - Scratch roles: t[0], t[1] hold full-size CV_32F temporaries (cheap functions), t[2..5]
 //    reduced-size or 8-bit ones, so that mixing functions rarely reallocates.
@@ -31,8 +31,9 @@ namespace {
 using Impl = void (*)(const cv::Mat& a, const cv::Mat& b, const Params& p, cv::Mat& dst,
                       Scratch& s);
 
-// Detectors (HoughCircles, goodFeaturesToTrack) work at <= 160 columns, SIFT and optical
-// flow at <= 80: enough for hand-sized blobs, and it bounds their worst-case cost.
+// canny and goodFeaturesToTrack work at <= 160 columns; findCircles, SIFT and optical flow at
+// <= 80; grabCut at <= 32: enough for hand-sized blobs, and it bounds their worst-case cost
+// (bench/cgp_functions measures them on noise, their worst case).
 constexpr int kSmallWidth = 160;
 constexpr int kTinyWidth = 80;
 constexpr int kGrabCutWidth = 32;
