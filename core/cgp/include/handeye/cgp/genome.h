@@ -24,8 +24,8 @@ inline constexpr int kGaborOrientMin = -8, kGaborOrientMax = 8;
 /// (c - i - 1) mod kInputCount ("beyond the genome's start they wrap to the inputs").
 struct Node {
   int function = 0;  ///< index into cgprt::functions()
-  int con0 = 1;
-  int con1 = 1;
+  int con0 = 1;     ///< connection 0 (operand a), relative: reads node i - con0 or an input
+  int con1 = 1;     ///< connection 1 (operand b), relative
   double p0 = 0.0;   ///< real parameter, no limitation (kept finite)
   int p1 = 0;        ///< [-16, 16]
   int p2 = 0;        ///< [-16, 16]
@@ -99,7 +99,7 @@ cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& input
                   std::vector<cv::Mat>* nodeOutputs = nullptr);
 /// Thresholds a filter output with the genome's threshold / inversion into a 0/255 CV_8UC1 mask:
 /// pixel v is foreground (255) when double(v) > threshold, or double(v) <= threshold when
-/// inverted. Empty output gives an empty mask.
+/// inverted. `output` must be CV_32FC1 (asserts); an empty output gives an empty mask.
 cv::Mat thresholdOutput(const Genome& g, const cv::Mat& output);
 
 }  // namespace handeye::cgp
