@@ -7,7 +7,9 @@
 //   skip_reuse  + unchanged active nodes reuse the parent's node images
 // on one thread and on all hardware threads (one independent island per thread).
 // Counters: items_per_second = evaluations/s (skipped offspring included, as in the engine's
-// statistics), node_evals_per_s, evals_per_s_per_thread, speedup (vs. plain in this process).
+// statistics), node_evals_per_s, evals_per_s_per_thread, speedup (vs. plain in this process),
+// and, because the machine may be shared, the same per CPU second of the whole process:
+// evals_per_cpu_s (= evaluations/s per busy core) and speedup_cpu.
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
 #include <handeye/demo/demo.h>
@@ -17,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <map>
 #include <thread>
@@ -103,6 +106,17 @@ std::int64_t replay(const Workload& w, EvaluatorOptions opt) {
   return e.nodeEvaluations() - before;
 }
 
+double processCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+std::map<int, double>& plainCpuRate() {  // threads -> evaluations per CPU second, plain
+  static std::map<int, double> m;
+  return m;
+}
+
 std::map<int, double>& plainRate() {  // threads -> evaluations/s of the plain evaluator
   static std::map<int, double> m;
   return m;
@@ -117,8 +131,9 @@ void runVariant(benchmark::State& state, EvaluatorOptions opt, int threads, bool
   cv::setNumThreads(1);  // as in the engine: parallelism comes from islands only
   const std::int64_t evalsPerReplay = static_cast<std::int64_t>(w.trace.offspring.size()) * kOffspring;
   std::int64_t evals = 0, nodes = 0;
-  double seconds = 0;
+  double seconds = 0, cpu = 0;
   for (auto _ : state) {
+    const double c0 = processCpuSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<std::int64_t> n(static_cast<size_t>(threads), 0);
     if (threads == 1) {
@@ -130,6 +145,7 @@ void runVariant(benchmark::State& state, EvaluatorOptions opt, int threads, bool
       for (std::thread& t : pool) t.join();
     }
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cpu += processCpuSeconds() - c0;
     for (std::int64_t v : n) nodes += v;
     evals += evalsPerReplay * threads;
   }
@@ -137,17 +153,24 @@ void runVariant(benchmark::State& state, EvaluatorOptions opt, int threads, bool
   state.SetItemsProcessed(evals);
   state.counters["node_evals_per_s"] = benchmark::Counter(static_cast<double>(nodes), benchmark::Counter::kIsRate);
   state.counters["evals_per_s_per_thread"] = rate / threads;
-  if (isPlain) plainRate()[threads] = rate;
+  state.counters["evals_per_cpu_s"] = evals / cpu;
+  state.counters["nodes_per_eval"] = static_cast<double>(nodes) / static_cast<double>(evals);
+  if (isPlain) {
+    plainRate()[threads] = rate;
+    plainCpuRate()[threads] = evals / cpu;
+  }
   auto it = plainRate().find(threads);
   if (it == plainRate().end()) {
     // Plain was filtered out: measure it once here, outside the timed loop.
+    const double c0 = processCpuSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     replay(w, EvaluatorOptions{false, false});
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    it = plainRate().emplace(1, evalsPerReplay / s).first;
-    if (threads != 1) it = plainRate().emplace(threads, it->second * threads).first;
+    plainCpuRate()[threads] = evalsPerReplay / (processCpuSeconds() - c0);
+    it = plainRate().emplace(threads, evalsPerReplay / s * threads).first;
   }
   state.counters["speedup"] = rate / it->second;
+  state.counters["speedup_cpu"] = (evals / cpu) / plainCpuRate()[threads];
 }
 
 void BM_Plain(benchmark::State& s) { runVariant(s, {false, false}, static_cast<int>(s.range(0)), true); }

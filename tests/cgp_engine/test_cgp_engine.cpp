@@ -539,6 +539,18 @@ TEST(Evolution, MaxEvaluationsStopsWithinOneEpoch) {
   EXPECT_LE(s->skipped, s->evaluations);
 }
 
+TEST(Evolution, MaxSecondsStopsAtAnEpochBoundary) {
+  EvolveParams p = smallParams();
+  p.maxSeconds = 1e-6;  // already over after the first epoch
+  auto e = Evolution::create(p, dataset(1, 0, 45, {32, 24}));
+  ASSERT_TRUE(e.ok());
+  auto s = (*e)->run(nullptr);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(s->stopReason, "max seconds");
+  EXPECT_EQ(s->generations, p.syncInterval);
+  EXPECT_GE(s->seconds, p.maxSeconds);
+}
+
 TEST(Evolution, CancelFlagStopsAfterTheEpoch) {
   std::atomic<bool> cancel{true};
   auto e = Evolution::create(smallParams(), dataset(1, 0, 43, {32, 24}));
