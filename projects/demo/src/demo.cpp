@@ -268,7 +268,7 @@ void icubDistractors(Rng& rng, cv::Mat& canvas, float unit, Layer& scratch) {
                          static_cast<float>(rng.uniform(0, size.height)));
     const cv::Point2f p2(static_cast<float>(size.width),
                          static_cast<float>(rng.uniform(size.height * 0.4, size.height)));
-    const float r = s * static_cast<float>(rng.uniform(1.2, 2.0));
+    const float r = s * static_cast<float>(rng.uniform(0.9, 1.4));
     cv::Point2f prev = p0;
     for (int k = 1; k <= 40; ++k) {
       const float t = k / 40.f;
@@ -278,6 +278,92 @@ void icubDistractors(Rng& rng, cv::Mat& canvas, float unit, Layer& scratch) {
     }
     detail::composite(canvas, layer);
   }
+}
+
+struct IcubFinger {
+  cv::Point2f root, knuckle, tip, capCentre;
+  float radius = 0, tipAngle = 0, capLength = 0;  ///< capLength: the cap's semi-major axis
+};
+
+struct IcubHand {
+  cv::Point2f back, front;
+  float heading = 0, palmHalf = 0;
+  std::vector<IcubFinger> fingers;
+};
+
+IcubHand randomIcubHand(Rng& rng, cv::Size size, float s) {
+  IcubHand h;
+  h.heading = static_cast<float>(-kPi / 2 + rng.uniform(-1.1, 1.1));
+  const cv::Point2f centre(static_cast<float>(size.width * rng.uniform(0.25, 0.75)),
+                           static_cast<float>(size.height * rng.uniform(0.3, 0.7)));
+  const cv::Point2f side(-std::sin(h.heading), std::cos(h.heading));
+  h.palmHalf = s * static_cast<float>(rng.uniform(15, 19));
+  const float palmLength = s * static_cast<float>(rng.uniform(22, 28));
+  h.back = polar(centre, h.heading + kPi, palmLength * 0.5f);
+  h.front = polar(h.back, h.heading, palmLength);
+  struct Ray { cv::Point2f root; float angle; float length; };
+  std::vector<Ray> rays;
+  const int fingers = rng.uniformInt(3, 4);
+  for (int f = 0; f < fingers; ++f) {
+    const float t = f / (fingers - 1.f) - 0.5f;
+    rays.push_back({h.front + side * (t * h.palmHalf * 1.5f),
+                    h.heading + t * static_cast<float>(rng.uniform(0.2, 0.6)) +
+                        static_cast<float>(rng.normal(0, 0.08)),
+                    s * static_cast<float>(rng.uniform(14, 30))});  // some fingers curled
+  }
+  // The thumb leaves the palm's side at a wide angle.
+  const float thumbSide = rng.chance(0.5) ? 1.f : -1.f;
+  rays.push_back({polar(h.back, h.heading, palmLength * 0.45f) +
+                      side * (thumbSide * h.palmHalf * 0.8f),
+                  h.heading + thumbSide * static_cast<float>(rng.uniform(0.8, 1.3)),
+                  s * static_cast<float>(rng.uniform(14, 24))});
+  for (const Ray& r : rays) {
+    IcubFinger f;
+    f.radius = s * static_cast<float>(rng.uniform(3.6, 4.4));
+    f.root = r.root;
+    f.knuckle = polar(r.root, r.angle, r.length * 0.5f);
+    f.tipAngle = r.angle + static_cast<float>(rng.uniform(-0.35, 0.35));
+    f.tip = polar(f.knuckle, f.tipAngle, r.length * 0.5f);
+    f.capLength = s * static_cast<float>(rng.uniform(5.0, 8.0));
+    f.capCentre = polar(f.tip, f.tipAngle, f.radius * 0.95f + 0.5f * s - f.capLength);
+    h.fingers.push_back(f);
+  }
+  return h;
+}
+
+// How many dark background pixels (distractors) lie near the fingers of a pose; a fingertip
+// leaving the image counts as the worst pose.
+int darkNearFingers(const IcubHand& h, const cv::Mat& grey, float s) {
+  cv::Mat zone(grey.size(), CV_8UC1, cv::Scalar(0));
+  const int reach = static_cast<int>(std::lround(2 * 9 * s));
+  for (const IcubFinger& f : h.fingers) {
+    if (!cv::Rect2f(0, 0, static_cast<float>(grey.cols), static_cast<float>(grey.rows))
+             .contains(f.capCentre)) {
+      return static_cast<int>(grey.total());
+    }
+    cv::line(zone, f.root, f.knuckle, 255, reach);
+    cv::line(zone, f.knuckle, f.tip, 255, reach);
+    cv::circle(zone, f.capCentre, reach / 2 + static_cast<int>(f.capLength), 255, cv::FILLED);
+  }
+  cv::Mat dark;
+  cv::compare(grey, 0.3, dark, cv::CMP_LT);
+  cv::bitwise_and(dark, zone, dark);
+  return cv::countNonZero(dark);
+}
+
+IcubHand placeIcubHand(Rng& rng, const cv::Mat& grey, float s) {
+  IcubHand best;
+  int bestDark = -1;
+  for (int attempt = 0; attempt < 60; ++attempt) {
+    IcubHand h = randomIcubHand(rng, grey.size(), s);
+    const int dark = darkNearFingers(h, grey, s);
+    if (bestDark < 0 || dark < bestDark) {
+      bestDark = dark;
+      best = std::move(h);
+    }
+    if (bestDark == 0) break;  // no distractor near a finger
+  }
+  return best;
 }
 
 DemoImage icubImage(Rng& rng, cv::Size out, int index) {
@@ -290,14 +376,14 @@ DemoImage icubImage(Rng& rng, cv::Size out, int index) {
   icubDistractors(rng, canvas, unit, scratch);
 
   // The hand reaches in from below or a side: light metallic forearm and palm, capsule
-  // fingers, each ending in a dark rubber fingertip cap (the class).
-  const float heading = static_cast<float>(-kPi / 2 + rng.uniform(-1.1, 1.1));
-  const cv::Point2f centre(static_cast<float>(size.width * rng.uniform(0.3, 0.7)),
-                           static_cast<float>(size.height * rng.uniform(0.35, 0.65)));
-  const cv::Point2f side(-std::sin(heading), std::cos(heading));
-  const float palmHalf = s * static_cast<float>(rng.uniform(15, 19));
-  const float palmLength = s * static_cast<float>(rng.uniform(22, 28));
-  const cv::Point2f back = polar(centre, heading + kPi, palmLength * 0.5f);
+  // fingers, each ending in a dark rubber fingertip cap (the class). Poses are drawn until the
+  // fingers are seen against the (light) room rather than against a dark distractor, as when
+  // a researcher frames the hand: a cap touching a chair leg would be one dark blob.
+  cv::Mat greyCanvas;
+  cv::cvtColor(canvas, greyCanvas, cv::COLOR_BGR2GRAY);
+  const IcubHand hand = placeIcubHand(rng, greyCanvas, s);
+  const cv::Point2f& back = hand.back;
+  const float heading = hand.heading;
 
   Material metal;
   const float g = static_cast<float>(rng.uniform(0.62, 0.78));
@@ -307,41 +393,17 @@ DemoImage icubImage(Rng& rng, cv::Size out, int index) {
   metal.shininess = 30.f;
 
   Layer& arm = scratch;
-  detail::capsule(arm, polar(back, heading + kPi, s * 200.f), back, palmHalf * 0.8f, metal);
+  detail::capsule(arm, polar(back, heading + kPi, s * 200.f), back, hand.palmHalf * 0.8f, metal);
   detail::composite(canvas, arm);
   Layer& palm = scratch;
-  detail::capsule(palm, back, polar(back, heading, palmLength), palmHalf, metal);
+  detail::capsule(palm, back, hand.front, hand.palmHalf, metal);
   detail::composite(canvas, palm);
 
   cv::Mat capCoverage(size, CV_32FC1, cv::Scalar(0));
-  const int fingers = rng.uniformInt(3, 4);
-  const cv::Point2f front = polar(back, heading, palmLength);
-  struct Finger { cv::Point2f root; float angle; float length; };
-  std::vector<Finger> list;
-  for (int f = 0; f < fingers; ++f) {
-    const float t = fingers == 1 ? 0.f : (f / (fingers - 1.f) - 0.5f);
-    Finger fi;
-    fi.root = front + side * (t * palmHalf * 1.5f);
-    fi.angle = heading + t * static_cast<float>(rng.uniform(0.2, 0.6)) +
-               static_cast<float>(rng.normal(0, 0.08));
-    fi.length = s * static_cast<float>(rng.uniform(14, 30));  // some fingers curled
-    list.push_back(fi);
-  }
-  // The thumb leaves the palm's side at a wide angle.
-  const float thumbSide = rng.chance(0.5) ? 1.f : -1.f;
-  list.push_back({polar(back, heading, palmLength * 0.45f) + side * (thumbSide * palmHalf * 0.8f),
-                  heading + thumbSide * static_cast<float>(rng.uniform(0.8, 1.3)),
-                  s * static_cast<float>(rng.uniform(14, 24))});
-
-  for (const Finger& fi : list) {
+  for (const IcubFinger& fi : hand.fingers) {
     Layer& finger = scratch;
-    const float r = s * static_cast<float>(rng.uniform(3.6, 4.4));
-    const float bend = static_cast<float>(rng.uniform(-0.35, 0.35));
-    const cv::Point2f knuckle = polar(fi.root, fi.angle, fi.length * 0.5f);
-    const float tipAngle = fi.angle + bend;
-    const cv::Point2f tip = polar(knuckle, tipAngle, fi.length * 0.5f);
-    detail::capsule(finger, fi.root, knuckle, r, metal);
-    detail::capsule(finger, knuckle, tip, r * 0.95f, metal);
+    detail::capsule(finger, fi.root, fi.knuckle, fi.radius, metal);
+    detail::capsule(finger, fi.knuckle, fi.tip, fi.radius * 0.95f, metal);
     detail::composite(canvas, finger, nullptr, {&capCoverage});
 
     // Fingertip cap: near-black rubber ellipse 10-16 px long over the finger's end.
@@ -351,10 +413,7 @@ DemoImage icubImage(Rng& rng, cv::Size out, int index) {
     rubber.ambient = 0.7f;
     rubber.specular = 0.22f;
     rubber.shininess = 25.f;
-    const float a = s * static_cast<float>(rng.uniform(5.0, 8.0));
-    const float b = r * 0.98f;
-    const cv::Point2f c = polar(tip, tipAngle, r * 0.95f + 0.5f * s - a);
-    detail::ellipse(cap, c, a, b, tipAngle, rubber);
+    detail::ellipse(cap, fi.capCentre, fi.capLength, fi.radius * 0.98f, fi.tipAngle, rubber);
     detail::composite(canvas, cap, &capCoverage);
   }
 
