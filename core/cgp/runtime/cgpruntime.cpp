@@ -76,6 +76,22 @@ void downsample(const cv::Mat& a, int f, cv::Mat& out) {
              cv::INTER_AREA);
 }
 
+// Box mean over a kx x ky window (BORDER_REFLECT_101, as cv::blur). cv::blur on CV_32F sums in
+// double and costs the same for every size; a separable float filter is ~3x faster up to 9 taps.
+void boxMean(const cv::Mat& a, cv::Mat& d, cv::Size k) {
+  if (k.width > 9 || k.height > 9) {
+    cv::blur(a, d, k);
+    return;
+  }
+  static const std::array<cv::Mat, 5> taps = [] {  // 1, 3, 5, 7, 9 taps of 1 / n
+    std::array<cv::Mat, 5> t;
+    for (int i = 0; i < 5; ++i)
+      t[std::size_t(i)] = cv::Mat(2 * i + 1, 1, CV_32F, cv::Scalar::all(1.0 / (2 * i + 1)));
+    return t;
+  }();
+  cv::sepFilter2D(a, d, CV_32F, taps[std::size_t(k.width / 2)], taps[std::size_t(k.height / 2)]);
+}
+
 // ---- arithmetic ---------------------------------------------------------------------------
 
 void kAbsdiff(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
@@ -185,9 +201,9 @@ void kNormalizeImage(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d
 void kLocalNormalize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d,
                      Scratch& s) {
   const int k = 2 * radius(p.p1) + 3;
-  cv::blur(a, s.t[0], cv::Size(k, k));  // local mean
-  cv::multiply(a, a, s.t[1]);
-  cv::blur(s.t[1], s.t[1], cv::Size(k, k));  // local mean of squares
+  boxMean(a, s.t[0], cv::Size(k, k));  // local mean
+  cv::multiply(a, a, d);  // d is free until the last loop (run<> keeps it apart from a)
+  boxMean(d, s.t[1], cv::Size(k, k));  // local mean of squares
   for (int y = 0; y < a.rows; ++y) {  // variance, written over the mean of squares
     const float* m = s.t[0].ptr<float>(y);
     float* sq = s.t[1].ptr<float>(y);
@@ -226,7 +242,7 @@ void kUnsharpen(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, S
 }
 void kLocalAvg(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   const int k = 2 * radius(p.p1) + 3;
-  cv::blur(a, d, cv::Size(k, k));
+  boxMean(a, d, cv::Size(k, k));
 }
 void kSmoothBlur(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   const cv::Size k(2 * radius(p.p1) + 1, 2 * radius(p.p2) + 1);
@@ -234,7 +250,7 @@ void kSmoothBlur(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, 
     a.copyTo(d);
     return;
   }
-  cv::blur(a, d, k);
+  boxMean(a, d, k);
 }
 void kSmoothMedian(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   // medianBlur on CV_32F supports only 3 and 5.
