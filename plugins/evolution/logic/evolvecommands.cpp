@@ -218,9 +218,12 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
   auto takeInt = [&](const char* name, auto& field, std::int64_t min) -> Result<void> {
     if (!inv.parser.isSet(name)) return success();
     HANDEYE_TRY(v, intOption(name, inv.parser.value(name), min));
-    if (*v > std::int64_t(std::numeric_limits<std::remove_reference_t<decltype(field)>>::max()))
+    using Field = std::remove_reference_t<decltype(field)>;
+    // min >= 0 here, so comparing as unsigned is exact for every field type.
+    if (static_cast<unsigned long long>(*v) >
+        static_cast<unsigned long long>(std::numeric_limits<Field>::max()))
       return fail("--" + std::string(name) + " '" + s(inv.parser.value(name)) + "' is too large");
-    field = static_cast<std::remove_reference_t<decltype(field)>>(*v);
+    field = static_cast<Field>(*v);
     return success();
   };
   for (auto r : {takeInt("seed", p.seed, 0), takeInt("islands", p.islands, 1),

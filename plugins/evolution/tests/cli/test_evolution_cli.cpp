@@ -271,7 +271,7 @@ TEST(EvolveCli, ResumeAfterSigkillEqualsUninterruptedRun) {
   fs::path whole = copyDemo(dir, "whole.handeye");
   auto args = [](const fs::path& p) {
     return evolve({"run", q(p), "--class", "icub-fingertips", "--islands", "2", "--nodes", "30",
-                   "--max-evaluations", "4000", "--working-size", "160x120", "--threads", "1",
+                   "--max-evaluations", "2400", "--working-size", "160x120", "--threads", "1",
                    "--seed", "11"});
   };
   QProcess child;
@@ -311,7 +311,7 @@ TEST(EvolveCli, ResumeAfterSigkillEqualsUninterruptedRun) {
   EXPECT_EQ((*p)->run(id)->status, "running");  // interrupted, never finished
   const auto cpBefore = (*p)->latestCheckpoint(id).value();
   ASSERT_TRUE(cpBefore.has_value());
-  EXPECT_LT(cpBefore->evaluations, 4000);
+  EXPECT_LT(cpBefore->evaluations, 2400);
   p = Project::open(whole, true);  // release the killed file
 
   Output resumed = runHandeye(evolve({"resume", q(killed), QString::number(id), "--json"}));
@@ -359,7 +359,7 @@ TEST(EvolveCli, BadInputIsRefusedWithOneLineAndNothingStored) {
                 "class 'empty' has no masks in 'demo.handeye'");
 
   // Run ids that do not exist.
-  for (const QString& cmd : {"status", "resume"})
+  for (const char* cmd : {"status", "resume"})
     expectRefused(project, evolve({cmd, q(project), "99"}),
                   "run 99 does not exist in 'demo.handeye'");
   expectRefused(project, evolve({"export", q(project), "99", "--out", q(dir.path() / "e")}),

@@ -1,0 +1,57 @@
+#pragma once
+// What the Evolution page shows of a run's current best: the Fig. 2 rows (input, ground truth,
+// filter output, thresholded output, overlay) per dataset image, the readable exported code
+// and the Fig. 9 graph. Plain C++ over the core libraries (no Qt), computed off the GUI thread.
+
+#include <handeye/cgp/genome.h>
+#include <handeye/common/result.h>
+#include <handeye/project/project.h>
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace handeye::evolution {
+
+/// One row of the Fig. 2 grid. All images are 8-bit BGR at the image's size.
+struct PreviewRow {
+  std::string name;
+  bool validation = false;
+  cv::Mat input;        ///< grey input
+  cv::Mat truth;        ///< ground-truth mask (white on black)
+  cv::Mat output;       ///< filter output, min-max scaled
+  cv::Mat thresholded;  ///< thresholded output (white on black)
+  cv::Mat overlay;      ///< Fig. 2 overlay: prediction tinted over the grey input
+  cv::Mat confusion;    ///< Fig. 5 overlay: green TP, red FN, blue FP
+  double mcc = 0.0;     ///< of this image
+};
+
+/// Everything the page shows of one best genome.
+struct BestPreview {
+  std::int64_t runId = 0;
+  std::int64_t bestRowId = 0;  ///< BestRecord::rowId the preview was made for
+  cgp::Genome genome;
+  std::vector<PreviewRow> rows;
+  std::string code;  ///< filter.cpp as `evolve export` writes it
+  std::string svg;   ///< the Fig. 9 graph as stand-alone SVG; empty with graphError set
+  std::string graphError;
+};
+
+/// The figures of a run's stored result JSON the runs table shows; -1 where absent (a run that
+/// is still going has no result yet).
+struct RunFigures {
+  double trainMcc = -1.0;
+  double validationMcc = -1.0;
+  double evaluations = -1.0;
+};
+RunFigures runFigures(const std::string& resultJson);
+
+/// Computes the preview of `genomeJson` on the dataset of run `runId` of `projectFile`, opening
+/// its own read-only connection (safe on a worker thread). `withGraph` renders the graph with
+/// Graphviz (slower). Fails when the run, its dataset or the genome cannot be read.
+Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, std::int64_t runId,
+                                    const std::string& genomeJson, bool withGraph = true);
+
+}  // namespace handeye::evolution

@@ -1,0 +1,749 @@
+#include "evolutionpage.h"
+
+#include "fitnesschart.h"
+#include "resultgrid.h"
+#include "runartefacts.h"
+#include "runcontroller.h"
+
+#include <handeye/cgp/evolution.h>
+#include <handeye/cgp/genome.h>
+
+#include <cgpruntime.h>
+
+#include <QCheckBox>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QCoreApplication>
+#include <QDialog>
+#include <QDoubleSpinBox>
+#include <QFileDialog>
+#include <QFontDatabase>
+#include <QFormLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QLineEdit>
+#include <QListWidget>
+#include <QMessageBox>
+#include <QPlainTextEdit>
+#include <QProcess>
+#include <QPushButton>
+#include <QScrollArea>
+#include <QSpinBox>
+#include <QSplitter>
+#include <QSvgWidget>
+#include <QTabWidget>
+#include <QTableWidget>
+#include <QThread>
+#include <QTimer>
+#include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrent>
+
+#include <chrono>
+#include <thread>
+
+namespace handeye::evolution {
+
+using project::Id;
+
+namespace {
+
+QString qs(const std::string& s) { return QString::fromStdString(s); }
+
+QSpinBox* spin(int lo, int hi, int value, const QString& tip, QWidget* parent) {
+  auto* s = new QSpinBox(parent);
+  s->setRange(lo, hi);
+  s->setValue(value);
+  s->setToolTip(tip);
+  s->setGroupSeparatorShown(true);
+  return s;
+}
+
+QDoubleSpinBox* dspin(double lo, double hi, double value, int decimals, const QString& tip,
+                      QWidget* parent) {
+  auto* s = new QDoubleSpinBox(parent);
+  s->setRange(lo, hi);
+  s->setDecimals(decimals);
+  s->setValue(value);
+  s->setToolTip(tip);
+  return s;
+}
+
+}  // namespace
+
+EvolutionPage::EvolutionPage(api::HostContext* host, QWidget* parent)
+    : QWidget(parent), m_host(host) {
+  buildUi();
+  m_previewWatcher = new QFutureWatcher<Result<BestPreview>>(this);
+  connect(m_previewWatcher, &QFutureWatcherBase::finished, this, &EvolutionPage::showPreview);
+  m_timer = new QTimer(this);
+  m_timer->setInterval(250);  // >= 4 refreshes a second
+  connect(m_timer, &QTimer::timeout, this, &EvolutionPage::poll);
+  m_timer->start();
+  if (m_host) {
+    connect(m_host, &api::HostContext::projectChanged, this, &EvolutionPage::onProjectChanged);
+    onProjectChanged(m_host->projectPath());
+  } else {
+    onProjectChanged({});
+  }
+}
+
+EvolutionPage::~EvolutionPage() {
+  m_timer->stop();
+  // A run started here must not outlive the controller it runs on: pause it at its next
+  // checkpoint (resumable) and wait for the worker to return.
+  if (m_controller && m_controller->isRunning()) {
+    m_controller->requestPause();
+    for (int i = 0; i < 600 && m_controller->isRunning(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  m_previewWatcher->waitForFinished();
+}
+
+void EvolutionPage::buildUi() {
+  auto* root = new QVBoxLayout(this);
+  m_message = new QLabel(this);
+  m_message->setObjectName("evolutionMessage");
+  m_message->setWordWrap(true);
+  m_message->hide();
+  root->addWidget(m_message);
+
+  auto* splitter = new QSplitter(Qt::Horizontal, this);
+  root->addWidget(splitter, 1);
+
+  // ---- settings (left) ----
+  auto* left = new QWidget(splitter);
+  auto* ll = new QVBoxLayout(left);
+  auto* settings = new QGroupBox(tr("Run settings"), left);
+  auto* form = new QFormLayout(settings);
+  m_class = new QComboBox(settings);
+  m_class->setToolTip(tr("Label class to evolve a filter for: images with a mask of this class "
+                         "are the dataset, split by their role (train / validation)"));
+  form->addRow(tr("Class"), m_class);
+  m_islands = spin(1, 64, 8, tr("Separate populations evolved in parallel (paper: 8, one per core)"), settings);
+  form->addRow(tr("Islands"), m_islands);
+  m_nodes = spin(5, 500, 50, tr("Graph length: nodes in the genome (paper: 50)"), settings);
+  form->addRow(tr("Nodes"), m_nodes);
+  m_mutation = dspin(0.001, 1.0, 0.10, 3, tr("Share of genes mutated per offspring (paper: 10 %)"), settings);
+  form->addRow(tr("Mutation rate"), m_mutation);
+  m_thresholdMutation = dspin(0.0, 1.0, 0.01, 3, tr("Probability that the threshold gene mutates (paper: 1 %)"), settings);
+  form->addRow(tr("Threshold mutation"), m_thresholdMutation);
+  m_seed = spin(0, 2147483647, 1, tr("Random seed: the same seed and settings give the same run"), settings);
+  form->addRow(tr("Seed"), m_seed);
+  m_maxEvaluations = spin(0, 2000000000, 20000, tr("Stop after this many evaluations (0 = no limit)"), settings);
+  form->addRow(tr("Max evaluations"), m_maxEvaluations);
+  m_maxSeconds = dspin(0.0, 1e7, 0.0, 0, tr("Stop after this many seconds (0 = no limit; breaks exact reproducibility)"), settings);
+  form->addRow(tr("Max seconds"), m_maxSeconds);
+  m_targetFitness = dspin(0.0, 1.0, 0.0, 3, tr("Stop when the best fitness (1 - |MCC|) reaches this"), settings);
+  form->addRow(tr("Target fitness"), m_targetFitness);
+  m_workingSize = new QLineEdit(settings);
+  m_workingSize->setPlaceholderText(tr("native"));
+  m_workingSize->setToolTip(tr("Working resolution WxH the filter is evolved at (empty = the images' own size)"));
+  form->addRow(tr("Working size"), m_workingSize);
+  m_allowNoValidation = new QCheckBox(tr("allow no validation images"), settings);
+  m_allowNoValidation->setToolTip(tr("Run even when no image is marked validation (results are then unchecked on unseen data)"));
+  form->addRow(QString(), m_allowNoValidation);
+  ll->addWidget(settings);
+
+  auto* fnBox = new QGroupBox(tr("Function set (Table I)"), left);
+  auto* fl = new QVBoxLayout(fnBox);
+  m_functions = new QListWidget(fnBox);
+  m_functions->setToolTip(tr("Functions evolution may use; all are on by default"));
+  for (int i = 0; i < cgprt::functionCount(); ++i) {
+    auto* item = new QListWidgetItem(QString::fromLatin1(cgprt::functions()[i].name), m_functions);
+    item->setFlags(item->flags() | Qt::ItemIsUserCheckable);
+    item->setCheckState(Qt::Checked);
+  }
+  fl->addWidget(m_functions);
+  ll->addWidget(fnBox, 1);
+
+  auto* buttons = new QGridLayout();
+  m_start = new QPushButton(tr("Start"), left);
+  m_start->setToolTip(tr("Start a new run with these settings"));
+  m_pause = new QPushButton(tr("Pause"), left);
+  m_pause->setToolTip(tr("Pause at the next checkpoint (resumable)"));
+  m_resume = new QPushButton(tr("Resume"), left);
+  m_resume->setToolTip(tr("Resume the selected paused run from its last checkpoint"));
+  m_stop = new QPushButton(tr("Stop"), left);
+  m_stop->setToolTip(tr("Stop the run at the next checkpoint (final)"));
+  m_export = new QPushButton(tr("Export…"), left);
+  m_export->setToolTip(tr("Export the watched run's best filter as a C++ folder (as `evolve export`)"));
+  m_apply = new QPushButton(tr("Apply to images…"), left);
+  m_apply->setToolTip(tr("Apply the watched run's best filter to image files and save masks"));
+  buttons->addWidget(m_start, 0, 0);
+  buttons->addWidget(m_pause, 0, 1);
+  buttons->addWidget(m_resume, 1, 0);
+  buttons->addWidget(m_stop, 1, 1);
+  buttons->addWidget(m_export, 2, 0);
+  buttons->addWidget(m_apply, 2, 1);
+  ll->addLayout(buttons);
+  connect(m_start, &QPushButton::clicked, this, &EvolutionPage::startRun);
+  connect(m_pause, &QPushButton::clicked, this, &EvolutionPage::pauseRun);
+  connect(m_resume, &QPushButton::clicked, this, [this] { resumeRun(selectedRun() ? selectedRun() : m_watchRun); });
+  connect(m_stop, &QPushButton::clicked, this, &EvolutionPage::stopRun);
+  connect(m_export, &QPushButton::clicked, this, &EvolutionPage::exportRun);
+  connect(m_apply, &QPushButton::clicked, this, &EvolutionPage::applyToImages);
+  connect(m_class, &QComboBox::currentTextChanged, this, [this] { checkDataset(); });
+  connect(m_allowNoValidation, &QCheckBox::toggled, this, [this] { checkDataset(); });
+  left->setMinimumWidth(260);
+
+  // ---- results (right) ----
+  auto* right = new QWidget(splitter);
+  auto* rl = new QVBoxLayout(right);
+  auto* bar = new QHBoxLayout();
+  m_status = new QLabel(tr("no run"), right);
+  m_status->setObjectName("evolutionStatus");
+  bar->addWidget(m_status, 1);
+  m_xAxis = new QComboBox(right);
+  m_xAxis->addItems({tr("over generations"), tr("over evaluations")});
+  m_xAxis->setToolTip(tr("X axis of the fitness chart"));
+  bar->addWidget(m_xAxis);
+  m_confusionMode = new QCheckBox(tr("Fig. 5 colours"), right);
+  m_confusionMode->setToolTip(tr("Overlay column: green true positive, red false negative, blue false positive"));
+  bar->addWidget(m_confusionMode);
+  rl->addLayout(bar);
+
+  auto* vsplit = new QSplitter(Qt::Vertical, right);
+  m_chart = new FitnessChart(vsplit);
+  m_tabs = new QTabWidget(vsplit);
+  auto* gridScroll = new QScrollArea(m_tabs);
+  m_grid = new ResultGrid(gridScroll);
+  gridScroll->setWidget(m_grid);
+  gridScroll->setWidgetResizable(true);
+  m_tabs->addTab(gridScroll, tr("Best on images (Fig. 2)"));
+
+  auto* program = new QSplitter(Qt::Horizontal, m_tabs);
+  m_code = new QPlainTextEdit(program);
+  m_code->setReadOnly(true);
+  m_code->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
+  m_code->setPlaceholderText(tr("the readable C++ of the current best appears here"));
+  auto* graphBox = new QWidget(program);
+  auto* gl = new QVBoxLayout(graphBox);
+  m_graphNote = new QLabel(tr("graph of the active nodes (Fig. 9)"), graphBox);
+  m_graph = new QSvgWidget(graphBox);
+  gl->addWidget(m_graphNote);
+  gl->addWidget(m_graph, 1);
+  m_tabs->addTab(program, tr("Program"));
+
+  auto* runsBox = new QWidget(m_tabs);
+  auto* runsLayout = new QVBoxLayout(runsBox);
+  m_runs = new QTableWidget(0, 8, runsBox);
+  m_runs->setHorizontalHeaderLabels({tr("run"), tr("status"), tr("class"), tr("seed"),
+                                     tr("evaluations"), tr("train MCC"), tr("val MCC"), tr("created")});
+  m_runs->setSelectionBehavior(QAbstractItemView::SelectRows);
+  m_runs->setSelectionMode(QAbstractItemView::SingleSelection);
+  m_runs->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  m_runs->horizontalHeader()->setStretchLastSection(true);
+  m_runs->verticalHeader()->hide();
+  runsLayout->addWidget(m_runs);
+  auto* runButtons = new QHBoxLayout();
+  auto* open = new QPushButton(tr("Open (replay curve)"), runsBox);
+  auto* compare = new QPushButton(tr("Compare with watched run"), runsBox);
+  runButtons->addWidget(open);
+  runButtons->addWidget(compare);
+  runButtons->addStretch();
+  runsLayout->addLayout(runButtons);
+  m_tabs->addTab(runsBox, tr("Runs"));
+  connect(open, &QPushButton::clicked, this, [this] {
+    if (const Id r = selectedRun()) watchRun(r);
+  });
+  connect(m_runs, &QTableWidget::cellDoubleClicked, this, [this](int row, int) {
+    if (auto* item = m_runs->item(row, 0)) watchRun(item->text().toLongLong());
+  });
+  connect(m_runs, &QTableWidget::itemSelectionChanged, this, [this] { updateButtons(); });
+  connect(compare, &QPushButton::clicked, this, &EvolutionPage::compareSelected);
+  rl->addWidget(vsplit, 1);
+  splitter->setStretchFactor(1, 1);
+
+  connect(m_xAxis, &QComboBox::currentIndexChanged, this,
+          [this](int i) { m_chart->setOverEvaluations(i == 1); });
+  connect(m_confusionMode, &QCheckBox::toggled, m_grid, &ResultGrid::setConfusionMode);
+  connect(m_grid, &ResultGrid::rowActivated, this, &EvolutionPage::showRowLarge);
+  updateButtons();
+}
+
+void EvolutionPage::setMessage(const QString& text, bool error) {
+  m_message->setText(text);
+  m_message->setStyleSheet(error ? "QLabel { background: #fde2e1; color: #8a1f11; padding: 6px; }"
+                                 : "QLabel { background: #e6f0fb; color: #123; padding: 6px; }");
+  m_message->setVisible(!text.isEmpty());
+}
+
+void EvolutionPage::onProjectChanged(const QString& path) {
+  m_projectPath = path;
+  m_project.reset();
+  m_controller.reset();
+  m_watchRun = 0;
+  m_followNewest = true;
+  m_lastStatRow = m_lastBestRow = 0;
+  m_chart->clear();
+  m_grid->setRows({});
+  m_code->clear();
+  m_svg.clear();
+  m_runs->setRowCount(0);
+  if (path.isEmpty()) {
+    m_problem = tr("Open or create a project first (File menu).");
+    setMessage(m_problem, false);
+    updateButtons();
+    return;
+  }
+  auto opened = project::Project::open(path.toStdString(), true);
+  if (!opened) {
+    m_problem = qs(opened.error().message);
+    setMessage(m_problem, true);
+    updateButtons();
+    return;
+  }
+  m_project = std::move(*opened);
+  m_controller = std::make_unique<RunController>(path.toStdString());
+  refreshClasses();
+  refreshRuns();
+  checkDataset();
+  poll();
+}
+
+void EvolutionPage::refreshClasses() {
+  if (!m_project) return;
+  auto classes = m_project->classes();
+  if (!classes) return;
+  const QString current = m_class->currentText();
+  QStringList names;
+  QString firstWithMasks;
+  for (const auto& c : *classes) {
+    names << qs(c.name);
+    auto masks = m_project->latestMasks(c.id);
+    if (firstWithMasks.isEmpty() && masks && !masks->empty()) firstWithMasks = qs(c.name);
+  }
+  QStringList existing;
+  for (int i = 0; i < m_class->count(); ++i) existing << m_class->itemText(i);
+  if (existing == names) return;
+  QSignalBlocker block(m_class);
+  m_class->clear();
+  m_class->addItems(names);
+  const QString pick = names.contains(current) ? current : firstWithMasks;
+  if (!pick.isEmpty()) m_class->setCurrentText(pick);
+}
+
+void EvolutionPage::checkDataset() {
+  m_problem.clear();
+  if (!m_project) return;
+  const std::string cls = m_class->currentText().toStdString();
+  int train = 0, validation = 0;
+  if (!cls.empty()) {
+    auto c = m_project->classByName(cls);
+    if (c && c->has_value()) {
+      auto masks = m_project->latestMasks((*c)->id);
+      if (masks)
+        for (const auto& m : *masks) {
+          auto info = m_project->image(m.imageId);
+          if (!info) continue;
+          if (info->role == project::Role::Train) ++train;
+          if (info->role == project::Role::Validation) ++validation;
+        }
+    }
+  }
+  if (m_class->count() == 0 || (train == 0 && validation == 0))
+    m_problem = tr("No image has a mask%1 yet: label at least one training image in the "
+                   "Labeler page, then come back to evolve a filter.")
+                    .arg(cls.empty() ? QString() : tr(" of '%1'").arg(qs(cls)));
+  else if (train == 0)
+    m_problem = tr("All %1 labelled images of '%2' are validation images: mark at least one as "
+                   "train in the Labeler (validation images are never used for selection).")
+                    .arg(validation)
+                    .arg(qs(cls));
+  else if (validation == 0 && !m_allowNoValidation->isChecked())
+    m_problem = tr("No validation image for '%1': mark one labelled image as validation in the "
+                   "Labeler, or tick 'allow no validation images'.")
+                    .arg(qs(cls));
+  if (!m_problem.isEmpty())
+    setMessage(m_problem, true);
+  else if (m_message->isVisible() && m_message->text() != m_problem)
+    setMessage({}, false);
+  updateButtons();
+}
+
+QString EvolutionPage::problem() const { return m_problem; }
+
+bool EvolutionPage::isRunning() const { return m_controller && m_controller->isRunning(); }
+
+Id EvolutionPage::selectedRun() const {
+  const auto rows = m_runs->selectionModel() ? m_runs->selectionModel()->selectedRows() : QModelIndexList();
+  if (rows.isEmpty()) return 0;
+  auto* item = m_runs->item(rows.first().row(), 0);
+  return item ? item->text().toLongLong() : 0;
+}
+
+void EvolutionPage::refreshRuns() {
+  if (!m_project) return;
+  auto runs = m_project->runs();
+  if (!runs) return;
+  const Id keep = selectedRun();
+  QSignalBlocker block(m_runs);
+  m_runs->setRowCount(static_cast<int>(runs->size()));
+  int row = 0;
+  // Newest first.
+  for (auto it = runs->rbegin(); it != runs->rend(); ++it, ++row) {
+    const auto& r = *it;
+    const RunFigures fig = runFigures(r.resultJson);
+    const double trainMcc = fig.trainMcc, valMcc = fig.validationMcc, evals = fig.evaluations;
+    const QStringList cells = {QString::number(r.id), qs(r.status), qs(r.className),
+                               QString::number(r.seed),
+                               evals >= 0 ? QString::number(static_cast<qint64>(evals)) : QString("…"),
+                               trainMcc >= 0 ? QString::number(trainMcc, 'f', 3) : QString("…"),
+                               valMcc >= 0 ? QString::number(valMcc, 'f', 3) : QString("…"),
+                               qs(r.created)};
+    for (int c = 0; c < cells.size(); ++c) {
+      auto* item = m_runs->item(row, c);
+      if (!item) {
+        item = new QTableWidgetItem();
+        m_runs->setItem(row, c, item);
+      }
+      item->setText(cells[c]);
+      if (r.engineVersion != cgp::kEngineVersion)
+        item->setToolTip(tr("written by engine version %1; this build is %2")
+                             .arg(qs(r.engineVersion), QString::fromLatin1(cgp::kEngineVersion)));
+    }
+    if (r.id == keep) m_runs->selectRow(row);
+  }
+  if (m_followNewest && !runs->empty()) {
+    // Prefer a run that is going (this page's or another process's), else the newest.
+    Id pick = 0;
+    const Id active = m_controller ? m_controller->activeRun() : 0;
+    if (active) pick = active;
+    for (auto it = runs->rbegin(); !pick && it != runs->rend(); ++it)
+      if (it->status == "running") pick = it->id;
+    if (!pick) pick = runs->back().id;
+    if (pick != m_watchRun) {
+      m_watchRun = pick;
+      m_lastStatRow = m_lastBestRow = 0;
+      m_chart->clear();
+    }
+  }
+  for (const auto& r : *runs)
+    if (r.id == m_watchRun) {
+      m_runStatus = qs(r.status);
+      if (r.engineVersion != cgp::kEngineVersion)
+        setMessage(tr("Run %1 was written by engine version %2; this build is %3. Its curve is "
+                      "shown, but it cannot be resumed: start a new run.")
+                       .arg(r.id)
+                       .arg(qs(r.engineVersion), QString::fromLatin1(cgp::kEngineVersion)),
+                   true);
+    }
+  updateButtons();
+}
+
+void EvolutionPage::watchRun(Id run) {
+  m_followNewest = false;
+  m_watchRun = run;
+  m_lastStatRow = m_lastBestRow = 0;
+  m_lastEvaluations = 0;
+  m_evalRate = 0.0;
+  m_chart->clear();
+  m_grid->setRows({});
+  m_code->clear();
+  poll();
+}
+
+void EvolutionPage::poll() {
+  if (!m_project) return;
+  // Every second: the run list, classes and the dataset check (cheap queries).
+  if (m_tick++ % 4 == 0) {
+    refreshClasses();
+    refreshRuns();
+    if (!isRunning()) checkDataset();
+  }
+  if (!m_watchRun) {
+    updateStatusLine();
+    return;
+  }
+  auto stats = m_project->generationStats(m_watchRun, m_lastStatRow);
+  if (stats && !stats->empty()) {
+    m_chart->addStats(*stats);
+    m_lastStatRow = stats->back().rowId;
+    const auto& last = stats->back();
+    const double dt = last.seconds - m_lastSeconds;
+    if (m_lastEvaluations > 0 && dt > 0.05 && last.evaluations > m_lastEvaluations)
+      m_evalRate = static_cast<double>(last.evaluations - m_lastEvaluations) / dt;
+    m_lastEvaluations = last.evaluations;
+    m_lastSeconds = last.seconds;
+  }
+  auto bests = m_project->bests(m_watchRun, m_lastBestRow);
+  if (bests && !bests->empty()) {
+    m_chart->addBests(*bests);
+    m_lastBestRow = bests->back().rowId;
+    m_latestBest = bests->back();
+    requestPreview(m_watchRun, m_latestBest);
+  }
+  updateStatusLine();
+}
+
+void EvolutionPage::requestPreview(Id run, const project::BestRecord& best) {
+  if (m_previewWatcher->isRunning()) {
+    m_previewPending = true;  // computed again when the running one finishes
+    return;
+  }
+  m_previewPending = false;
+  const std::filesystem::path file = m_projectPath.toStdString();
+  const std::string genome = best.genomeJson;
+  const std::int64_t rowId = best.rowId;
+  m_previewWatcher->setFuture(QtConcurrent::run([file, run, genome, rowId]() -> Result<BestPreview> {
+    auto p = makeBestPreview(file, run, genome, true);
+    if (p) p->bestRowId = rowId;
+    return p;
+  }));
+}
+
+void EvolutionPage::showPreview() {
+  Result<BestPreview> result = m_previewWatcher->result();
+  if (m_previewPending) requestPreview(m_watchRun, m_latestBest);
+  if (!result) {
+    m_graphNote->setText(tr("cannot show the best: %1").arg(qs(result.error().message)));
+    return;
+  }
+  if (result->runId != m_watchRun) return;  // the user moved on to another run
+  m_rowsShown = result->rows;
+  m_grid->setRows(m_rowsShown);
+  m_code->setPlainText(qs(result->code));
+  if (!result->svg.empty()) {
+    m_svg = QByteArray::fromStdString(result->svg);
+    m_graph->load(m_svg);
+    m_graphNote->setText(tr("graph of the active nodes (Fig. 9), best of run %1").arg(result->runId));
+  } else {
+    m_graphNote->setText(tr("graph not drawn: %1").arg(qs(result->graphError)));
+  }
+  ++m_previewCount;
+  emit previewShown();
+}
+
+void EvolutionPage::showRowLarge(int row) {
+  if (row < 0 || row >= static_cast<int>(m_rowsShown.size())) return;
+  const PreviewRow& r = m_rowsShown[static_cast<std::size_t>(row)];
+  auto* dlg = new QDialog(this);
+  dlg->setAttribute(Qt::WA_DeleteOnClose);
+  dlg->setWindowTitle(tr("%1 — MCC %2").arg(qs(r.name)).arg(r.mcc, 0, 'f', 3));
+  auto* l = new QHBoxLayout(dlg);
+  const cv::Mat* cells[] = {&r.input, &r.truth, &r.output, &r.thresholded,
+                            m_grid->confusionMode() ? &r.confusion : &r.overlay};
+  for (const cv::Mat* m : cells) {
+    auto* label = new QLabel(dlg);
+    label->setPixmap(QPixmap::fromImage(toQImage(*m)));
+    l->addWidget(label);
+  }
+  dlg->show();
+}
+
+void EvolutionPage::updateStatusLine() {
+  if (!m_watchRun) {
+    m_status->setText(tr("no run yet — press Start"));
+    return;
+  }
+  QString text = tr("run %1 · %2").arg(m_watchRun).arg(m_runStatus.isEmpty() ? tr("…") : m_runStatus);
+  if (m_lastEvaluations > 0) text += tr(" · %1 evaluations").arg(m_lastEvaluations);
+  if (m_evalRate > 0 && m_runStatus == "running") text += tr(" · %1 evaluations/s").arg(m_evalRate, 0, 'f', 0);
+  if (m_lastBestRow > 0)
+    text += tr(" · best fitness %1 · train MCC %2 · validation MCC %3")
+                .arg(m_latestBest.trainFitness, 0, 'f', 4)
+                .arg(m_latestBest.trainMcc, 0, 'f', 3)
+                .arg(m_latestBest.validationMcc, 0, 'f', 3);
+  m_status->setText(text);
+}
+
+void EvolutionPage::updateButtons() {
+  const bool running = isRunning();
+  const bool haveProject = m_project != nullptr;
+  m_start->setEnabled(haveProject && !running && m_problem.isEmpty());
+  m_pause->setEnabled(running);
+  m_stop->setEnabled(running);
+  const Id candidate = selectedRun() ? selectedRun() : m_watchRun;
+  bool resumable = false;
+  if (haveProject && !running && candidate) {
+    auto r = m_project->run(candidate);
+    resumable = r && (r->status == "paused") && r->engineVersion == cgp::kEngineVersion;
+  }
+  m_resume->setEnabled(resumable);
+  m_export->setEnabled(haveProject && m_lastBestRow > 0);
+  m_apply->setEnabled(haveProject && m_lastBestRow > 0);
+}
+
+void EvolutionPage::launchJob(const QString& title, std::function<QString(api::Job&)> work) {
+  if (!m_host || !m_host->jobs()) return;
+  if (!m_closeFilterInstalled && window()) {
+    window()->installEventFilter(this);
+    m_closeFilterInstalled = true;
+  }
+  m_job = m_host->jobs()->start(title, std::move(work));
+  connect(m_job, &api::Job::finished, this, [this](bool ok, const QString& message) {
+    if (!ok && !message.isEmpty()) setMessage(message, true);
+    refreshRuns();
+    poll();
+    updateButtons();
+  });
+  m_followNewest = true;
+  QTimer::singleShot(50, this, [this] { refreshRuns(); updateButtons(); });
+}
+
+void EvolutionPage::startRun() {
+  if (!m_controller || isRunning()) return;
+  checkDataset();
+  if (!m_problem.isEmpty()) return;
+  RunRequest request;
+  request.className = m_class->currentText().toStdString();
+  request.allowNoValidation = m_allowNoValidation->isChecked();
+  cgp::EvolveParams& p = request.params;
+  p.islands = m_islands->value();
+  p.nodes = m_nodes->value();
+  p.mutationRate = m_mutation->value();
+  p.thresholdMutationRate = m_thresholdMutation->value();
+  p.seed = static_cast<std::uint64_t>(m_seed->value());
+  p.maxEvaluations = m_maxEvaluations->value();
+  p.maxSeconds = m_maxSeconds->value();
+  p.targetFitness = m_targetFitness->value();
+  if (!m_workingSize->text().trimmed().isEmpty()) {
+    auto size = parseSize(m_workingSize->text().trimmed().toStdString());
+    if (!size) {
+      setMessage(qs(size.error().message), true);
+      return;
+    }
+    p.workingSize = *size;
+  }
+  bool all = true;
+  std::vector<std::string> names;
+  for (int i = 0; i < m_functions->count(); ++i) {
+    if (m_functions->item(i)->checkState() == Qt::Checked)
+      names.push_back(m_functions->item(i)->text().toStdString());
+    else
+      all = false;
+  }
+  if (names.empty()) {
+    setMessage(tr("Tick at least one function of the function set."), true);
+    return;
+  }
+  if (!all) p.functions = names;
+  setMessage({}, false);
+  RunController* ctrl = m_controller.get();
+  launchJob(tr("Evolution (%1)").arg(m_class->currentText()), [ctrl, request](api::Job& job) {
+    auto r = ctrl->start(request, [&job, ctrl](const RunProgress& progress) {
+      job.setProgress(progress.evaluations, progress.maxEvaluations);
+      if (job.isCancelRequested()) ctrl->requestStop();
+    });
+    return r ? QString() : QString::fromStdString(r.error().message);
+  });
+}
+
+void EvolutionPage::resumeRun(Id run) {
+  if (!m_controller || isRunning() || !run) return;
+  RunController* ctrl = m_controller.get();
+  m_followNewest = false;
+  m_watchRun = run;
+  launchJob(tr("Evolution (resume run %1)").arg(run), [ctrl, run](api::Job& job) {
+    auto r = ctrl->resume(run, [&job, ctrl](const RunProgress& progress) {
+      job.setProgress(progress.evaluations, progress.maxEvaluations);
+      if (job.isCancelRequested()) ctrl->requestStop();
+    });
+    return r ? QString() : QString::fromStdString(r.error().message);
+  });
+  m_followNewest = false;
+}
+
+void EvolutionPage::pauseRun() {
+  if (isRunning()) m_controller->requestPause();
+}
+
+void EvolutionPage::stopRun() {
+  if (isRunning()) m_controller->requestStop();
+}
+
+void EvolutionPage::exportRun() {
+  if (!m_watchRun || m_projectPath.isEmpty()) return;
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Export the best filter into"));
+  if (dir.isEmpty()) return;
+  auto project = project::Project::open(m_projectPath.toStdString());
+  if (!project) {
+    QMessageBox::warning(this, tr("Export"), qs(project.error().message));
+    return;
+  }
+  const std::filesystem::path out = std::filesystem::path(dir.toStdString()) /
+                                    ("run" + std::to_string(m_watchRun) + "_export");
+  auto done = evolution::exportRun(**project, m_watchRun, out, {});
+  if (!done)
+    QMessageBox::warning(this, tr("Export"), qs(done.error().message));
+  else if (m_host)
+    m_host->showStatus(tr("exported run %1 to %2").arg(m_watchRun).arg(qs(out.string())));
+}
+
+void EvolutionPage::applyToImages() {
+  if (!m_watchRun || m_projectPath.isEmpty()) return;
+  const QStringList files = QFileDialog::getOpenFileNames(
+      this, tr("Images to apply the filter to"), {}, tr("Images (*.png *.jpg *.jpeg *.bmp *.tif *.tiff)"));
+  if (files.isEmpty()) return;
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Write masks into"));
+  if (dir.isEmpty()) return;
+  auto project = project::Project::open(m_projectPath.toStdString(), true);
+  if (!project) {
+    QMessageBox::warning(this, tr("Apply"), qs(project.error().message));
+    return;
+  }
+  ApplySource source;
+  source.runId = m_watchRun;
+  std::vector<std::string> images;
+  for (const QString& f : files) images.push_back(f.toStdString());
+  auto applied = evolution::applyToImages(**project, source, images, dir.toStdString());
+  if (!applied)
+    QMessageBox::warning(this, tr("Apply"), qs(applied.error().message));
+  else if (m_host)
+    m_host->showStatus(tr("wrote %1 masks to %2").arg(applied->size()).arg(dir));
+}
+
+void EvolutionPage::compareSelected() {
+  const Id other = selectedRun();
+  if (!other || !m_project) return;
+  auto stats = m_project->generationStats(other, 0);
+  if (!stats) {
+    setMessage(qs(stats.error().message), true);
+    return;
+  }
+  m_chart->setComparison(tr("run %1: best").arg(other), *stats);
+}
+
+bool EvolutionPage::confirmClose() {
+  if (!isRunning()) return true;
+  QMessageBox box(QMessageBox::Question, tr("A run is going"),
+                  tr("Run %1 is still evolving. Stop it, or leave it running headless in the "
+                     "background (it continues from its last checkpoint in a separate process)?")
+                      .arg(m_controller->activeRun()),
+                  QMessageBox::NoButton, this);
+  auto* stop = box.addButton(tr("Stop run"), QMessageBox::DestructiveRole);
+  auto* leave = box.addButton(tr("Leave running headless"), QMessageBox::AcceptRole);
+  box.addButton(QMessageBox::Cancel);
+  box.exec();
+  const Id run = m_controller->activeRun();
+  if (box.clickedButton() == stop) {
+    m_controller->requestStop();
+  } else if (box.clickedButton() == leave) {
+    m_controller->requestPause();
+  } else {
+    return false;
+  }
+  // Wait for the worker to store its last epoch; the GUI keeps painting meanwhile.
+  while (m_controller->isRunning()) {
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 50);
+    QThread::msleep(20);
+  }
+  if (box.clickedButton() == leave && run)
+    QProcess::startDetached(QCoreApplication::applicationFilePath(),
+                            {"evolve", "resume", m_projectPath, QString::number(run)});
+  return true;
+}
+
+bool EvolutionPage::eventFilter(QObject* watched, QEvent* event) {
+  if (watched == window() && event->type() == QEvent::Close) {
+    if (!confirmClose()) {
+      event->ignore();
+      return true;
+    }
+  }
+  return QWidget::eventFilter(watched, event);
+}
+
+}  // namespace handeye::evolution

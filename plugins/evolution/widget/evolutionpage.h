@@ -1,0 +1,159 @@
+#pragma once
+// The Evolution page: start / pause / resume / stop CGP-IP runs and watch them live — the
+// fitness chart, the Fig. 2 grid (Fig. 5 overlay mode), the best program as code and as the
+// Fig. 9 graph, past runs with replay and comparison, export and apply. It never blocks: runs
+// execute on a worker thread (RunController in a host job) or in another process, and the page
+// reads their stored progress from the project file at 4 Hz.
+
+#include "bestpreview.h"
+
+#include <handeye/api/hostcontext.h>
+#include <handeye/project/project.h>
+
+#include <QFutureWatcher>
+#include <QPointer>
+#include <QWidget>
+
+#include <memory>
+
+class QCheckBox;
+class QComboBox;
+class QDoubleSpinBox;
+class QLabel;
+class QLineEdit;
+class QListWidget;
+class QPlainTextEdit;
+class QPushButton;
+class QSpinBox;
+class QSvgWidget;
+class QTabWidget;
+class QTableWidget;
+class QTimer;
+
+namespace handeye::evolution {
+
+class FitnessChart;
+class ResultGrid;
+class RunController;
+
+class EvolutionPage : public QWidget {
+  Q_OBJECT
+ public:
+  explicit EvolutionPage(handeye::api::HostContext* host, QWidget* parent = nullptr);
+  ~EvolutionPage() override;
+
+  /// The run whose progress is shown (0 when none).
+  project::Id watchedRun() const { return m_watchRun; }
+  /// Watches (replays) a stored run.
+  void watchRun(project::Id run);
+  /// The message telling the user what is missing ("label at least one training image ..."),
+  /// empty when the project is ready to evolve.
+  QString problem() const;
+  /// True while a run started from this page executes.
+  bool isRunning() const;
+  /// Polls the project once (the timer does this at 4 Hz).
+  void poll();
+
+  FitnessChart* chart() const { return m_chart; }
+  ResultGrid* grid() const { return m_grid; }
+  QPushButton* startButton() const { return m_start; }
+  QPushButton* pauseButton() const { return m_pause; }
+  QPushButton* resumeButton() const { return m_resume; }
+  QPushButton* stopButton() const { return m_stop; }
+  QSpinBox* maxEvaluationsBox() const { return m_maxEvaluations; }
+  QSpinBox* islandsBox() const { return m_islands; }
+  QComboBox* classBox() const { return m_class; }
+  QPlainTextEdit* codeView() const { return m_code; }
+  QTableWidget* runsTable() const { return m_runs; }
+  /// Number of previews (grid + code + graph) computed so far.
+  int previewCount() const { return m_previewCount; }
+  /// The SVG of the last graph shown (empty when none).
+  QByteArray graphSvg() const { return m_svg; }
+
+ signals:
+  /// A new best preview was shown.
+  void previewShown();
+
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override;
+
+ private:
+  void buildUi();
+  void onProjectChanged(const QString& path);
+  void refreshClasses();
+  void refreshRuns();
+  void checkDataset();
+  void startRun();
+  void resumeRun(project::Id run);
+  void pauseRun();
+  void stopRun();
+  void exportRun();
+  void applyToImages();
+  void compareSelected();
+  void requestPreview(project::Id run, const project::BestRecord& best);
+  void showPreview();
+  void showRowLarge(int row);
+  void updateStatusLine();
+  void updateButtons();
+  void setMessage(const QString& text, bool error);
+  project::Id selectedRun() const;
+  void launchJob(const QString& title, std::function<QString(api::Job&)> work);
+  bool confirmClose();
+
+  QPointer<handeye::api::HostContext> m_host;
+  std::unique_ptr<project::Project> m_project;  // read connection of the page
+  QString m_projectPath;
+  std::unique_ptr<RunController> m_controller;
+  QPointer<api::Job> m_job;
+
+  project::Id m_watchRun = 0;
+  bool m_followNewest = true;  // watch whichever run is newest until the user picks one
+  std::int64_t m_lastStatRow = 0;
+  std::int64_t m_lastBestRow = 0;
+  project::BestRecord m_latestBest;
+  bool m_previewPending = false;
+  int m_previewCount = 0;
+  std::int64_t m_lastEvaluations = 0;
+  double m_lastSeconds = 0.0;
+  double m_evalRate = 0.0;
+  int m_tick = 0;
+  QByteArray m_svg;
+  std::vector<PreviewRow> m_rowsShown;
+  QString m_problem;
+  QString m_runStatus;
+  QFutureWatcher<Result<BestPreview>>* m_previewWatcher = nullptr;
+
+  QTimer* m_timer = nullptr;
+  QLabel* m_message = nullptr;
+  QLabel* m_status = nullptr;
+  QComboBox* m_class = nullptr;
+  QSpinBox* m_islands = nullptr;
+  QSpinBox* m_nodes = nullptr;
+  QDoubleSpinBox* m_mutation = nullptr;
+  QDoubleSpinBox* m_thresholdMutation = nullptr;
+  QSpinBox* m_seed = nullptr;
+  QSpinBox* m_maxEvaluations = nullptr;
+  QDoubleSpinBox* m_maxSeconds = nullptr;
+  QDoubleSpinBox* m_targetFitness = nullptr;
+  QLineEdit* m_workingSize = nullptr;
+  QCheckBox* m_allowNoValidation = nullptr;
+  QListWidget* m_functions = nullptr;
+  QPushButton* m_start = nullptr;
+  QPushButton* m_pause = nullptr;
+  QPushButton* m_resume = nullptr;
+  QPushButton* m_stop = nullptr;
+  QPushButton* m_export = nullptr;
+  QPushButton* m_apply = nullptr;
+  QComboBox* m_xAxis = nullptr;
+  QCheckBox* m_confusionMode = nullptr;
+  QTabWidget* m_tabs = nullptr;
+  FitnessChart* m_chart = nullptr;
+  ResultGrid* m_grid = nullptr;
+  QPlainTextEdit* m_code = nullptr;
+  QSvgWidget* m_graph = nullptr;
+  QLabel* m_graphNote = nullptr;
+  QTableWidget* m_runs = nullptr;
+  bool m_closeFilterInstalled = false;
+};
+
+}  // namespace handeye::evolution

@@ -1,0 +1,115 @@
+#include "resultgrid.h"
+
+#include <QEvent>
+#include <QFrame>
+#include <QGridLayout>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QMouseEvent>
+#include <QPixmap>
+#include <QVBoxLayout>
+
+namespace handeye::evolution {
+
+QImage toQImage(const cv::Mat& bgr) {
+  if (bgr.empty()) return {};
+  return QImage(bgr.data, bgr.cols, bgr.rows, static_cast<qsizetype>(bgr.step),
+                QImage::Format_BGR888)
+      .copy();
+}
+
+ResultGrid::ResultGrid(QWidget* parent) : QWidget(parent) {
+  m_layout = new QGridLayout(this);
+  m_layout->setSpacing(4);
+  m_layout->setContentsMargins(4, 4, 4, 4);
+}
+
+QWidget* ResultGrid::rowWidget(int i) const {
+  return i >= 0 && i < m_rowWidgets.size() ? m_rowWidgets[i] : nullptr;
+}
+
+void ResultGrid::setRows(const std::vector<PreviewRow>& rows) {
+  m_rows = rows;
+  rebuild();
+}
+
+void ResultGrid::setConfusionMode(bool on) {
+  if (on == m_confusion) return;
+  m_confusion = on;
+  rebuild();
+}
+
+void ResultGrid::rebuild() {
+  for (QWidget* w : m_rowWidgets) w->deleteLater();
+  m_rowWidgets.clear();
+  while (QLayoutItem* item = m_layout->takeAt(0)) {
+    if (item->widget()) item->widget()->deleteLater();
+    delete item;
+  }
+  const QStringList headers = {tr("input"), tr("ground truth"), tr("filter output"),
+                               tr("thresholded"), m_confusion ? tr("TP / FN / FP") : tr("overlay")};
+  auto* header = new QWidget(this);
+  auto* hl = new QHBoxLayout(header);
+  hl->setContentsMargins(6, 0, 6, 0);
+  hl->addSpacing(90);
+  for (const QString& h : headers) {
+    auto* l = new QLabel(h, header);
+    l->setFixedWidth(kCellWidth);
+    l->setAlignment(Qt::AlignCenter);
+    hl->addWidget(l);
+  }
+  hl->addStretch();
+  m_layout->addWidget(header, 0, 0);
+  for (int i = 0; i < static_cast<int>(m_rows.size()); ++i) {
+    const PreviewRow& r = m_rows[static_cast<std::size_t>(i)];
+    auto* frame = new QFrame(this);
+    frame->setObjectName(QStringLiteral("gridRow%1").arg(i));
+    frame->setFrameShape(QFrame::Box);
+    frame->setLineWidth(3);
+    // Validation images are framed in gold as in the paper's figures.
+    frame->setStyleSheet(r.validation ? QStringLiteral("QFrame#gridRow%1 { border: 3px solid #d4a017; }").arg(i)
+                                      : QStringLiteral("QFrame#gridRow%1 { border: 3px solid transparent; }").arg(i));
+    frame->setCursor(Qt::PointingHandCursor);
+    frame->setToolTip(tr("%1 (%2) — MCC %3. Click to enlarge.")
+                          .arg(QString::fromStdString(r.name),
+                               r.validation ? tr("validation") : tr("training"))
+                          .arg(r.mcc, 0, 'f', 3));
+    auto* rl = new QHBoxLayout(frame);
+    rl->setContentsMargins(3, 3, 3, 3);
+    auto* name = new QLabel(QStringLiteral("%1\n%2\nMCC %3")
+                                .arg(QString::fromStdString(r.name),
+                                     r.validation ? tr("validation") : tr("training"))
+                                .arg(r.mcc, 0, 'f', 3),
+                            frame);
+    name->setFixedWidth(84);
+    rl->addWidget(name);
+    const cv::Mat* cells[] = {&r.input, &r.truth, &r.output, &r.thresholded,
+                              m_confusion ? &r.confusion : &r.overlay};
+    for (const cv::Mat* m : cells) {
+      auto* l = new QLabel(frame);
+      QImage img = toQImage(*m);
+      if (!img.isNull())
+        l->setPixmap(QPixmap::fromImage(img.scaledToWidth(kCellWidth, Qt::SmoothTransformation)));
+      l->setFixedWidth(kCellWidth);
+      rl->addWidget(l);
+    }
+    rl->addStretch();
+    frame->installEventFilter(this);
+    m_layout->addWidget(frame, i + 1, 0);
+    m_rowWidgets.append(frame);
+  }
+  m_layout->setRowStretch(static_cast<int>(m_rows.size()) + 1, 1);
+}
+
+bool ResultGrid::eventFilter(QObject* watched, QEvent* event) {
+  if (event->type() == QEvent::MouseButtonRelease) {
+    const int i = m_rowWidgets.indexOf(qobject_cast<QWidget*>(watched));
+    if (i >= 0) {
+      emit rowActivated(i);
+      return true;
+    }
+  }
+  return QWidget::eventFilter(watched, event);
+}
+
+}  // namespace handeye::evolution

@@ -1,0 +1,49 @@
+#pragma once
+// The Fig. 2 grid of the Evolution page: one row per dataset image (grey input, ground truth,
+// filter output, thresholded output, overlay), validation rows framed in gold. A click on a
+// row enlarges it. The overlay column shows either the tinted prediction (Fig. 2) or the
+// Fig. 5 confusion colours (green TP, red FN, blue FP).
+
+#include "bestpreview.h"
+
+#include <QWidget>
+
+class QGridLayout;
+class QLabel;
+
+namespace handeye::evolution {
+
+class ResultGrid : public QWidget {
+  Q_OBJECT
+ public:
+  explicit ResultGrid(QWidget* parent = nullptr);
+  /// Shows the rows of a preview (replaces what was shown).
+  void setRows(const std::vector<PreviewRow>& rows);
+  /// Overlay column in Fig. 5 colours (true) or as the Fig. 2 tinted prediction (false).
+  void setConfusionMode(bool on);
+  bool confusionMode() const { return m_confusion; }
+  int rowCount() const { return static_cast<int>(m_rows.size()); }
+  /// The frame widget of row `i` (tests click it).
+  QWidget* rowWidget(int i) const;
+  /// Thumbnail width in pixels.
+  static constexpr int kCellWidth = 128;
+
+ signals:
+  /// A row was clicked.
+  void rowActivated(int row);
+
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override;
+
+ private:
+  void rebuild();
+  std::vector<PreviewRow> m_rows;
+  QList<QWidget*> m_rowWidgets;
+  QGridLayout* m_layout = nullptr;
+  bool m_confusion = false;
+};
+
+/// A QPixmap-ready QImage of an 8-bit BGR cv::Mat (deep copy).
+QImage toQImage(const cv::Mat& bgr);
+
+}  // namespace handeye::evolution
