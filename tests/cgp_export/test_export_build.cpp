@@ -121,6 +121,18 @@ void buildAndCompare(const Genome& g, const ExportOptions& options, const std::s
   for (const fs::path& p : images) command += " " + quoted(p);
   ASSERT_EQ(run(command, work / "run.log"), 0) << readAll(work / "run.log");
 
+  // The CLI's error paths: usage, and an image that does not decode (the others still run).
+  EXPECT_EQ(run(quoted(binary), work / "usage.log"), 2);
+  EXPECT_NE(readAll(work / "usage.log").find("usage: " + options.name), std::string::npos);
+  std::ofstream(work / "broken.png") << "not a png";
+  EXPECT_EQ(run(quoted(binary) + " " + quoted(work / "masks_broken") + " " + quoted(work / "broken.png") + " " +
+                    quoted(images[0]),
+                work / "broken.log"),
+            1);
+  EXPECT_NE(readAll(work / "broken.log").find("broken.png' does not decode"), std::string::npos)
+      << readAll(work / "broken.log");
+  EXPECT_TRUE(fs::exists(work / "masks_broken" / (images[0].stem().string() + ".png")));
+
   for (const fs::path& p : images) {
     SCOPED_TRACE(p.filename().string());
     const cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
