@@ -27,19 +27,20 @@ struct EvaluatorOptions {
 /// The decoded structure of a genome that the evaluator diffs against its parent.
 struct Plan {
   std::vector<int> active;           ///< active node indices, ascending
-  std::vector<std::uint8_t> isActive;
+  std::vector<std::uint8_t> isActive;  ///< per node: 1 when active
   /// Effective source of connection a / b per node: >= 0 a node, < 0 input -(k + 1); input-select
   /// nodes are followed through to the input they return. kNone when the connection is unread.
   std::vector<int> srcA, srcB;
   /// For an active input-select node, the input it returns; -1 otherwise.
   std::vector<int> selected;
+  /// Marks an unread connection in srcA / srcB.
   static constexpr int kNone = -1000000;
 };
 /// Decodes `g` into `plan` (reusing its storage).
 void decode(const Genome& g, Plan& plan);
 
-/// Scores genomes on a fixed set of samples (all one size). One Evaluator per island / thread;
-/// not thread-safe itself. Memory: a pool of node buffers per sample that grows to the number of
+/// Scores genomes on a fixed set of samples (all one size); genomes must pass validate().
+/// One Evaluator per island / thread; not thread-safe itself. Memory: a pool of node buffers per sample that grows to the number of
 /// nodes the parent, the kept candidate and the current child hold; then nothing is allocated.
 class Evaluator {
  public:

@@ -156,6 +156,18 @@ Genome randomGenome(const MutationSpec& spec, Rng& rng);
 /// [-255, 255]); the threshold is redrawn in [0, 255] with probability thresholdRate.
 Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 
+/// The island model. Rules where paper 000 leaves a choice:
+/// - initial parents are random (randomGenome); their scoring is not counted as evaluations;
+/// - a generation: `offspring` mutants of the parent; the best of them (ties: the later one)
+///   replaces the parent when its fitness <= the parent's (neutral drift);
+/// - an evaluation is one offspring that received a fitness; offspring whose active genes are
+///   all unchanged receive the parent's fitness unevaluated and are counted as evaluations and,
+///   separately, as `skipped`;
+/// - synchronisation every syncInterval generations, in island order: an island strictly better
+///   than the shared best becomes it (a NewBest, validation scored then), an island strictly worse
+///   adopts it; ties change nothing. Adopting / resuming rebuilds caches, never counted;
+/// - stop rules are checked after each epoch: cancelled, target fitness, max evaluations, max
+///   seconds (in that order of precedence).
 class Evolution {
  public:
   /// Checks params (ranges, known function names) and dataset.
