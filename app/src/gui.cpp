@@ -72,6 +72,7 @@ int runScreenshotCommand(const QStringList& args, api::CommandIO& io, PluginMana
                                .arg(out, outInfo.absoluteDir().path()));
 
   MainWindow window(plugins, host);
+  window.setRememberRecent(false);
   window.resize(size);
   if (p.isSet(projectOpt)) {
     QString error;

@@ -193,7 +193,7 @@ bool MainWindow::openProject(const QString& path, QString* error) {
   const QString absolute = QFileInfo(path).absoluteFilePath();
   opened.value().reset();
   m_host.setProjectPath(absolute);
-  addRecent(absolute);
+  if (m_rememberRecent) addRecent(absolute);
   setWindowModified(false);
   updateTitle();
   statusBar()->showMessage(tr("opened %1").arg(absolute), 4000);

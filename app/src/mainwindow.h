@@ -43,6 +43,8 @@ class MainWindow : public QMainWindow {
   QWidget* page(const QString& id);
   /// Recent projects (most recent first), from QSettings.
   QStringList recentProjects() const;
+  /// Whether opening a project adds it to the recent list in QSettings (off for screenshots).
+  void setRememberRecent(bool on) { m_rememberRecent = on; }
   /// Opens the Plugins dialog (modal).
   void showPluginsDialog();
 
@@ -65,6 +67,7 @@ class MainWindow : public QMainWindow {
   QWidget* m_welcome = nullptr;
   QLabel* m_welcomeRecent = nullptr;
   QHBoxLayout* m_jobsLayout = nullptr;
+  bool m_rememberRecent = true;
   QStringList m_ids;                 // page ids by mode-bar row
   QMap<QString, QWidget*> m_pages;   // created pages (placeholder until then)
 };

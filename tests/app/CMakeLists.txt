@@ -1,7 +1,9 @@
 # The host's tests: CLI end-to-end (the real binary through QProcess), plugin loading with the
 # deliberately broken plugins, the job runner, and the main window offscreen.
+# handeye_app_test(NAME SOURCES ... LIBS ... [CASES fn ...]): with CASES, each QtTest function
+# is its own ctest entry (they start several processes each) so that ctest -j spreads them.
 function(handeye_app_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;CASES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE Qt6::Test ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE
@@ -11,25 +13,31 @@ function(handeye_app_test name)
   set_target_properties(${name} PROPERTIES AUTOMOC ON)
   add_dependencies(${name} handeye handeye_test_plugins)
   handeye_warnings(${name})
-  add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES TIMEOUT 120
+  if(NOT ARG_CASES)
+    add_test(NAME ${name} COMMAND ${name})
+    set(tests ${name})
+  else()
+    set(tests "")
+    foreach(fn ${ARG_CASES})
+      add_test(NAME ${name}.${fn} COMMAND ${name} ${fn})
+      list(APPEND tests ${name}.${fn})
+    endforeach()
+  endif()
+  set_tests_properties(${tests} PROPERTIES TIMEOUT 120
     ENVIRONMENT "QT_QPA_PLATFORM=offscreen;HANDEYE_PLUGIN_PATH=")
 endfunction()
 
 handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
-  LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs SQLite::SQLite3)
-# Each CLI case runs several processes: register them one by one so ctest -j spreads them.
-set_tests_properties(test_app_cli PROPERTIES DISABLED ON)
-foreach(fn versionAndHelp unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
-           missingProjectFile fileThatIsNotSqlite truncatedProject corruptProject
-           projectFromNewerSchema readOnlyLocation createRefusesExistingFile imageThatDoesNotDecode
-           maskOfDifferentSize emptyFolder badRole pluginDirectoryThatDoesNotExist)
-  add_test(NAME test_app_cli.${fn} COMMAND test_app_cli ${fn})
-  set_tests_properties(test_app_cli.${fn} PROPERTIES TIMEOUT 120
-    ENVIRONMENT "QT_QPA_PLATFORM=offscreen;HANDEYE_PLUGIN_PATH=")
-endforeach()
+  LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs SQLite::SQLite3
+  CASES versionAndHelp unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
+        missingProjectFile fileThatIsNotSqlite truncatedProject corruptProject
+        projectFromNewerSchema readOnlyLocation createRefusesExistingFile imageThatDoesNotDecode
+        maskOfDifferentSize emptyFolder badRole pluginDirectoryThatDoesNotExist)
 handeye_app_test(test_app_kill SOURCES test_kill.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs)
-handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app)
+handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app
+  CASES brokenPluginsAreListedWithReasons wrongApiPluginIsInTheNormalPluginFolder
+        goodPluginLoadsWithCommandsAndPage pluginCommandsRun pluginPathEnvironment metaDataChecks
+        inProcessLoading)
 handeye_app_test(test_app_jobs SOURCES test_jobs.cpp LIBS handeye::api_core)
 handeye_app_test(test_app_gui SOURCES test_gui.cpp testutil.h LIBS handeye::app Qt6::Widgets)
