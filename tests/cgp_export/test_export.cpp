@@ -59,9 +59,14 @@ TEST(Export, WritesEveryFileAndTheRuntimeByteForByte) {
                         "genome.json", "README.md", ".handeye-export"})
     EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
   const fs::path runtime = fs::path(HANDEYE_SOURCE_DIR) / "core/cgp/runtime";
-  EXPECT_EQ(readAll(dir / "cgpruntime.h"), readAll(runtime / "cgpruntime.h"));
-  EXPECT_EQ(readAll(dir / "cgpruntime.cpp"), readAll(runtime / "cgpruntime.cpp"));
-  EXPECT_EQ(embeddedRuntimeSource(), readAll(runtime / "cgpruntime.cpp"));
+  // (A failure right after editing core/cgp/runtime only means this binary is not rebuilt yet.)
+  const bool sameHeader = readAll(dir / "cgpruntime.h") == readAll(runtime / "cgpruntime.h");
+  const bool sameSource = readAll(dir / "cgpruntime.cpp") == readAll(runtime / "cgpruntime.cpp");
+  EXPECT_TRUE(sameHeader) << "exported cgpruntime.h differs from core/cgp/runtime/cgpruntime.h";
+  EXPECT_TRUE(sameSource) << "exported cgpruntime.cpp differs from core/cgp/runtime/cgpruntime.cpp";
+  EXPECT_EQ(embeddedRuntimeSource(), readAll(dir / "cgpruntime.cpp"));
+  EXPECT_EQ(embeddedRuntimeHeader(), readAll(dir / "cgpruntime.h"));
+  EXPECT_GT(embeddedRuntimeSource().size(), 1000u);
   const auto back = fromJson(readAll(dir / "genome.json"));
   ASSERT_TRUE(back) << back.message();
   EXPECT_EQ(*back, g);
