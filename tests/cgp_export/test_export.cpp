@@ -50,7 +50,7 @@ TEST(Export, WritesEveryFileAndTheRuntimeByteForByte) {
   o.name = "hands";
   o.working = {64, 48};
   o.className = "HandFilter";
-  o.source = "project hands.handeye, run 3";
+  o.source = "project hands.handeye, run 3\nint broken =";  // a line break must not leak into code
   o.scores = {{"training MCC", "0.912"}, {"validation MCC", "0.874"}};
   const Genome g = listingGenome();
   const auto r = exportFilter(g, dir, o);
@@ -76,6 +76,7 @@ TEST(Export, WritesEveryFileAndTheRuntimeByteForByte) {
   EXPECT_NE(readme.find("64 x 48"), std::string::npos);
   const std::string header = readAll(dir / "filter.h");
   EXPECT_NE(header.find("class HandFilter"), std::string::npos);
+  EXPECT_NE(header.find("/// The evolved filter (project hands.handeye, run 3 int broken =)."), std::string::npos);
   EXPECT_NE(header.find("kWorkingWidth = 64;"), std::string::npos);
   EXPECT_NE(header.find("kThreshold = 12.5;"), std::string::npos);
   EXPECT_NE(header.find("kInverted = true;"), std::string::npos);

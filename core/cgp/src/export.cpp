@@ -35,6 +35,13 @@ std::string doubleLiteral(double v) {
   return s;
 }
 
+// Free text for a // comment: line breaks would end the comment and leak into the code.
+std::string oneLine(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
 std::string inputRef(int k) { return "in[" + std::to_string(k) + "]"; }
 
 bool isIdentifierStart(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); }
@@ -95,7 +102,7 @@ std::string filterHeader(const Genome& g, const ExportOptions& o) {
     << "// " << o.name << ": a CGP-IP image filter evolved with handeye. Generated file; see\n"
     << "// README.md. Depends on OpenCV and cgpruntime.h only.\n\n"
     << "#include <opencv2/core.hpp>\n\n#include <array>\n\n"
-    << "/// The evolved filter" << (o.source.empty() ? std::string() : " (" + o.source + ")")
+    << "/// The evolved filter" << (o.source.empty() ? std::string() : " (" + oneLine(o.source) + ")")
     << ".\n"
     << "class " << o.className << " {\n public:\n"
     << "  /// Size the filter was evolved at; 0 x 0 means each image's own size.\n"
@@ -358,9 +365,9 @@ std::string readmeSource(const Genome& g, const ExportOptions& o) {
     << "the seven inputs grey, red, green, blue, hue, saturation, value, filtered and\n"
     << "thresholded. `OUT_DIR/<stem>.png` is the 0/255 mask at the image's size (up-sampled\n"
     << "with nearest neighbour from the working size); `OUT_DIR/<stem>_working.png` is the mask\n"
-    << "at the working size when the sizes differ. `--raw` also writes `OUT_DIR/<stem>.f32`: the\n"
-    << "float filter output at the working size as int32 width, int32\n"
-    << "height, then the floats row by row. These are exactly the results handeye\n"
+    << "at the working size when the sizes differ. `--raw` also writes `OUT_DIR/<stem>.f32`, the\n"
+    << "float filter output at the working size: int32 width, int32 height, then the floats row\n"
+    << "by row. These are exactly the results handeye\n"
     << "computes for the same image.\n\n"
     << "## Use in a program\n\nLink the `" << o.name << "_filter` library and call\n"
     << "`" << o.className << "::segment(image, maskWorking, mask)`, or `" << o.className
