@@ -41,7 +41,9 @@ Confusion confusion(const cv::Mat& predicted, const cv::Mat& truth);
 double mcc(const Confusion& c);
 /// TP / (TP + FP + FN) (paper 003, eq. 1); 0 when undefined... except 1 when both are empty.
 double iou(const Confusion& c);
+/// TP / (TP + FP); 0 when nothing is predicted.
 double precision(const Confusion& c);
+/// TP / (TP + FN); 0 when nothing is true.
 double recall(const Confusion& c);
 
 /// Fig. 5 overlay on the grey version of `image`: green true positive, red false negative,
@@ -53,20 +55,27 @@ cv::Mat maskOverlay(const cv::Mat& image, const cv::Mat& mask, const cv::Scalar&
 
 /// A COCO run-length encoding (column-major, counts start with background).
 struct Rle {
-  int height = 0;
-  int width = 0;
-  std::vector<std::uint32_t> counts;
+  int height = 0;                     ///< rows of the mask
+  int width = 0;                      ///< columns of the mask
+  std::vector<std::uint32_t> counts;  ///< alternating background / foreground run lengths
 };
+/// Encodes a mask (non-zero = foreground) exactly as pycocotools' rleEncode.
 Rle encodeRle(const cv::Mat& mask);
 /// Decodes to a CV_8UC1 0/255 mask; fails when the counts do not add up to height*width.
 Result<cv::Mat> decodeRle(const Rle& rle);
-/// COCO's compressed string form of the counts (as pycocotools writes it) and back.
+/// COCO's compressed string form of the counts (as pycocotools' rleToString writes it).
 std::string rleToString(const Rle& rle);
+/// Parses pycocotools' compressed string; fails on invalid characters, truncated numbers or
+/// counts that do not add up to height*width.
 Result<Rle> rleFromString(const std::string& s, int height, int width);
 
-/// Outer polygons (and holes) of a mask, as COCO-style flat [x0,y0,x1,y1,...] lists.
+/// Outer polygons (and holes) of a mask, as COCO-style flat [x0,y0,x1,y1,...] lists. The
+/// vertices lie on pixel corners (the crack boundary between foreground and background), so
+/// rasterisePolygons(size, maskPolygons(m)) gives back exactly m, holes and 1-px parts included.
 std::vector<std::vector<double>> maskPolygons(const cv::Mat& mask);
-/// Fills polygons (even-odd as COCO / labelme do) into a CV_8UC1 0/255 mask of `size`.
+/// Fills polygons (even-odd over all of them) into a CV_8UC1 0/255 mask of `size`: pixel
+/// (x, y) is set when its centre (x + 0.5, y + 0.5) is inside (pixel-corner coordinates, as
+/// COCO bboxes; a point may lie anywhere in [0, width] x [0, height]).
 /// Fails when a polygon has fewer than 3 points or a point lies outside the image.
 Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys);
 
