@@ -32,7 +32,6 @@ if ((have_evolution)); then
   echo "== evolve run (class icub-fingertips, $evaluations evaluations)"
   run_json=$("$hy" evolve run "$project" --class icub-fingertips \
     --max-evaluations "$evaluations" --working-size 160x120 --json | tail -n 1)
-  echo "$run_json"
   run=$(sed -n 's/.*"run":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
   [[ -n "$run" ]] || { echo "demo: could not read the run id from: $run_json" >&2; exit 1; }
   "$hy" evolve status "$project" "$run"

@@ -315,10 +315,17 @@ void MainWindow::onJobStarted(api::Job* job) {
 }
 
 void MainWindow::showPluginsDialog() {
-  QDialog dialog(this);
-  dialog.setWindowTitle(tr("Plugins"));
-  auto* v = new QVBoxLayout(&dialog);
-  auto* table = new QTableWidget(0, 4, &dialog);
+  QDialog* dialog = createPluginsDialog();
+  dialog->exec();
+  delete dialog;
+}
+
+QDialog* MainWindow::createPluginsDialog() {
+  auto* dialog = new QDialog(this);
+  dialog->setWindowTitle(tr("Plugins"));
+  auto* v = new QVBoxLayout(dialog);
+  auto* table = new QTableWidget(0, 4, dialog);
+  table->setObjectName("pluginTable");
   table->setHorizontalHeaderLabels({tr("Plugin"), tr("Version"), tr("Status"), tr("File")});
   table->horizontalHeader()->setStretchLastSection(true);
   table->setEditTriggers(QAbstractItemView::NoEditTriggers);
@@ -342,11 +349,11 @@ void MainWindow::showPluginsDialog() {
   }
   table->resizeColumnsToContents();
   v->addWidget(table);
-  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close, &dialog);
-  connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close, dialog);
+  connect(buttons, &QDialogButtonBox::rejected, dialog, &QDialog::reject);
   v->addWidget(buttons);
-  dialog.resize(900, 360);
-  dialog.exec();
+  dialog->resize(900, 360);
+  return dialog;
 }
 
 }  // namespace handeye::app

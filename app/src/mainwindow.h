@@ -11,6 +11,7 @@ class QStackedWidget;
 class QMenu;
 class QHBoxLayout;
 class QLabel;
+class QDialog;
 
 namespace handeye::api {
 class Job;
@@ -47,6 +48,9 @@ class MainWindow : public QMainWindow {
   void setRememberRecent(bool on) { m_rememberRecent = on; }
   /// Opens the Plugins dialog (modal).
   void showPluginsDialog();
+  /// Builds the Plugins dialog: a table of loaded plugins and refused ones with the reason
+  /// (object name "pluginTable"); the caller owns it through `this`.
+  QDialog* createPluginsDialog();
 
  private:
   void buildMenus();

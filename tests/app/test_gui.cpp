@@ -14,9 +14,12 @@
 #include <QProgressBar>
 #include <QStandardPaths>
 #include <QStatusBar>
+#include <QTableWidget>
+#include <QDialog>
 #include <QTest>
 
 #include <atomic>
+#include <memory>
 #include <thread>
 
 using handeye::app::HostContextImpl;
@@ -82,6 +85,19 @@ class GuiTest : public QObject {
     QCOMPARE(window.page("testpage"), page);  // created once
     const QImage shot = page->grab().toImage();
     QVERIFY(greyVariance(shot) > 10.0);
+  }
+
+  void pluginsDialogListsLoadedAndFailed() {
+    MainWindow window(*m_plugins, *m_host);
+    std::unique_ptr<QDialog> dialog(window.createPluginsDialog());
+    auto* table = dialog->findChild<QTableWidget*>("pluginTable");
+    QVERIFY(table);
+    QCOMPARE(table->rowCount(), int(m_plugins->loaded().size() + m_plugins->failed().size()));
+    QStringList statuses;
+    for (int r = 0; r < table->rowCount(); ++r) statuses << table->item(r, 2)->text();
+    QVERIFY(statuses.contains("loaded"));
+    QVERIFY2(statuses.contains("failed: built against plugin API 2, this host provides 1"), qPrintable(statuses.join('|')));
+    QVERIFY(statuses.contains("failed: initialize threw: test plugin exploded on purpose"));
   }
 
   void openProjectUpdatesTitleAndPages() {
