@@ -132,22 +132,32 @@ TEST(DemoTasks, ForegroundFractionsArePlausible) {
 }
 
 TEST(DemoTasks, DeterministicFromSeed) {
-  const auto a = handeye::demo::icubFingertipTask(5);
-  const auto b = handeye::demo::icubFingertipTask(5);
-  const auto c = handeye::demo::icubFingertipTask(6);
+  // At 160x120 (the scenes scale with the size) to keep the test fast.
+  const cv::Size small(160, 120);
+  const auto a = handeye::demo::icubFingertipTask(5, small);
+  const auto b = handeye::demo::icubFingertipTask(5, small);
+  const auto c = handeye::demo::icubFingertipTask(6, small);
   ASSERT_EQ(a.size(), b.size());
   int differing = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].image.size(), small);
     EXPECT_TRUE(same(a[i].image, b[i].image)) << a[i].name;
     EXPECT_TRUE(same(a[i].mask, b[i].mask)) << a[i].name;
+    EXPECT_GT(cv::countNonZero(a[i].mask), 0) << a[i].name;
     differing += same(a[i].image, c[i].image) ? 0 : 1;
   }
   EXPECT_EQ(differing, static_cast<int>(a.size()));
-  const auto n1 = handeye::demo::naoHandTask(3), n2 = handeye::demo::naoHandTask(3),
-             n3 = handeye::demo::naoHandTask(4);
+  const auto n1 = handeye::demo::naoHandTask(3, small), n2 = handeye::demo::naoHandTask(3, small),
+             n3 = handeye::demo::naoHandTask(4, small);
   for (std::size_t i = 0; i < n1.size(); ++i) {
     EXPECT_TRUE(same(n1[i].image, n2[i].image));
+    EXPECT_TRUE(same(n1[i].mask, n2[i].mask));
     EXPECT_FALSE(same(n1[i].image, n3[i].image));
+  }
+  // The full-size default task is reproduced as well (byte-identical to the cached one).
+  const auto again = handeye::demo::naoHandTask(1);
+  for (std::size_t i = 0; i < again.size(); ++i) {
+    EXPECT_TRUE(same(again[i].image, defaultNao()[i].image));
   }
 }
 
