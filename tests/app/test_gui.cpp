@@ -14,6 +14,8 @@
 #include <QProgressBar>
 #include <QStandardPaths>
 #include <QStatusBar>
+#include <QSignalSpy>
+#include <QToolButton>
 #include <QTableWidget>
 #include <QDialog>
 #include <QTest>
@@ -149,6 +151,23 @@ class GuiTest : public QObject {
     release = true;
     m_host->jobs()->waitForAll();
     QTRY_COMPARE(window.statusBar()->findChildren<QProgressBar*>().size(), 0);
+  }
+
+  void cancelButtonCancelsTheJob() {
+    MainWindow window(*m_plugins, *m_host);
+    window.show();
+    handeye::api::Job* job = m_host->jobs()->start("cancellable", [](handeye::api::Job& j) {
+      while (!j.isCancelRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      return QString();
+    });
+    QSignalSpy finished(job, &handeye::api::Job::finished);
+    QToolButton* cancel = nullptr;
+    QTRY_VERIFY((cancel = window.statusBar()->findChild<QToolButton*>()) != nullptr);
+    QTest::mouseClick(cancel, Qt::LeftButton);
+    m_host->jobs()->waitForAll();
+    QCOMPARE(finished.size(), 1);
+    QCOMPARE(finished[0][0].toBool(), false);
+    QCOMPARE(window.statusBar()->currentMessage(), QString("job 'cancellable' was cancelled"));
   }
 
   void screenshotCommandWritesAPicture() {

@@ -1,4 +1,5 @@
 // Job and JobRunner: progress reaches the owning thread, cancellation, failures, waitForAll.
+#include <handeye/api/command.h>
 #include <handeye/api/hostcontext.h>
 
 #include <QSignalSpy>
@@ -73,6 +74,37 @@ class JobsTest : public QObject {
     QCOMPARE(f2.size(), 1);
     QCOMPARE(f2[0][0].toBool(), false);
     QCOMPARE(f2[0][1].toString(), QString("job 'throwing' failed: boom"));
+  }
+
+  void progressPrinterPlainLines() {
+    QString outText, errText;
+    QTextStream out(&outText), err(&errText);
+    handeye::api::CommandIO io{out, err, false, false};
+    {
+      handeye::api::ProgressPrinter printer(io, "importing");
+      for (int i = 1; i <= 1000; ++i) printer.update(i, 1000);
+    }
+    const QStringList lines = errText.split('\n', Qt::SkipEmptyParts);
+    QVERIFY(!errText.contains('\r'));
+    QCOMPARE(lines.first(), QString("importing: 1/1000"));
+    QCOMPARE(lines.last(), QString("importing: 1000/1000"));
+    QVERIFY2(lines.size() <= 4, qPrintable(errText));  // rate-limited, not one line per update
+    QVERIFY(outText.isEmpty());
+  }
+
+  void progressPrinterTerminalBar() {
+    QString outText, errText;
+    QTextStream out(&outText), err(&errText);
+    handeye::api::CommandIO io{out, err, false, true};
+    handeye::api::ProgressPrinter printer(io, "importing");
+    printer.update(5, 10);
+    printer.update(10, 10);
+    printer.finish();
+    QVERIFY(errText.startsWith("\rimporting ["));
+    QVERIFY(errText.contains("] 10/10"));
+    QVERIFY(errText.contains(QString(30, '#')));
+    QVERIFY(errText.endsWith('\n'));
+    QCOMPARE(errText.count('\n'), 1);
   }
 
   void destructorCancelsRunningJobs() {
