@@ -12,6 +12,7 @@
 #include <QApplication>
 #include <QMouseEvent>
 #include <QTemporaryDir>
+#include <QUndoGroup>
 
 #include <opencv2/imgproc.hpp>
 
@@ -64,6 +65,7 @@ void sendMouse(QWidget* w, QEvent::Type type, const QPointF& pos, Qt::MouseButto
 
 void BM_BrushSegment(benchmark::State& state) {
   labeler::LabelerPage page(nullptr);
+  page.setWindowTitle(QStringLiteral("bench[*]"));
   page.resize(1500, 1000);
   page.show();
   if (!page.openProject(QString::fromStdString(gPath))) {
@@ -86,15 +88,18 @@ void BM_BrushSegment(benchmark::State& state) {
   }
   std::vector<double> segments;
   int paintsBefore = 0;
+  int paintedInWindow = 0;
   for (auto _ : state) {
     sendMouse(canvas, QEvent::MouseButtonPress, points[0], Qt::LeftButton);
     QApplication::processEvents();
     paintsBefore = counter.paints;
     for (std::size_t i = 1; i < points.size(); ++i) {
       const auto t0 = Clock::now();
+      const int paints = counter.paints;
       sendMouse(canvas, QEvent::MouseMove, points[i], Qt::LeftButton);
       QApplication::processEvents();  // delivers the update request: the dirty rect is painted
       segments.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      if (counter.paints > paints) ++paintedInWindow;
     }
     sendMouse(canvas, QEvent::MouseButtonRelease, points.back(), Qt::NoButton);
     QApplication::processEvents();
@@ -108,6 +113,8 @@ void BM_BrushSegment(benchmark::State& state) {
   state.counters["median_ms"] = segments[segments.size() / 2];
   state.counters["p95_ms"] = segments[segments.size() * 95 / 100];
   state.counters["paints_last_stroke"] = counter.paints - paintsBefore;
+  // Fraction of timed segments whose paint happened inside the timed window (should be 1).
+  state.counters["painted_in_window"] = static_cast<double>(paintedInWindow) / segments.size();
 }
 BENCHMARK(BM_BrushSegment)->Unit(benchmark::kMillisecond)->Iterations(5);
 

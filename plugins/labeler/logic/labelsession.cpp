@@ -98,7 +98,7 @@ Result<void> LabelSession::reload() {
   HANDEYE_TRY(images, m_project->images());
   HANDEYE_TRY(classes, m_project->classes());
   m_classes = std::move(classes.value());
-  if (m_classId != 0 && std::none_of(m_classes.begin(), m_classes.end(),
+  if (m_classId == 0 || std::none_of(m_classes.begin(), m_classes.end(),
                                      [&](const auto& c) { return c.id == m_classId; }))
     m_classId = m_classes.empty() ? 0 : m_classes.front().id;
   std::map<Id, int> latest;

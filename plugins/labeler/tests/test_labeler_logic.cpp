@@ -414,6 +414,26 @@ TEST_F(SessionTest, GenomeErrorsKeepThePreviousPrediction) {
   EXPECT_TRUE(m_session.prediction().empty());
 }
 
+TEST(SessionOpen, ShowsTheLabelStateOfMasksSavedBefore) {
+  QTemporaryDir dir;
+  const std::string path = labtest::makeProject(dir, 2);
+  {
+    auto p = project::Project::open(path);
+    ASSERT_TRUE(p.ok());
+    const auto img = (*p)->imageByName("img_1").value()->id;
+    const auto cls = (*p)->classByName("hand").value()->id;
+    cv::Mat m = cv::Mat::zeros(120, 160, CV_8UC1);
+    ASSERT_TRUE((*p)->saveMask(img, cls, m).ok());
+    ASSERT_TRUE((*p)->saveMask(img, cls, m + 255).ok());
+  }
+  LabelSession s;
+  ASSERT_TRUE(s.open(QString::fromStdString(path)).ok());
+  EXPECT_EQ(s.images()[0].revisions, 0);
+  EXPECT_EQ(s.images()[1].revisions, 2);
+  ASSERT_TRUE(s.selectImage(1).ok());
+  EXPECT_EQ(cv::countNonZero(s.mask()), 160 * 120);
+}
+
 TEST(SessionOpen, RefusesAMissingProject) {
   LabelSession s;
   auto r = s.open("/nonexistent/dir/x.handeye");

@@ -8,7 +8,9 @@
 #include <handeye/cgp/genome.h>
 #include <cgpruntime.h>
 
+#include <QApplication>
 #include <QListWidget>
+#include <QWheelEvent>
 #include <QMessageBox>
 #include <QTemporaryDir>
 #include <QUndoGroup>
@@ -269,6 +271,49 @@ class TestLabelerPage : public QObject {
     truth(cv::Rect(40, 30, 53, 40)).setTo(255);
     const double iou = double(cv::countNonZero(s->mask() & truth)) / cv::countNonZero(s->mask() | truth);
     QVERIFY2(iou > 0.9, qPrintable(QString::number(iou)));
+  }
+
+  void wheelZoomsAndCtrlWheelSizesTheBrush() {
+    LabelCanvas* c = m_page->canvas();
+    const double zoom = c->zoom();
+    const QPointF pos(c->width() / 2.0, c->height() / 2.0);
+    const QPointF anchor = c->toImage(pos);
+    QWheelEvent up(pos, c->mapToGlobal(pos), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier,
+                   Qt::NoScrollPhase, false);
+    QApplication::sendEvent(c, &up);
+    QVERIFY(c->zoom() > zoom * 1.2);
+    // Zoom keeps the image point under the cursor.
+    QVERIFY((c->toImage(pos) - anchor).manhattanLength() < 0.01);
+    const int radius = c->brushRadius();
+    QWheelEvent ctrl(pos, c->mapToGlobal(pos), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::ControlModifier,
+                     Qt::NoScrollPhase, false);
+    QApplication::sendEvent(c, &ctrl);
+    QVERIFY(c->brushRadius() > radius);
+    QCOMPARE(c->zoom(), zoom * 1.25);
+    // Middle-button drag pans.
+    const QPointF before = c->toImage(pos);
+    QTest::mousePress(c, Qt::MiddleButton, {}, pos.toPoint());
+    QTest::mouseMove(c, (pos + QPointF(40, 0)).toPoint());
+    QTest::mouseRelease(c, Qt::MiddleButton, {}, (pos + QPointF(40, 0)).toPoint());
+    QVERIFY(c->toImage(pos).x() < before.x() - 1);
+    c->fitToWindow();
+    QCOMPARE(c->zoom(), zoom);
+  }
+
+  void revisionListAndRestore() {
+    LabelSession* s = m_page->session();
+    stroke({{30, 30}, {40, 40}});
+    QVERIFY(m_page->saveNow().ok());
+    const cv::Mat first = s->mask().clone();
+    stroke({{100, 80}, {120, 90}});
+    QVERIFY(m_page->saveNow().ok());
+    QCOMPARE(m_page->revisionList()->count(), 2);
+    // Newest first; select revision 1 and restore it.
+    QCOMPARE(m_page->revisionList()->item(1)->data(Qt::UserRole).toInt(), 1);
+    QVERIFY(s->restoreRevision(1).ok());
+    QVERIFY(equal(s->mask(), first));
+    QCOMPARE(m_page->revisionList()->count(), 3);
+    QVERIFY(m_page->revisionList()->item(0)->text().startsWith(QStringLiteral("rev 3")));
   }
 
   void screenshotShowsTheOverlay() {

@@ -45,7 +45,8 @@ LabelCanvas::LabelCanvas(LabelSession* session, QWidget* parent)
     const QSize before = m_image.size();
     rebuildImage();
     cancelPolygon();
-    if (m_image.size() != before || m_fitPending) fitToWindow();
+    if (m_image.size() != before) m_fitPending = true;
+    if (m_fitPending) fitToWindow();
     update();
   });
   connect(m_session, &LabelSession::maskChanged, this, &LabelCanvas::onMaskChanged);
@@ -147,8 +148,8 @@ void LabelCanvas::repaintImageRect(const cv::Rect& rect) {
 }
 
 void LabelCanvas::fitToWindow() {
+  m_fitPending = true;  // stays fitted through resizes until the user zooms or pans
   if (m_image.isNull() || width() <= 0 || height() <= 0) return;
-  m_fitPending = false;
   m_zoom = std::min(static_cast<double>(width()) / m_image.width(),
                     static_cast<double>(height()) / m_image.height());
   m_offset = QPointF((width() - m_image.width() * m_zoom) / 2.0,
@@ -333,6 +334,7 @@ void LabelCanvas::mouseMoveEvent(QMouseEvent* event) {
   if (m_panning) {
     m_offset += pos - m_panStart;
     m_panStart = pos;
+    m_fitPending = false;
     update();
     return;
   }
@@ -447,6 +449,7 @@ void LabelCanvas::wheelEvent(QWheelEvent* event) {
     const QPointF pos = event->position();
     const QPointF anchor = toImage(pos);
     m_zoom = std::clamp(m_zoom * std::pow(1.25, steps), 0.02, 64.0);
+    m_fitPending = false;
     m_offset = pos - anchor * m_zoom;
     update();
   }

@@ -111,7 +111,7 @@ class LabelCanvas : public QWidget {
   QImage m_strokesImg;  ///< GrabCut strokes (green fg, red bg)
   double m_zoom = 1.0;
   QPointF m_offset;     ///< widget position of image pixel (0, 0)
-  bool m_fitPending = true;
+  bool m_fitPending = true;  ///< refit on resize until the user zooms or pans
 
   EditRecorder m_recorder;
   bool m_stroking = false;

@@ -185,6 +185,8 @@ void LabelerPage::buildUi() {
   m_strip->setIconSize(QSize(96, 72));
   m_strip->setContextMenuPolicy(Qt::CustomContextMenu);
   m_strip->setFocusPolicy(Qt::NoFocus);
+  m_strip->setMinimumWidth(220);
+  m_strip->setWordWrap(true);
   leftLayout->addWidget(m_strip, 1);
   m_role = new QComboBox(left);
   m_role->addItems({QStringLiteral("train"), QStringLiteral("validation"), QStringLiteral("unused")});
@@ -224,7 +226,7 @@ void LabelerPage::buildUi() {
   rightLayout->addWidget(m_saveState);
   split->addWidget(right);
   split->setStretchFactor(1, 1);
-  split->setSizes({150, 700, 220});
+  split->setSizes({240, 700, 260});
 
   m_errorBox = new QMessageBox(QMessageBox::Warning, tr("Labeler"), QString(), QMessageBox::Ok, this);
   m_errorBox->setWindowModality(Qt::WindowModal);
