@@ -400,6 +400,26 @@ TEST(Evaluator, SkipsNeutralChangesAndReusesUnchangedNodes) {
   EXPECT_EQ(s.fitness, parent.fitness);
 }
 
+// Steady state allocates no node images: re-evaluating the same offspring reuses the pool.
+TEST(Evaluator, SteadyStateReusesBuffers) {
+  const Dataset d = dataset(2, 0, 13, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  Rng rng(77);
+  Evaluator e(d.train);
+  Genome parent = randomGenome(*spec, rng);
+  e.setParent(parent);
+  std::vector<Genome> kids;
+  for (int k = 0; k < 8; ++k) kids.push_back(mutate(parent, *spec, rng));
+  for (const Genome& k : kids) e.evaluate(k);
+  const std::size_t warm = e.bufferCount();
+  EXPECT_GT(warm, 0u);
+  for (int round = 0; round < 3; ++round)
+    for (const Genome& k : kids) e.evaluate(k);
+  EXPECT_EQ(e.bufferCount(), warm);
+}
+
 TEST(Evaluator, InvertedWhenMccNegative) {
   const Dataset d = dataset(2, 0, 3);
   const int inp = cgprt::findFunction("INP");

@@ -69,6 +69,12 @@ class Evaluator {
   /// Node kernels run since construction (for the benchmark's node_evals_per_s).
   std::int64_t nodeEvaluations() const { return m_nodeEvals; }
   const EvaluatorOptions& options() const { return m_options; }
+  /// Node image buffers owned over all samples (grows only while new nodes become active).
+  std::size_t bufferCount() const {
+    std::size_t n = 0;
+    for (const auto& p : m_pool) n += p.size();
+    return n;
+  }
 
  private:
   struct State {
