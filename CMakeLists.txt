@@ -19,7 +19,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video features2
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
-find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets Charts Svg Test Concurrent)
+find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets Charts Svg SvgWidgets Test Concurrent)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
 endif()

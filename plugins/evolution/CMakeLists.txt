@@ -6,7 +6,7 @@ file(GLOB evolution_widget_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 set(evolution_widget_args)
 if(evolution_widget_sources)
   set(evolution_widget_args WIDGET ${evolution_widget_sources}
-      WIDGET_LIBS Qt6::Charts Qt6::Svg Qt6::Concurrent handeye::imaging handeye::cgp)
+      WIDGET_LIBS Qt6::Charts Qt6::Svg Qt6::SvgWidgets Qt6::Concurrent handeye::imaging handeye::cgp)
 endif()
 
 handeye_add_plugin(evolution
