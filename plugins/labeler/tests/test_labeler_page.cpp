@@ -355,6 +355,22 @@ class TestLabelerPage : public QObject {
     QVERIFY(!m_page->undoGroup()->canUndo());
   }
 
+  void badLabelmeImportShowsTheErrorAndSavesNothing() {
+    LabelSession* s = m_page->session();
+    const QString json = m_dir.filePath(QStringLiteral("bad.json"));
+    QFile f(json);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write(R"({"imagePath":"img_0.png","imageHeight":120,"imageWidth":160,
+      "shapes":[{"label":"hand","shape_type":"polygon","points":[[10,10],[900,20],[30,40]]}]})");
+    f.close();
+    QVERIFY(!m_page->importFrom(2, json).ok());
+    QTRY_VERIFY(m_page->errorBox()->isVisible());
+    QVERIFY2(m_page->errorBox()->text().contains(QStringLiteral("outside")),
+             qPrintable(m_page->errorBox()->text()));
+    QCOMPARE(s->maskCountOfClass(s->currentClassId()).value(), 0);
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+  }
+
   void badProjectShowsAnError() {
     QVERIFY(!m_page->openProject(m_dir.filePath(QStringLiteral("nope.handeye"))).ok());
     QTRY_VERIFY(m_page->errorBox()->isVisible());
