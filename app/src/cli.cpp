@@ -219,6 +219,13 @@ int runMain(int argc, char** argv) {
   if (wantsScreenshot && qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM"))
     qputenv("QT_QPA_PLATFORM", "offscreen");
 
+  if (wantsGui && qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM") && qEnvironmentVariableIsEmpty("DISPLAY") &&
+      qEnvironmentVariableIsEmpty("WAYLAND_DISPLAY")) {
+    // QApplication would abort without a display; say what to do instead.
+    std::fprintf(stderr, "error: no display to open the main window on (DISPLAY is not set); run a "
+                         "command instead (handeye --help) or set QT_QPA_PLATFORM=offscreen\n");
+    return kExitFailure;
+  }
   qInstallMessageHandler(quietQtMessages);
   std::unique_ptr<QCoreApplication> app;
   if (wantsGui || wantsScreenshot)

@@ -32,7 +32,7 @@ handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
   CASES versionAndHelp unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
         missingProjectFile fileThatIsNotSqlite truncatedProject corruptProject
         projectFromNewerSchema readOnlyLocation createRefusesExistingFile imageThatDoesNotDecode
-        maskOfDifferentSize emptyFolder badRole pluginDirectoryThatDoesNotExist)
+        maskOfDifferentSize emptyFolder badRole guiWithoutDisplay pluginDirectoryThatDoesNotExist)
 handeye_app_test(test_app_kill SOURCES test_kill.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs)
 handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app

@@ -307,6 +307,22 @@ class CliTest : public QObject {
     QCOMPARE(fileBytes(file), before);
   }
 
+  void guiWithoutDisplay() {
+    QProcess p;
+    QProcessEnvironment env = handeye::test::childEnvironment();
+    env.remove("QT_QPA_PLATFORM");
+    env.remove("DISPLAY");
+    env.remove("WAYLAND_DISPLAY");
+    p.setProcessEnvironment(env);
+    p.start(HANDEYE_BIN, {});
+    QVERIFY(p.waitForFinished(30000));
+    QCOMPARE(p.exitStatus(), QProcess::NormalExit);
+    QCOMPARE(p.exitCode(), 1);
+    const QString err = QString::fromUtf8(p.readAllStandardError());
+    QCOMPARE(err.count('\n'), 1);
+    QVERIFY2(err.startsWith("error: no display"), qPrintable(err));
+  }
+
   void pluginDirectoryThatDoesNotExist() {
     const QString dir = path("no-plugins-here");
     Run r = runHandeye({"--plugin-dir", dir, "plugins"});
