@@ -337,6 +337,17 @@ Result<void> LabelSession::loadGenome(const std::string& json, const QString& la
   return success();
 }
 
+Result<void> LabelSession::loadGenomeArtefact(project::Id id) {
+  if (!m_project) return fail("no project is open");
+  HANDEYE_TRY(artefact, m_project->artefact(id));
+  if (artefact->kind != "genome")
+    return fail("artefact '" + artefact->name + "' is a '" + artefact->kind + "', not a genome");
+  const std::string json(artefact->data.begin(), artefact->data.end());
+  auto r = loadGenome(json, QString::fromStdString(artefact->name));
+  if (!r) return fail("genome '" + artefact->name + "': " + r.message());
+  return success();
+}
+
 void LabelSession::clearGenome() {
   m_genomeJson.reset();
   m_genomeLabel.clear();

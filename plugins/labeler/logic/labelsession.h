@@ -126,6 +126,9 @@ class LabelSession : public QObject {
   /// Loads a genome (handeye-cgp-genome JSON) and computes its prediction on the current image
   /// (and on every image selected later). Fails with the parser's message; keeps the old one.
   Result<void> loadGenome(const std::string& json, const QString& label);
+  /// Loads the genome stored as project artefact `id` (kind "genome", data = genome JSON).
+  /// Fails for a missing artefact, another kind, or JSON that does not parse.
+  Result<void> loadGenomeArtefact(project::Id id);
   /// Drops the genome and its prediction.
   void clearGenome();
   /// Whether a genome is loaded.

@@ -5,6 +5,10 @@
 // test: it paints and saves revisions forever, printing "saved <revision>" after each commit.
 
 #include "labelcommands.h"
+
+#include <cgpruntime.h>
+#include <handeye/cgp/genome.h>
+
 #include "labelsession.h"
 #include "maskedit.h"
 #include "testproject.h"
@@ -432,6 +436,31 @@ TEST(SessionOpen, ShowsTheLabelStateOfMasksSavedBefore) {
   EXPECT_EQ(s.images()[1].revisions, 2);
   ASSERT_TRUE(s.selectImage(1).ok());
   EXPECT_EQ(cv::countNonZero(s.mask()), 160 * 120);
+}
+
+TEST_F(SessionTest, GenomeArtefactGivesThePrediction) {
+  cgp::Genome g;
+  cgp::Node n;
+  n.function = cgprt::findFunction("max");
+  ASSERT_GE(n.function, 0);
+  g.nodes.push_back(n);  // max(grey, grey)
+  g.threshold = 128;
+  const std::string json = cgp::toJson(g);
+  auto id = m_session.project()->addArtefact("genome", "best", {json.begin(), json.end()});
+  ASSERT_TRUE(id.ok());
+  auto other = m_session.project()->addArtefact("cgp-export", "code", {'x'});
+  ASSERT_TRUE(other.ok());
+  auto wrong = m_session.loadGenomeArtefact(other.value());
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_EQ(wrong.message(), "artefact 'code' is a 'cgp-export', not a genome");
+  EXPECT_FALSE(m_session.hasGenome());
+  auto r = m_session.loadGenomeArtefact(id.value());
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(m_session.genomeLabel(), "best");
+  cv::Mat grey;
+  cv::cvtColor(m_session.image(), grey, cv::COLOR_BGR2GRAY);
+  EXPECT_TRUE(equal(m_session.prediction(), grey > 128));
+  EXPECT_GT(count(m_session.prediction()), 0);
 }
 
 TEST(SessionOpen, RefusesAMissingProject) {

@@ -548,11 +548,8 @@ void LabelerPage::loadGenomeArtefact() {
   const QString pick = QInputDialog::getItem(this, tr("Load genome"), tr("Genome"), names, 0, false, &ok);
   if (!ok) return;
   const auto& chosen = list.value()[static_cast<std::size_t>(names.indexOf(pick))];
-  auto full = m_session->project()->artefact(chosen.id);
-  if (!full) return showError(q(full.message()));
-  const std::string json(full->data.begin(), full->data.end());
-  auto r = m_session->loadGenome(json, q(chosen.name));
-  if (!r) showError(tr("genome '%1': %2").arg(q(chosen.name), q(r.message())));
+  auto r = m_session->loadGenomeArtefact(chosen.id);
+  if (!r) showError(q(r.message()));
 }
 
 void LabelerPage::loadGenomeFile() {
