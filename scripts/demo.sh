@@ -52,7 +52,7 @@ fi
 echo "== screenshots"
 shots=()
 for page in $("$hy" screenshot --list-pages); do
-  "$hy" screenshot --project "$project" --page "$page" --out "$out/screenshot-$page.png"
+  "$hy" screenshot --project "$project" --page "$page" --out "$out/screenshot-$page.png" --settle-ms 1500
   shots+=("$out/screenshot-$page.png")
 done
 
