@@ -194,6 +194,9 @@ void EvolutionPage::buildUi() {
   auto* bar = new QHBoxLayout();
   m_status = new QLabel(tr("no run"), right);
   m_status->setObjectName("evolutionStatus");
+  // The status line grows with the run's figures; it must never widen the window.
+  m_status->setWordWrap(true);
+  m_status->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
   bar->addWidget(m_status, 1);
   m_xAxis = new QComboBox(right);
   m_xAxis->addItems({tr("over generations"), tr("over evaluations")});
@@ -282,6 +285,7 @@ void EvolutionPage::onProjectChanged(const QString& path) {
   m_code->clear();
   m_svg.clear();
   m_runs->setRowCount(0);
+  m_runNote.clear();
   if (path.isEmpty()) {
     m_problem = tr("Open or create a project first (File menu).");
     setMessage(m_problem, false);
@@ -358,6 +362,8 @@ void EvolutionPage::checkDataset() {
                     .arg(qs(cls));
   if (!m_problem.isEmpty())
     setMessage(m_problem, true);
+  else if (!m_runNote.isEmpty())
+    setMessage(m_runNote, true);
   else if (m_message->isVisible() && m_message->text() != m_problem)
     setMessage({}, false);
   updateButtons();
@@ -418,18 +424,27 @@ void EvolutionPage::refreshRuns() {
       m_watchRun = pick;
       m_lastStatRow = m_lastBestRow = 0;
       m_chart->clear();
+      // Show the watched run's class in the settings (the next Start evolves the same task).
+      for (const auto& r : *runs)
+        if (r.id == pick && !isRunning() && m_class->findText(qs(r.className)) >= 0)
+          m_class->setCurrentText(qs(r.className));
     }
   }
+  QString note;
   for (const auto& r : *runs)
     if (r.id == m_watchRun) {
       m_runStatus = qs(r.status);
       if (r.engineVersion != cgp::kEngineVersion)
-        setMessage(tr("Run %1 was written by engine version %2; this build is %3. Its curve is "
-                      "shown, but it cannot be resumed: start a new run.")
-                       .arg(r.id)
-                       .arg(qs(r.engineVersion), QString::fromLatin1(cgp::kEngineVersion)),
-                   true);
+        note = tr("Run %1 was written by engine version %2; this build is %3. Its curve is "
+                  "shown, but it cannot be resumed: start a new run.")
+                   .arg(r.id)
+                   .arg(qs(r.engineVersion), QString::fromLatin1(cgp::kEngineVersion));
     }
+  if (note != m_runNote) {
+    m_runNote = note;
+    // A dataset problem is the more urgent message; otherwise the note about the watched run.
+    if (m_problem.isEmpty()) setMessage(m_runNote, true);
+  }
   updateButtons();
 }
 
@@ -453,6 +468,8 @@ void EvolutionPage::poll() {
     refreshRuns();
     if (!isRunning()) checkDataset();
   }
+  // The run thread starts and ends asynchronously: keep Start / Pause / Stop / Resume current.
+  updateButtons();
   if (!m_watchRun) {
     updateStatusLine();
     return;

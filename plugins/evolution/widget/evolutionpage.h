@@ -54,16 +54,29 @@ class EvolutionPage : public QWidget {
   /// Polls the project once (the timer does this at 4 Hz).
   void poll();
 
+  /// The chart widget (tests drive the page through it).
   FitnessChart* chart() const { return m_chart; }
+  /// The grid widget (tests drive the page through it).
   ResultGrid* grid() const { return m_grid; }
+  /// The startButton widget (tests drive the page through it).
   QPushButton* startButton() const { return m_start; }
+  /// The pauseButton widget (tests drive the page through it).
   QPushButton* pauseButton() const { return m_pause; }
+  /// The resumeButton widget (tests drive the page through it).
   QPushButton* resumeButton() const { return m_resume; }
+  /// The stopButton widget (tests drive the page through it).
   QPushButton* stopButton() const { return m_stop; }
+  /// The maxEvaluationsBox widget (tests drive the page through it).
   QSpinBox* maxEvaluationsBox() const { return m_maxEvaluations; }
+  /// The islandsBox widget (tests drive the page through it).
   QSpinBox* islandsBox() const { return m_islands; }
+  /// The classBox widget (tests drive the page through it).
   QComboBox* classBox() const { return m_class; }
+  /// The working-resolution field ("WxH", empty = native).
+  QLineEdit* workingSizeEdit() const { return m_workingSize; }
+  /// The codeView widget (tests drive the page through it).
   QPlainTextEdit* codeView() const { return m_code; }
+  /// The runsTable widget (tests drive the page through it).
   QTableWidget* runsTable() const { return m_runs; }
   /// Number of previews (grid + code + graph) computed so far.
   int previewCount() const { return m_previewCount; }
@@ -120,6 +133,7 @@ class EvolutionPage : public QWidget {
   QByteArray m_svg;
   std::vector<PreviewRow> m_rowsShown;
   QString m_problem;
+  QString m_runNote;  // why the watched run cannot be resumed (engine version), else empty
   QString m_runStatus;
   QFutureWatcher<Result<BestPreview>>* m_previewWatcher = nullptr;
 

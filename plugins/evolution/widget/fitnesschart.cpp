@@ -53,6 +53,7 @@ FitnessChart::FitnessChart(QWidget* parent) : QChartView(parent) {
   m_trainMcc = addScatter(tr("training MCC of new best"), QColor(30, 160, 60));
   m_validationMcc = addScatter(tr("validation MCC of new best"), QColor(210, 160, 0));
   setChart(m_chart);
+  rebuild();
   setRenderHint(QPainter::Antialiasing);
   setMinimumHeight(260);
 }
@@ -188,6 +189,8 @@ void FitnessChart::rebuild() {
   fill(m_trainMcc, m_trainPoints);
   fill(m_validationMcc, m_validationPoints);
   fill(m_compare, m_comparePoints);
+  // The comparison curve has a legend entry only while a run is being compared.
+  for (auto* marker : m_chart->legend()->markers(m_compare)) marker->setVisible(!m_comparePoints.isEmpty());
   for (auto it = m_islands.begin(); it != m_islands.end(); ++it) fill(it.value(), m_islandPoints[it.key()]);
   growAxis(m_maxX);
 }

@@ -21,8 +21,12 @@ class ResultGrid : public QWidget {
   void setRows(const std::vector<PreviewRow>& rows);
   /// Overlay column in Fig. 5 colours (true) or as the Fig. 2 tinted prediction (false).
   void setConfusionMode(bool on);
+  /// Whether the overlay column shows the Fig. 5 colours.
   bool confusionMode() const { return m_confusion; }
+  /// Number of rows shown.
   int rowCount() const { return static_cast<int>(m_rows.size()); }
+  /// The rows shown (tests compare their cells with the stored masks).
+  const std::vector<PreviewRow>& rows() const { return m_rows; }
   /// The frame widget of row `i` (tests click it).
   QWidget* rowWidget(int i) const;
   /// Thumbnail width in pixels.

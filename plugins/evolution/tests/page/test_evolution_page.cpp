@@ -1,0 +1,270 @@
+// Page tests: the real EvolutionPage on temporary demo projects under QT_QPA_PLATFORM=offscreen.
+// A short run is started, paused, resumed and stopped with QTest clicks; the chart, the Fig. 2
+// grid (ground truth against the stored masks) and the code view are checked, the stored run
+// status after each step, the progress of a run of `handeye evolve run` in another process, and
+// the messages for projects that cannot be evolved.
+
+#include "evolutionpage.h"
+#include "fitnesschart.h"
+#include "resultgrid.h"
+
+#include <handeye/cgp/evolution.h>
+#include <handeye/demo/demo.h>
+#include <handeye/project/project.h>
+
+#include <QApplication>
+#include <QComboBox>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPlainTextEdit>
+#include <QProcess>
+#include <QPushButton>
+#include <QSpinBox>
+#include <QTableWidget>
+#include <QTemporaryDir>
+#include <QtTest>
+
+#include <opencv2/core.hpp>
+
+using namespace handeye;
+using namespace handeye::evolution;
+
+namespace {
+
+/// A minimal real host: a project path, a job runner, a log.
+class TestHost : public api::HostContext {
+ public:
+  QString path;
+  QStringList lines;
+  api::JobRunner runner;
+  QString projectPath() const override { return path; }
+  api::JobRunner* jobs() override { return &runner; }
+  void log(const QString& line) override { lines << line; }
+  void showStatus(const QString&) override {}
+};
+
+std::string storedStatus(const std::string& path, project::Id run) {
+  auto p = project::Project::open(path, true);
+  if (!p) return "cannot open: " + p.error().message;
+  auto r = (*p)->run(run);
+  return r ? r->status : r.error().message;
+}
+
+constexpr const char* kClass = "icub-fingertips";
+
+}  // namespace
+
+class TestEvolutionPage : public QObject {
+  Q_OBJECT
+
+ private:
+  QTemporaryDir m_dir;
+  std::string m_demo;  // a pristine demo project, copied per test
+  int m_copies = 0;
+
+  std::string demoCopy() {
+    const QString to = m_dir.filePath(QStringLiteral("copy_%1.handeye").arg(++m_copies));
+    if (!QFile::copy(QString::fromStdString(m_demo), to)) return {};
+    return to.toStdString();
+  }
+
+  /// Small settings so a run advances several epochs a second on a loaded machine.
+  static void smallSettings(EvolutionPage& page, int maxEvaluations) {
+    page.classBox()->setCurrentText(QString::fromLatin1(kClass));
+    page.islandsBox()->setValue(2);
+    page.maxEvaluationsBox()->setValue(maxEvaluations);
+    page.workingSizeEdit()->setText(QStringLiteral("80x60"));
+  }
+
+ private slots:
+  void initTestCase() {
+    QVERIFY(m_dir.isValid());
+    m_demo = m_dir.filePath(QStringLiteral("demo.handeye")).toStdString();
+    auto made = demo::createDemoProject(m_demo);
+    QVERIFY2(made, made ? "" : made.error().message.c_str());
+  }
+
+  void startPauseResumeStop() {
+    TestHost host;
+    host.path = QString::fromStdString(demoCopy());
+    QVERIFY(!host.path.isEmpty());
+    EvolutionPage page(&host);
+    page.resize(1280, 800);
+    page.show();
+    smallSettings(page, 400000);
+    QVERIFY2(page.problem().isEmpty(), qPrintable(page.problem()));
+    QVERIFY(page.startButton()->isEnabled());
+    QCOMPARE(page.chart()->overallPointCount(), 0);
+
+    QTest::mouseClick(page.startButton(), Qt::LeftButton);
+    QTRY_VERIFY_WITH_TIMEOUT(page.isRunning(), 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(!page.startButton()->isEnabled(), 2000);
+    QVERIFY(page.pauseButton()->isEnabled());
+    QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() >= 2, 15000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.previewCount() >= 1, 20000);
+    QCOMPARE(page.chart()->islandSeriesCount(), 2);
+    QVERIFY(page.chart()->bestPointCount() >= 1);
+
+    // The Fig. 2 grid: one row per dataset image, ground truth equal to the stored mask.
+    const project::Id run = page.watchedRun();
+    QVERIFY(run > 0);
+    auto p = project::Project::open(host.path.toStdString(), true);
+    QVERIFY(p);
+    auto cls = (*p)->classByName(kClass);
+    QVERIFY(cls && cls->has_value());
+    auto masks = (*p)->latestMasks((*cls)->id);
+    QVERIFY(masks);
+    const auto& rows = page.grid()->rows();
+    QCOMPARE(page.grid()->rowCount(), static_cast<int>(masks->size()));
+    int validationRows = 0;
+    for (const PreviewRow& row : rows) {
+      auto info = (*p)->imageByName(row.name);
+      QVERIFY2(info && info->has_value(), row.name.c_str());
+      auto mask = (*p)->loadMask((*info)->id, (*cls)->id);
+      QVERIFY(mask && mask->has_value());
+      const cv::Mat& stored = **mask;
+      QCOMPARE(row.truth.size().width, stored.cols);
+      QCOMPARE(row.truth.size().height, stored.rows);
+      QCOMPARE(row.truth.type(), CV_8UC3);
+      std::vector<cv::Mat> channels;
+      cv::split(row.truth, channels);
+      for (const cv::Mat& c : channels)
+        QVERIFY2(cv::countNonZero(c != stored) == 0, row.name.c_str());
+      QCOMPARE(row.validation, (*info)->role == project::Role::Validation);
+      validationRows += row.validation ? 1 : 0;
+    }
+    QCOMPARE(validationRows, 4);  // the demo's iCub task has 4 validation images
+    QVERIFY(page.codeView()->toPlainText().contains(QStringLiteral("#include")));
+    QVERIFY(page.graphSvg().contains("<svg"));
+
+    // Pause -> stored "paused", Resume enabled.
+    QTest::mouseClick(page.pauseButton(), Qt::LeftButton);
+    QTRY_VERIFY_WITH_TIMEOUT(!page.isRunning(), 15000);
+    QCOMPARE(storedStatus(host.path.toStdString(), run), std::string("paused"));
+    QTRY_VERIFY_WITH_TIMEOUT(page.resumeButton()->isEnabled(), 3000);
+    const int pausedPoints = page.chart()->overallPointCount();
+
+    // Resume -> running again and the curve continues.
+    QTest::mouseClick(page.resumeButton(), Qt::LeftButton);
+    QTRY_VERIFY_WITH_TIMEOUT(page.isRunning(), 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.pauseButton()->isEnabled(), 2000);
+    QTRY_COMPARE_WITH_TIMEOUT(storedStatus(host.path.toStdString(), run), std::string("running"), 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() > pausedPoints, 15000);
+    QCOMPARE(page.watchedRun(), run);
+
+    // Stop -> stored "stopped", not resumable.
+    QTest::mouseClick(page.stopButton(), Qt::LeftButton);
+    QTRY_VERIFY_WITH_TIMEOUT(!page.isRunning(), 15000);
+    QCOMPARE(storedStatus(host.path.toStdString(), run), std::string("stopped"));
+    QTRY_VERIFY_WITH_TIMEOUT(!page.resumeButton()->isEnabled(), 3000);
+    QVERIFY(page.startButton()->isEnabled());
+    host.runner.waitForAll();
+  }
+
+  void followsRunOfAnotherProcess() {
+    const std::string path = demoCopy();
+    QVERIFY(!path.empty());
+    QProcess cli;
+    cli.setProcessChannelMode(QProcess::MergedChannels);
+    cli.start(QStringLiteral(HANDEYE_BIN),
+              {"evolve", "run", QString::fromStdString(path), "--class", kClass, "--islands", "2",
+               "--max-evaluations", "400000", "--working-size", "80x60", "--seed", "5"});
+    QVERIFY2(cli.waitForStarted(10000), qPrintable(cli.errorString()));
+
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.show();
+    // The page picks up the other process's run once its record exists, then its epochs.
+    QTRY_VERIFY_WITH_TIMEOUT(page.watchedRun() > 0, 15000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() >= 1, 15000);
+    const int first = page.chart()->overallPointCount();
+    QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() > first, 10000);
+    const int second = page.chart()->overallPointCount();
+    QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() > second, 10000);
+    QVERIFY(!page.isRunning());  // not this page's run: it only watches
+    cli.kill();
+    cli.waitForFinished(10000);
+  }
+
+  void noMasksDisablesStart() {
+    const std::string path = m_dir.filePath(QStringLiteral("nomasks.handeye")).toStdString();
+    {
+      auto p = project::Project::create(path);
+      QVERIFY(p);
+      QVERIFY((*p)->addClass("hand"));
+      cv::Mat img(60, 80, CV_8UC3, cv::Scalar(40, 50, 60));
+      QVERIFY((*p)->addImage("img_0", img));
+    }
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.show();
+    QVERIFY2(page.problem().contains(QStringLiteral("label at least one training image")),
+             qPrintable(page.problem()));
+    QVERIFY(!page.startButton()->isEnabled());
+    // Clicking the disabled button starts nothing.
+    QTest::mouseClick(page.startButton(), Qt::LeftButton);
+    QVERIFY(!page.isRunning());
+    auto p = project::Project::open(path, true);
+    QVERIFY(p);
+    auto runs = (*p)->runs();
+    QVERIFY(runs && runs->empty());
+  }
+
+  void onlyValidationImages() {
+    const std::string path = demoCopy();
+    {
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      auto cls = (*p)->classByName(kClass);
+      QVERIFY(cls && cls->has_value());
+      auto masks = (*p)->latestMasks((*cls)->id);
+      QVERIFY(masks && !masks->empty());
+      for (const auto& m : *masks) QVERIFY((*p)->setRole(m.imageId, project::Role::Validation));
+    }
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.show();
+    page.classBox()->setCurrentText(QString::fromLatin1(kClass));
+    QVERIFY2(page.problem().contains(QStringLiteral("validation images")), qPrintable(page.problem()));
+    QVERIFY2(page.problem().contains(QStringLiteral("train")), qPrintable(page.problem()));
+    QVERIFY(!page.startButton()->isEnabled());
+  }
+
+  void mismatchingEngineVersion() {
+    const std::string path = demoCopy();
+    project::Id run = 0;
+    {
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      project::RunRecord r;
+      r.status = "paused";
+      r.seed = 3;
+      r.className = kClass;
+      r.engineVersion = "0-old";
+      r.settingsJson = "{}";
+      r.datasetJson = "{}";
+      auto id = (*p)->createRun(r);
+      QVERIFY2(id, id ? "" : id.error().message.c_str());
+      run = *id;
+    }
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.show();
+    QCOMPARE(page.watchedRun(), run);
+    auto* message = page.findChild<QLabel*>(QStringLiteral("evolutionMessage"));
+    QVERIFY(message);
+    QVERIFY2(message->text().contains(QStringLiteral("0-old")), qPrintable(message->text()));
+    QVERIFY2(message->text().contains(QString::fromLatin1(cgp::kEngineVersion)), qPrintable(message->text()));
+    QVERIFY(!page.resumeButton()->isEnabled());
+    page.runsTable()->selectRow(0);
+    QVERIFY(!page.resumeButton()->isEnabled());
+    QCOMPARE(storedStatus(path, run), std::string("paused"));  // nothing touched it
+  }
+};
+
+QTEST_MAIN(TestEvolutionPage)
+#include "test_evolution_page.moc"
