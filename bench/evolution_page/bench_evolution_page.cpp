@@ -24,6 +24,8 @@
 #include <cstdio>
 #include <thread>
 
+#include <time.h>
+
 using namespace handeye;
 using namespace handeye::evolution;
 
@@ -43,6 +45,19 @@ class BenchHost : public api::HostContext {
   void showStatus(const QString&) override {}
 };
 
+/// CPU seconds of the calling thread (the run's own work, apart from other load on the machine).
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// Evaluations per wall-clock second and per CPU second of the run's thread.
+struct Rate {
+  double wall = 0.0;
+  double cpu = 0.0;
+};
+
 std::string freshCopy() {
   const QString to = gDir->filePath(QStringLiteral("run_%1.handeye").arg(++gCopies));
   return QFile::copy(QString::fromStdString(gDemo), to) ? to.toStdString() : std::string();
@@ -60,21 +75,24 @@ RunRequest request() {
 }
 
 /// Evaluations per second of the run on the calling thread, no page.
-double headless(benchmark::State& state) {
+Rate headless(benchmark::State& state) {
   const std::string path = freshCopy();
   RunController controller(path);
+  const double c0 = threadCpuSeconds();
   const auto t0 = std::chrono::steady_clock::now();
   auto out = controller.start(request());
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu = threadCpuSeconds() - c0;
   if (!out) {
     state.SkipWithError(out.error().message.c_str());
-    return 0.0;
+    return {};
   }
-  return static_cast<double>(out->summary.evaluations) / s;
+  const double n = static_cast<double>(out->summary.evaluations);
+  return {n / s, n / cpu};
 }
 
 /// Evaluations per second of the same run on a worker thread with the page open on its file.
-double withPage(benchmark::State& state, int* previews, int* points) {
+Rate withPage(benchmark::State& state, int* previews, int* points) {
   BenchHost host;
   host.path = QString::fromStdString(freshCopy());
   EvolutionPage page(&host);  // its own QTimer polls at 4 Hz
@@ -83,13 +101,15 @@ double withPage(benchmark::State& state, int* previews, int* points) {
   QApplication::processEvents();
   RunController controller(host.path.toStdString());
   std::atomic<bool> done{false};
-  double seconds = 0.0;
+  double seconds = 0.0, cpu = 0.0;
   std::int64_t evaluations = 0;
   std::string error;
   std::thread worker([&] {
+    const double c0 = threadCpuSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     auto out = controller.start(request());
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cpu = threadCpuSeconds() - c0;
     if (out)
       evaluations = out->summary.evaluations;
     else
@@ -108,16 +128,16 @@ double withPage(benchmark::State& state, int* previews, int* points) {
   *points = page.chart()->overallPointCount();
   if (!error.empty()) {
     state.SkipWithError(error.c_str());
-    return 0.0;
+    return {};
   }
-  return static_cast<double>(evaluations) / seconds;
+  return {static_cast<double>(evaluations) / seconds, static_cast<double>(evaluations) / cpu};
 }
 
 void BM_EvaluationsPerSecond(benchmark::State& state) {
-  double sumHeadless = 0.0, sumPage = 0.0;
+  Rate sumHeadless, sumPage;
   int n = 0, previews = 0, points = 0;
   for (auto _ : state) {
-    double h = 0.0, p = 0.0;
+    Rate h, p;
     if (n % 2 == 0) {
       h = headless(state);
       p = withPage(state, &previews, &points);
@@ -125,14 +145,19 @@ void BM_EvaluationsPerSecond(benchmark::State& state) {
       p = withPage(state, &previews, &points);
       h = headless(state);
     }
-    sumHeadless += h;
-    sumPage += p;
+    sumHeadless.wall += h.wall;
+    sumHeadless.cpu += h.cpu;
+    sumPage.wall += p.wall;
+    sumPage.cpu += p.cpu;
     ++n;
   }
-  if (n == 0 || sumHeadless <= 0.0) return;
-  state.counters["headless_evals_per_s"] = sumHeadless / n;
-  state.counters["page_evals_per_s"] = sumPage / n;
-  state.counters["page_over_headless"] = sumPage / sumHeadless;
+  if (n == 0 || sumHeadless.wall <= 0.0 || sumHeadless.cpu <= 0.0) return;
+  state.counters["headless_evals_per_s"] = sumHeadless.wall / n;
+  state.counters["page_evals_per_s"] = sumPage.wall / n;
+  // Wall-clock ratio: on a shared machine this includes the CPU the page's own threads take.
+  state.counters["page_over_headless"] = sumPage.wall / sumHeadless.wall;
+  // Per CPU second of the run's thread: whether the page slows the run itself (locks, I/O).
+  state.counters["page_over_headless_cpu"] = sumPage.cpu / sumHeadless.cpu;
   state.counters["previews_last"] = previews;
   state.counters["chart_points_last"] = points;
 }
