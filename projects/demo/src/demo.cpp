@@ -366,6 +366,10 @@ IcubHand placeIcubHand(Rng& rng, const cv::Mat& grey, float s) {
   return best;
 }
 
+// The iCub camera sees the hand from about 1.5 times closer than the geometry above is drawn
+// for: fingertip caps 15-24 px long and about 12 px wide at 320x240, as in close-up in-hand views.
+constexpr float kIcubHandScale = 1.5f;
+
 DemoImage icubImage(Rng& rng, cv::Size out, int index) {
   const cv::Size size(out.width * kSuper, out.height * kSuper);
   Layer scratch(size);  // one layer reused for every shape (composite clears it)
@@ -381,7 +385,7 @@ DemoImage icubImage(Rng& rng, cv::Size out, int index) {
   // a researcher frames the hand: a cap touching a chair leg would be one dark blob.
   cv::Mat greyCanvas;
   cv::cvtColor(canvas, greyCanvas, cv::COLOR_BGR2GRAY);
-  const IcubHand hand = placeIcubHand(rng, greyCanvas, s);
+  const IcubHand hand = placeIcubHand(rng, greyCanvas, s * kIcubHandScale);
   const cv::Point2f& back = hand.back;
   const float heading = hand.heading;
 
