@@ -269,8 +269,10 @@ class EvolutionImpl final : public Evolution {
       std::atomic<size_t> next{0};
       std::vector<std::thread> pool;
       for (int t = 0; t < threads; ++t)
+        // No cv::setNumThreads here: with Debian's TBB backend it re-creates the process-wide
+        // task arena, and doing so while another worker runs an OpenCV kernel crashes. run()
+        // sets it once, before the workers start.
         pool.emplace_back([&] {
-          cv::setNumThreads(1);
           for (size_t i = next++; i < m_islands.size(); i = next++) runIslandEpoch(m_islands[i]);
         });
       for (std::thread& t : pool) t.join();
