@@ -157,7 +157,8 @@ class TestEvolutionPage : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!page.isRunning(), 15000);
     QCOMPARE(storedStatus(host.path.toStdString(), run), std::string("stopped"));
     QTRY_VERIFY_WITH_TIMEOUT(!page.resumeButton()->isEnabled(), 3000);
-    QVERIFY(page.startButton()->isEnabled());
+    // The buttons follow the job's end on the next poll (4 Hz), not synchronously.
+    QTRY_VERIFY_WITH_TIMEOUT(page.startButton()->isEnabled(), 3000);
     host.runner.waitForAll();
   }
 
