@@ -91,14 +91,18 @@ EvolutionPage::EvolutionPage(api::HostContext* host, QWidget* parent)
 
 EvolutionPage::~EvolutionPage() {
   m_timer->stop();
+  pauseAndWait();
+  m_previewWatcher->waitForFinished();
+}
+
+void EvolutionPage::pauseAndWait() {
   // A run started here must not outlive the controller it runs on: pause it at its next
   // checkpoint (resumable) and wait for the worker to return.
   if (m_controller && m_controller->isRunning()) {
     m_controller->requestPause();
-    for (int i = 0; i < 600 && m_controller->isRunning(); ++i)
+    while (m_controller->isRunning())
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  m_previewWatcher->waitForFinished();
 }
 
 void EvolutionPage::buildUi() {
@@ -274,6 +278,7 @@ void EvolutionPage::setMessage(const QString& text, bool error) {
 }
 
 void EvolutionPage::onProjectChanged(const QString& path) {
+  pauseAndWait();  // the run of the previous project stays resumable
   m_projectPath = path;
   m_project.reset();
   m_controller.reset();

@@ -112,6 +112,8 @@ class EvolutionPage : public QWidget {
   project::Id selectedRun() const;
   void launchJob(const QString& title, std::function<QString(api::Job&)> work);
   bool confirmClose();
+  /// Pauses a run of this page at its next checkpoint and waits for its worker to return.
+  void pauseAndWait();
 
   QPointer<handeye::api::HostContext> m_host;
   std::unique_ptr<project::Project> m_project;  // read connection of the page
