@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <optional>
 
 #ifndef HANDEYE_VERSION
 #define HANDEYE_VERSION "0.0.0"
@@ -73,6 +74,17 @@ void printTopHelp(api::CommandIO& io, const PluginManager* plugins) {
   o << "\nEvery command takes --help and --json (one JSON object on stdout at the end).\n";
   o.flush();
 }
+
+/// `handeye <group> --help`: the group's commands with their summaries.
+void printGroupHelp(api::CommandIO& io, const QString& group, const QList<QPair<QString, QString>>& commands) {
+  io.out << "Usage: handeye " << group << " <command> [options]\n\nCommands:\n";
+  for (const auto& [name, summary] : commands)
+    io.out << "  " << (group + ' ' + name).leftJustified(26) << ' ' << summary << '\n';
+  io.out << "\n`handeye " << group << " <command> --help` shows a command's usage and options.\n";
+  io.out.flush();
+}
+
+bool isHelp(const QString& arg) { return arg == QLatin1String("--help") || arg == QLatin1String("-h"); }
 
 /// Qt's chatter that says nothing about the user's input (headless runs as root, offscreen
 /// platform limits) would break the one-line error rule; everything else is passed through.
@@ -261,13 +273,22 @@ int runMain(int argc, char** argv) {
     return kExitOk;
   }
 
+  // What libraries write straight to descriptor 2 while a command runs (libpng's own "libpng
+  // error: ..." next to our message) is filtered for every command, built-in or from a plugin,
+  // so that an error stays one line. The GUI keeps its stderr as it is.
+  std::optional<ThirdPartyStderrFilter> quiet;
+  if (!wantsGui) quiet.emplace();
+
   // Built-in commands that need no plugins start fast and never load foreign code.
   const QStringList sub = rest.mid(2);
   try {
     if (command == QLatin1String("project") || command == QLatin1String("demo")) {
       if (rest.size() < 2 || rest[1].startsWith('-')) {
-        if (rest.size() >= 2 && (rest[1] == QLatin1String("--help") || rest[1] == QLatin1String("-h"))) {
-          printTopHelp(io, nullptr);
+        if (rest.size() >= 2 && isHelp(rest[1])) {
+          QList<QPair<QString, QString>> commands;
+          for (const Builtin& b : builtins())
+            if (b.group == command) commands.append({b.name, b.summary});
+          printGroupHelp(io, command, commands);
           return kExitOk;
         }
         return reportError(io, QStringLiteral("'%1' needs a subcommand (try: handeye --help)").arg(command),
@@ -315,6 +336,14 @@ int runMain(int argc, char** argv) {
       }
     }
     if (!groupCommands.isEmpty()) {
+      if (rest.size() >= 2 && isHelp(rest[1])) {
+        QList<QPair<QString, QString>> commands;
+        for (const LoadedPlugin& p : plugins.loaded())
+          for (const api::Command& c : p.commands)
+            if (c.group == command) commands.append({c.name, c.summary});
+        printGroupHelp(io, command, commands);
+        return kExitOk;
+      }
       if (rest.size() < 2)
         return reportError(io, QStringLiteral("'%1' needs a subcommand: %2").arg(command, groupCommands.join(", ")),
                            kExitUsage);

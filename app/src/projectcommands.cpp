@@ -18,6 +18,8 @@
 #include <map>
 #include <optional>
 
+#include <unistd.h>
+
 namespace handeye::app {
 
 namespace {
@@ -163,6 +165,7 @@ int projectImportImages(const QStringList& args, api::CommandIO& io) {
   std::optional<ThirdPartyStderrFilter> quiet(std::in_place);
   api::ProgressPrinter printer(io, QStringLiteral("importing"));
   QJsonArray names;
+  std::vector<interchange::SamePixels> same;
   auto imported = interchange::importImages(
       *opened.value(), toPath(dir), *role, [&](const std::string& name, int done, int total) {
         // One line per committed image, flushed at once: a reader (or a kill) sees exactly
@@ -176,16 +179,27 @@ int projectImportImages(const QStringList& args, api::CommandIO& io) {
         io.out.flush();
         names.append(fromStd(name));
         if (io.errIsTerminal) printer.update(done, total);
-      });
+      },
+      &same);
   printer.finish();
   quiet.reset();
   if (!imported) return reportError(io, fromStd(imported.message()));
+  // The project stores each content once: a copy under another name is reported apart.
+  QJsonArray notImported;
+  for (const auto& d : same) {
+    notImported.append(QJsonObject{{"name", fromStd(d.name)}, {"samePixelsAs", fromStd(d.existing)}});
+    if (!io.json) io.out << fromStd(d.name) << ": same pixels as " << fromStd(d.existing) << ", not imported\n";
+  }
   if (io.json)
     printJson(io, QJsonObject{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
                               {"role", QString::fromLatin1(project::roleName(*role))},
-                              {"imported", imported.value()}, {"images", names}});
-  else
-    io.out << imported.value() << " image(s) imported into " << file << " as " << project::roleName(*role) << '\n';
+                              {"imported", imported.value()}, {"images", names},
+                              {"samePixels", notImported}});
+  else {
+    io.out << imported.value() << " image(s) imported into " << file << " as " << project::roleName(*role);
+    if (!same.empty()) io.out << "; " << same.size() << " not imported (same pixels as an existing image)";
+    io.out << '\n';
+  }
   return kExitOk;
 }
 
@@ -259,6 +273,124 @@ int projectImportLabelme(const QStringList& args, api::CommandIO& io) {
   return reportMaskImport(io, file, p.value(classOpt), done.value());
 }
 
+/// The staging folder of `project export-masks`: `.DIR.export-PID` beside DIR, moved into DIR
+/// by commit(); removed (with the COCO file and any parent folders it created) on failure.
+class ExportStage {
+ public:
+  ~ExportStage() { rollback(); }
+
+  /// Checks DIR and the COCO path (when not empty) and creates the staging folder; returns the
+  /// problem as one line when an output cannot be written.
+  std::optional<QString> prepare(fs::path target, fs::path coco) {
+    std::error_code ec;
+    if (target.filename().empty()) target = target.parent_path();  // "out/" -> "out"
+    m_target = fs::absolute(target, ec);
+    if (ec || m_target.filename().empty())
+      return QStringLiteral("cannot export to '%1': not a folder name").arg(fromStd(target.string()));
+    if (fs::exists(m_target, ec) && !fs::is_directory(m_target, ec))
+      return QStringLiteral("cannot export to '%1': a file is in the way").arg(fromStd(target.string()));
+    fs::path cocoInside;  // the COCO file's path relative to DIR when it goes into DIR
+    if (!coco.empty()) {
+      const fs::path cocoDir = fs::absolute(coco, ec).parent_path().lexically_normal();
+      const fs::path rel = fs::absolute(coco, ec).lexically_normal().lexically_relative(m_target);
+      if (!rel.empty() && *rel.begin() != "..") cocoInside = rel;
+      if (fs::is_directory(coco, ec))
+        return QStringLiteral("cannot write '%1': it is a folder").arg(fromStd(coco.string()));
+      if (cocoInside.empty() && !fs::is_directory(cocoDir, ec))
+        return QStringLiteral("cannot write '%1': folder '%2' does not exist")
+            .arg(fromStd(coco.string()), fromStd(cocoDir.string()));
+      if (cocoInside.empty() && ::access(cocoDir.c_str(), W_OK) != 0)
+        return QStringLiteral("cannot write '%1': folder '%2' is not writable")
+            .arg(fromStd(coco.string()), fromStd(cocoDir.string()));
+      m_coco = fs::absolute(coco, ec);
+      m_cocoExisted = fs::exists(m_coco, ec);
+    }
+    m_cocoWrite = m_coco;
+    // Missing parents of DIR are created (and removed again on failure).
+    for (fs::path up = m_target.parent_path(); !up.empty() && !fs::exists(up, ec); up = up.parent_path()) {
+      m_createdParent = up;
+      if (up == up.parent_path()) break;
+    }
+    fs::create_directories(m_target.parent_path(), ec);
+    if (ec || !fs::is_directory(m_target.parent_path()))
+      return QStringLiteral("cannot create folder '%1'%2")
+          .arg(fromStd(m_target.parent_path().string()), ec ? ": " + fromStd(ec.message()) : QString());
+    m_stage = m_target.parent_path() / ("." + m_target.filename().string() + ".export-" + std::to_string(::getpid()));
+    fs::remove_all(m_stage, ec);
+    if (!fs::create_directory(m_stage, ec) || ec)
+      return QStringLiteral("cannot write into folder '%1'%2")
+          .arg(fromStd(m_target.parent_path().string()), ec ? ": " + fromStd(ec.message()) : QString());
+    if (!cocoInside.empty()) {
+      // DIR/.../c.json is staged with the masks and moves with them.
+      m_cocoWrite = m_stage / cocoInside;
+      m_coco.clear();
+      fs::create_directories(m_cocoWrite.parent_path(), ec);
+    }
+    return std::nullopt;
+  }
+
+  /// Where the COCO file is written (inside the staging folder when it goes into DIR).
+  const fs::path& cocoFile() const { return m_cocoWrite; }
+
+  /// Where the exporters write.
+  const fs::path& folder() const { return m_stage; }
+
+  /// Rolls back and returns `message` with the staging folder's name replaced by DIR's.
+  QString fail(const std::string& message) {
+    QString text = fromStd(message);
+    text.replace(fromStd(m_stage.string()), fromStd(m_target.string()));
+    rollback();
+    return text;
+  }
+
+  /// Moves the staged files into DIR (merging into an existing DIR, replacing files of the same
+  /// name); returns the problem when a move fails (then nothing staged is left behind).
+  std::optional<QString> commit() {
+    std::error_code ec;
+    if (!fs::exists(m_target, ec)) {
+      fs::rename(m_stage, m_target, ec);
+    } else {
+      for (const fs::directory_entry& e : fs::directory_iterator(m_stage, ec)) {
+        const fs::path to = m_target / e.path().filename();
+        if (e.is_directory() && fs::is_directory(to)) {
+          for (const fs::directory_entry& f : fs::directory_iterator(e.path(), ec)) {
+            fs::rename(f.path(), to / f.path().filename(), ec);
+            if (ec) break;
+          }
+        } else {
+          fs::rename(e.path(), to, ec);
+        }
+        if (ec) break;
+      }
+    }
+    if (ec) {
+      const QString problem = QStringLiteral("cannot move the export into '%1': %2")
+                                  .arg(fromStd(m_target.string()), fromStd(ec.message()));
+      rollback();
+      return problem;
+    }
+    fs::remove_all(m_stage, ec);
+    m_stage.clear();
+    m_createdParent.clear();
+    m_coco.clear();
+    return std::nullopt;
+  }
+
+ private:
+  void rollback() {
+    std::error_code ec;
+    if (!m_stage.empty()) fs::remove_all(m_stage, ec);
+    if (!m_coco.empty() && !m_cocoExisted) fs::remove(m_coco, ec);
+    if (!m_createdParent.empty()) fs::remove_all(m_createdParent, ec);
+    m_stage.clear();
+    m_coco.clear();
+    m_createdParent.clear();
+  }
+
+  fs::path m_target, m_stage, m_coco, m_cocoWrite, m_createdParent;
+  bool m_cocoExisted = false;
+};
+
 int projectExportMasks(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
   p.setApplicationDescription("Write the latest mask of every image as DIR/<class>/<image>.png (0/255), "
@@ -281,19 +413,25 @@ int projectExportMasks(const QStringList& args, api::CommandIO& io) {
   auto opened = openProject(file, true);
   if (!opened) return reportError(io, fromStd(opened.message()));
   const std::string className = p.value(classOpt).toStdString();
-  ThirdPartyStderrFilter quiet;
-  auto written = interchange::exportMasks(*opened.value(), toPath(dir), className);
-  if (!written) return reportError(io, fromStd(written.message()));
+  // Every output path is checked first; the PNGs are written into a staging folder beside DIR
+  // and moved into place only when everything (the COCO file too) is written, so a failed
+  // export leaves nothing behind.
+  ExportStage stage;
+  if (auto problem = stage.prepare(toPath(dir), p.isSet(cocoOpt) ? toPath(p.value(cocoOpt)) : fs::path()))
+    return reportError(io, *problem);
+  auto written = interchange::exportMasks(*opened.value(), stage.folder(), className);
+  if (!written) return reportError(io, stage.fail(written.message()));
   int images = 0;
   if (p.isSet(imagesOpt)) {
-    auto w = interchange::exportImages(*opened.value(), toPath(dir) / "images");
-    if (!w) return reportError(io, fromStd(w.message()));
+    auto w = interchange::exportImages(*opened.value(), stage.folder() / "images");
+    if (!w) return reportError(io, stage.fail(w.message()));
     images = w.value();
   }
   if (p.isSet(cocoOpt)) {
-    if (auto c = interchange::exportCoco(*opened.value(), toPath(p.value(cocoOpt)), className, p.isSet(polyOpt)); !c)
-      return reportError(io, fromStd(c.message()));
+    if (auto c = interchange::exportCoco(*opened.value(), stage.cocoFile(), className, p.isSet(polyOpt)); !c)
+      return reportError(io, stage.fail(c.message()));
   }
+  if (auto problem = stage.commit()) return reportError(io, *problem);
   if (io.json) {
     QJsonObject o{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
                   {"dir", QFileInfo(dir).absoluteFilePath()}, {"masks", written.value()}};

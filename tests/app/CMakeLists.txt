@@ -36,7 +36,7 @@ handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
 handeye_app_test(test_app_kill SOURCES test_kill.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs)
 handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app
-  CASES brokenPluginsAreListedWithReasons wrongApiPluginIsInTheNormalPluginFolder
+  CASES brokenPluginsAreListedWithReasons userPluginFolderHoldsNoTestPlugin
         goodPluginLoadsWithCommandsAndPage pluginCommandsRun pluginPathEnvironment metaDataChecks
         inProcessLoading)
 handeye_app_test(test_app_jobs SOURCES test_jobs.cpp LIBS handeye::api_core)

@@ -77,19 +77,60 @@ class JobsTest : public QObject {
   }
 
   void progressPrinterPlainLines() {
+    // A fake clock: each update advances it by 10 ms, so 1000 updates span 10 s.
     QString outText, errText;
     QTextStream out(&outText), err(&errText);
     handeye::api::CommandIO io{out, err, false, false};
+    qint64 nowMs = 0;
     {
-      handeye::api::ProgressPrinter printer(io, "importing");
-      for (int i = 1; i <= 1000; ++i) printer.update(i, 1000);
+      handeye::api::ProgressPrinter printer(io, "importing", [&nowMs] { return nowMs; });
+      for (int i = 1; i <= 1000; ++i) {
+        printer.update(i, 1000);
+        nowMs += 10;
+      }
     }
-    const QStringList lines = errText.split('\n', Qt::SkipEmptyParts);
     QVERIFY(!errText.contains('\r'));
-    QCOMPARE(lines.first(), QString("importing: 1/1000"));
-    QCOMPARE(lines.last(), QString("importing: 1000/1000"));
-    QVERIFY2(lines.size() <= 4, qPrintable(errText));  // rate-limited, not one line per update
+    // The first state at once (t = 0), one line at t = 5 s (update 501), the end (t = 9.99 s).
+    QCOMPARE(errText.split('\n', Qt::SkipEmptyParts),
+             QStringList({"importing: 1/1000", "importing: 501/1000", "importing: 1000/1000"}));
     QVERIFY(outText.isEmpty());
+  }
+
+  void progressPrinterPlainIntervalIsFiveSeconds() {
+    QString outText, errText;
+    QTextStream out(&outText), err(&errText);
+    handeye::api::CommandIO io{out, err, false, false};
+    qint64 nowMs = 0;
+    handeye::api::ProgressPrinter printer(io, "run 1", [&nowMs] { return nowMs; });
+    QCOMPARE(handeye::api::ProgressPrinter::kPlainIntervalMs, qint64(5000));
+    printer.update(100, 80000);       // t = 0: printed
+    nowMs = 4999;
+    printer.update(200, 80000);       // 4.999 s later: not yet
+    nowMs = 5000;
+    printer.update(300, 80000);       // 5 s after the last line: printed
+    nowMs = 9999;
+    printer.update(400, 80000);       // not printed
+    // The run stops early (target fitness reached): finish() still prints the last state once.
+    printer.finish();
+    printer.finish();
+    printer.update(500, 80000);       // after finish: ignored
+    QCOMPARE(errText.split('\n', Qt::SkipEmptyParts),
+             QStringList({"run 1: 100/80000", "run 1: 300/80000", "run 1: 400/80000"}));
+  }
+
+  void progressPrinterFinishAfterFinalLinePrintsNothingMore() {
+    QString outText, errText;
+    QTextStream out(&outText), err(&errText);
+    handeye::api::CommandIO io{out, err, false, false};
+    qint64 nowMs = 0;
+    {
+      handeye::api::ProgressPrinter printer(io, "counting", [&nowMs] { return nowMs; });
+      printer.update(1, 3);
+      nowMs = 10;
+      printer.update(3, 3);  // the end is always printed, even 10 ms after the first line
+      printer.update(3, 3);
+    }
+    QCOMPARE(errText, QString("counting: 1/3\ncounting: 3/3\n"));
   }
 
   void progressPrinterTerminalBar() {

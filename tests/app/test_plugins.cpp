@@ -48,13 +48,22 @@ class PluginsTest : public QObject {
              qPrintable(reasonFor(j, "handeye_test_page_duplicate")));
   }
 
-  void wrongApiPluginIsInTheNormalPluginFolder() {
-    // Without --plugin-dir: the build tree's own plugin folder holds the wrong-API plugin.
+  void userPluginFolderHoldsNoTestPlugin() {
+    // Without --plugin-dir only the folder users load from is searched: the real plugins load and
+    // nothing is refused (a new user's welcome page must not show a red refusal).
     Run r = runHandeye({"plugins", "--json"});
     QVERIFY2(r.exitCode == 0, qPrintable(r.err));
-    QCOMPARE(reasonFor(r.json(), "handeye_test_wrongapi"), QString("built against plugin API 2, this host provides 1"));
+    QVERIFY2(r.json().value("failed").toArray().isEmpty(), qPrintable(r.out));
+    QStringList ids;
+    for (const QJsonValue& v : r.json().value("loaded").toArray()) ids << v.toObject().value("id").toString();
+    QVERIFY2(!ids.contains("wrongapi") && !ids.contains("testpage"), qPrintable(ids.join(',')));
+    QVERIFY(!QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libhandeye_test_wrongapi.so")));
+    QVERIFY(QFileInfo::exists(QStringLiteral(HANDEYE_TEST_PLUGIN_DIR "/libhandeye_test_wrongapi.so")));
     Run text = runHandeye({"plugins"});
-    QVERIFY(text.out.contains("built against plugin API 2, this host provides 1"));
+    QVERIFY2(text.out.contains("failed (0):"), qPrintable(text.out));
+    // With the test folder named, the wrong-API plugin is refused with its reason.
+    Run t = runHandeye({"--plugin-dir", HANDEYE_TEST_PLUGIN_DIR, "plugins"});
+    QVERIFY(t.out.contains("built against plugin API 2, this host provides 1"));
   }
 
   void goodPluginLoadsWithCommandsAndPage() {
@@ -134,7 +143,7 @@ class PluginsTest : public QObject {
     QCOMPARE(n, 1);
     QVERIFY(plugins.find("testpage") != nullptr);
     QCOMPARE(plugins.withPages().size(), 1);
-    QCOMPARE(plugins.failed().size(), 5);
+    QCOMPARE(plugins.failed().size(), 6);
     // Loading the same folder again refuses the already-loaded id instead of loading twice.
     plugins.loadFrom({HANDEYE_TEST_PLUGIN_DIR}, &host);
     QCOMPARE(plugins.loaded().size(), 1);

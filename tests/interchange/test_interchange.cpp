@@ -204,6 +204,36 @@ TEST_F(Interchange, ImportImagesCommitsEachAndReports) {
   EXPECT_EQ(p->images().value().size(), 3u);
 }
 
+TEST_F(Interchange, ImportImagesReportsSamePixelsApart) {
+  // The project stores each content once: a file whose pixels are already stored under another
+  // name (in the project, or earlier in the same folder) is reported apart, not as imported.
+  std::mt19937 rng(7);
+  const cv::Mat a = randomImage(rng, {12, 9}), b = randomImage(rng, {12, 9});
+  auto p = newProject("a");
+  ASSERT_TRUE(p->addImage("original", a).ok());
+  const fs::path dir = m_dir / "dups";
+  fs::create_directories(dir);
+  cv::imwrite((dir / "copy.png").string(), a);  // same pixels as "original"
+  cv::imwrite((dir / "new.png").string(), b);
+  cv::imwrite((dir / "new2.png").string(), b);  // same pixels as new.png, same folder
+  std::vector<std::string> imported;
+  std::vector<ix::SamePixels> same;
+  auto n = ix::importImages(
+      *p, dir, Role::Train, [&](const std::string& name, int, int) { imported.push_back(name); },
+      &same);
+  ASSERT_TRUE(n.ok()) << n.message();
+  EXPECT_EQ(n.value(), 1);
+  EXPECT_EQ(imported, (std::vector<std::string>{"new"}));
+  ASSERT_EQ(same.size(), 2u);
+  EXPECT_EQ(same[0].name, "copy");
+  EXPECT_EQ(same[0].existing, "original");
+  EXPECT_EQ(same[1].name, "new2");
+  EXPECT_EQ(same[1].existing, "new");
+  std::vector<std::string> names;
+  for (const auto& info : p->images().value()) names.push_back(info.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"original", "new"}));  // every reported name exists
+}
+
 TEST_F(Interchange, ImportImagesChecksEverythingFirst) {
   std::mt19937 rng(2);
   const fs::path dir = m_dir / "x";
@@ -505,6 +535,30 @@ TEST_F(Interchange, LabelmeErrorsSaveNothing) {
   writeText(dir / "a.json", bad.dump());
   EXPECT_EQ(ix::importLabelme(*p, dir / "a.json").message(),
             "labelme '" + (dir / "a.json").string() + "' is for a 320x240 image but 'a' is 640x480");
+  // A huge width is a range error naming the file, not an int overflow ("-2147483648x...").
+  bad = good;
+  bad["imageWidth"] = 1e12;
+  bad["imageHeight"] = 480;
+  writeText(dir / "a.json", bad.dump());
+  EXPECT_EQ(ix::importLabelme(*p, dir / "a.json").message(),
+            "labelme '" + (dir / "a.json").string() +
+                "': imageWidth 1000000000000.0 is not a pixel count (1 to 1048576)");
+  bad["imageWidth"] = -640;
+  writeText(dir / "a.json", bad.dump());
+  EXPECT_EQ(ix::importLabelme(*p, dir / "a.json").message(),
+            "labelme '" + (dir / "a.json").string() +
+                "': imageWidth -640 is not a pixel count (1 to 1048576)");
+  EXPECT_EQ(revisionCount(*p), 0);
+  // An empty label names the file and the shape (it would otherwise become a class "").
+  bad = good;
+  bad["shapes"][0]["label"] = "";
+  writeText(dir / "a.json", bad.dump());
+  EXPECT_EQ(ix::importLabelme(*p, dir / "a.json").message(),
+            "labelme '" + (dir / "a.json").string() + "': polygon 1 has an empty label");
+  EXPECT_EQ(ix::importLabelme(*p, dir / "a.json", "hand").message(),
+            "labelme '" + (dir / "a.json").string() + "': polygon 1 has an empty label");
+  EXPECT_EQ(revisionCount(*p), 0);
+  EXPECT_EQ(classCount(*p), 0);
   bad = good;
   bad["shapes"][0]["points"] = {{1, 1}, {2, 2}};
   writeText(dir / "a.json", bad.dump());

@@ -1,7 +1,9 @@
-# Deliberately broken plugins (and one good one with a page) for the host's plugin tests. The
-# wrong-API one goes into the normal plugin folder so that `handeye plugins` in the build tree
-# shows a refused plugin with its reason; the rest go to lib/handeye/test-plugins (not installed).
+# Deliberately broken plugins (and one good one with a page) for the host's plugin tests. All go to
+# lib/handeye/test-plugins (not installed, never loaded unless a test passes --plugin-dir), so the
+# folder users load from holds only real plugins and a new user's welcome page shows no refusals.
 set(HANDEYE_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/lib/handeye/test-plugins)
+# Build trees from before the move still hold the wrong-API plugin in the user plugin folder.
+file(REMOVE ${HANDEYE_PLUGIN_OUTPUT_DIR}/libhandeye_test_wrongapi.so)
 
 function(handeye_test_plugin name)
   cmake_parse_arguments(ARG "" "OUTPUT" "SOURCES;LIBS;DEFINES" ${ARGN})
@@ -12,7 +14,7 @@ function(handeye_test_plugin name)
   handeye_warnings(${name})
 endfunction()
 
-handeye_test_plugin(handeye_test_wrongapi OUTPUT ${HANDEYE_PLUGIN_OUTPUT_DIR}
+handeye_test_plugin(handeye_test_wrongapi OUTPUT ${HANDEYE_TEST_PLUGIN_DIR}
   SOURCES wrongapi.cpp wrongapi.json LIBS Qt6::Core)
 handeye_test_plugin(handeye_test_missingsymbol OUTPUT ${HANDEYE_TEST_PLUGIN_DIR}
   SOURCES missingsymbol.cpp missingsymbol.json LIBS handeye::api)

@@ -70,7 +70,7 @@ Result<std::vector<fs::path>> listImageFiles(const fs::path& dir) {
 }
 
 Result<int> importImages(project::Project& project, const fs::path& dir, project::Role role,
-                         Progress onImported) {
+                         Progress onImported, std::vector<SamePixels>* samePixels) {
   HANDEYE_TRY(files, listImageFiles(dir));
   HANDEYE_TRY(known, detail::imagesByName(project));
   // Phase 1: decode and check everything; nothing is written when any file is wrong.
@@ -105,16 +105,29 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
     pending.push_back({stem, m});
   }
   // Phase 2: one transaction per image, so that a killed import keeps every image it reported.
+  // addImage stores each content once and returns the id of pixels it already has; when that
+  // id carries another name, this name was not stored and must not be reported as imported.
+  std::map<project::Id, std::string> nameOf;
+  for (const auto& [name, info] : known.value()) nameOf.emplace(info.id, name);
   const int total = static_cast<int>(pending.size());
+  int imported = 0;
   for (int i = 0; i < total; ++i) {
+    project::Id id = 0;
     auto added = project.transaction([&]() -> Result<void> {
-      HANDEYE_TRY(id, project.addImage(pending[i].name, pending[i].pixels, role));
+      HANDEYE_TRY(stored, project.addImage(pending[i].name, pending[i].pixels, role));
+      id = stored.value();
       return success();
     });
     if (!added) return fail("cannot import " + quoted(files.value()[i]) + ": " + added.message());
+    const auto named = nameOf.emplace(id, pending[i].name).first;
+    if (named->second != pending[i].name) {
+      if (samePixels) samePixels->push_back({pending[i].name, named->second});
+      continue;
+    }
+    ++imported;
     if (onImported) onImported(pending[i].name, i + 1, total);
   }
-  return total;
+  return imported;
 }
 
 Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,

@@ -23,6 +23,8 @@ using detail::sizeText;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// Largest image side accepted from a labelme file (far beyond any camera; keeps sizes in int).
+constexpr int kMaxSide = 1 << 20;
 
 std::string numberText(double v) {
   std::ostringstream s;
@@ -60,12 +62,24 @@ Result<void> readLabelmeFile(const fs::path& file, const std::map<std::string, p
       return success();
     }
     const project::ImageInfo& info = image->second;
+    // imageWidth / imageHeight are optional; when present they must be pixel counts that match
+    // the stored image. Read as double first: get<int>() of 1e12 would overflow.
+    for (const char* key : {"imageWidth", "imageHeight"}) {
+      if (!doc.contains(key) || doc[key].is_null()) continue;
+      const json& v = doc[key];
+      const double d = v.is_number() ? v.get<double>() : -1.0;
+      if (!v.is_number() || !std::isfinite(d) || d < 1 || d > kMaxSide || d != std::floor(d)) {
+        return fail(name + ": " + key + " " + v.dump() + " is not a pixel count (1 to " +
+                    std::to_string(kMaxSide) + ")");
+      }
+    }
     if (doc.contains("imageWidth") && doc.contains("imageHeight") &&
         doc["imageWidth"].is_number() && doc["imageHeight"].is_number() &&
-        (doc["imageWidth"].get<int>() != info.width ||
-         doc["imageHeight"].get<int>() != info.height)) {
+        (doc["imageWidth"].get<double>() != info.width ||
+         doc["imageHeight"].get<double>() != info.height)) {
       return fail(name + " is for a " +
-                  sizeText(doc["imageWidth"].get<int>(), doc["imageHeight"].get<int>()) +
+                  sizeText(static_cast<int>(doc["imageWidth"].get<double>()),
+                           static_cast<int>(doc["imageHeight"].get<double>())) +
                   " image but '" + stem + "' is " + sizeText(info.width, info.height));
     }
     const cv::Size size(info.width, info.height);
@@ -76,8 +90,9 @@ Result<void> readLabelmeFile(const fs::path& file, const std::map<std::string, p
       ++index;
       const std::string type = shape.value("shape_type", std::string("polygon"));
       const std::string label = shape.at("label").get<std::string>();
-      if (!className.empty() && label != className) continue;
       const std::string what = type + " " + std::to_string(index);
+      if (label.empty()) return fail(name + ": " + what + " has an empty label");
+      if (!className.empty() && label != className) continue;
       std::vector<cv::Point2d> pts;
       for (const json& p : shape.at("points")) {
         if (!p.is_array() || p.size() < 2 || !p[0].is_number() || !p[1].is_number()) {

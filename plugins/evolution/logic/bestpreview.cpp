@@ -88,6 +88,12 @@ RunFigures runFigures(const std::string& resultJson) {
   return f;
 }
 
+bool runHasValidation(const std::string& datasetJson) {
+  const auto j = nlohmann::json::parse(datasetJson, nullptr, /*allow_exceptions=*/false);
+  return j.is_object() && j.contains("validation") && j["validation"].is_number() &&
+         j["validation"].get<double>() > 0;
+}
+
 Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, std::int64_t runId,
                                     const std::string& genomeJson, bool withGraph) {
   HANDEYE_TRY(genome, cgp::fromJson(genomeJson));

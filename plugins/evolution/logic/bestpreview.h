@@ -48,6 +48,10 @@ struct RunFigures {
 };
 RunFigures runFigures(const std::string& resultJson);
 
+/// Whether a run was evolved with validation images, from its stored dataset JSON. A run made
+/// with --allow-no-validation has none: its validation figures are shown as "none", not 0.
+bool runHasValidation(const std::string& datasetJson);
+
 /// Computes the preview of `genomeJson` on the dataset of run `runId` of `projectFile`, opening
 /// its own read-only connection (safe on a worker thread). `withGraph` renders the graph with
 /// Graphviz (slower). Fails when the run, its dataset or the genome cannot be read.

@@ -72,10 +72,10 @@ struct Invocation {
 
   QStringList pos() const { return parser.positionalArguments(); }
 
-  /// Prints a one-line error (and the JSON object when --json) and returns 1.
+  /// Prints a one-line "error: ..." (and the JSON object when --json) and returns 1.
   int error(const QString& message) {
     QString line = message.simplified();
-    io.err << line << '\n';
+    io.err << "error: " << line << '\n';
     io.err.flush();
     if (io.json) {
       io.out << q(json{{"ok", false}, {"error", s(line)}}.dump()) << '\n';
@@ -152,7 +152,7 @@ int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
       inv.io.out << "best validation MCC " << QString::number(sm.validation.mcc, 'f', 4)
                  << "  IoU " << QString::number(sm.validation.iou, 'f', 4) << '\n';
     else
-      inv.io.out << "no validation images\n";
+      inv.io.out << "validation: none\n";
     if (o.status == "paused")
       inv.io.out << "resume with: handeye evolve resume <project> " << o.runId << '\n';
   }
@@ -303,6 +303,13 @@ struct RunFigures {
   std::optional<project::Checkpoint> checkpoint;
 };
 
+// A run evolved with --allow-no-validation has no validation figures (stored as 0): they are
+// reported as "none" / null, never as "MCC 0.0000".
+bool hasValidation(const project::RunRecord& r) {
+  const json ds = json::parse(r.datasetJson, nullptr, false);
+  return ds.is_object() && ds.value("validation", 0) > 0;
+}
+
 Result<RunFigures> figuresOf(project::Project& p, Id run) {
   RunFigures f;
   HANDEYE_TRY(stats, p.generationStats(run));
@@ -339,11 +346,16 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
            {"generations", f.generations},
            {"evaluations", f.evaluations},
            {"bests", f.bestCount}};
+    const bool validation = hasValidation(r);
+    j["validation"] = validation;
     if (f.best)
-      j["best"] = {{"generation", f.best->generation},   {"evaluations", f.best->evaluations},
-                   {"trainFitness", f.best->trainFitness}, {"trainMcc", f.best->trainMcc},
-                   {"trainIou", f.best->trainIou},         {"validationMcc", f.best->validationMcc},
-                   {"validationIou", f.best->validationIou}};
+      j["best"] = {{"generation", f.best->generation},
+                   {"evaluations", f.best->evaluations},
+                   {"trainFitness", f.best->trainFitness},
+                   {"trainMcc", f.best->trainMcc},
+                   {"trainIou", f.best->trainIou},
+                   {"validationMcc", validation ? json(f.best->validationMcc) : json(nullptr)},
+                   {"validationIou", validation ? json(f.best->validationIou) : json(nullptr)}};
     if (f.checkpoint)
       j["latestCheckpoint"] = {{"generation", f.checkpoint->generation},
                                {"evaluations", f.checkpoint->evaluations},
@@ -366,9 +378,13 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
       io.out << "run " << r.id << "  " << q(r.status).leftJustified(8) << "  " << q(r.className)
              << "  seed " << r.seed << "  generations " << f->generations << "  evaluations "
              << f->evaluations;
-      if (f->best)
-        io.out << "  train MCC " << QString::number(f->best->trainMcc, 'f', 4)
-               << "  validation MCC " << QString::number(f->best->validationMcc, 'f', 4);
+      if (f->best) {
+        io.out << "  train MCC " << QString::number(f->best->trainMcc, 'f', 4);
+        if (hasValidation(r))
+          io.out << "  validation MCC " << QString::number(f->best->validationMcc, 'f', 4);
+        else
+          io.out << "  validation: none";
+      }
       io.out << "  " << q(r.created) << '\n';
     }
     if (io.json) io.out << q(json{{"ok", true}, {"runs", all}}.dump()) << '\n';
@@ -417,9 +433,11 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
            << " at generation " << f->best->generation << '\n';
     io.out << "  training MCC     " << QString::number(f->best->trainMcc, 'f', 4) << "  IoU "
            << QString::number(f->best->trainIou, 'f', 4) << '\n';
-    io.out << "  validation MCC   " << QString::number(f->best->validationMcc, 'f', 4)
-           << "  IoU " << QString::number(f->best->validationIou, 'f', 4) << '\n';
+    if (hasValidation(*run))
+      io.out << "  validation MCC   " << QString::number(f->best->validationMcc, 'f', 4)
+             << "  IoU " << QString::number(f->best->validationIou, 'f', 4) << '\n';
   }
+  if (!hasValidation(*run)) io.out << "  validation:      none\n";
   if (f->checkpoint)
     io.out << "  checkpoint:      generation " << f->checkpoint->generation << ", "
            << f->checkpoint->evaluations << " evaluations, " << q(f->checkpoint->created)

@@ -415,7 +415,9 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
               {"seconds", out.summary.seconds},
               {"className", data.className},
               {"train", scoreJson(out.summary.train)},
-              {"validation", scoreJson(out.summary.validation)},
+              // null, not zeros, for a run without validation images (--allow-no-validation)
+              {"validation", data.dataset.validation.empty() ? json(nullptr)
+                                                             : scoreJson(out.summary.validation)},
               {"validationImages", data.dataset.validation.size()}};
   const std::string genomeJson = cgp::toJson(out.summary.best);
   auto stored = project.transaction([&]() -> Result<void> {

@@ -402,7 +402,9 @@ void EvolutionPage::refreshRuns() {
                                QString::number(r.seed),
                                evals >= 0 ? QString::number(static_cast<qint64>(evals)) : QString("…"),
                                trainMcc >= 0 ? QString::number(trainMcc, 'f', 3) : QString("…"),
-                               valMcc >= 0 ? QString::number(valMcc, 'f', 3) : QString("…"),
+                               !runHasValidation(r.datasetJson) ? tr("none")
+                               : valMcc >= 0                      ? QString::number(valMcc, 'f', 3)
+                                                                  : QString("…"),
                                qs(r.created)};
     for (int c = 0; c < cells.size(); ++c) {
       auto* item = m_runs->item(row, c);
@@ -439,6 +441,7 @@ void EvolutionPage::refreshRuns() {
   for (const auto& r : *runs)
     if (r.id == m_watchRun) {
       m_runStatus = qs(r.status);
+      m_watchHasValidation = runHasValidation(r.datasetJson);
       if (r.engineVersion != cgp::kEngineVersion)
         note = tr("Run %1 was written by engine version %2; this build is %3. Its curve is "
                   "shown, but it cannot be resumed: start a new run.")
@@ -563,11 +566,14 @@ void EvolutionPage::updateStatusLine() {
   QString text = tr("run %1 · %2").arg(m_watchRun).arg(m_runStatus.isEmpty() ? tr("…") : m_runStatus);
   if (m_lastEvaluations > 0) text += tr(" · %1 evaluations").arg(m_lastEvaluations);
   if (m_evalRate > 0 && m_runStatus == "running") text += tr(" · %1 evaluations/s").arg(m_evalRate, 0, 'f', 0);
-  if (m_lastBestRow > 0)
-    text += tr(" · best fitness %1 · train MCC %2 · validation MCC %3")
+  if (m_lastBestRow > 0) {
+    text += tr(" · best fitness %1 · train MCC %2")
                 .arg(m_latestBest.trainFitness, 0, 'f', 4)
-                .arg(m_latestBest.trainMcc, 0, 'f', 3)
-                .arg(m_latestBest.validationMcc, 0, 'f', 3);
+                .arg(m_latestBest.trainMcc, 0, 'f', 3);
+    // A run without validation images has no validation MCC (stored as 0): say so.
+    text += m_watchHasValidation ? tr(" · validation MCC %1").arg(m_latestBest.validationMcc, 0, 'f', 3)
+                                 : tr(" · validation: none");
+  }
   m_status->setText(text);
 }
 

@@ -137,6 +137,7 @@ class EvolutionPage : public QWidget {
   QString m_problem;
   QString m_runNote;  // why the watched run cannot be resumed (engine version), else empty
   QString m_runStatus;
+  bool m_watchHasValidation = true;  // the watched run has validation images
   QFutureWatcher<Result<BestPreview>>* m_previewWatcher = nullptr;
 
   QTimer* m_timer = nullptr;

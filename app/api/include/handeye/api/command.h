@@ -21,19 +21,31 @@ struct CommandIO {
   bool errIsTerminal = false;  ///< stderr is a TTY: draw a progress bar, else plain lines
 };
 
-/// Prints progress for long commands: a redrawn bar on a terminal, plain "label: done/total"
-/// lines (at most a few per second) otherwise.
+/// Prints progress for long commands: a redrawn bar on a terminal (at most 20 redraws a
+/// second); otherwise plain "label: done/total" lines, the first at once, then at most one every
+/// kPlainIntervalMs, and always the last state on finish(), so a log holds a handful of lines.
 class ProgressPrinter {
  public:
-  ProgressPrinter(CommandIO& io, QString label);
+  /// Milliseconds on a monotonic clock; tests inject their own.
+  using Clock = std::function<qint64()>;
+  /// At most one plain (non-terminal) line per this interval.
+  static constexpr qint64 kPlainIntervalMs = 5000;
+
+  ProgressPrinter(CommandIO& io, QString label, Clock clock = {});
   ~ProgressPrinter();
   void update(qint64 done, qint64 total);
+  /// Ends the bar's line on a terminal; elsewhere prints the last state if it was not printed.
   void finish();
 
  private:
+  void printPlain(qint64 done, qint64 total);
+
   CommandIO& m_io;
   QString m_label;
+  Clock m_clock;
   qint64 m_lastMs = -1;
+  qint64 m_done = -1, m_total = -1;  ///< last update
+  bool m_lastPrinted = true;         ///< the last update's state was printed
   bool m_finished = false;
 };
 

@@ -35,13 +35,24 @@ bool isImageFile(const std::filesystem::path& file);
 /// "folder 'x' has no images (png, jpg, jpeg, bmp, tif, tiff)".
 Result<std::vector<std::filesystem::path>> listImageFiles(const std::filesystem::path& dir);
 
+/// An image of an import whose pixels the project already stores under another name: the
+/// project keeps one image per content, so it is not imported (and not reported as imported).
+struct SamePixels {
+  std::string name;      ///< the file stem that was not imported
+  std::string existing;  ///< the name the project stores these pixels under
+};
+
 /// Imports every image of `dir` under its file stem. Decodes and checks all files first
 /// ("image 'x/b.png' does not decode", two files with one stem, a stem the project already
 /// uses for other pixels, too large): on any error nothing is written. Then commits each image
 /// in its own transaction and calls `onImported` after each commit. Re-importing identical
-/// pixels is a no-op that still counts. Returns the number of images imported.
+/// pixels under the same name is a no-op that still counts. An image whose pixels are already
+/// stored under another name (or earlier in the same folder) is not imported: it is appended to
+/// `samePixels` (when given) and `onImported` is not called for it. Returns the number of images
+/// imported.
 Result<int> importImages(project::Project& project, const std::filesystem::path& dir,
-                         project::Role role = project::Role::Train, Progress onImported = {});
+                         project::Role role = project::Role::Train, Progress onImported = {},
+                         std::vector<SamePixels>* samePixels = nullptr);
 
 /// Outcome of a mask import.
 struct MaskImport {
