@@ -315,7 +315,10 @@ class ExportStage {
     if (ec || !fs::is_directory(m_target.parent_path()))
       return QStringLiteral("cannot create folder '%1'%2")
           .arg(fromStd(m_target.parent_path().string()), ec ? ": " + fromStd(ec.message()) : QString());
-    m_stage = m_target.parent_path() / ("." + m_target.filename().string() + ".export-" + std::to_string(::getpid()));
+    std::string stageName(1, '.');  // appending avoids a GCC 12 -Wrestrict false positive
+    stageName += m_target.filename().string();
+    stageName += ".export-" + std::to_string(::getpid());
+    m_stage = m_target.parent_path() / stageName;
     fs::remove_all(m_stage, ec);
     if (!fs::create_directory(m_stage, ec) || ec)
       return QStringLiteral("cannot write into folder '%1'%2")

@@ -12,6 +12,9 @@ function(handeye_app_test name)
     HANDEYE_PLUGIN_OUTPUT_DIR="${HANDEYE_PLUGIN_OUTPUT_DIR}")
   set_target_properties(${name} PROPERTIES AUTOMOC ON)
   add_dependencies(${name} handeye handeye_test_plugins)
+  if(TARGET labeler AND TARGET evolution)
+    add_dependencies(${name} labeler evolution)  # test_cli's --help loop runs every plugin command
+  endif()
   handeye_warnings(${name})
   if(NOT ARG_CASES)
     add_test(NAME ${name} COMMAND ${name})
@@ -29,10 +32,15 @@ endfunction()
 
 handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs SQLite::SQLite3
-  CASES versionAndHelp unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
+  CASES versionAndHelp everyCommandAndGroupAnswersHelp everyCommandErrorStartsWithError
+        unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
         missingProjectFile fileThatIsNotSqlite truncatedProject corruptProject
         projectFromNewerSchema readOnlyLocation createRefusesExistingFile imageThatDoesNotDecode
-        maskOfDifferentSize emptyFolder badRole guiWithoutDisplay pluginDirectoryThatDoesNotExist)
+        maskOfDifferentSize emptyFolder badRole labelmeHugeWidthAndEmptyLabel
+        exportMasksFailureLeavesNothing imageWithSamePixelsIsReportedApart guiWithoutDisplay pluginDirectoryThatDoesNotExist)
+# The two loops over every command start about 50 processes each.
+set_tests_properties(test_app_cli.everyCommandAndGroupAnswersHelp test_app_cli.everyCommandErrorStartsWithError
+  PROPERTIES TIMEOUT 400)
 handeye_app_test(test_app_kill SOURCES test_kill.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs)
 handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS handeye::app

@@ -8,6 +8,7 @@
 #include <QFileInfo>
 #include <QJsonArray>
 #include <QRegularExpression>
+#include <QSet>
 #include <QTest>
 
 #include <opencv2/core.hpp>
@@ -55,6 +56,27 @@ void writeImages(const QString& dir, int count) {
     QVERIFY2((run).err.contains(problem, Qt::CaseInsensitive), qPrintable((run).err));     \
   } while (0)
 
+/// Every command the host lists in `handeye --help` (built-ins and, with `pluginDirs`, the
+/// plugins'), as argument lists: {"project", "create"}, {"plugins"}, {"evolve", "run"} ...
+QList<QStringList> listedCommands(const QStringList& pluginDirs) {
+  QStringList args;
+  for (const QString& d : pluginDirs) args << "--plugin-dir" << d;
+  const Run h = runHandeye(args << "--help");
+  QList<QStringList> commands;
+  bool inList = false;
+  for (const QString& line : h.out.split('\n')) {
+    if (line == QLatin1String("Commands:")) {
+      inList = true;
+      continue;
+    }
+    if (!inList) continue;
+    if (line.trimmed().isEmpty()) break;
+    // "  project import-images      summary": the name is the first 26 columns.
+    commands << line.mid(2, 26).trimmed().split(' ', Qt::SkipEmptyParts);
+  }
+  return commands;
+}
+
 }  // namespace
 
 class CliTest : public QObject {
@@ -93,6 +115,79 @@ class CliTest : public QObject {
     QCOMPARE(ch.exitCode, 0);
     QVERIFY(ch.out.contains("Usage: handeye project import-images"));
     QVERIFY(ch.out.contains("--role"));
+  }
+
+  void everyCommandAndGroupAnswersHelp() {
+    // All plugins loaded: the build's own (labeler, evolution) and the test plugin with commands.
+    const QStringList dirs{HANDEYE_PLUGIN_OUTPUT_DIR, HANDEYE_TEST_PLUGIN_DIR};
+    const QList<QStringList> commands = listedCommands(dirs);
+    QSet<QString> groups;
+    for (const QStringList& c : commands) groups.insert(c.first());
+    // The listing itself must be complete, or the loop below proves nothing.
+    for (const char* expected : {"project", "demo", "plugins", "screenshot", "label", "evolve", "testpage"})
+      QVERIFY2(groups.contains(expected), expected);
+    QVERIFY2(commands.size() >= 20, qPrintable(QString::number(commands.size())));
+    QList<QStringList> all = commands;
+    for (const QString& g : groups)
+      if (!commands.contains(QStringList{g})) all << QStringList{g};  // the groups themselves
+    int checked = 0;
+    for (const QStringList& c : all) {
+      for (const char* flag : {"--help", "-h"}) {
+        QStringList args;
+        for (const QString& d : dirs) args << "--plugin-dir" << d;
+        const Run r = runHandeye(args << c << flag);
+        const QString what = c.join(' ') + ' ' + flag;
+        QVERIFY2(!r.crashed && r.exitCode == 0, qPrintable(what + ": " + r.err));
+        QVERIFY2(r.err.isEmpty(), qPrintable(what + ": " + r.err));
+        QVERIFY2(r.out.contains("handeye " + c.join(' '), Qt::CaseSensitive),
+                 qPrintable(what + ":\n" + r.out));
+        QVERIFY2(r.out.contains("sage: handeye"), qPrintable(what + ":\n" + r.out));
+        ++checked;
+      }
+    }
+    QCOMPARE(checked, 2 * int(all.size()));
+    // A group's help lists its commands.
+    const Run label = runHandeye({"label", "--help"});
+    QCOMPARE(label.exitCode, 0);
+    for (const char* sub : {"label classes", "label set-role", "label revisions", "label restore"})
+      QVERIFY2(label.out.contains(sub), qPrintable(label.out));
+    const Run project = runHandeye({"project", "-h"});
+    QVERIFY(project.out.contains("project export-masks"));
+    QVERIFY(!project.out.contains("demo create"));
+  }
+
+  void everyCommandErrorStartsWithError() {
+    // A usage error and a missing project, for every leaf command: one line, "error: ".
+    const QStringList dirs{HANDEYE_PLUGIN_OUTPUT_DIR};
+    const QString missing = path("no-such-project.handeye");
+    int checked = 0;
+    for (const QStringList& c : listedCommands(dirs)) {
+      if (c.size() < 2 && c.first() != QLatin1String("plugins") && c.first() != QLatin1String("screenshot"))
+        continue;
+      QStringList args;
+      for (const QString& d : dirs) args << "--plugin-dir" << d;
+      const Run bogus = runHandeye(QStringList(args) << c << "--no-such-option");
+      const QString what = c.join(' ');
+      QVERIFY2(bogus.exitCode != 0, qPrintable(what));
+      QVERIFY2(bogus.errLines().size() == 1 && bogus.err.startsWith("error: "),
+               qPrintable(what + ": " + bogus.err));
+      if (c.size() >= 2 && c.first() != QLatin1String("demo") && c.join(' ') != QLatin1String("project create")) {
+        // 1 and 3 positional arguments: a usage error for some commands, for the others (info,
+        // status, set-role, apply ...) opening the project that does not exist. Neither creates
+        // a file.
+        const QStringList positional{missing, "1", "img_000"};
+        for (int n : {1, 3}) {
+          const Run r = runHandeye(QStringList(args) << c << positional.mid(0, n) << "--out" << path("o")
+                                                     << "--class" << "hand");
+          QVERIFY2(r.exitCode != 0, qPrintable(what));
+          QVERIFY2(r.errLines().size() == 1 && r.err.startsWith("error: "), qPrintable(what + ": " + r.err));
+          QVERIFY2(!QFileInfo::exists(missing), qPrintable(what));
+          QVERIFY2(!QFileInfo::exists(path("o")), qPrintable(what));
+        }
+      }
+      ++checked;
+    }
+    QVERIFY(checked >= 16);
   }
 
   void unknownCommandAndUsage() {
@@ -205,11 +300,14 @@ class CliTest : public QObject {
     bytes.truncate(bytes.size() / 2 + 100);
     QVERIFY(writeBytes(file, bytes));
     Run r = runHandeye({"project", "info", file});
-    EXPECT_ONE_LINE_ERROR(r, "trunc.handeye", "");
+    EXPECT_ONE_LINE_ERROR(r, "trunc.handeye", "is corrupt: database disk image is malformed");
     QCOMPARE(fileBytes(file), bytes);
-    Run i = runHandeye({"project", "import-images", file, path("round-images")});
-    QVERIFY(i.exitCode != 0);
+    const QString images = path("trunc-new-images");
+    writeImages(images, 2);
+    Run i = runHandeye({"project", "import-images", file, images});
+    EXPECT_ONE_LINE_ERROR(i, "trunc.handeye", "is corrupt: database disk image is malformed");
     QCOMPARE(fileBytes(file), bytes);
+    QVERIFY(!QFileInfo::exists(file + "-wal"));
   }
 
   void corruptProject() {
@@ -219,8 +317,15 @@ class CliTest : public QObject {
     for (qsizetype k = bytes.size() / 2; k < bytes.size(); k += 7) bytes[k] = char(0xA5);
     QVERIFY(writeBytes(file, bytes));
     Run r = runHandeye({"project", "info", file});
-    EXPECT_ONE_LINE_ERROR(r, "corrupt.handeye", "");
+    EXPECT_ONE_LINE_ERROR(r, "corrupt.handeye", "is corrupt");
     QCOMPARE(fileBytes(file), bytes);
+    // A writing command is refused too and writes nothing.
+    const QString images = path("corrupt-new-images");
+    writeImages(images, 2);
+    Run i = runHandeye({"project", "import-images", file, images});
+    EXPECT_ONE_LINE_ERROR(i, "corrupt.handeye", "is corrupt");
+    QCOMPARE(fileBytes(file), bytes);
+    QVERIFY(!QFileInfo::exists(file + "-wal"));
   }
 
   void projectFromNewerSchema() {
@@ -242,14 +347,15 @@ class CliTest : public QObject {
     const QString blocker = path("iamafile");
     QVERIFY(writeBytes(blocker, "x"));
     Run r = runHandeye({"project", "create", blocker + "/sub/p.handeye"});
-    EXPECT_ONE_LINE_ERROR(r, "p.handeye", "");
+    EXPECT_ONE_LINE_ERROR(r, "p.handeye", "cannot create project");
+    QVERIFY2(r.err.contains("/sub' does not exist"), qPrintable(r.err));
     QCOMPARE(fileBytes(blocker), QByteArray("x"));
     if (::geteuid() != 0) {
       const QString locked = path("locked");
       QVERIFY(QDir().mkpath(locked));
       QVERIFY(QFile::setPermissions(locked, QFileDevice::ReadOwner | QFileDevice::ExeOwner));
       Run p = runHandeye({"project", "create", locked + "/p.handeye"});
-      EXPECT_ONE_LINE_ERROR(p, "p.handeye", "");
+      EXPECT_ONE_LINE_ERROR(p, "p.handeye", "is not writable");
       QVERIFY(!QFileInfo::exists(locked + "/p.handeye"));
       QFile::setPermissions(locked, QFileDevice::ReadOwner | QFileDevice::WriteOwner | QFileDevice::ExeOwner);
     }
@@ -270,7 +376,8 @@ class CliTest : public QObject {
     QVERIFY(writeBytes(dir + "/broken.png", "\x89PNG\r\n\x1a\n this is not really a png"));
     const QByteArray before = fileBytes(file);
     Run r = runHandeye({"project", "import-images", file, dir});
-    EXPECT_ONE_LINE_ERROR(r, "broken.png", "");
+    EXPECT_ONE_LINE_ERROR(r, "broken.png", "does not decode");
+    QVERIFY2(!r.err.contains("libpng"), qPrintable(r.err));
     QCOMPARE(fileBytes(file), before);
   }
 
@@ -292,10 +399,10 @@ class CliTest : public QObject {
     QVERIFY(QDir().mkpath(dir));
     const QByteArray before = fileBytes(file);
     Run r = runHandeye({"project", "import-images", file, dir});
-    EXPECT_ONE_LINE_ERROR(r, "nothing-here", "");
+    EXPECT_ONE_LINE_ERROR(r, "nothing-here", "has no images (png, jpg, jpeg, bmp, tif, tiff)");
     QCOMPARE(fileBytes(file), before);
     Run missing = runHandeye({"project", "import-images", file, path("no-such-folder")});
-    EXPECT_ONE_LINE_ERROR(missing, "no-such-folder", "");
+    EXPECT_ONE_LINE_ERROR(missing, "no-such-folder", "folder '" + path("no-such-folder") + "' does not exist");
     QCOMPARE(fileBytes(file), before);
   }
 
@@ -305,6 +412,107 @@ class CliTest : public QObject {
     Run r = runHandeye({"project", "import-images", file, path("round-images"), "--role", "testing"});
     EXPECT_ONE_LINE_ERROR(r, "testing", "role");
     QCOMPARE(fileBytes(file), before);
+  }
+
+  void labelmeHugeWidthAndEmptyLabel() {
+    const QString file = makeProject("labelme.handeye", 1);  // img_000, 64x48
+    const QString dir = path("labelme-json");
+    QVERIFY(QDir().mkpath(dir));
+    const QString json = dir + "/img_000.json";
+    auto write = [&](const QByteArray& width, const QByteArray& label) {
+      return writeBytes(json, "{\"imagePath\": \"img_000.png\", \"imageWidth\": " + width +
+                                  ", \"imageHeight\": 48, \"shapes\": [{\"label\": \"" + label +
+                                  "\", \"shape_type\": \"polygon\", \"points\": [[1, 1], [9, 1], [9, 9]]}]}");
+    };
+    const QByteArray before = fileBytes(file);
+    QVERIFY(write("1e12", "hand"));
+    Run huge = runHandeye({"project", "import-labelme", file, json});
+    EXPECT_ONE_LINE_ERROR(huge, "img_000.json", "imageWidth 1000000000000.0 is not a pixel count (1 to 1048576)");
+    QVERIFY2(!huge.err.contains("-2147483648"), qPrintable(huge.err));
+    QCOMPARE(fileBytes(file), before);
+    QVERIFY(write("64", ""));
+    Run empty = runHandeye({"project", "import-labelme", file, json});
+    EXPECT_ONE_LINE_ERROR(empty, "img_000.json", "polygon 1 has an empty label");
+    QCOMPARE(fileBytes(file), before);
+    Run emptyDir = runHandeye({"project", "import-labelme", file, dir});
+    EXPECT_ONE_LINE_ERROR(emptyDir, "img_000.json", "polygon 1 has an empty label");
+    QCOMPARE(fileBytes(file), before);
+    // The same file with a label imports: the checks refused only what was wrong.
+    QVERIFY(write("64", "hand"));
+    Run good = runHandeye({"project", "import-labelme", file, json, "--json"});
+    QVERIFY2(good.exitCode == 0, qPrintable(good.err));
+    QCOMPARE(good.json().value("imported").toInt(), 1);
+  }
+
+  void exportMasksFailureLeavesNothing() {
+    const QString file = makeProject("exportfail.handeye", 3);
+    const QString masks = path("exportfail-masks");
+    QDir().mkpath(masks);
+    for (int i = 0; i < 3; ++i)
+      QVERIFY(cv::imwrite(QStringLiteral("%1/img_%2.png").arg(masks).arg(i, 3, 10, QChar('0')).toStdString(),
+                          makeMask(i)));
+    Run im = runHandeye({"project", "import-masks", file, masks, "--class", "hand"});
+    QVERIFY2(im.exitCode == 0, qPrintable(im.err));
+    const QString parent = path("exportfail-out");
+    QVERIFY(QDir().mkpath(parent));
+    const QString out = parent + "/masks";
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "export-masks", file, out, "--coco", "/no/such/dir/c.json", "--images"});
+    EXPECT_ONE_LINE_ERROR(r, "/no/such/dir/c.json", "folder '/no/such/dir' does not exist");
+    QVERIFY(!QFileInfo::exists(out));
+    QCOMPARE(QDir(parent).entryList(QDir::AllEntries | QDir::Hidden | QDir::NoDotAndDotDot), QStringList());
+    QCOMPARE(fileBytes(file), before);
+    // A class that does not exist fails after the checks: nothing is left either, not even the
+    // parent folders the export would have created.
+    Run c = runHandeye({"project", "export-masks", file, parent + "/a/b/masks", "--class", "foot"});
+    EXPECT_ONE_LINE_ERROR(c, "foot", "class 'foot' does not exist");
+    QCOMPARE(QDir(parent).entryList(QDir::AllEntries | QDir::Hidden | QDir::NoDotAndDotDot), QStringList());
+    // A file where DIR should be is refused before anything is written.
+    QVERIFY(writeBytes(parent + "/afile", "x"));
+    Run f = runHandeye({"project", "export-masks", file, parent + "/afile", "--coco", parent + "/c.json"});
+    EXPECT_ONE_LINE_ERROR(f, "afile", "a file is in the way");
+    QCOMPARE(QDir(parent).entryList(QDir::AllEntries | QDir::Hidden | QDir::NoDotAndDotDot), QStringList({"afile"}));
+    // The COCO file may go into DIR itself; then everything appears together.
+    Run ok = runHandeye({"project", "export-masks", file, out, "--coco", out + "/coco.json"});
+    QVERIFY2(ok.exitCode == 0, qPrintable(ok.err));
+    QCOMPARE(QDir(out + "/hand").entryList({"*.png"}, QDir::Files).size(), 3);
+    QCOMPARE(QJsonDocument::fromJson(fileBytes(out + "/coco.json")).object().value("annotations").toArray().size(), 3);
+    QCOMPARE(QDir(parent).entryList(QDir::AllEntries | QDir::Hidden | QDir::NoDotAndDotDot),
+             QStringList({"afile", "masks"}));
+    // Into an existing DIR: merged, files of the same name replaced.
+    Run again = runHandeye({"project", "export-masks", file, out});
+    QVERIFY2(again.exitCode == 0, qPrintable(again.err));
+    QCOMPARE(QDir(out + "/hand").entryList({"*.png"}, QDir::Files).size(), 3);
+    QVERIFY(QFileInfo::exists(out + "/coco.json"));
+  }
+
+  void imageWithSamePixelsIsReportedApart() {
+    const QString file = makeProject("samepixels.handeye", 2);  // img_000, img_001
+    const QString dir = path("samepixels-images");
+    QDir().mkpath(dir);
+    QVERIFY(cv::imwrite((dir + "/copy_of_0.png").toStdString(), makeImage(0)));
+    QVERIFY(cv::imwrite((dir + "/fresh.png").toStdString(), makeImage(7)));
+    Run r = runHandeye({"project", "import-images", file, dir});
+    QVERIFY2(r.exitCode == 0, qPrintable(r.err));
+    QVERIFY2(r.out.contains("copy_of_0: same pixels as img_000, not imported\n"), qPrintable(r.out));
+    QVERIFY2(!r.out.contains("imported copy_of_0"), qPrintable(r.out));
+    QVERIFY(r.out.contains("imported fresh\n"));
+    QVERIFY2(r.out.contains("1 image(s) imported into " + file + " as train; 1 not imported (same pixels as an existing image)"),
+             qPrintable(r.out));
+    // Every name reported as imported exists; the copy's name does not.
+    Run info = runHandeye({"project", "info", file, "--json"});
+    QCOMPARE(info.json().value("images").toInt(), 3);
+    auto opened = handeye::project::Project::open(file.toStdString(), true);
+    QVERIFY(opened.ok());
+    QVERIFY(opened.value()->imageByName("fresh").value().has_value());
+    QVERIFY(!opened.value()->imageByName("copy_of_0").value().has_value());
+    Run j = runHandeye({"project", "import-images", file, dir, "--json"});
+    QVERIFY2(j.exitCode == 0, qPrintable(j.err));
+    const QJsonArray same = j.json().value("samePixels").toArray();
+    QCOMPARE(same.size(), 1);
+    QCOMPARE(same[0].toObject().value("name").toString(), QString("copy_of_0"));
+    QCOMPARE(same[0].toObject().value("samePixelsAs").toString(), QString("img_000"));
+    QCOMPARE(j.json().value("imported").toInt(), 1);  // fresh again: same name, same pixels
   }
 
   void guiWithoutDisplay() {

@@ -230,7 +230,9 @@ TEST_F(Interchange, ImportImagesReportsSamePixelsApart) {
   EXPECT_EQ(same[1].name, "new2");
   EXPECT_EQ(same[1].existing, "new");
   std::vector<std::string> names;
-  for (const auto& info : p->images().value()) names.push_back(info.name);
+  const auto all = p->images();
+  ASSERT_TRUE(all.ok());
+  for (const auto& info : all.value()) names.push_back(info.name);
   EXPECT_EQ(names, (std::vector<std::string>{"original", "new"}));  // every reported name exists
 }
 

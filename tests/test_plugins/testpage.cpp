@@ -58,7 +58,7 @@ class TestPagePlugin : public QObject, public handeye::api::IPlugin {
   QList<handeye::api::Command> commands() override {
     handeye::api::Command echo{"testpage", "echo", "print the arguments (test)",
                                [](const QStringList& args, handeye::api::CommandIO& io) {
-                                 if (args.contains("--help")) {
+                                 if (args.contains("--help") || args.contains("-h")) {
                                    io.out << "Usage: handeye testpage echo [ARGS...]\n";
                                    return 0;
                                  }
@@ -71,6 +71,10 @@ class TestPagePlugin : public QObject, public handeye::api::IPlugin {
                                }};
     handeye::api::Command job{"testpage", "count", "count to N on a job with progress (test)",
                               [this](const QStringList& args, handeye::api::CommandIO& io) {
+                                if (args.contains("--help") || args.contains("-h")) {
+                                  io.out << "Usage: handeye testpage count [N]\n";
+                                  return 0;
+                                }
                                 const int n = args.isEmpty() ? 5 : args.first().toInt();
                                 handeye::api::ProgressPrinter progress(io, "counting");
                                 auto* j = m_host->jobs()->start("count", [n, &progress](handeye::api::Job& job) {

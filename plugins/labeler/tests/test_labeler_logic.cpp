@@ -687,6 +687,14 @@ TEST_F(SessionTest, ExportThenImportCocoRoundTrips) {
 
 namespace {
 
+// Stroke `i` of the crash child, from one random stream: the parent replays the same strokes to
+// know every saved mask pixel for pixel without trusting what the child says.
+void crashStroke(cv::Mat& mask, cv::RNG& rng, int i) {
+  const cv::Point a(rng.uniform(0, 160), rng.uniform(0, 120));
+  const cv::Point b(rng.uniform(0, 160), rng.uniform(0, 120));
+  paintSegment(mask, a, b, rng.uniform(2, 10), i % 3 == 2);
+}
+
 int crashChild(const QString& path) {
   LabelSession s;
   if (auto r = s.open(path); !r) {
@@ -695,16 +703,14 @@ int crashChild(const QString& path) {
   }
   cv::RNG rng(1);
   for (int i = 0;; ++i) {
-    const cv::Point a(rng.uniform(0, 160), rng.uniform(0, 120));
-    const cv::Point b(rng.uniform(0, 160), rng.uniform(0, 120));
-    paintSegment(s.mask(), a, b, rng.uniform(2, 10), i % 3 == 2);
+    crashStroke(s.mask(), rng, i);
     s.maskEdited({0, 0, 160, 120}, "brush");
     auto r = s.flush();
     if (!r) {
       std::fprintf(stderr, "%s\n", r.message().c_str());
       return 1;
     }
-    std::printf("saved %d %d\n", r.value(), cv::countNonZero(s.mask()));
+    std::printf("saved %d %d\n", r.value(), i);
     std::fflush(stdout);
   }
 }
@@ -715,10 +721,17 @@ TEST(Crash, SigkillKeepsEveryReportedRevision) {
   QTemporaryDir dir;
   const QString path = QString::fromStdString(labtest::makeProject(dir, 1));
   ASSERT_FALSE(path.isEmpty());
+  cv::Mat initial;  // the mask the child starts from (the session opens the same image and class)
+  {
+    LabelSession s;
+    ASSERT_TRUE(s.open(path).ok());
+    initial = s.mask().clone();
+  }
+  ASSERT_FALSE(initial.empty());
   QProcess child;
   child.start(QCoreApplication::applicationFilePath(), {"--crash-child", path});
   ASSERT_TRUE(child.waitForStarted(5000));
-  std::map<int, int> reported;  // revision -> foreground
+  std::map<int, int> reported;  // revision -> index of the last stroke in it
   QByteArray buffer;
   QElapsedTimer t;
   t.start();
@@ -745,13 +758,30 @@ TEST(Crash, SigkillKeepsEveryReportedRevision) {
   ASSERT_TRUE(revs.ok());
   std::map<int, int> stored;
   for (const auto& m : revs.value()) stored[m.revision] = m.foreground;
-  for (const auto& [rev, fg] : reported) {
+  // Replay the strokes: after stroke i the mask must be exactly what revision(i) holds.
+  std::map<int, cv::Mat> expected;  // stroke index -> mask after it
+  int lastStroke = 0;
+  for (const auto& [rev, stroke] : reported) lastStroke = std::max(lastStroke, stroke);
+  {
+    cv::Mat replay = initial.clone();
+    cv::RNG rng(1);
+    for (int i = 0; i <= lastStroke; ++i) {
+      crashStroke(replay, rng, i);
+      expected[i] = replay.clone();
+    }
+  }
+  int distinct = 0;
+  for (const auto& [rev, stroke] : reported) {
     ASSERT_TRUE(stored.count(rev)) << "revision " << rev << " was reported saved but is missing";
-    EXPECT_EQ(stored[rev], fg) << "revision " << rev;
     auto mask = (*p)->loadMask(img, cls, rev);
     ASSERT_TRUE(mask.ok() && mask->has_value());
-    EXPECT_EQ(cv::countNonZero(**mask), fg);
+    const cv::Mat& want = expected.at(stroke);
+    ASSERT_EQ((*mask)->size(), want.size()) << "revision " << rev;
+    EXPECT_EQ(cv::countNonZero(**mask != want), 0) << "revision " << rev << " differs from stroke " << stroke;
+    EXPECT_EQ(stored[rev], cv::countNonZero(want)) << "revision " << rev;
+    if (stroke > 0 && !equal(expected.at(stroke), expected.at(stroke - 1))) ++distinct;
   }
+  EXPECT_GT(distinct, 10);  // the strokes really changed the mask from one revision to the next
 }
 
 int main(int argc, char** argv) {

@@ -2,7 +2,8 @@
 if(TARGET handeye)
   add_executable(test_evolution_cli test_evolution_cli.cpp)
   target_link_libraries(test_evolution_cli PRIVATE handeye::project handeye::demo handeye::cgp
-    handeye::imaging nlohmann_json::nlohmann_json GTest::gtest Qt6::Core opencv_core opencv_imgproc)
+    handeye::imaging nlohmann_json::nlohmann_json GTest::gtest Qt6::Core opencv_core opencv_imgproc
+    opencv_imgcodecs)
   target_compile_definitions(test_evolution_cli PRIVATE
     HANDEYE_BIN="$<TARGET_FILE:handeye>")
   add_dependencies(test_evolution_cli handeye evolution)

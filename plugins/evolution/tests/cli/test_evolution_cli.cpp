@@ -11,6 +11,9 @@
 #include <QCoreApplication>
 #include <QProcess>
 
+#include <handeye/cgp/apply.h>
+
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
@@ -120,6 +123,7 @@ void expectRefused(const fs::path& project, const QStringList& args, const std::
   std::string line = o.err;
   while (!line.empty() && line.back() == '\n') line.pop_back();
   EXPECT_EQ(line.find('\n'), std::string::npos) << "not one line: " << o.err;
+  EXPECT_EQ(o.err.rfind("error: ", 0), 0u) << "no error: prefix: " << o.err;
   if (fs::exists(project)) {
     EXPECT_EQ(countRows(project), before) << args.join(' ').toStdString();
   }
@@ -195,8 +199,14 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   EXPECT_EQ(j["status"], "finished");
   const int id = j["run"].get<int>();
   EXPECT_GE(j["evaluations"].get<int>(), 160);
-  EXPECT_GE(j["train"]["mcc"].get<double>(), 0.0);
-  EXPECT_FALSE(j["validation"].is_null());
+  // 160 evaluations of a 20-node genome on the demo's fingertips (seed 3, 80x60): the filter
+  // must already separate the fingertips clearly (a random filter scores about 0), and the
+  // fitness is 1 - |MCC| of the same score.
+  EXPECT_GE(j["train"]["mcc"].get<double>(), TRAIN_MCC_MIN) << run.out;
+  EXPECT_DOUBLE_EQ(j["train"]["fitness"].get<double>(), 1.0 - std::abs(j["train"]["mcc"].get<double>()));
+  EXPECT_LT(j["train"]["fitness"].get<double>(), 1.0);
+  ASSERT_FALSE(j["validation"].is_null());
+  EXPECT_GT(j["validation"]["mcc"].get<double>(), VALIDATION_MCC_MIN) << run.out;
   EXPECT_NE(run.err.find("run " + std::to_string(id) + ":"), std::string::npos)
       << "no progress lines: " << run.err;
   {
@@ -257,6 +267,44 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     EXPECT_TRUE(fs::exists(dir.path() / "masks" / f)) << f;
   json aj = json::parse(ap.out);
   EXPECT_EQ(aj["images"].size(), 2u);
+  // The written masks and overlays are the engine's (cgp::applyFilter on the run's best genome at
+  // the run's working size), pixel for pixel, and the reported MCC is the engine's confusion's.
+  {
+    auto p = Project::open(project, true);
+    ASSERT_TRUE(p.ok()) << p.message();
+    const auto bests = (*p)->bests(id).value();
+    ASSERT_FALSE(bests.empty());
+    auto genome = cgp::fromJson(bests.back().genomeJson);
+    ASSERT_TRUE(genome.ok()) << genome.message();
+    const json ds = json::parse((*p)->run(id)->datasetJson);
+    const cv::Size working(ds["workingSize"][0].get<int>(), ds["workingSize"][1].get<int>());
+    EXPECT_EQ(working, cv::Size(80, 60));
+    const auto cls = (*p)->classByName("icub-fingertips").value();
+    ASSERT_TRUE(cls.has_value());
+    int index = 0;
+    for (const char* name : {"icub_01", "icub_12"}) {
+      SCOPED_TRACE(name);
+      const auto info = (*p)->imageByName(name).value();
+      ASSERT_TRUE(info.has_value());
+      const cv::Mat image = (*p)->loadImage(info->id).value();
+      const auto truth = (*p)->loadMask(info->id, cls->id).value();
+      ASSERT_TRUE(truth.has_value());
+      auto engine = cgp::applyFilter(*genome, image, working, *truth);
+      ASSERT_TRUE(engine.ok()) << engine.message();
+      const cv::Mat mask = cv::imread((dir.path() / "masks" / (std::string(name) + ".png")).string(),
+                                      cv::IMREAD_UNCHANGED);
+      ASSERT_EQ(mask.size(), image.size());
+      ASSERT_EQ(mask.type(), CV_8UC1);
+      EXPECT_EQ(cv::countNonZero(mask != engine->mask), 0);
+      const cv::Mat overlay = cv::imread(
+          (dir.path() / "masks" / (std::string(name) + "_overlay.png")).string(), cv::IMREAD_COLOR);
+      ASSERT_EQ(overlay.size(), engine->overlay.size());
+      EXPECT_EQ(cv::norm(overlay, engine->overlay, cv::NORM_INF), 0.0);
+      EXPECT_DOUBLE_EQ(aj["images"][index]["mcc"].get<double>(), imaging::mcc(engine->confusion));
+      EXPECT_EQ(aj["images"][index]["foreground"].get<int>(), cv::countNonZero(engine->mask));
+      ++index;
+    }
+  }
 
   // A genome file exported with the run applies too.
   Output ag = runHandeye(evolve({"apply", q(project), q(dir.path() / "export" / "genome.json"),
@@ -417,6 +465,19 @@ TEST(EvolveCli, BadInputIsRefusedWithOneLineAndNothingStored) {
                         q(dir.path() / "am")}),
                 "image 'nothing_here' is neither a file nor an image of 'demo.handeye'");
   EXPECT_FALSE(fs::exists(dir.path() / "am"));
+  // An image that does not decode: our one line only (libpng's own "libpng error: ..." line
+  // is filtered), the file named, nothing written.
+  const QString broken = write("broken.png", std::string("\x89PNG\r\n\x1a\n this is not really a png"));
+  {
+    Output o = runHandeye(evolve({"apply", q(project), write("good.json", good), broken, "--out",
+                                  q(dir.path() / "am")}));
+    EXPECT_EQ(o.err.find("libpng"), std::string::npos) << o.err;
+  }
+  expectRefused(project,
+                evolve({"apply", q(project), write("good.json", good), broken, "--out",
+                        q(dir.path() / "am")}),
+                "image '" + broken.toStdString() + "' does not decode");
+  EXPECT_FALSE(fs::exists(dir.path() / "am"));
 
   // --json errors are one JSON object too.
   Output o = runHandeye(evolve({"status", q(project), "99", "--json"}));
@@ -451,8 +512,32 @@ TEST(EvolveCli, BadDatasetsAreRefused) {
   Output o = runHandeye(evolve({"run", q(project), "--allow-no-validation", "--max-evaluations",
                              "80", "--islands", "2", "--nodes", "10"}));
   EXPECT_EQ(o.exitCode, 0) << o.err;
-  EXPECT_NE(o.out.find("no validation images"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("validation: none"), std::string::npos) << o.out;
+  EXPECT_EQ(o.out.find("validation MCC"), std::string::npos) << o.out;
   EXPECT_EQ(countRows(project).runs, 1u);
+  // Every view of that run says "none" / null instead of a validation MCC of 0.
+  Output js = runHandeye(evolve({"run", q(project), "--allow-no-validation", "--max-evaluations",
+                                 "80", "--islands", "2", "--nodes", "10", "--json"}));
+  ASSERT_EQ(js.exitCode, 0) << js.err;
+  const json rj = json::parse(js.out);
+  EXPECT_TRUE(rj["validation"].is_null()) << js.out;
+  const std::string runId = std::to_string(rj["run"].get<int>());
+  Output list = runHandeye(evolve({"status", q(project)}));
+  ASSERT_EQ(list.exitCode, 0) << list.err;
+  EXPECT_NE(list.out.find("validation: none"), std::string::npos) << list.out;
+  EXPECT_EQ(list.out.find("validation MCC"), std::string::npos) << list.out;
+  Output detail = runHandeye(evolve({"status", q(project), QString::fromStdString(runId)}));
+  ASSERT_EQ(detail.exitCode, 0) << detail.err;
+  EXPECT_NE(detail.out.find("validation:      none"), std::string::npos) << detail.out;
+  EXPECT_EQ(detail.out.find("validation MCC"), std::string::npos) << detail.out;
+  Output dj = runHandeye(evolve({"status", q(project), QString::fromStdString(runId), "--json"}));
+  ASSERT_EQ(dj.exitCode, 0) << dj.err;
+  const json d = json::parse(dj.out);
+  EXPECT_EQ(d["validation"], false);
+  EXPECT_TRUE(d["best"]["validationMcc"].is_null()) << dj.out;
+  EXPECT_TRUE(d["best"]["validationIou"].is_null()) << dj.out;
+  EXPECT_TRUE(d["result"]["validation"].is_null()) << dj.out;
+  EXPECT_TRUE(d["best"]["trainMcc"].is_number());
 }
 
 int main(int argc, char** argv) {
