@@ -199,20 +199,24 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   EXPECT_EQ(j["status"], "finished");
   const int id = j["run"].get<int>();
   EXPECT_GE(j["evaluations"].get<int>(), 160);
-  // 160 evaluations of a 20-node genome on the demo's fingertips (seed 3, 80x60): the filter
-  // must already separate the fingertips clearly (a random filter scores about 0), and the
-  // fitness is 1 - |MCC| of the same score.
-  EXPECT_GE(j["train"]["mcc"].get<double>(), TRAIN_MCC_MIN) << run.out;
+  // 160 evaluations of a 20-node genome on the demo's fingertips (seed 3, 80x60) reach a train
+  // MCC of 0.205 and a validation MCC of 0.187 on this engine: the filter already finds the
+  // fingertips (an all-foreground or all-background output scores 0), with margin for engine
+  // changes that keep the run's meaning. The fitness is 1 - |MCC| of the same score.
+  EXPECT_GE(j["train"]["mcc"].get<double>(), 0.15) << run.out;
   EXPECT_DOUBLE_EQ(j["train"]["fitness"].get<double>(), 1.0 - std::abs(j["train"]["mcc"].get<double>()));
   EXPECT_LT(j["train"]["fitness"].get<double>(), 1.0);
   ASSERT_FALSE(j["validation"].is_null());
-  EXPECT_GT(j["validation"]["mcc"].get<double>(), VALIDATION_MCC_MIN) << run.out;
+  EXPECT_GE(j["validation"]["mcc"].get<double>(), 0.10) << run.out;
   EXPECT_NE(run.err.find("run " + std::to_string(id) + ":"), std::string::npos)
       << "no progress lines: " << run.err;
   {
     auto p = Project::open(project, true);
     auto bests = (*p)->bests(id);
     ASSERT_FALSE(bests->empty());
+    // Evolution improved on its first generation: later new bests have a lower fitness.
+    ASSERT_GE(bests->size(), 2u);
+    EXPECT_LT(bests->back().trainFitness, bests->front().trainFitness);
     EXPECT_DOUBLE_EQ(bests->back().trainMcc, j["train"]["mcc"].get<double>());
     EXPECT_DOUBLE_EQ(bests->back().validationMcc, j["validation"]["mcc"].get<double>());
   }
