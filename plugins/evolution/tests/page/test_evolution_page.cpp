@@ -7,6 +7,7 @@
 #include "evolutionpage.h"
 #include "fitnesschart.h"
 #include "resultgrid.h"
+#include "runcontroller.h"
 
 #include <handeye/cgp/evolution.h>
 #include <handeye/demo/demo.h>
@@ -232,6 +233,70 @@ class TestEvolutionPage : public QObject {
     QVERIFY2(page.problem().contains(QStringLiteral("validation images")), qPrintable(page.problem()));
     QVERIFY2(page.problem().contains(QStringLiteral("train")), qPrintable(page.problem()));
     QVERIFY(!page.startButton()->isEnabled());
+  }
+
+  void runWithoutValidationShowsNone() {
+    // Run 1 with the demo's validation images, run 2 (--allow-no-validation) after they became
+    // training images: the page must say "none" for run 2, never "MCC 0.000".
+    const std::string path = demoCopy();
+    RunRequest req;
+    req.className = kClass;
+    req.params.islands = 2;
+    req.params.nodes = 20;
+    req.params.seed = 7;
+    req.params.threads = 2;
+    req.params.maxEvaluations = 80;
+    req.params.workingSize = {80, 60};
+    {
+      RunController controller(path);
+      auto first = controller.start(req);
+      QVERIFY2(first, first ? "" : first.error().message.c_str());
+      QVERIFY(first->validationImages > 0);
+    }
+    {
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      auto images = (*p)->images();
+      QVERIFY(images);
+      for (const auto& im : *images)
+        if (im.role == project::Role::Validation) QVERIFY((*p)->setRole(im.id, project::Role::Train));
+    }
+    project::Id second = 0;
+    {
+      RunController controller(path);
+      req.allowNoValidation = true;
+      auto run = controller.start(req);
+      QVERIFY2(run, run ? "" : run.error().message.c_str());
+      QCOMPARE(run->validationImages, 0);
+      second = run->runId;
+    }
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.resize(1280, 800);
+    page.show();
+    QCOMPARE(page.watchedRun(), second);
+    QTableWidget* runs = page.runsTable();
+    QCOMPARE(runs->rowCount(), 2);
+    int validationColumn = -1;
+    for (int c = 0; c < runs->columnCount(); ++c)
+      if (runs->horizontalHeaderItem(c) && runs->horizontalHeaderItem(c)->text() == QLatin1String("val MCC"))
+        validationColumn = c;
+    QVERIFY(validationColumn >= 0);
+    QCOMPARE(runs->item(0, 0)->text(), QString::number(second));  // newest first
+    QCOMPARE(runs->item(0, validationColumn)->text(), QString("none"));
+    bool number = false;
+    const double firstMcc = runs->item(1, validationColumn)->text().toDouble(&number);
+    QVERIFY2(number, qPrintable(runs->item(1, validationColumn)->text()));
+    QVERIFY(firstMcc != 0.0);
+    auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
+    QVERIFY(status);
+    QTRY_VERIFY_WITH_TIMEOUT(status->text().contains(QStringLiteral("train MCC")), 10000);
+    QVERIFY2(status->text().contains(QStringLiteral("validation: none")), qPrintable(status->text()));
+    QVERIFY2(!status->text().contains(QStringLiteral("validation MCC")), qPrintable(status->text()));
+    // Watching run 1 shows its validation MCC again.
+    page.watchRun(second - 1);
+    QTRY_VERIFY_WITH_TIMEOUT(status->text().contains(QStringLiteral("validation MCC")), 10000);
   }
 
   void mismatchingEngineVersion() {
