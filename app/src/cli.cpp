@@ -40,6 +40,7 @@ const QList<Builtin>& builtins() {
       {"project", "import-coco", "import masks from a COCO instances JSON [--class]"},
       {"project", "import-labelme", "import masks from labelme JSON files [--class]"},
       {"project", "export-masks", "write the latest masks as PNGs [--class] [--coco] [--polygons]"},
+      {"project", "backup", "write a consistent copy of a project, also while it is written [--force]"},
       {"demo", "create", "create the synthetic demo project [--seed N]"},
       {"plugins", "", "list loaded and failed plugins [--json]"},
       {"screenshot", "", "render a page of the main window to a PNG (no display needed)"},

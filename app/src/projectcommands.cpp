@@ -114,6 +114,36 @@ int projectInfo(const QStringList& args, api::CommandIO& io) {
   return kExitOk;
 }
 
+int projectBackup(const QStringList& args, api::CommandIO& io) {
+  QCommandLineParser p;
+  p.setApplicationDescription("Write a consistent single-file copy of a project, also while other "
+                              "processes write to it (SQLite's online backup). The copy is written "
+                              "beside OUT and renamed into place: a failure leaves nothing.");
+  p.addPositionalArgument("PROJECT", "the .handeye file");
+  p.addPositionalArgument("OUT", "the copy (a new file)");
+  const QCommandLineOption forceOpt("force", "replace OUT when it exists");
+  p.addOption(forceOpt);
+  if (int rc = parseCommandLine(p, "project backup PROJECT OUT [--force]", args, io, 2, 2); rc >= 0) return rc;
+  const QString file = p.positionalArguments().at(0);
+  const QString out = p.positionalArguments().at(1);
+  auto opened = openProject(file, true);
+  if (!opened) return reportError(io, fromStd(opened.message()));
+  auto copied = opened.value()->backup(toPath(out), p.isSet(forceOpt));
+  if (!copied) {
+    QString message = fromStd(copied.message());
+    if (!p.isSet(forceOpt) && message.endsWith(QLatin1String("the file already exists")))
+      message += QLatin1String(" (--force replaces it)");
+    return reportError(io, message);
+  }
+  if (io.json)
+    printJson(io, QJsonObject{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
+                              {"backup", QFileInfo(out).absoluteFilePath()},
+                              {"bytes", qint64(copied.value().bytes)}, {"pages", copied.value().pages}});
+  else
+    io.out << "backed up " << file << " to " << out << " (" << copied.value().bytes << " bytes)\n";
+  return kExitOk;
+}
+
 #ifdef HANDEYE_HAVE_INTERCHANGE
 /// Prints a mask import's outcome.
 int reportMaskImport(api::CommandIO& io, const QString& file, const QString& className,
@@ -328,9 +358,10 @@ int runProjectCommand(const QString& sub, const QStringList& args, api::CommandI
   if (sub == QLatin1String("import-coco")) return projectImportCoco(args, io);
   if (sub == QLatin1String("import-labelme")) return projectImportLabelme(args, io);
   if (sub == QLatin1String("export-masks")) return projectExportMasks(args, io);
+  if (sub == QLatin1String("backup")) return projectBackup(args, io);
   return reportError(io, QStringLiteral("'project' has no subcommand '%1'; it has: create, info, "
                                         "import-images, import-masks, import-coco, import-labelme, "
-                                        "export-masks").arg(sub),
+                                        "export-masks, backup").arg(sub),
                      kExitUsage);
 }
 

@@ -423,7 +423,20 @@ struct Project::Impl {
 };
 
 Project::Project(std::unique_ptr<Impl> impl) : m(std::move(impl)) {}
-Project::~Project() = default;
+
+// SQLite checkpoints and removes the -wal by itself only when the closing connection is the
+// last one of the file; while a reader (the GUI, another command) keeps the project open, the
+// latest commits would stay in the -wal, and a copy of the .handeye file alone would lose them.
+// So a writable connection moves the WAL into the main file and truncates it before closing.
+// A reader in the middle of a read transaction makes TRUNCATE wait: at most 200 ms, then the
+// close goes on (the commits are safe in the -wal; the next checkpoint moves them).
+Project::~Project() {
+  if (!m || !m->db || m->readOnly) return;
+  sqlite3* db = m->h();
+  if (!sqlite3_get_autocommit(db)) return;  // never checkpoint under an open transaction
+  sqlite3_busy_timeout(db, 200);
+  sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_TRUNCATE, nullptr, nullptr);
+}
 
 Result<std::unique_ptr<Project>> Project::create(const fs::path& file) {
   const std::string name = quoted(file);

@@ -122,6 +122,13 @@ struct EpochWrite {
   std::optional<Checkpoint> checkpoint;
 };
 
+/// What Project::backup wrote.
+struct BackupInfo {
+  std::filesystem::path file;   ///< the copy (OUT)
+  std::int64_t bytes = 0;       ///< its size
+  int pages = 0;                ///< database pages copied
+};
+
 /// An open project file. Not thread-safe: use one Project per thread (SQLite WAL lets several
 /// connections, in this or other processes, read while one writes).
 class Project {
@@ -142,7 +149,10 @@ class Project {
   /// leaves the (empty) -wal / -shm side files behind when it closes; they are harmless.
   static Result<std::unique_ptr<Project>> open(const std::filesystem::path& file,
                                                bool readOnly = false);
-  /// Closes the connection (the last writable connection checkpoints and removes the -wal).
+  /// Closes the connection. A writable connection first checkpoints the WAL into the main file
+  /// and truncates it (`PRAGMA wal_checkpoint(TRUNCATE)`, waiting at most 200 ms for readers),
+  /// so the `.handeye` file alone holds every commit once the last writer has closed; a busy
+  /// checkpoint is skipped, never an error. The last connection also removes the -wal / -shm.
   ~Project();
   Project(const Project&) = delete;
   Project& operator=(const Project&) = delete;
@@ -157,6 +167,15 @@ class Project {
   Result<std::string> integrityCheck();
   /// PRAGMA journal_mode ("wal").
   Result<std::string> journalMode();
+
+  /// Writes a consistent copy of the project to `out` with SQLite's online backup API: one read
+  /// transaction copies every committed page (other connections, in this or other processes,
+  /// keep writing meanwhile), into a temporary file beside `out` that is checked
+  /// (`quick_check`), switched to journal mode DELETE (a single self-contained file: no -wal
+  /// needed, opens read-only even on read-only media), synced and renamed to `out`.
+  /// Refuses an existing `out` unless `replace` is true, `out` being the project itself, a
+  /// missing or read-only folder; on any failure nothing is left at `out` or beside it.
+  Result<BackupInfo> backup(const std::filesystem::path& out, bool replace = false);
 
   /// Runs fn inside one transaction (nested calls join the outer one); rolls back when fn
   /// returns an error or throws. The outer level is BEGIN IMMEDIATE (waits up to 5 s for another
