@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -1193,6 +1194,247 @@ int sigkillWriter(const char* path) {
     std::fflush(stdout);
   }
   return 0;
+}
+
+
+// ---- backups and the side files ----------------------------------------------------------------
+
+/// Names of the entries of a folder, sorted.
+std::set<std::string> folderEntries(const fs::path& dir) {
+  std::set<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
+  return out;
+}
+
+/// Checks a backup: integrity_check passes, no side file is needed (journal mode DELETE in the
+/// header), and it holds img_0 .. img_{n-1} with their exact pixels for some n >= atLeast.
+/// Returns n.
+std::size_t expectCompleteCopy(const fs::path& copy, std::size_t atLeast) {
+  const std::vector<char> header = fileBytes(copy);
+  EXPECT_GE(header.size(), 100u);
+  if (header.size() < 100) return 0;
+  // Bytes 18 / 19: file format write / read version, 1 = rollback journal, 2 = WAL.
+  EXPECT_EQ(int(header[18]), 1) << copy << " still says WAL";
+  EXPECT_EQ(int(header[19]), 1) << copy;
+  EXPECT_FALSE(fs::exists(copy.string() + "-wal"));
+  auto p = Project::open(copy, true);
+  EXPECT_TRUE(p.ok()) << p.message();
+  if (!p.ok()) return 0;
+  auto check = (*p)->integrityCheck();
+  EXPECT_TRUE(check.ok() && *check == "ok") << check.message() << (check.ok() ? *check : "");
+  auto images = (*p)->images();
+  EXPECT_TRUE(images.ok()) << images.message();
+  if (!images.ok()) return 0;
+  EXPECT_GE(images->size(), atLeast) << copy << " lost committed images";
+  for (std::size_t i = 0; i < images->size(); ++i) {
+    const ImageInfo& info = (*images)[i];
+    EXPECT_EQ(info.name, "img_" + std::to_string(i)) << "the copy is not one committed state";
+    if (i % 7 != 0 && i + 1 != images->size()) continue;  // pixels of a sample (decoding is slow)
+    auto pixels = (*p)->loadImage(info.id);
+    EXPECT_TRUE(pixels.ok()) << pixels.message();
+    if (pixels.ok()) {
+      EXPECT_TRUE(sameMat(*pixels, crashImage(int(i)))) << info.name;
+    }
+  }
+  return images->size();
+}
+
+TEST_F(ProjectTest, BackupWhileAnotherThreadWritesHoldsEveryCommittedRow) {
+  ASSERT_TRUE(make());
+  std::atomic<int> committed{0};
+  std::atomic<bool> stop{false};
+  std::string writerError;
+  std::thread writer([&] {
+    auto w = Project::open(file());
+    if (!w.ok()) {
+      writerError = w.message();
+      return;
+    }
+    for (int i = 0; !stop && i < 400; ++i) {
+      auto id = (*w)->addImage("img_" + std::to_string(i), crashImage(i));
+      if (!id.ok()) {
+        writerError = id.message();
+        return;
+      }
+      ++committed;
+    }
+  });
+  while (committed < 3 && writerError.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  auto source = Project::open(file(), true);
+  ASSERT_TRUE(source.ok()) << source.message();
+  std::vector<std::size_t> counts;
+  for (int k = 0; k < 4; ++k) {
+    const int before = committed;
+    const fs::path out = file("copy" + std::to_string(k) + ".handeye");
+    auto b = (*source)->backup(out);
+    ASSERT_TRUE(b.ok()) << b.message();
+    EXPECT_EQ(b->file, out);
+    EXPECT_EQ(b->bytes, std::int64_t(fs::file_size(out)));
+    counts.push_back(expectCompleteCopy(out, std::size_t(before)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
+  stop = true;
+  writer.join();
+  ASSERT_TRUE(writerError.empty()) << writerError;
+  // The writer went on between the copies (else the test would prove nothing about concurrency).
+  EXPECT_LT(counts.front(), std::size_t(committed.load()));
+  // Nothing but the project, its side files and the copies is left in the folder.
+  for (const std::string& name : folderEntries(m_dir))
+    EXPECT_TRUE(name.rfind("p.handeye", 0) == 0 || name.rfind("copy", 0) == 0) << name;
+}
+
+TEST_F(ProjectTest, BackupWhileAnotherProcessWrites) {
+  ASSERT_TRUE(make());
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(fds[1], STDOUT_FILENO);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    ::execl("/proc/self/exe", "test_project", "--sigkill-writer", file().c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  FILE* in = ::fdopen(fds[0], "r");
+  ASSERT_NE(in, nullptr);
+  auto source = Project::open(file(), true);
+  ASSERT_TRUE(source.ok()) << source.message();
+  char line[256];
+  int done = 0;
+  std::vector<std::size_t> counts;
+  while (counts.size() < 3 && std::fgets(line, sizeof line, in)) {
+    ASSERT_EQ(std::strncmp(line, "done ", 5), 0) << line;
+    if (++done % 8 != 0) continue;
+    // Every image reported so far is committed: the copy must hold it.
+    const fs::path out = file("copy" + std::to_string(counts.size()) + ".handeye");
+    auto b = (*source)->backup(out);
+    ASSERT_TRUE(b.ok()) << b.message();
+    counts.push_back(expectCompleteCopy(out, std::size_t(done)));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  std::fclose(in);
+  ASSERT_EQ(counts.size(), 3u);
+  EXPECT_LT(counts[0], counts[2]);
+}
+
+TEST_F(ProjectTest, BackupRefusesBadOutputAndLeavesNothing) {
+  const fs::path src = populated();
+  auto p = Project::open(src, true);
+  ASSERT_TRUE(p.ok()) << p.message();
+  const fs::path existing = file("existing.handeye");
+  writeBytes(existing, {'k', 'e', 'e', 'p'});
+  fs::create_directory(m_dir / "folder");
+  writeBytes(m_dir / "plain-file", {'x'});
+  const std::set<std::string> before = folderEntries(m_dir);
+
+  struct Case {
+    fs::path out;
+    std::string words;
+  };
+  const std::vector<Case> cases = {
+      {existing, "the file already exists"},
+      {m_dir / "no-such-folder" / "c.handeye", "folder '" + (m_dir / "no-such-folder").string() + "' does not exist"},
+      {m_dir / "folder", "it is a folder"},
+      {m_dir / "plain-file" / "c.handeye", "is not a folder"},
+      {src, "it is the project itself"},
+  };
+  for (const Case& c : cases) {
+    auto b = (*p)->backup(c.out);
+    ASSERT_FALSE(b.ok()) << c.out;
+    EXPECT_NE(b.message().find(c.words), std::string::npos) << b.message();
+    EXPECT_EQ(b.message().rfind("cannot back up project '" + src.string() + "' to '", 0), 0)
+        << b.message();
+    EXPECT_EQ(b.message().find('\n'), std::string::npos) << b.message();
+  }
+  // The project itself is refused with replace as well.
+  EXPECT_FALSE((*p)->backup(src, true).ok());
+  EXPECT_EQ(folderEntries(m_dir), before);
+  EXPECT_EQ(fileBytes(existing), std::vector<char>({'k', 'e', 'e', 'p'}));
+  EXPECT_TRUE(folderEntries(m_dir / "folder").empty());
+
+  // replace = true overwrites a file with a complete copy.
+  auto replaced = (*p)->backup(existing, true);
+  ASSERT_TRUE(replaced.ok()) << replaced.message();
+  auto copy = Project::open(existing, true);
+  ASSERT_TRUE(copy.ok()) << copy.message();
+  EXPECT_EQ((*copy)->images()->size(), 8u);
+  auto cls = (*copy)->classByName("hand");
+  ASSERT_TRUE(cls.ok() && cls->has_value());
+  EXPECT_EQ((*copy)->latestMasks((*cls)->id)->size(), 8u);
+}
+
+TEST_F(ProjectTest, BackupIntoReadOnlyFolderLeavesNothingWhenNotRoot) {
+  if (isRoot()) GTEST_SKIP() << "root writes into read-only folders";
+  const fs::path src = populated();
+  auto p = Project::open(src, true);
+  ASSERT_TRUE(p.ok());
+  const fs::path ro = m_dir / "ro";
+  fs::create_directory(ro);
+  fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+  auto b = (*p)->backup(ro / "c.handeye");
+  fs::permissions(ro, fs::perms::owner_all);
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.message().find("is not writable"), std::string::npos) << b.message();
+  EXPECT_TRUE(folderEntries(ro).empty());
+}
+
+TEST_F(ProjectTest, ClosingAWriterCheckpointsTheWalWhileAReaderStaysOpen) {
+  ASSERT_TRUE(make());
+  // A reader keeps the file open, as the GUI does: SQLite alone would then leave the latest
+  // commits in the -wal when the writer closes.
+  auto reader = Project::open(file(), true);
+  ASSERT_TRUE(reader.ok()) << reader.message();
+  ASSERT_EQ((*reader)->images()->size(), 0u);
+  {
+    auto writer = Project::open(file());
+    ASSERT_TRUE(writer.ok()) << writer.message();
+    for (int i = 0; i < 12; ++i) ASSERT_TRUE((*writer)->addImage("img_" + std::to_string(i), crashImage(i)).ok());
+    EXPECT_GT(fs::file_size(file().string() + "-wal"), 0u);  // the commits are in the WAL now
+  }
+  const fs::path wal = file().string() + "-wal";
+  std::error_code ec;
+  const auto walBytes = fs::exists(wal) ? fs::file_size(wal, ec) : 0;
+  EXPECT_EQ(walBytes, 0u) << "the -wal still holds " << walBytes << " bytes";
+  // Copying only the .handeye (no side files) gives the latest commits.
+  const fs::path elsewhere = m_dir / "elsewhere";
+  fs::create_directory(elsewhere);
+  fs::copy_file(file(), elsewhere / "p.handeye");
+  auto copy = Project::open(elsewhere / "p.handeye", true);
+  ASSERT_TRUE(copy.ok()) << copy.message();
+  auto images = (*copy)->images();
+  ASSERT_TRUE(images.ok());
+  EXPECT_EQ(images->size(), 12u);
+  EXPECT_EQ((*reader)->images()->size(), 12u);
+}
+
+TEST_F(ProjectTest, CloseDoesNotWaitLongForABusyReader) {
+  ASSERT_TRUE(make());
+  auto reader = Project::open(file(), true);
+  ASSERT_TRUE(reader.ok());
+  auto writer = Project::open(file());
+  ASSERT_TRUE(writer.ok());
+  ASSERT_TRUE((*writer)->addClass("hand").ok());
+  // The reader holds a read transaction on the snapshot before the next commit, so a TRUNCATE
+  // checkpoint cannot finish: the close must give up quickly and still lose nothing.
+  ASSERT_TRUE((*reader)->transaction([&]() -> handeye::Result<void> {
+    auto classes = (*reader)->classes();
+    EXPECT_EQ(classes->size(), 1u);
+    EXPECT_TRUE((*writer)->addClass("head").ok());
+    const auto start = std::chrono::steady_clock::now();
+    writer->reset();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_LT(seconds, 2.0);
+    return handeye::success();
+  }).ok());
+  auto again = Project::open(file(), true);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ((*again)->classes()->size(), 2u);
 }
 
 }  // namespace
