@@ -19,6 +19,23 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video features2
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+
+# HANDEYE_BUILD_FUZZERS: the libFuzzer targets of fuzz/ and the core libraries they need, nothing
+# else (no Qt, no app, no tests). Use the `fuzz` preset (clang, its own build-fuzz/ folder).
+option(HANDEYE_BUILD_FUZZERS "Build only the libFuzzer targets under fuzz/ (needs clang)" OFF)
+if(HANDEYE_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HANDEYE_BUILD_FUZZERS needs clang for libFuzzer (found "
+            "${CMAKE_CXX_COMPILER_ID}); configure with `cmake --preset fuzz`")
+  endif()
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_subdirectory(core)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets Charts Svg SvgWidgets Test Concurrent)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
