@@ -979,6 +979,40 @@ TEST_F(ProjectTest, RunLifecycle) {
   EXPECT_EQ((*all)[1].id, *second);
 }
 
+TEST_F(ProjectTest, RunStoreOwnsTheRunTables) {
+  auto p = make();
+  ASSERT_TRUE(p);
+  // Schema step 2 is the run store's own migration.
+  EXPECT_STREQ(detail::migrationSql(2), detail::runStoreMigration());
+  EXPECT_NE(std::string(detail::runStoreMigration()).find("CREATE TABLE runs"), std::string::npos);
+  RunStore store = p->runStore();
+  RunRecord r;
+  r.seed = 42;
+  r.className = "hand";
+  r.engineVersion = "1";
+  auto id = store.createRun(r);
+  ASSERT_TRUE(id.ok()) << id.message();
+  // The store and Project's forwarders see the same rows.
+  auto viaProject = p->run(*id);
+  ASSERT_TRUE(viaProject.ok()) << viaProject.message();
+  EXPECT_EQ(viaProject->seed, 42u);
+  EXPECT_EQ(viaProject->status, "running");
+  EpochWrite epoch;
+  epoch.stats.push_back(GenerationStat{0, 1, 10, 50, 0.4, 0.6, 1.5});
+  ASSERT_TRUE(p->writeEpoch(*id, epoch).ok());
+  auto stats = store.generationStats(*id);
+  ASSERT_TRUE(stats.ok());
+  ASSERT_EQ(stats->size(), 1u);
+  EXPECT_EQ((*stats)[0].evaluations, 50);
+  EXPECT_EQ(store.run(*id + 1).message(), "run " + std::to_string(*id + 1) + " does not exist");
+  p.reset();
+  auto ro = Project::open(file(), true);
+  ASSERT_TRUE(ro.ok());
+  EXPECT_EQ((*ro)->runStore().setRunStatus(*id, "finished").message(),
+            "cannot set the status of run " + std::to_string(*id) + ": project '" + file().string() +
+                "' is open read-only");
+}
+
 TEST_F(ProjectTest, EpochsAreIncremental) {
   auto p = make();
   auto run = p->createRun(RunRecord{});

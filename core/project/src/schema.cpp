@@ -63,69 +63,6 @@ CREATE TABLE artefacts (
 CREATE INDEX artefacts_by_kind ON artefacts (kind, id);
 )sql";
 
-// v2: evolution runs. The runs row is the only run row ever updated (status, result, updated);
-// generations, bests and checkpoints are insert-only.
-const char* const kV2 = R"sql(
-CREATE TABLE runs (
-  id              INTEGER PRIMARY KEY,
-  status          TEXT    NOT NULL
-                  CHECK (status IN ('running', 'paused', 'stopped', 'finished', 'failed')),
-  seed            INTEGER NOT NULL,  -- the uint64 seed's bit pattern as int64
-  class_name      TEXT    NOT NULL,
-  engine_version  TEXT    NOT NULL,
-  settings        TEXT    NOT NULL DEFAULT '{}',
-  dataset         TEXT    NOT NULL DEFAULT '{}',
-  result          TEXT    NOT NULL DEFAULT '',
-  created         TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(,
-  updated         TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(
-);
-
-CREATE TABLE run_generations (
-  id            INTEGER PRIMARY KEY,
-  run_id        INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
-  island        INTEGER NOT NULL,
-  generation    INTEGER NOT NULL,
-  evaluations   INTEGER NOT NULL,
-  best_fitness  REAL    NOT NULL,
-  mean_fitness  REAL    NOT NULL,
-  seconds       REAL    NOT NULL
-);
-CREATE INDEX run_generations_by_run ON run_generations (run_id, id);
-
-CREATE TABLE run_bests (
-  id              INTEGER PRIMARY KEY,
-  run_id          INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
-  generation      INTEGER NOT NULL,
-  evaluations     INTEGER NOT NULL,
-  island          INTEGER NOT NULL,
-  seconds         REAL    NOT NULL,
-  train_fitness   REAL    NOT NULL,
-  train_mcc       REAL    NOT NULL,
-  train_iou       REAL    NOT NULL,
-  validation_mcc  REAL    NOT NULL,
-  validation_iou  REAL    NOT NULL,
-  genome          TEXT    NOT NULL
-);
-CREATE INDEX run_bests_by_run ON run_bests (run_id, id);
-
-CREATE TABLE run_checkpoints (
-  id           INTEGER PRIMARY KEY,
-  run_id       INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
-  generation   INTEGER NOT NULL,
-  evaluations  INTEGER NOT NULL,
-  created      TEXT    NOT NULL DEFAULT )sql" HANDEYE_NOW R"sql(,
-  state        TEXT    NOT NULL
-);
-CREATE INDEX run_checkpoints_by_run ON run_checkpoints (run_id, id);
-
-CREATE TRIGGER run_generations_are_append_only BEFORE UPDATE ON run_generations
-  BEGIN SELECT RAISE(ABORT, 'run statistics are never rewritten'); END;
-CREATE TRIGGER run_bests_are_append_only BEFORE UPDATE ON run_bests
-  BEGIN SELECT RAISE(ABORT, 'run bests are never rewritten'); END;
-CREATE TRIGGER run_checkpoints_are_append_only BEFORE UPDATE ON run_checkpoints
-  BEGIN SELECT RAISE(ABORT, 'run checkpoints are never rewritten'); END;
-)sql";
-
 #undef HANDEYE_NOW
 
 Result<int> userVersion(sqlite3* db) {
@@ -140,7 +77,7 @@ Result<int> userVersion(sqlite3* db) {
 const char* migrationSql(int version) {
   switch (version) {
     case 1: return kV1;
-    case 2: return kV2;
+    case 2: return runStoreMigration();
     default: return nullptr;
   }
 }

@@ -17,6 +17,9 @@ inline constexpr std::int32_t kApplicationId = 0x48455945;
 /// the user_version bump; nullptr for an unknown version.
 const char* migrationSql(int version);
 
+/// The step to schema version 2: the run tables of RunStore (defined in runstore.cpp).
+const char* runStoreMigration();
+
 /// Migrates db from its user_version up to `target`, one transaction per step (each step also
 /// sets application_id and user_version inside its transaction).
 Result<void> migrate(sqlite3* db, int target);

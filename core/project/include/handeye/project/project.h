@@ -4,6 +4,7 @@
 // lives behind this header (DESIGN.md). No Qt.
 
 #include <handeye/common/result.h>
+#include <handeye/project/runstore.h>
 
 #include <opencv2/core.hpp>
 
@@ -18,8 +19,6 @@
 struct sqlite3;
 
 namespace handeye::project {
-
-using Id = std::int64_t;
 
 /// The role an image plays in training: CGP-IP selects on train, scores validation (paper III.D).
 enum class Role { Train, Validation, Unused };
@@ -62,64 +61,6 @@ struct Artefact {
   std::string metaJson;  ///< free-form JSON describing the artefact
   std::vector<std::uint8_t> data;
   std::string created;
-};
-
-// ---- evolution runs (schema v2) -------------------------------------------------------------
-
-struct RunRecord {
-  Id id = 0;
-  std::string status;         ///< "running", "paused", "stopped", "finished", "failed"
-  std::uint64_t seed = 0;
-  std::string className;      ///< label class of the dataset
-  std::string engineVersion;  ///< core/cgp version that wrote the run
-  std::string settingsJson;   ///< full settings (islands, nodes, rates, stop rules, resolution ...)
-  std::string datasetJson;    ///< image ids and roles at the time the run started
-  std::string resultJson;     ///< final summary, empty while running
-  std::string created;
-  std::string updated;
-};
-
-/// One island's state after one generation.
-struct GenerationStat {
-  std::int64_t rowId = 0;  ///< set when read back; use with generationStats(afterRowId)
-  int island = 0;
-  std::int64_t generation = 0;
-  std::int64_t evaluations = 0;  ///< evaluations of the whole run so far
-  double bestFitness = 1.0;
-  double meanFitness = 1.0;
-  double seconds = 0.0;          ///< wall-clock seconds of the run so far
-};
-
-/// A new overall best individual.
-struct BestRecord {
-  std::int64_t rowId = 0;
-  std::int64_t generation = 0;
-  std::int64_t evaluations = 0;
-  int island = 0;
-  double seconds = 0.0;
-  double trainFitness = 1.0;
-  double trainMcc = 0.0;
-  double trainIou = 0.0;
-  double validationMcc = 0.0;  ///< 0 when there are no validation images
-  double validationIou = 0.0;
-  std::string genomeJson;
-};
-
-/// Everything needed to resume a run exactly (opaque JSON written by core/cgp).
-struct Checkpoint {
-  std::int64_t rowId = 0;
-  std::int64_t generation = 0;
-  std::int64_t evaluations = 0;
-  std::string stateJson;
-  std::string created;
-};
-
-/// One synchronisation step of a run, stored in one short transaction so that a reader (the
-/// GUI, another process) sees whole epochs only and a killed run resumes from the last one.
-struct EpochWrite {
-  std::vector<GenerationStat> stats;
-  std::vector<BestRecord> bests;
-  std::optional<Checkpoint> checkpoint;
 };
 
 /// What Project::backup wrote.
@@ -238,6 +179,10 @@ class Project {
   Result<Artefact> artefact(Id id);
 
   // ---- evolution runs ----
+  // These forward to RunStore (runstore.h), which owns the run tables; new code can use
+  // runStore() directly.
+  /// The store of this project's evolution runs.
+  RunStore runStore() { return RunStore(*this); }
   /// Inserts a run (id, created, updated are set here; an empty status means "running").
   Result<Id> createRun(const RunRecord& run);
   /// Sets status (one of RunRecord::status's values) and `updated`; an empty resultJson keeps the
