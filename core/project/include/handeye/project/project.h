@@ -4,6 +4,7 @@
 // lives behind this header (DESIGN.md). No Qt.
 
 #include <handeye/common/result.h>
+#include <handeye/project/runstore.h>
 
 #include <opencv2/core.hpp>
 
@@ -18,8 +19,6 @@
 struct sqlite3;
 
 namespace handeye::project {
-
-using Id = std::int64_t;
 
 /// The role an image plays in training: CGP-IP selects on train, scores validation (paper III.D).
 enum class Role { Train, Validation, Unused };
@@ -64,62 +63,11 @@ struct Artefact {
   std::string created;
 };
 
-// ---- evolution runs (schema v2) -------------------------------------------------------------
-
-struct RunRecord {
-  Id id = 0;
-  std::string status;         ///< "running", "paused", "stopped", "finished", "failed"
-  std::uint64_t seed = 0;
-  std::string className;      ///< label class of the dataset
-  std::string engineVersion;  ///< core/cgp version that wrote the run
-  std::string settingsJson;   ///< full settings (islands, nodes, rates, stop rules, resolution ...)
-  std::string datasetJson;    ///< image ids and roles at the time the run started
-  std::string resultJson;     ///< final summary, empty while running
-  std::string created;
-  std::string updated;
-};
-
-/// One island's state after one generation.
-struct GenerationStat {
-  std::int64_t rowId = 0;  ///< set when read back; use with generationStats(afterRowId)
-  int island = 0;
-  std::int64_t generation = 0;
-  std::int64_t evaluations = 0;  ///< evaluations of the whole run so far
-  double bestFitness = 1.0;
-  double meanFitness = 1.0;
-  double seconds = 0.0;          ///< wall-clock seconds of the run so far
-};
-
-/// A new overall best individual.
-struct BestRecord {
-  std::int64_t rowId = 0;
-  std::int64_t generation = 0;
-  std::int64_t evaluations = 0;
-  int island = 0;
-  double seconds = 0.0;
-  double trainFitness = 1.0;
-  double trainMcc = 0.0;
-  double trainIou = 0.0;
-  double validationMcc = 0.0;  ///< 0 when there are no validation images
-  double validationIou = 0.0;
-  std::string genomeJson;
-};
-
-/// Everything needed to resume a run exactly (opaque JSON written by core/cgp).
-struct Checkpoint {
-  std::int64_t rowId = 0;
-  std::int64_t generation = 0;
-  std::int64_t evaluations = 0;
-  std::string stateJson;
-  std::string created;
-};
-
-/// One synchronisation step of a run, stored in one short transaction so that a reader (the
-/// GUI, another process) sees whole epochs only and a killed run resumes from the last one.
-struct EpochWrite {
-  std::vector<GenerationStat> stats;
-  std::vector<BestRecord> bests;
-  std::optional<Checkpoint> checkpoint;
+/// What Project::backup wrote.
+struct BackupInfo {
+  std::filesystem::path file;   ///< the copy (OUT)
+  std::int64_t bytes = 0;       ///< its size
+  int pages = 0;                ///< database pages copied
 };
 
 /// An open project file. Not thread-safe: use one Project per thread (SQLite WAL lets several
@@ -142,7 +90,10 @@ class Project {
   /// leaves the (empty) -wal / -shm side files behind when it closes; they are harmless.
   static Result<std::unique_ptr<Project>> open(const std::filesystem::path& file,
                                                bool readOnly = false);
-  /// Closes the connection (the last writable connection checkpoints and removes the -wal).
+  /// Closes the connection. A writable connection first checkpoints the WAL into the main file
+  /// and truncates it (`PRAGMA wal_checkpoint(TRUNCATE)`, waiting at most 200 ms for readers),
+  /// so the `.handeye` file alone holds every commit once the last writer has closed; a busy
+  /// checkpoint is skipped, never an error. The last connection also removes the -wal / -shm.
   ~Project();
   Project(const Project&) = delete;
   Project& operator=(const Project&) = delete;
@@ -157,6 +108,15 @@ class Project {
   Result<std::string> integrityCheck();
   /// PRAGMA journal_mode ("wal").
   Result<std::string> journalMode();
+
+  /// Writes a consistent copy of the project to `out` with SQLite's online backup API: one read
+  /// transaction copies every committed page (other connections, in this or other processes,
+  /// keep writing meanwhile), into a temporary file beside `out` that is checked
+  /// (`quick_check`), switched to journal mode DELETE (a single self-contained file: no -wal
+  /// needed, opens read-only even on read-only media), synced and renamed to `out`.
+  /// Refuses an existing `out` unless `replace` is true, `out` being the project itself, a
+  /// missing or read-only folder; on any failure nothing is left at `out` or beside it.
+  Result<BackupInfo> backup(const std::filesystem::path& out, bool replace = false);
 
   /// Runs fn inside one transaction (nested calls join the outer one); rolls back when fn
   /// returns an error or throws. The outer level is BEGIN IMMEDIATE (waits up to 5 s for another
@@ -219,6 +179,10 @@ class Project {
   Result<Artefact> artefact(Id id);
 
   // ---- evolution runs ----
+  // These forward to RunStore (runstore.h), which owns the run tables; new code can use
+  // runStore() directly.
+  /// The store of this project's evolution runs.
+  RunStore runStore() { return RunStore(*this); }
   /// Inserts a run (id, created, updated are set here; an empty status means "running").
   Result<Id> createRun(const RunRecord& run);
   /// Sets status (one of RunRecord::status's values) and `updated`; an empty resultJson keeps the
