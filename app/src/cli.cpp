@@ -291,7 +291,7 @@ int runMain(int argc, char** argv) {
           printGroupHelp(io, command, commands);
           return kExitOk;
         }
-        return reportError(io, QStringLiteral("'%1' needs a subcommand (try: handeye --help)").arg(command),
+        return reportError(io, QStringLiteral("'%1' needs a subcommand (try: handeye %1 --help)").arg(command),
                            kExitUsage);
       }
       return command == QLatin1String("project") ? runProjectCommand(rest[1], sub, io)

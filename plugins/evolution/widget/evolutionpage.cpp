@@ -495,7 +495,9 @@ void EvolutionPage::poll() {
   }
   auto bests = m_project->bests(m_watchRun, m_lastBestRow);
   if (bests && !bests->empty()) {
-    m_chart->addBests(*bests);
+    // The watched run may have changed since the last run-list refresh.
+    if (auto watched = m_project->run(m_watchRun)) m_watchHasValidation = runHasValidation(watched->datasetJson);
+    m_chart->addBests(*bests, m_watchHasValidation);
     m_lastBestRow = bests->back().rowId;
     m_latestBest = bests->back();
     requestPreview(m_watchRun, m_latestBest);

@@ -128,14 +128,16 @@ void FitnessChart::addStats(const std::vector<project::GenerationStat>& stats) {
   }
 }
 
-void FitnessChart::addBests(const std::vector<project::BestRecord>& bests) {
+void FitnessChart::addBests(const std::vector<project::BestRecord>& bests, bool withValidation) {
   for (const auto& b : bests) {
     Point t{b.generation, b.evaluations, b.trainMcc};
     Point v{b.generation, b.evaluations, b.validationMcc};
     m_trainPoints.push_back(t);
     m_trainMcc->append(x(t), t.value);
-    m_validationPoints.push_back(v);
-    m_validationMcc->append(x(v), v.value);
+    if (withValidation) {
+      m_validationPoints.push_back(v);
+      m_validationMcc->append(x(v), v.value);
+    }
     growAxis(x(t));
   }
 }
@@ -204,5 +206,7 @@ int FitnessChart::islandSeriesCount() const {
 }
 
 int FitnessChart::bestPointCount() const { return static_cast<int>(m_trainMcc->count()); }
+
+int FitnessChart::validationPointCount() const { return static_cast<int>(m_validationMcc->count()); }
 
 }  // namespace handeye::evolution

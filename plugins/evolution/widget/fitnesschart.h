@@ -27,7 +27,9 @@ class FitnessChart : public QChartView {
   /// Adds stats rows of the watched run (in storage order).
   void addStats(const std::vector<project::GenerationStat>& stats);
   /// Adds new bests of the watched run.
-  void addBests(const std::vector<project::BestRecord>& bests);
+  /// `withValidation` false (a run without validation images): no validation MCC points, whose
+  /// stored 0 would read as a measured MCC of 0.
+  void addBests(const std::vector<project::BestRecord>& bests, bool withValidation = true);
   /// Shows a second run's overall best curve for comparison (empty clears it).
   void setComparison(const QString& label, const std::vector<project::GenerationStat>& stats);
   /// X axis over evaluations (true) or generations (false).
@@ -40,6 +42,8 @@ class FitnessChart : public QChartView {
   int islandSeriesCount() const;
   /// Number of MCC points (training) shown.
   int bestPointCount() const;
+  /// Number of validation MCC points shown.
+  int validationPointCount() const;
 
  private:
   struct Point {

@@ -33,7 +33,10 @@ bool parse(QCommandLineParser& p, const QStringList& args, api::CommandIO& io,
     return false;
   }
   if (p.isSet(QStringLiteral("help"))) {
-    io.out << "usage: handeye label " << usage << "\n\n" << p.helpText();
+    QStringList lines = p.helpText().split('\n');
+    if (!lines.isEmpty()) lines.removeFirst();  // Qt's own "Usage:" line names the binary path
+    io.out << "Usage: handeye label " << usage << '\n' << lines.join('\n');
+    io.out.flush();
     exitCode = 0;
     return false;
   }

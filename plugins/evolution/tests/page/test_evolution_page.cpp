@@ -294,9 +294,13 @@ class TestEvolutionPage : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(status->text().contains(QStringLiteral("train MCC")), 10000);
     QVERIFY2(status->text().contains(QStringLiteral("validation: none")), qPrintable(status->text()));
     QVERIFY2(!status->text().contains(QStringLiteral("validation MCC")), qPrintable(status->text()));
+    QVERIFY(page.chart()->bestPointCount() >= 1);
+    QCOMPARE(page.chart()->validationPointCount(), 0);  // no validation MCC points at 0
     // Watching run 1 shows its validation MCC again.
     page.watchRun(second - 1);
     QTRY_VERIFY_WITH_TIMEOUT(status->text().contains(QStringLiteral("validation MCC")), 10000);
+    QVERIFY(page.chart()->validationPointCount() >= 1);
+    QCOMPARE(page.chart()->validationPointCount(), page.chart()->bestPointCount());
   }
 
   void mismatchingEngineVersion() {
