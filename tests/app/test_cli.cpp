@@ -124,9 +124,12 @@ class CliTest : public QObject {
     QSet<QString> groups;
     for (const QStringList& c : commands) groups.insert(c.first());
     // The listing itself must be complete, or the loop below proves nothing.
-    for (const char* expected : {"project", "demo", "plugins", "screenshot", "label", "evolve", "testpage"})
-      QVERIFY2(groups.contains(expected), expected);
-    QVERIFY2(commands.size() >= 20, qPrintable(QString::number(commands.size())));
+    QStringList expected{"project", "demo", "plugins", "screenshot", "testpage"};
+    // Builds with HANDEYE_BUILD_PLUGINS=OFF have only the host and the test plugin.
+    const bool realPlugins = QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so"));
+    if (realPlugins) expected << "label" << "evolve";
+    for (const QString& g : expected) QVERIFY2(groups.contains(g), qPrintable(g));
+    QVERIFY2(commands.size() >= (realPlugins ? 20 : 11), qPrintable(QString::number(commands.size())));
     QList<QStringList> all = commands;
     for (const QString& g : groups)
       if (!commands.contains(QStringList{g})) all << QStringList{g};  // the groups themselves
@@ -147,10 +150,12 @@ class CliTest : public QObject {
     }
     QCOMPARE(checked, 2 * int(all.size()));
     // A group's help lists its commands.
-    const Run label = runHandeye({"label", "--help"});
-    QCOMPARE(label.exitCode, 0);
-    for (const char* sub : {"label classes", "label set-role", "label revisions", "label restore"})
-      QVERIFY2(label.out.contains(sub), qPrintable(label.out));
+    if (realPlugins) {
+      const Run label = runHandeye({"label", "--help"});
+      QCOMPARE(label.exitCode, 0);
+      for (const char* sub : {"label classes", "label set-role", "label revisions", "label restore"})
+        QVERIFY2(label.out.contains(sub), qPrintable(label.out));
+    }
     const Run project = runHandeye({"project", "-h"});
     QVERIFY(project.out.contains("project export-masks"));
     QVERIFY(!project.out.contains("demo create"));
@@ -187,7 +192,8 @@ class CliTest : public QObject {
       }
       ++checked;
     }
-    QVERIFY(checked >= 16);
+    // project x7, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins.
+    QCOMPARE(checked, QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so")) ? 21 : 10);
   }
 
   void unknownCommandAndUsage() {
