@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <map>
 #include <cstring>
 #include <random>
 
@@ -420,6 +422,177 @@ TEST(Evaluator, SteadyStateReusesBuffers) {
   EXPECT_EQ(e.bufferCount(), warm);
 }
 
+// Screening decides exactly as full evaluation: a screened offspring's fitness is a lower bound
+// above the parent's, every other offspring carries its full fitness, the same children are
+// accepted, and an accepted (selected) offspring's score is its full scoreGenome score.
+TEST(Evaluator, ScreeningDecidesAsFullEvaluation) {
+  const Dataset d = dataset(6, 0, 51, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  int screenedSeen = 0, accepted = 0;
+  for (int trace = 0; trace < 4; ++trace) {
+    Rng rng(300 + trace);
+    EvaluatorOptions on;
+    on.screen = true;
+    Evaluator fast(d.train, on);
+    Evaluator full(d.train);
+    Genome parent = randomGenome(*spec, rng);
+    fast.setParent(parent);
+    full.setParent(parent);
+    for (int gen = 0; gen < 80; ++gen) {
+      double bestFast = 2.0, bestFull = 2.0;
+      int chosenFast = -1, chosenFull = -1;
+      std::vector<Genome> kids;
+      for (int k = 0; k < 4; ++k) {
+        kids.push_back(mutate(parent, *spec, rng));
+        bool screened = false;
+        const Score a = fast.evaluate(kids.back(), nullptr, &screened);
+        const Score b = full.evaluate(kids.back());
+        if (screened) {
+          ++screenedSeen;
+          EXPECT_LE(a.fitness, b.fitness);
+          EXPECT_GT(a.fitness, fast.parentScore().fitness);
+          EXPECT_GT(b.fitness, full.parentScore().fitness);
+        } else {
+          ASSERT_EQ(a.fitness, b.fitness);
+          ASSERT_TRUE(sameConfusion(a.confusion, b.confusion));
+        }
+        if (a.fitness <= bestFast) { bestFast = a.fitness; chosenFast = k; fast.keepLast(); }
+        if (b.fitness <= bestFull) { bestFull = b.fitness; chosenFull = k; full.keepLast(); }
+      }
+      const bool acceptFast = bestFast <= fast.parentScore().fitness;
+      const bool acceptFull = bestFull <= full.parentScore().fitness;
+      ASSERT_EQ(acceptFast, acceptFull) << "trace " << trace << " gen " << gen;
+      if (acceptFull) {
+        ASSERT_EQ(chosenFast, chosenFull);
+        fast.acceptKept();
+        full.acceptKept();
+        parent = kids[static_cast<size_t>(chosenFull)];
+        ++accepted;
+        const Score plain = scoreGenome(parent, d.train);
+        ASSERT_EQ(fast.parentScore().fitness, plain.fitness);
+        ASSERT_TRUE(sameConfusion(fast.parentScore().confusion, plain.confusion));
+      }
+    }
+  }
+  EXPECT_GT(screenedSeen, 0);
+  EXPECT_GT(accepted, 0);
+}
+
+// fitnessBound() is a bound: no prediction on the remaining pixels does better. Brute force over
+// every (TP, FP) the remaining positives and negatives allow.
+TEST(Evaluator, FitnessBoundIsALowerBoundOnEveryCompletion) {
+  std::mt19937 gen(5);
+  int checked = 0;
+  for (int round = 0; round < 300; ++round) {
+    auto draw = [&](int hi) { return static_cast<std::int64_t>(gen() % static_cast<unsigned>(hi + 1)); };
+    imaging::Confusion partial;
+    partial.tp = draw(20);
+    partial.fp = draw(20);
+    partial.tn = draw(40);
+    partial.fn = draw(20);
+    const std::int64_t pos = draw(15), neg = draw(30);
+    const double bound = fitnessBound(partial, pos, neg);
+    for (std::int64_t tp = 0; tp <= pos; ++tp)
+      for (std::int64_t fp = 0; fp <= neg; ++fp) {
+        imaging::Confusion c = partial;
+        c.tp += tp;
+        c.fn += pos - tp;
+        c.fp += fp;
+        c.tn += neg - fp;
+        ASSERT_LE(bound, scoreConfusion(c).fitness + 1e-12)
+            << partial.tp << " " << partial.fp << " " << partial.tn << " " << partial.fn << " / " << pos
+            << " " << neg << " at " << tp << " " << fp;
+        ++checked;
+      }
+  }
+  EXPECT_GT(checked, 10000);
+  // Nothing left to decide: the bound is the score itself.
+  imaging::Confusion c{};
+  c.tp = 5;
+  c.fp = 2;
+  c.tn = 30;
+  c.fn = 3;
+  EXPECT_DOUBLE_EQ(fitnessBound(c, 0, 0), scoreConfusion(c).fitness);
+}
+
+// Gene values with equal canonical genes are neutral: every kernel computes identical images.
+TEST(Evaluator, EqualCanonicalGenesGiveIdenticalImages) {
+  cv::Mat a(72, 96, CV_32FC1), b(72, 96, CV_32FC1);
+  cv::RNG rng(9);
+  rng.fill(a, cv::RNG::UNIFORM, 0.0, 255.0);
+  cv::GaussianBlur(a, a, {5, 5}, 0);
+  cv::circle(a, {40, 30}, 12, cv::Scalar::all(240), -1);
+  rng.fill(b, cv::RNG::UNIFORM, 0.0, 255.0);
+  std::mt19937 gen(3);
+  int pairs = 0, functionsWithPairs = 0;
+  for (int f = 0; f < cgprt::functionCount(); ++f) {
+    if (!cgprt::functions()[f].kernel) continue;
+    std::map<std::array<double, 5>, cv::Mat> seen;
+    int before = pairs;
+    for (int k = 0; k < 60; ++k) {
+      Node n;
+      n.function = f;
+      n.p0 = static_cast<double>(static_cast<int>(gen() % 65) - 32) / 2.0;
+      n.p1 = static_cast<int>(gen() % 33) - 16;
+      n.p2 = static_cast<int>(gen() % 33) - 16;
+      n.gaborFreq = static_cast<int>(gen() % 17);
+      n.gaborOrient = static_cast<int>(gen() % 17) - 8;
+      cv::Mat out;
+      cgprt::Scratch s;
+      cgprt::apply(f, a, b, cgprt::Params{n.p0, n.p1, n.p2, n.gaborFreq, n.gaborOrient}, out, s);
+      auto [it, fresh] = seen.try_emplace(canonicalGenes(n), out);
+      if (!fresh) {
+        ++pairs;
+        ASSERT_TRUE(identical(it->second, out)) << cgprt::functions()[f].name << " p1 " << n.p1 << " p2 " << n.p2;
+      }
+    }
+    functionsWithPairs += pairs > before;
+  }
+  EXPECT_GT(functionsWithPairs, 30);
+}
+
+// A memory budget changes speed only: scores equal the unlimited evaluator's, and the pool
+// stays within the budget.
+TEST(Evaluator, MemoryBudgetKeepsResultsAndBoundsThePool) {
+  const Dataset d = dataset(5, 0, 61, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  const std::size_t imageBytes = 32 * 24 * sizeof(float);
+  EvaluatorOptions small;
+  small.memoryLimitBytes = 12 * imageBytes;
+  Evaluator limited(d.train, small);
+  Evaluator unlimited(d.train);
+  Rng rng(71);
+  Genome parent = randomGenome(*spec, rng);
+  limited.setParent(parent);
+  unlimited.setParent(parent);
+  for (int gen = 0; gen < 120; ++gen) {
+    double best = 2.0;
+    int chosen = -1;
+    std::vector<Genome> kids;
+    for (int k = 0; k < 4; ++k) {
+      kids.push_back(mutate(parent, *spec, rng));
+      const Score a = limited.evaluate(kids.back());
+      const Score b = unlimited.evaluate(kids.back());
+      ASSERT_EQ(a.fitness, b.fitness);
+      ASSERT_TRUE(sameConfusion(a.confusion, b.confusion));
+      if (a.fitness <= best) { best = a.fitness; chosen = k; limited.keepLast(); unlimited.keepLast(); }
+    }
+    if (best <= unlimited.parentScore().fitness) {
+      limited.acceptKept();
+      unlimited.acceptKept();
+      parent = kids[static_cast<size_t>(chosen)];
+    }
+  }
+  EXPECT_LE(limited.bufferCount(), 12u);
+  EXPECT_GT(unlimited.bufferCount(), 12u);
+  EXPECT_GT(limited.nodeEvaluations(), unlimited.nodeEvaluations());  // reuse degraded
+}
+
 TEST(Evaluator, InvertedWhenMccNegative) {
   const Dataset d = dataset(2, 0, 3);
   const int inp = cgprt::findFunction("INP");
@@ -490,9 +663,23 @@ TEST(Evolution, IdenticalForAnyThreadCount) {
   EXPECT_EQ(la.summary.best, lb.summary.best);
   EXPECT_EQ(la.summary.train.fitness, lb.summary.train.fitness);
   EXPECT_EQ(la.summary.stopReason, "cancelled");
-  // Each epoch has syncInterval rows per island and counts evaluations exactly.
+  // Each epoch has syncInterval rows per island; evaluations are the computed offspring only,
+  // skipped ones are counted apart, and the rows' running count agrees with both.
   EXPECT_EQ(la.raw[0].stats.size(), static_cast<size_t>(p.islands * p.syncInterval));
-  EXPECT_EQ(la.raw[2].evaluations, 3 * p.islands * p.offspring * p.syncInterval);
+  EXPECT_EQ(la.raw[2].evaluations + la.raw[2].skipped, 3 * p.islands * p.offspring * p.syncInterval);
+  EXPECT_GT(la.raw[2].skipped, 0);
+  // (the count after a generation sums that generation of every island in island order)
+  std::vector<IslandStat> rows;
+  for (const Epoch& e : la.raw) rows.insert(rows.end(), e.stats.begin(), e.stats.end());
+  std::sort(rows.begin(), rows.end(), [](const IslandStat& x, const IslandStat& y) {
+    return x.generation != y.generation ? x.generation < y.generation : x.island < y.island;
+  });
+  std::int64_t computed = 0;
+  for (const IslandStat& s : rows) {
+    computed += p.offspring - s.skipped;
+    EXPECT_EQ(s.evaluations, computed);
+  }
+  EXPECT_EQ(computed, la.raw[2].evaluations);
   EXPECT_EQ(la.raw[2].generation, 3 * p.syncInterval);
   ASSERT_FALSE(la.raw[0].bests.empty());
   for (const Epoch& e : la.raw)
@@ -543,20 +730,27 @@ TEST(Evolution, ResumeRefusesBadCheckpoints) {
   EXPECT_EQ(Evolution::resume(j.dump(), d).message(), "checkpoint island 1 has a malformed random state");
 }
 
+// Skipped offspring are never counted as evaluations: max evaluations stops on computed ones.
 TEST(Evolution, MaxEvaluationsStopsWithinOneEpoch) {
   EvolveParams p = smallParams();
   p.islands = 2;
-  p.maxEvaluations = 100;  // 80 per epoch
+  p.maxEvaluations = 100;  // at most 80 per epoch
   auto e = Evolution::create(p, dataset(1, 0, 41, {32, 24}));
   ASSERT_TRUE(e.ok());
   int epochs = 0;
-  auto s = (*e)->run([&](const Epoch&) { return ++epochs < 100; });
+  std::vector<std::int64_t> counts;
+  auto s = (*e)->run([&](const Epoch& ep) {
+    counts.push_back(ep.evaluations);
+    return ++epochs < 100;
+  });
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(s->stopReason, "max evaluations");
   EXPECT_GE(s->evaluations, 100);
-  EXPECT_LT(s->evaluations, 100 + 80);
-  EXPECT_EQ(epochs, 2);
-  EXPECT_LE(s->skipped, s->evaluations);
+  ASSERT_GE(counts.size(), 2u);
+  EXPECT_LT(counts[counts.size() - 2], 100);  // the first epoch to reach it stops the run
+  EXPECT_GT(s->skipped, 0);
+  // Every offspring is either computed or skipped, never both.
+  EXPECT_EQ(s->evaluations + s->skipped, std::int64_t(epochs) * p.islands * p.offspring * p.syncInterval);
 }
 
 TEST(Evolution, MaxSecondsStopsAtAnEpochBoundary) {

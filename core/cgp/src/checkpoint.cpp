@@ -24,7 +24,8 @@ nlohmann::json paramsToObject(const EvolveParams& p) {
                         {"targetFitness", p.targetFitness},
                         {"threads", p.threads},
                         {"functions", p.functions},
-                        {"workingSize", {p.workingSize.width, p.workingSize.height}}};
+                        {"workingSize", {p.workingSize.width, p.workingSize.height}},
+                        {"memoryLimit", p.memoryLimit}};
 }
 
 Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
@@ -48,6 +49,7 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
     read("targetFitness", p.targetFitness);
     read("threads", p.threads);
     read("functions", p.functions);
+    read("memoryLimit", p.memoryLimit);
     key = "workingSize";
     if (j.contains("workingSize")) {
       const auto& w = j.at("workingSize");

@@ -6,6 +6,7 @@
 // the reference (the parent) when all of this is equal and its node sources are "same" too.
 #include <handeye/cgp/evaluator.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -41,12 +42,86 @@ int rawSource(int i, int con) {
   return -(mod7(con - i - 1) + 1);
 }
 
+// How a function derives its arguments from p0, p1, p2 (cgpruntime.cpp, one rule per gene):
+// canonicalGenes() maps genes to those arguments, so gene values that give the same arguments
+// are neutral. Unlisted functions compare the genes they read as they are.
+enum Rule : std::uint8_t {
+  kRaw = 0,       // as stored
+  kRadius,        // |clamp(v, -16, 16)|
+  kGene16,        // clamp(v, -16, 16)
+  kAperture,      // min(radius, 3): Sobel / Laplacian aperture
+  kSmallLarge,    // radius <= 8 or not: median / bilateral size
+  kMod8,          // clamp(v, -16, 16) mod 8: convolution kernel bank
+  kRealGene,      // p0 finite, clamped to +-1e30
+  kPowExponent,   // clamp(realGene, -16, 16)
+  kThresholdP0,   // clamp(realGene, -1e7, 1e7)
+  kConstP0,       // clamp(realGene, -kLimit, kLimit)
+};
+struct GeneRules {
+  std::uint8_t p0 = kRaw, p1 = kRaw, p2 = kRaw;
+};
+const std::vector<GeneRules>& geneRules() {
+  static const std::vector<GeneRules> table = [] {
+    std::vector<GeneRules> t(static_cast<size_t>(cgprt::functionCount()));
+    auto set = [&](std::string_view name, GeneRules r) {
+      const int i = cgprt::findFunction(name);
+      if (i >= 0) t[static_cast<size_t>(i)] = r;
+    };
+    for (const char* n : {"gauss", "unsharpen", "localAvg", "localNormalize", "dilate", "erode",
+                          "reScale", "nearestNeighbourImg", "sIFTa", "findShapes",
+                          "MorphologyBlackHat", "MorphologyClose", "MorphologyGradient",
+                          "MorphologyOpen", "MorphologyTopHat"})
+      set(n, {kRaw, kRadius, kRaw});
+    for (const char* n : {"smoothBlur", "localMax", "localMin", "canny"}) set(n, {kRaw, kRadius, kRadius});
+    for (const char* n : {"findCircles", "goodFeaturesToTrack"}) set(n, {kRaw, kGene16, kRadius});
+    set("shift", {kRaw, kGene16, kGene16});
+    set("resize", {kRaw, kGene16, kRaw});
+    for (const char* n : {"sobel", "sobelx", "sobely", "laplace"}) set(n, {kRaw, kAperture, kRaw});
+    set("smoothMedian", {kRaw, kSmallLarge, kRaw});
+    set("smoothBilataral", {kRaw, kSmallLarge, kRadius});
+    set("runConvolutionKernel", {kRaw, kMod8, kRaw});
+    for (const char* n : {"addc", "mulc", "subc"}) set(n, {kRealGene, kRaw, kRaw});
+    set("pow", {kPowExponent, kRaw, kRaw});
+    set("threshold", {kThresholdP0, kRaw, kRaw});
+    set("thresholdInv", {kThresholdP0, kRaw, kRaw});
+    set("const", {kConstP0, kRaw, kRaw});
+    return t;
+  }();
+  return table;
+}
+
+double realGene(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? 0.0 : (v > 0 ? 1e30 : -1e30);
+  return std::clamp(v, -1e30, 1e30);
+}
+int gene16(int v) { return std::clamp(v, -16, 16); }
+int radiusOf(int v) { return std::abs(gene16(v)); }
+
+double applyRule(std::uint8_t rule, double v) {
+  switch (rule) {
+    case kRadius: return radiusOf(static_cast<int>(v));
+    case kGene16: return gene16(static_cast<int>(v));
+    case kAperture: return std::min(radiusOf(static_cast<int>(v)), 3);
+    case kSmallLarge: return radiusOf(static_cast<int>(v)) <= 8 ? 0 : 1;
+    case kMod8: return ((gene16(static_cast<int>(v)) % 8) + 8) % 8;
+    case kRealGene: return realGene(v);
+    case kPowExponent: return std::clamp(realGene(v), -16.0, 16.0);
+    case kThresholdP0: return std::clamp(realGene(v), -1e7, 1e7);
+    case kConstP0: return std::clamp(realGene(v), -double(cgprt::kLimit), double(cgprt::kLimit));
+    default: return v;
+  }
+}
+
 bool readGenesEqual(const Node& a, const Node& b, unsigned uses) {
-  if ((uses & cgprt::kUsesP0) && !(a.p0 == b.p0)) return false;
-  if ((uses & cgprt::kUsesP1) && a.p1 != b.p1) return false;
-  if ((uses & cgprt::kUsesP2) && a.p2 != b.p2) return false;
-  if ((uses & cgprt::kUsesGaborFreq) && a.gaborFreq != b.gaborFreq) return false;
-  if ((uses & cgprt::kUsesGaborOrient) && a.gaborOrient != b.gaborOrient) return false;
+  const GeneRules& r = geneRules()[static_cast<size_t>(a.function)];
+  if ((uses & cgprt::kUsesP0) && !(applyRule(r.p0, a.p0) == applyRule(r.p0, b.p0))) return false;
+  if ((uses & cgprt::kUsesP1) && applyRule(r.p1, a.p1) != applyRule(r.p1, b.p1)) return false;
+  if ((uses & cgprt::kUsesP2) && applyRule(r.p2, a.p2) != applyRule(r.p2, b.p2)) return false;
+  if ((uses & cgprt::kUsesGaborFreq) && std::clamp(a.gaborFreq, 0, 16) != std::clamp(b.gaborFreq, 0, 16))
+    return false;
+  if ((uses & cgprt::kUsesGaborOrient) &&
+      std::clamp(a.gaborOrient, -8, 8) != std::clamp(b.gaborOrient, -8, 8))
+    return false;
   return true;
 }
 
@@ -111,6 +186,33 @@ void decode(const Genome& g, Plan& plan) {
     if (uses & cgprt::kUsesA) plan.srcA[static_cast<size_t>(i)] = effective(rawSource(i, node.con0));
     if (uses & cgprt::kUsesB) plan.srcB[static_cast<size_t>(i)] = effective(rawSource(i, node.con1));
   }
+}
+
+std::array<double, 5> canonicalGenes(const Node& node) {
+  const unsigned uses = cgprt::functions()[node.function].uses;
+  const GeneRules& r = geneRules()[static_cast<size_t>(node.function)];
+  return {(uses & cgprt::kUsesP0) ? applyRule(r.p0, node.p0) : 0.0,
+          (uses & cgprt::kUsesP1) ? applyRule(r.p1, node.p1) : 0.0,
+          (uses & cgprt::kUsesP2) ? applyRule(r.p2, node.p2) : 0.0,
+          (uses & cgprt::kUsesGaborFreq) ? double(std::clamp(node.gaborFreq, 0, 16)) : 0.0,
+          (uses & cgprt::kUsesGaborOrient) ? double(std::clamp(node.gaborOrient, -8, 8)) : 0.0};
+}
+
+double fitnessBound(const imaging::Confusion& partial, std::int64_t positives,
+                    std::int64_t negatives) {
+  imaging::Confusion best = partial, worst = partial;
+  best.tp += positives;
+  best.tn += negatives;
+  worst.fn += positives;
+  worst.fp += negatives;
+  // A degenerate corner (no predicted or no actual positives) has MCC 0 by convention while
+  // points next to it need not: no bound then.
+  auto degenerate = [](const imaging::Confusion& c) {
+    return c.tp + c.fp == 0 || c.tn + c.fn == 0 || c.tp + c.fn == 0 || c.tn + c.fp == 0;
+  };
+  if (degenerate(best) || degenerate(worst)) return 0.0;
+  const double m = std::max(imaging::mcc(best), -imaging::mcc(worst));
+  return 1.0 - std::min(1.0, m);
 }
 
 imaging::Confusion confusionAbove(const cv::Mat& output, double thresholdValue, const cv::Mat& mask) {
@@ -181,28 +283,45 @@ Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions option
   m_parent.out.resize(n);
   m_kept.out.resize(n);
   m_child.out.resize(n);
+  m_restPositives.assign(n + 1, 0);
+  m_restNegatives.assign(n + 1, 0);
+  for (size_t k = n; k-- > 0;) {
+    const std::int64_t pos = cv::countNonZero(samples[k].mask);
+    m_restPositives[k] = m_restPositives[k + 1] + pos;
+    m_restNegatives[k] =
+        m_restNegatives[k + 1] + static_cast<std::int64_t>(samples[k].mask.total()) - pos;
+  }
+  if (n > 0) {
+    const cv::Size size = samples.front().mask.size();
+    m_imageBytes = static_cast<size_t>(size.area()) * sizeof(float);
+  }
+  m_maxPoolBuffers = options.memoryLimitBytes == 0 || m_imageBytes == 0
+                         ? std::numeric_limits<size_t>::max()
+                         : options.memoryLimitBytes / m_imageBytes;
 }
 
-cv::Mat& Evaluator::freeBuffer(int sample) {
+cv::Mat& Evaluator::freeBuffer(int sample, bool& transient) {
   std::vector<cv::Mat>& pool = m_pool[static_cast<size_t>(sample)];
+  transient = false;
   for (cv::Mat& m : pool)
     if (m.u != nullptr && m.u->refcount == 1) return m;
-  const cv::Mat& first = m_samples[static_cast<size_t>(sample)].inputs[0];
-  pool.emplace_back(first.size(), CV_32FC1);
-  return pool.back();
+  const cv::Size size = m_samples[static_cast<size_t>(sample)].mask.size();
+  if (m_poolBuffers < m_maxPoolBuffers) {
+    pool.emplace_back(size, CV_32FC1);
+    ++m_poolBuffers;
+    return pool.back();
+  }
+  // Over budget: a transient buffer, released again when this sample is done.
+  transient = true;
+  for (cv::Mat& m : m_transient)
+    if (m.u != nullptr && m.u->refcount == 1 && m.size() == size) return m;
+  m_transient.emplace_back(size, CV_32FC1);
+  return m_transient.back();
 }
 
 const cv::Mat& Evaluator::lastOutput(int i) const {
   const State& s = m_lastSkipped ? m_parent : m_child;
   return s.out[static_cast<size_t>(i)][s.genome.nodes.size() - 1];
-}
-
-Score Evaluator::scoreOutputs(const State& s, double threshold) const {
-  imaging::Confusion total;
-  const size_t outNode = s.genome.nodes.size() - 1;
-  for (size_t k = 0; k < m_samples.size(); ++k)
-    total += confusionAbove(s.out[k][outNode], threshold, m_samples[k].mask);
-  return scoreConfusion(total);
 }
 
 void Evaluator::run(const Genome& g, State& dst, const State* ref) {
@@ -215,6 +334,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   }
   dst.genome = g;
   dst.genome.inverted = false;
+  dst.screened = false;
   decode(g, dst.plan);
   const Plan& plan = dst.plan;
 
@@ -240,7 +360,8 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   }
   const size_t outNode = static_cast<size_t>(n - 1);
   m_lastSkipped = false;
-  if (haveRef && m_options.skipUnchanged && m_same[outNode] && g.threshold == ref->genome.threshold) {
+  if (haveRef && m_options.skipUnchanged && m_same[outNode] && g.threshold == ref->genome.threshold &&
+      !ref->screened) {
     // Nothing that matters changed: the parent's score, and its images for a later keepLast().
     for (size_t s = 0; s < m_samples.size(); ++s)
       for (int i : plan.active) dst.out[s][static_cast<size_t>(i)] = ref->out[s][static_cast<size_t>(i)];
@@ -250,9 +371,14 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     return;
   }
   const bool reuse = haveRef && m_options.reuse;
+  // Screening compares with the parent (the reference of an offspring evaluation).
+  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid;
+  const double parentFitness = screen ? m_parent.score.fitness : 0.0;
+  imaging::Confusion total;
   for (size_t s = 0; s < m_samples.size(); ++s) {
     const Sample& sample = m_samples[s];
     std::vector<cv::Mat>& out = dst.out[s];
+    m_transientNodes.clear();
     auto image = [&](int src) -> const cv::Mat& {
       return src >= 0 ? out[static_cast<size_t>(src)] : sample.inputs[static_cast<size_t>(-src - 1)];
     };
@@ -262,7 +388,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
         out[k] = sample.inputs[static_cast<size_t>(plan.selected[k])];
         continue;
       }
-      if (reuse && m_same[k]) {
+      if (reuse && m_same[k] && !ref->out[s][k].empty()) {
         out[k] = ref->out[s][k];
         continue;
       }
@@ -270,12 +396,30 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       const cv::Mat& a = plan.srcA[k] == Plan::kNone ? sample.inputs[0] : image(plan.srcA[k]);
       const cv::Mat& b = plan.srcB[k] == Plan::kNone ? a : image(plan.srcB[k]);
       const cgprt::Params p{node.p0, node.p1, node.p2, node.gaborFreq, node.gaborOrient};
-      out[k] = freeBuffer(static_cast<int>(s));
+      bool transient = false;
+      out[k] = freeBuffer(static_cast<int>(s), transient);
+      if (transient) m_transientNodes.push_back(i);
       fs[node.function].kernel(a, b, p, out[k], m_scratch);
       ++m_nodeEvals;
     }
+    total += confusionAbove(out[outNode], g.threshold, sample.mask);
+    // Transient buffers serve the next sample: this sample's images of those nodes are gone.
+    for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
+    if (screen && s + 1 < m_samples.size()) {
+      const double bound = fitnessBound(total, m_restPositives[s + 1], m_restNegatives[s + 1]);
+      // The margin keeps rounding of the bound from ever rejecting an offspring that ties.
+      if (bound > parentFitness + 1e-9) {
+        dst.score = Score{};
+        dst.score.fitness = bound;
+        dst.score.mcc = 1.0 - bound;
+        dst.score.confusion = total;
+        dst.screened = true;
+        dst.valid = true;
+        return;
+      }
+    }
   }
-  dst.score = scoreOutputs(dst, g.threshold);
+  dst.score = scoreConfusion(total);
   dst.valid = true;
 }
 
@@ -299,9 +443,10 @@ Score Evaluator::adopt(const Genome& g) {
   return m_parent.score;
 }
 
-Score Evaluator::evaluate(const Genome& child, bool* skipped) {
+Score Evaluator::evaluate(const Genome& child, bool* skipped, bool* screened) {
   run(child, m_child, &m_parent);
   if (skipped != nullptr) *skipped = m_lastSkipped;
+  if (screened != nullptr) *screened = m_child.screened;
   return m_child.score;
 }
 
@@ -311,7 +456,8 @@ void Evaluator::keepLast() {
 }
 
 void Evaluator::acceptKept() {
-  if (!m_kept.valid) return;
+  // A screened candidate scored above the parent: 1+lambda selection never accepts it.
+  if (!m_kept.valid || m_kept.screened) return;
   std::swap(m_parent, m_kept);
   m_parent.genome.inverted = m_parent.score.inverted;
   for (std::vector<cv::Mat>& row : m_kept.out)

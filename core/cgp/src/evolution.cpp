@@ -9,6 +9,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -19,6 +22,13 @@ namespace handeye::cgp {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+/// Peak resident set size of the process (getrusage: kilobytes on Linux).
+std::int64_t peakMemoryBytes() {
+  rusage u{};
+  if (getrusage(RUSAGE_SELF, &u) != 0) return 0;
+  return static_cast<std::int64_t>(u.ru_maxrss) * 1024;
+}
 
 struct Island {
   Rng rng;
@@ -87,9 +97,21 @@ class EvolutionImpl final : public Evolution {
     m_islands.resize(static_cast<size_t>(m_params.islands));
     for (size_t i = 0; i < m_islands.size(); ++i) {
       m_islands[i].rng = Rng(m_params.seed, i);
-      m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train);
+      m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train, islandOptions());
     }
-    if (!m_data.validation.empty()) m_validation = std::make_unique<Evaluator>(m_data.validation);
+    // Validation only scores new bests: it keeps no node images (a budget of one byte).
+    if (!m_data.validation.empty())
+      m_validation = std::make_unique<Evaluator>(m_data.validation, EvaluatorOptions{true, true, false, 1});
+  }
+
+  /// Evaluator options of an island: exact screening on, memoryLimit shared by the islands.
+  EvaluatorOptions islandOptions() const {
+    EvaluatorOptions o;
+    o.screen = true;
+    o.memoryLimitBytes = m_params.memoryLimit == 0
+                             ? 0
+                             : std::max<std::size_t>(1, m_params.memoryLimit / m_islands.size());
+    return o;
   }
 
   /// Random initial parents (their scoring is not counted as evaluations).
@@ -136,7 +158,7 @@ class EvolutionImpl final : public Evolution {
         m_best.valid = true;
         m_best.island = best.at("island").get<int>();
         m_best.genome = g.value();
-        Evaluator e(m_data.train);
+        Evaluator e(m_data.train, EvaluatorOptions{true, true, false, 1});
         m_best.train = e.setParent(m_best.genome);
         m_best.genome.inverted = m_best.train.inverted;
         m_best.validation = scoreValidation(m_best.genome);
@@ -205,6 +227,7 @@ class EvolutionImpl final : public Evolution {
     summary.best = m_best.genome;
     summary.train = m_best.train;
     summary.validation = m_best.validation;
+    summary.peakMemoryBytes = peakMemoryBytes();
     return summary;
   }
 
@@ -213,16 +236,18 @@ class EvolutionImpl final : public Evolution {
   void generation(Island& is, std::int64_t gen) {
     const int lambda = m_params.offspring;
     double sum = is.score.fitness;
-    int skipped = 0;
+    int skipped = 0, screened = 0;
     int chosen = -1;
     double chosenFitness = std::numeric_limits<double>::infinity();
     Genome chosenGenome;
     for (int k = 0; k < lambda; ++k) {
       Genome child = mutate(is.parent, m_spec, is.rng);
-      bool wasSkipped = false;
-      const Score s = is.evaluator->evaluate(child, &wasSkipped);
+      bool wasSkipped = false, wasScreened = false;
+      const Score s = is.evaluator->evaluate(child, &wasSkipped, &wasScreened);
       skipped += wasSkipped ? 1 : 0;
-      sum += s.fitness;
+      screened += wasScreened ? 1 : 0;
+      // A screened offspring's fitness is only a bound: the mean is over full fitnesses.
+      if (!wasScreened) sum += s.fitness;
       // Best offspring; ties go to the later one (neutral drift).
       if (s.fitness <= chosenFitness) {
         chosen = k;
@@ -241,10 +266,10 @@ class EvolutionImpl final : public Evolution {
     IslandStat row;
     row.island = static_cast<int>(&is - m_islands.data());
     row.generation = gen;
-    // Islands advance in lockstep, so the run's count at this generation is exact.
-    row.evaluations = gen * static_cast<std::int64_t>(m_islands.size()) * lambda;
+    // This generation's computed offspring for now; runEpoch() makes it the run's count.
+    row.evaluations = lambda - skipped;
     row.bestFitness = is.score.fitness;
-    row.meanFitness = sum / (lambda + 1);
+    row.meanFitness = sum / (lambda + 1 - screened);
     row.skipped = skipped;
     is.rows.push_back(row);
   }
@@ -280,9 +305,13 @@ class EvolutionImpl final : public Evolution {
     for (size_t i = 0; i < m_islands.size(); ++i)
       if (!m_islands[i].error.empty()) return fail("island " + std::to_string(i) + ": " + m_islands[i].error);
     m_generation += m_params.syncInterval;
-    const std::int64_t perEpoch =
-        static_cast<std::int64_t>(m_islands.size()) * m_params.offspring * m_params.syncInterval;
-    m_evaluations += perEpoch;
+    // Evaluations are computed offspring only: the run's count after each generation, summed
+    // over the islands in island order (independent of the threads).
+    for (size_t g = 0; g < static_cast<size_t>(m_params.syncInterval); ++g)
+      for (Island& is : m_islands) {
+        m_evaluations += is.rows[g].evaluations;
+        is.rows[g].evaluations = m_evaluations;
+      }
     for (Island& is : m_islands) {
       m_skipped += is.skipped;
       is.skipped = 0;

@@ -10,6 +10,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -20,9 +22,32 @@ struct EvaluatorOptions {
   /// Give a child the parent's score without evaluating when no gene that matters changed.
   bool skipUnchanged = true;
   /// Reuse the parent's output of every active node whose function, sources and read
-  /// parameters are unchanged.
+  /// parameters are unchanged. Parameters compare by the arguments the kernel derives from them
+  /// (gauss with p1 = 3 and p1 = -3 is the same node), see canonicalGenes().
   bool reuse = true;
+  /// Screening: score an offspring image by image and stop as soon as it can no longer reach
+  /// the parent's fitness, whatever its output on the remaining images (an exact bound, see
+  /// fitnessBound()). A screened offspring gets that bound as its fitness, which is above the
+  /// parent's, so the 1+lambda selection decides exactly as with full evaluation; an offspring
+  /// that is kept or accepted always carries its full fitness. Off: every offspring is scored on
+  /// all images (bit-identical to scoreGenome).
+  bool screen = false;
+  /// Budget for the cached node images of this evaluator in bytes; 0 = unlimited. Within the
+  /// budget node images are kept per image in image order; beyond it an image's node outputs
+  /// live in a few transient buffers and are recomputed when needed (results are the same,
+  /// reuse degrades for the later images only).
+  std::size_t memoryLimitBytes = 0;
 };
+
+/// The genes of `node` as the kernel of its function reads them: two nodes of one function with
+/// equal canonical genes compute identical images (a test checks it on every function).
+std::array<double, 5> canonicalGenes(const Node& node);
+
+/// Lowest fitness a genome can still reach when its outputs on some images gave `partial` and
+/// the remaining images hold `positives` foreground and `negatives` background pixels (MCC is
+/// monotone in TP and FP with P and N fixed, so the extremes are all right or all wrong there).
+double fitnessBound(const imaging::Confusion& partial, std::int64_t positives,
+                    std::int64_t negatives);
 
 /// The decoded structure of a genome that the evaluator diffs against its parent.
 struct Plan {
@@ -40,8 +65,10 @@ struct Plan {
 void decode(const Genome& g, Plan& plan);
 
 /// Scores genomes on a fixed set of samples (all one size); genomes must pass validate().
-/// One Evaluator per island / thread; not thread-safe itself. Memory: a pool of node buffers per sample that grows to the number of
-/// nodes the parent, the kept candidate and the current child hold; then nothing is allocated.
+/// One Evaluator per island / thread; not thread-safe itself; the samples (input planes) are
+/// shared, never copied. Memory: a pool of node buffers per sample that grows to the number of
+/// nodes the parent, the kept candidate and the current child hold, bounded by
+/// memoryLimitBytes; then nothing is allocated.
 class Evaluator {
  public:
   /// `samples` must outlive the evaluator and must not be empty.
@@ -54,7 +81,9 @@ class Evaluator {
   Score adopt(const Genome& g);
   /// Scores an offspring of the current parent. `skipped` (optional) tells whether the
   /// evaluation was skipped because nothing that matters changed (score = parent's then).
-  Score evaluate(const Genome& child, bool* skipped = nullptr);
+  /// `screened` (optional) tells whether screening stopped it early (its fitness is then a
+  /// lower bound above the parent's).
+  Score evaluate(const Genome& child, bool* skipped = nullptr, bool* screened = nullptr);
   /// Keeps the last evaluated child as the candidate to accept (its node outputs survive the
   /// evaluation of further children).
   void keepLast();
@@ -64,17 +93,16 @@ class Evaluator {
   /// The parent's score (valid after setParent / adopt / acceptKept).
   const Score& parentScore() const { return m_parent.score; }
   /// The output image (CV_32FC1) of the last evaluated child for sample `i` (the parent's when
-  /// the child was skipped); valid until the next call.
+  /// the child was skipped); valid until the next call. Empty for a sample the child was not
+  /// run on (screened) or whose images did not fit the memory budget.
   const cv::Mat& lastOutput(int i) const;
   /// Node kernels run since construction (for the benchmark's node_evals_per_s).
   std::int64_t nodeEvaluations() const { return m_nodeEvals; }
   const EvaluatorOptions& options() const { return m_options; }
   /// Node image buffers owned over all samples (grows only while new nodes become active).
-  std::size_t bufferCount() const {
-    std::size_t n = 0;
-    for (const auto& p : m_pool) n += p.size();
-    return n;
-  }
+  std::size_t bufferCount() const { return m_poolBuffers; }
+  /// Bytes of node images this evaluator owns (pool and transient buffers).
+  std::size_t memoryBytes() const { return (m_poolBuffers + m_transient.size()) * m_imageBytes; }
 
  private:
   struct State {
@@ -82,18 +110,21 @@ class Evaluator {
     Plan plan;
     Score score;
     bool valid = false;
+    bool screened = false;
     std::vector<std::vector<cv::Mat>> out;  ///< [sample][node] header into the pool / an input
   };
   void run(const Genome& g, State& dst, const State* ref);
-  cv::Mat& freeBuffer(int sample);
-  Score scoreOutputs(const State& s, double threshold) const;
+  cv::Mat& freeBuffer(int sample, bool& transient);
 
   const std::vector<Sample>& m_samples;
   EvaluatorOptions m_options;
   State m_parent, m_kept, m_child;
   std::vector<std::vector<cv::Mat>> m_pool;  ///< [sample] owned node buffers
+  std::vector<cv::Mat> m_transient;          ///< buffers beyond the budget, reused per sample
+  std::size_t m_poolBuffers = 0, m_maxPoolBuffers = 0, m_imageBytes = 0;
   std::vector<std::uint8_t> m_same;          ///< per node: equals the reference's output
-  std::vector<std::int64_t> m_truthCount;    ///< foreground pixels per sample
+  std::vector<int> m_transientNodes;         ///< nodes of the current sample in m_transient
+  std::vector<std::int64_t> m_restPositives, m_restNegatives;  ///< over samples after k
   cgprt::Scratch m_scratch;
   std::int64_t m_nodeEvals = 0;
   bool m_lastSkipped = false;

@@ -37,6 +37,9 @@ struct EvolveParams {
   int threads = 0;                       ///< worker threads, 0 = hardware concurrency
   std::vector<std::string> functions;    ///< function subset by name; empty = all
   cv::Size workingSize{};                ///< empty = images' own size
+  /// Budget for the islands' cached node images together, in bytes (0 = unlimited); results do
+  /// not depend on it, only speed does. Not from the paper.
+  std::size_t memoryLimit = std::size_t(1) << 30;
 };
 /// JSON round trip of the settings (stored with the run).
 std::string toJson(const EvolveParams& p);
@@ -81,9 +84,9 @@ Score scoreGenome(const Genome& g, const std::vector<Sample>& samples);
 struct IslandStat {
   int island = 0;
   std::int64_t generation = 0;
-  std::int64_t evaluations = 0;  ///< of the whole run so far
+  std::int64_t evaluations = 0;  ///< computed offspring of the whole run after this generation
   double bestFitness = 1.0;
-  double meanFitness = 1.0;      ///< mean over parent and offspring of that generation
+  double meanFitness = 1.0;      ///< mean over parent and the offspring scored in full
   int skipped = 0;  ///< offspring of this generation that got the parent's fitness unevaluated
 };
 /// A new overall best, with validation scored at the moment it appeared.
@@ -99,19 +102,20 @@ struct NewBest {
 /// What happened since the previous synchronisation, plus a checkpoint to resume from it.
 struct Epoch {
   std::int64_t generation = 0;   ///< generations completed per island
-  std::int64_t evaluations = 0;  ///< evaluations of the whole run
+  std::int64_t evaluations = 0;  ///< computed offspring of the whole run (skipped ones excluded)
   double seconds = 0.0;
   std::vector<IslandStat> stats;
   std::vector<NewBest> bests;
   std::string checkpointJson;
-  std::int64_t skipped = 0;  ///< of `evaluations`, how many were skipped-unchanged offspring
+  std::int64_t skipped = 0;  ///< offspring skipped unchanged, not counted in `evaluations`
 };
 struct Summary {
-  std::int64_t evaluations = 0;
+  std::int64_t evaluations = 0;  ///< computed offspring (skipped ones excluded)
   std::int64_t generations = 0;
   double seconds = 0.0;
   std::string stopReason;  ///< "target fitness", "max evaluations", "max seconds", "cancelled"
-  std::int64_t skipped = 0;  ///< of `evaluations`, how many were skipped-unchanged offspring
+  std::int64_t skipped = 0;  ///< offspring skipped unchanged, not counted in `evaluations`
+  std::int64_t peakMemoryBytes = 0;  ///< peak resident set of the process (getrusage)
   Genome best;
   Score train;
   Score validation;
@@ -160,9 +164,10 @@ Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 /// - initial parents are random (randomGenome); their scoring is not counted as evaluations;
 /// - a generation: `offspring` mutants of the parent; the best of them (ties: the later one)
 ///   replaces the parent when its fitness <= the parent's (neutral drift);
-/// - an evaluation is one offspring that received a fitness; offspring whose active genes are
-///   all unchanged receive the parent's fitness unevaluated and are counted as evaluations and,
-///   separately, as `skipped`;
+/// - an evaluation is one offspring whose fitness was computed on images (screened offspring,
+///   stopped early because they cannot reach the parent, included); offspring whose active genes
+///   are all unchanged receive the parent's fitness unevaluated and are counted apart, as
+///   `skipped`, never as evaluations; max evaluations counts computed ones;
 /// - synchronisation every syncInterval generations, in island order: an island strictly better
 ///   than the shared best becomes it (a NewBest, validation scored then), an island strictly worse
 ///   adopts it; ties change nothing. Adopting / resuming rebuilds caches, never counted;
