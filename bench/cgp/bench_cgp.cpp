@@ -10,17 +10,23 @@
 // statistics), node_evals_per_s, evals_per_s_per_thread, speedup (vs. plain in this process),
 // and, because the machine may be shared, the same per CPU second of the whole process:
 // evals_per_cpu_s (= evaluations/s per busy core) and speedup_cpu.
+#include "v1evaluator.h"
+
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
 #include <handeye/demo/demo.h>
 
+#include <cgpruntime.h>
+
 #include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <thread>
 
@@ -184,6 +190,313 @@ BENCHMARK(BM_Plain)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Un
 BENCHMARK(BM_Skip)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_SkipReuse)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
+// ---- the real workload: v1 (engine version 1's evaluator) against the engine's evaluator ----
+//
+// The genomes of a real evolution on the demo fingertip task (its 10 training images, 320x240,
+// class icub-fingertips as projects/demo makes it): the engine's run (8 islands, paper settings,
+// fixed seed) to generation kWarmGenerations at start-up, then its best genome continues as one
+// 1+4 ES island for kRealGenerations generations, recorded (parent, offspring and which child the
+// selection took). Both evaluators replay the recorded decisions;
+// on the 10 training images they are also checked to reach them on their own (same answers).
+// "computed" offspring are those v1 evaluates (a changed active gene); v2 skips more of them
+// (neutral gene values) but the rate is counted on the same offspring for both. Rates are per
+// CPU second of the process (= per busy core), as the machine may be shared.
+
+constexpr int kWarmGenerations = 500;
+constexpr int kRealGenerations = 250;
+constexpr std::uint64_t kRealSeed = 1;
+
+// HANDEYE_BENCH_SEED overrides the seed (to look at other runs); the table names the seed.
+std::uint64_t realSeed() {
+  const char* v = std::getenv("HANDEYE_BENCH_SEED");
+  return v != nullptr ? std::strtoull(v, nullptr, 10) : kRealSeed;
+}
+
+struct RealTrace {
+  Genome initial;                                  ///< the parent at generation kWarmGenerations
+  std::vector<std::array<Genome, kOffspring>> offspring;
+  std::vector<int> accepted;                       ///< chosen child per generation, -1 = none
+  double medianActive = 0;   ///< active nodes per offspring, median
+  double medianKernels = 0;  ///< of them, nodes that run a kernel (not input selection)
+  std::int64_t computed = 0;                       ///< offspring v1 does not skip
+  double finalFitness = 1.0;
+};
+
+struct RealWorkload {
+  Dataset ten, hundred;  ///< the demo's 10 training images; 100 images from ten demo seeds
+  RealTrace trace;
+  std::string error;
+};
+
+// Active nodes (input-selection nodes included, as CGP counts them) and active kernel nodes.
+std::pair<int, int> countActive(const Genome& g) {
+  Plan plan;
+  decode(g, plan);
+  int n = 0;
+  for (int i : plan.active) n += plan.selected[static_cast<size_t>(i)] < 0 ? 1 : 0;
+  return {static_cast<int>(plan.active.size()), n};
+}
+
+Result<Dataset> demoDataset(int seeds) {
+  std::vector<LabelledImage> images;
+  for (int k = 0; k < seeds; ++k)
+    for (const demo::DemoImage& d : demo::icubFingertipTask(2 + static_cast<std::uint64_t>(k)))
+      if (d.role == project::Role::Train) images.push_back(LabelledImage{d.name, d.image, d.mask, false});
+  return makeDataset(images, {}, false);
+}
+
+const RealWorkload& realWorkload() {
+  static const RealWorkload w = [] {
+    RealWorkload w;
+    auto ten = demoDataset(1);
+    auto hundred = demoDataset(10);
+    if (!ten.ok() || !hundred.ok()) {
+      w.error = !ten.ok() ? ten.message() : hundred.message();
+      return w;
+    }
+    w.ten = std::move(ten.value());
+    w.hundred = std::move(hundred.value());
+    // The engine's own run (8 islands, the paper's settings) to generation kWarmGenerations;
+    // its shared best then continues as one island.
+    EvolveParams params;
+    params.seed = realSeed();
+    params.maxEvaluations = 0;
+    params.targetFitness = -1.0;
+    auto evolution = Evolution::create(params, w.ten);
+    if (!evolution.ok()) {
+      w.error = evolution.message();
+      return w;
+    }
+    std::string checkpoint;
+    auto ran = (*evolution)->run([&](const Epoch& ep) {
+      checkpoint = ep.checkpointJson;
+      return ep.generation < kWarmGenerations;
+    });
+    const nlohmann::json cp = nlohmann::json::parse(checkpoint, nullptr, false);
+    if (!ran.ok() || cp.is_discarded() || !cp.contains("best")) {
+      w.error = "the warm-up run failed";
+      return w;
+    }
+    // The checkpoint stores nodes as [function, c0, c1, p0, p1, p2, gf, go].
+    auto parse = [](const nlohmann::json& gj) {
+      Genome g;
+      g.threshold = gj.at("threshold").get<double>();
+      for (const auto& n : gj.at("nodes")) {
+        Node node;
+        node.function = cgprt::findFunction(n.at(0).get<std::string>());
+        node.con0 = n.at(1).get<int>();
+        node.con1 = n.at(2).get<int>();
+        node.p0 = n.at(3).get<double>();
+        node.p1 = n.at(4).get<int>();
+        node.p2 = n.at(5).get<int>();
+        node.gaborFreq = n.at(6).get<int>();
+        node.gaborOrient = n.at(7).get<int>();
+        g.nodes.push_back(node);
+      }
+      return g;
+    };
+    // Of the islands' parents at that generation, the largest (most active kernel nodes; ties:
+    // the lower island): the workload is about the cost of real, grown genomes.
+    Genome bestGenome;
+    int most = -1;
+    for (const auto& island : cp.at("islands")) {
+      const Genome g = parse(island.at("parent"));
+      const int kernels = countActive(g).second;
+      std::fprintf(stderr, "generation %d island parent: %d active nodes, %d kernels, fitness %.4f\n",
+                   kWarmGenerations, countActive(g).first, kernels, island.at("fitness").get<double>());
+      if (kernels > most) {
+        most = kernels;
+        bestGenome = g;
+      }
+    }
+    auto spec = mutationSpec(params);
+    Rng rng(kRealSeed, 1000);
+    EvaluatorOptions opt;
+    opt.screen = true;  // exact: the same run as without screening, faster to generate
+    Evaluator e(w.ten.train, opt);
+    v1::Evaluator counter(w.ten.train);
+    Genome parent = bestGenome;
+    e.setParent(parent);
+    std::vector<int> active, activeKernels;
+    for (int g = kWarmGenerations; g < kWarmGenerations + kRealGenerations; ++g) {
+      const bool record = true;
+      if (g == kWarmGenerations) {
+        w.trace.initial = parent;
+        counter.setParent(parent);
+      }
+      std::array<Genome, kOffspring> kids;
+      for (Genome& k : kids) k = mutate(parent, *spec, rng);
+      double best = 2.0;
+      int chosen = -1;
+      for (int k = 0; k < kOffspring; ++k) {
+        const Score s = e.evaluate(kids[static_cast<size_t>(k)]);
+        if (s.fitness <= best) {
+          best = s.fitness;
+          chosen = k;
+          e.keepLast();
+        }
+        if (record) {
+          bool skipped = false;
+          counter.evaluate(kids[static_cast<size_t>(k)], &skipped);
+          w.trace.computed += skipped ? 0 : 1;
+          const auto [all, kernels] = countActive(kids[static_cast<size_t>(k)]);
+          active.push_back(all);
+          activeKernels.push_back(kernels);
+        }
+      }
+      const bool accept = chosen >= 0 && best <= e.parentScore().fitness;
+      if (accept) {
+        e.acceptKept();
+        parent = kids[static_cast<size_t>(chosen)];
+        if (record) counter.setParent(parent);
+      }
+      if (record) {
+        w.trace.offspring.push_back(kids);
+        w.trace.accepted.push_back(accept ? chosen : -1);
+      }
+    }
+    std::sort(active.begin(), active.end());
+    w.trace.medianActive = active.empty() ? 0 : active[active.size() / 2];
+    std::sort(activeKernels.begin(), activeKernels.end());
+    w.trace.medianKernels = activeKernels.empty() ? 0 : activeKernels[activeKernels.size() / 2];
+    w.trace.finalFitness = e.parentScore().fitness;
+    return w;
+  }();
+  return w;
+}
+
+// Replays the recorded decisions on `samples`; returns node kernels run and checks (when
+// `check`) that the evaluator's own selection agrees with them.
+template <class E>
+std::int64_t replayReal(E& e, const RealTrace& t, bool check, std::string& mismatch) {
+  e.setParent(t.initial);
+  const std::int64_t before = e.nodeEvaluations();
+  for (size_t g = 0; g < t.offspring.size(); ++g) {
+    double best = 2.0;
+    int chosen = -1;
+    const int forced = t.accepted[g];
+    for (int k = 0; k < kOffspring; ++k) {
+      const Score s = e.evaluate(t.offspring[g][static_cast<size_t>(k)]);
+      if (s.fitness <= best) {
+        best = s.fitness;
+        chosen = k;
+      }
+      if (forced == k) e.keepLast();
+    }
+    if (check && mismatch.empty()) {
+      const bool accept = best <= e.parentScore().fitness;
+      if ((accept ? chosen : -1) != forced)
+        mismatch = "generation " + std::to_string(g) + " decides differently";
+    }
+    if (forced >= 0) e.acceptKept();
+  }
+  return e.nodeEvaluations() - before;
+}
+
+struct RealResult {
+  double evalsPerCore = 0, nodeEvalsPerCore = 0;
+  double memoryMB = 0;
+};
+std::map<std::string, RealResult>& realResults() {
+  static std::map<std::string, RealResult> m;
+  return m;
+}
+
+double v2MemoryMB(const Evaluator& e) { return double(e.memoryBytes()) / (1024.0 * 1024.0); }
+double v1MemoryMB(const v1::Evaluator& e, const Dataset& d) {
+  const cv::Size s = d.train.front().mask.size();
+  return double(e.bufferCount()) * s.area() * sizeof(float) / (1024.0 * 1024.0);
+}
+
+// engine: 1 = v1, 2 = v2 (engine options), 3 = v2 with an unlimited budget; images 10 / 100.
+void BM_Real(benchmark::State& state) {
+  const RealWorkload& w = realWorkload();
+  if (!w.error.empty()) {
+    state.SkipWithError(w.error.c_str());
+    return;
+  }
+  cv::setNumThreads(1);
+  const int engine = static_cast<int>(state.range(0));
+  const int images = static_cast<int>(state.range(1));
+  const Dataset& d = images == 10 ? w.ten : w.hundred;
+  // Screening needs the evaluator's own decisions; on 100 images the recorded ones are forced.
+  const bool natural = images == 10;
+  EvaluatorOptions opt;
+  opt.screen = natural;
+  opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
+  std::int64_t nodes = 0;
+  double cpu = 0, memory = 0;
+  std::string mismatch;
+  for (auto _ : state) {
+    const double c0 = processCpuSeconds();
+    if (engine == 1) {
+      v1::Evaluator e(d.train);
+      nodes += replayReal(e, w.trace, natural, mismatch);
+      memory = v1MemoryMB(e, d);
+    } else {
+      Evaluator e(d.train, opt);
+      nodes += replayReal(e, w.trace, natural, mismatch);
+      memory = v2MemoryMB(e);
+    }
+    cpu += processCpuSeconds() - c0;
+  }
+  if (!mismatch.empty()) {
+    state.SkipWithError(mismatch.c_str());
+    return;
+  }
+  const double evals = double(w.trace.computed) * double(state.iterations());
+  RealResult r{evals / cpu, double(nodes) / cpu, memory};
+  state.counters["evals_per_cpu_s"] = r.evalsPerCore;
+  state.counters["node_evals_per_cpu_s"] = r.nodeEvalsPerCore;
+  state.counters["memory_per_island_MB"] = memory;
+  state.counters["median_active_nodes"] = w.trace.medianActive;
+  realResults()[std::to_string(engine) + "/" + std::to_string(images)] = r;
+}
+BENCHMARK(BM_Real)
+    ->ArgNames({"engine", "images"})
+    ->Args({1, 10})
+    ->Args({2, 10})
+    ->Args({3, 10})
+    ->Args({1, 100})
+    ->Args({2, 100})
+    ->Args({3, 100})
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond);
+
+void printRealTable() {
+  const RealWorkload& w = realWorkload();
+  auto& r = realResults();
+  if (!w.error.empty() || r.empty()) return;
+  std::printf("\nreal workload: demo icub-fingertips, 320x240, generations %d-%d of seed %llu, "
+              "%zu offspring, %lld computed by v1, median active nodes %.0f (%.0f of them kernels), "
+              "parent fitness %.4f\n",
+              kWarmGenerations, kWarmGenerations + kRealGenerations - 1,
+              static_cast<unsigned long long>(realSeed()), w.trace.offspring.size() * kOffspring,
+              static_cast<long long>(w.trace.computed), w.trace.medianActive, w.trace.medianKernels,
+              w.trace.finalFitness);
+  std::printf("%-28s %8s %16s %20s %14s %8s\n", "engine", "images", "evals/s per core",
+              "node-evals/s per core", "MB per island", "vs v1");
+  const char* names[] = {"", "v1", "v2 (engine, 1 GB / 8)", "v2 (unlimited memory)"};
+  for (int images : {10, 100})
+    for (int engine = 1; engine <= 3; ++engine) {
+      auto it = r.find(std::to_string(engine) + "/" + std::to_string(images));
+      if (it == r.end()) continue;
+      auto base = r.find("1/" + std::to_string(images));
+      const double ratio = base == r.end() ? 0.0 : it->second.evalsPerCore / base->second.evalsPerCore;
+      std::printf("%-28s %8d %16.1f %20.1f %14.1f %7.2fx\n", names[engine], images,
+                  it->second.evalsPerCore, it->second.nodeEvalsPerCore, it->second.memoryMB, ratio);
+    }
+  std::printf("(100 images: the recorded decisions are replayed, screening off)\n");
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  printRealTable();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -83,6 +83,8 @@ RunFigures runFigures(const std::string& resultJson) {
     return o.is_object() && o.contains(key) && o[key].is_number() ? o[key].get<double>() : -1.0;
   };
   f.evaluations = number(j, "evaluations");
+  f.skipped = number(j, "skipped");
+  f.validationImages = number(j, "validationImages");
   if (j.contains("train")) f.trainMcc = number(j["train"], "mcc");
   if (j.contains("validation")) f.validationMcc = number(j["validation"], "mcc");
   return f;

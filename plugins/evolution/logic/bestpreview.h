@@ -45,6 +45,8 @@ struct RunFigures {
   double trainMcc = -1.0;
   double validationMcc = -1.0;
   double evaluations = -1.0;
+  double skipped = -1.0;
+  double validationImages = -1.0;  ///< 0: the run had none (show "none", not an MCC)
 };
 RunFigures runFigures(const std::string& resultJson);
 

@@ -13,6 +13,7 @@
 #include <QRegularExpression>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <csignal>
 #include <limits>
@@ -121,6 +122,24 @@ Result<std::unique_ptr<project::Project>> openProject(const QString& path, bool 
   return std::move(*p);
 }
 
+// "1G", "512M", "64k" or plain bytes (binary units); 0 = no limit.
+Result<std::size_t> byteSize(const std::string& text) {
+  const std::string bad = "--memory-limit '" + text + "' is not a size such as 512M or 1G";
+  if (text.empty()) return fail(bad);
+  std::size_t end = 0;
+  while (end < text.size() && std::isdigit(static_cast<unsigned char>(text[end]))) ++end;
+  if (end == 0 || end > 15) return fail(bad);
+  const unsigned long long n = std::stoull(text.substr(0, end));
+  const std::string unit = text.substr(end);
+  unsigned shift = 0;
+  if (unit == "k" || unit == "K") shift = 10;
+  else if (unit == "m" || unit == "M") shift = 20;
+  else if (unit == "g" || unit == "G") shift = 30;
+  else if (!unit.empty()) return fail(bad);
+  if (shift > 0 && n > (std::numeric_limits<unsigned long long>::max() >> shift)) return fail(bad);
+  return static_cast<std::size_t>(n << shift);
+}
+
 // ---- run / resume output ---------------------------------------------------------------------
 
 json scoreObject(const cgp::Score& sc) {
@@ -135,6 +154,8 @@ int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
            {"status", o.status},
            {"stopReason", sm.stopReason},
            {"evaluations", sm.evaluations},
+           {"skipped", sm.skipped},
+           {"peakMemoryBytes", sm.peakMemoryBytes},
            {"generations", sm.generations},
            {"seconds", sm.seconds},
            {"train", scoreObject(sm.train)},
@@ -144,15 +165,16 @@ int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
     inv.io.out << q(j.dump()) << '\n';
   } else {
     inv.io.out << "run " << o.runId << ' ' << q(o.status) << " (" << q(sm.stopReason) << "): "
-               << sm.evaluations << " evaluations, " << sm.generations << " generations, "
-               << QString::number(sm.seconds, 'f', 1) << " s\n";
+               << sm.evaluations << " evaluations (" << sm.skipped << " unchanged offspring skipped), "
+               << sm.generations << " generations, " << QString::number(sm.seconds, 'f', 1) << " s, peak memory "
+               << QString::number(double(sm.peakMemoryBytes) / (1024.0 * 1024.0), 'f', 0) << " MB\n";
     inv.io.out << "best training   MCC " << QString::number(sm.train.mcc, 'f', 4) << "  IoU "
                << QString::number(sm.train.iou, 'f', 4) << '\n';
     if (hasValidation)
       inv.io.out << "best validation MCC " << QString::number(sm.validation.mcc, 'f', 4)
                  << "  IoU " << QString::number(sm.validation.iou, 'f', 4) << '\n';
     else
-      inv.io.out << "no validation images\n";
+      inv.io.out << "best validation MCC none (no validation images)\n";
     if (o.status == "paused")
       inv.io.out << "resume with: handeye evolve resume <project> " << o.runId << '\n';
   }
@@ -209,6 +231,8 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
       {"working-size", "Evaluate at WxH instead of the images' size.", "WxH"},
       {"functions", "Comma-separated function subset (default: all).", "a,b,c"},
       {"allow-no-validation", "Allow a dataset without validation images."},
+      {"memory-limit", "Budget for cached node images of all islands, e.g. 512M, 1G (default 1G, "
+                       "0 = no limit); results do not depend on it.", "SIZE"},
   });
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   const QString projectPath = inv.pos().at(0);
@@ -249,6 +273,11 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
     for (const QString& f : inv.parser.value("functions").split(',', Qt::SkipEmptyParts))
       p.functions.push_back(s(f.trimmed()));
     if (p.functions.empty()) return inv.error("--functions names no function");
+  }
+  if (inv.parser.isSet("memory-limit")) {
+    auto v = byteSize(s(inv.parser.value("memory-limit")));
+    if (!v.ok()) return inv.error(v.message());
+    p.memoryLimit = *v;
   }
   req.className = s(inv.parser.value("class"));
   req.allowNoValidation = inv.parser.isSet("allow-no-validation");

@@ -338,7 +338,11 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
   if (auto cp = project.latestCheckpoint(runId); cp.ok() && cp->has_value()) {
     progress.generation = (*cp)->generation;
     progress.evaluations = (*cp)->evaluations;
+    const auto state = json::parse((*cp)->stateJson, nullptr, false);
+    if (state.is_object() && state.contains("skipped") && state["skipped"].is_number_integer())
+      progress.skipped = state["skipped"].get<std::int64_t>();
   }
+  m_skipped.store(progress.skipped);
   if (onProgress) onProgress(progress);
 
   std::string writeError;
@@ -386,6 +390,8 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
     }
     progress.generation = epoch.generation;
     progress.evaluations = epoch.evaluations;
+    progress.skipped = epoch.skipped;
+    m_skipped.store(epoch.skipped);
     progress.seconds = epoch.seconds;
     if (w.checkpoint) ++progress.checkpoints;
     if (onProgress) onProgress(progress);
@@ -411,6 +417,8 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
   json result{{"status", out.status},
               {"stopReason", out.summary.stopReason},
               {"evaluations", out.summary.evaluations},
+              {"skipped", out.summary.skipped},
+              {"peakMemoryBytes", out.summary.peakMemoryBytes},
               {"generations", out.summary.generations},
               {"seconds", out.summary.seconds},
               {"className", data.className},

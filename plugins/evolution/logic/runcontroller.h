@@ -71,7 +71,8 @@ struct RunRequest {
 struct RunProgress {
   project::Id runId = 0;
   std::int64_t generation = 0;
-  std::int64_t evaluations = 0;
+  std::int64_t evaluations = 0;     ///< computed offspring (skipped ones excluded)
+  std::int64_t skipped = 0;         ///< offspring skipped unchanged (parent's fitness, not computed)
   std::int64_t maxEvaluations = 0;  ///< 0 when there is no evaluation budget
   double seconds = 0.0;
   double maxSeconds = 0.0;          ///< 0 when there is no time budget
@@ -121,6 +122,8 @@ class RunController {
   project::Id activeRun() const;
   /// True while start() / resume() executes (thread-safe).
   bool isRunning() const;
+  /// Skipped offspring of the active run at its latest epoch (thread-safe; 0 when none).
+  std::int64_t activeSkipped() const { return m_skipped.load(); }
   /// The project file.
   const std::filesystem::path& projectFile() const;
 
@@ -134,6 +137,7 @@ class RunController {
   std::atomic<int> m_stopMode{0};  // 0 none, 1 pause, 2 stop
   std::atomic<project::Id> m_activeRun{0};
   std::atomic<bool> m_running{false};
+  std::atomic<std::int64_t> m_skipped{0};
 };
 
 /// "run 7 does not exist in 'demo.handeye'" when absent, else the record.

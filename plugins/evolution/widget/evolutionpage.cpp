@@ -352,6 +352,7 @@ void EvolutionPage::checkDataset() {
         }
     }
   }
+  m_datasetValidation = validation;
   if (m_class->count() == 0 || (train == 0 && validation == 0))
     m_problem = tr("No image has a mask%1 yet: label at least one training image in the "
                    "Labeler page, then come back to evolve a filter.")
@@ -398,11 +399,18 @@ void EvolutionPage::refreshRuns() {
     const auto& r = *it;
     const RunFigures fig = runFigures(r.resultJson);
     const double trainMcc = fig.trainMcc, valMcc = fig.validationMcc, evals = fig.evaluations;
+    if (r.id == m_watchRun) {
+      m_watchSkipped = fig.skipped > 0 ? static_cast<std::int64_t>(fig.skipped) : 0;
+      m_watchValidationImages =
+          fig.validationImages >= 0 ? static_cast<int>(fig.validationImages) : m_datasetValidation;
+    }
     const QStringList cells = {QString::number(r.id), qs(r.status), qs(r.className),
                                QString::number(r.seed),
                                evals >= 0 ? QString::number(static_cast<qint64>(evals)) : QString("…"),
                                trainMcc >= 0 ? QString::number(trainMcc, 'f', 3) : QString("…"),
-                               valMcc >= 0 ? QString::number(valMcc, 'f', 3) : QString("…"),
+                               fig.validationImages == 0 ? tr("none")
+                               : valMcc >= 0             ? QString::number(valMcc, 'f', 3)
+                                                         : QString("…"),
                                qs(r.created)};
     for (int c = 0; c < cells.size(); ++c) {
       auto* item = m_runs->item(row, c);
@@ -561,13 +569,20 @@ void EvolutionPage::updateStatusLine() {
     return;
   }
   QString text = tr("run %1 · %2").arg(m_watchRun).arg(m_runStatus.isEmpty() ? tr("…") : m_runStatus);
-  if (m_lastEvaluations > 0) text += tr(" · %1 evaluations").arg(m_lastEvaluations);
+  if (m_lastEvaluations > 0) {
+    text += tr(" · %1 evaluations").arg(m_lastEvaluations);
+    // Skipped offspring (no gene that matters changed) are never evaluations: shown apart.
+    const std::int64_t skipped =
+        m_controller && m_controller->activeRun() == m_watchRun ? m_controller->activeSkipped() : m_watchSkipped;
+    if (skipped > 0) text += tr(" (+%1 unchanged, skipped)").arg(skipped);
+  }
   if (m_evalRate > 0 && m_runStatus == "running") text += tr(" · %1 evaluations/s").arg(m_evalRate, 0, 'f', 0);
   if (m_lastBestRow > 0)
     text += tr(" · best fitness %1 · train MCC %2 · validation MCC %3")
                 .arg(m_latestBest.trainFitness, 0, 'f', 4)
                 .arg(m_latestBest.trainMcc, 0, 'f', 3)
-                .arg(m_latestBest.validationMcc, 0, 'f', 3);
+                .arg(m_watchValidationImages == 0 ? tr("none")
+                                                  : QString::number(m_latestBest.validationMcc, 'f', 3));
   m_status->setText(text);
 }
 
