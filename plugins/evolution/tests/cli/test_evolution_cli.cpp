@@ -181,7 +181,7 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
   Output o = runHandeye(evolve({"run", "--help"}));
   for (const char* opt : {"--seed", "--islands", "--nodes", "--max-evaluations", "--max-seconds",
                           "--target-fitness", "--threads", "--class", "--working-size",
-                          "--functions", "--allow-no-validation"})
+                          "--functions", "--allow-no-validation", "--memory-limit"})
     EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
 }
 
@@ -195,6 +195,9 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   EXPECT_EQ(j["status"], "finished");
   const int id = j["run"].get<int>();
   EXPECT_GE(j["evaluations"].get<int>(), 160);
+  // Computed and skipped offspring are reported apart; the peak memory is the process's.
+  EXPECT_GT(j["skipped"].get<int>(), 0);
+  EXPECT_GT(j["peakMemoryBytes"].get<std::int64_t>(), 1 << 20);
   EXPECT_GE(j["train"]["mcc"].get<double>(), 0.0);
   EXPECT_FALSE(j["validation"].is_null());
   EXPECT_NE(run.err.find("run " + std::to_string(id) + ":"), std::string::npos)
@@ -212,6 +215,10 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   ASSERT_EQ(text.exitCode, 0) << text.err;
   EXPECT_NE(text.out.find("best training   MCC"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("best validation MCC"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("unchanged offspring skipped"), std::string::npos) << text.out;
+  Output badLimit = runHandeye(smallRun(project) << "--memory-limit" << "1X");
+  EXPECT_NE(badLimit.exitCode, 0);
+  EXPECT_NE(badLimit.err.find("--memory-limit '1X' is not a size"), std::string::npos) << badLimit.err;
 
   Output list = runHandeye(evolve({"status", q(project), "--json"}));
   ASSERT_EQ(list.exitCode, 0) << list.err;

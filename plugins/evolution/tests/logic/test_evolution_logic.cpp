@@ -201,6 +201,9 @@ TEST(EvolutionLogic, ShortRunStoresStatsBestsCheckpointAndGenomeArtefact) {
   auto result = nlohmann::json::parse(run.resultJson);
   EXPECT_EQ(result["stopReason"], "max evaluations");
   EXPECT_EQ(result["evaluations"], out->summary.evaluations);
+  EXPECT_EQ(result["skipped"], out->summary.skipped);
+  EXPECT_GT(out->summary.skipped, 0);
+  EXPECT_GT(result["peakMemoryBytes"].get<std::int64_t>(), 0);
 
   // Stats: one row per island and generation.
   auto stats = (*p)->generationStats(run.id);
