@@ -148,7 +148,7 @@ std::vector<TableRow> readTable() {
   while (std::getline(in, line)) {
     if (header) {
       header = false;
-      EXPECT_EQ(line, "name\tarity\treads\topencv\tmeaning");
+      EXPECT_EQ(line, "name\tarity\treads\topencv\tmeaning\tcost_us");
       continue;
     }
     std::stringstream ss(line);
