@@ -283,13 +283,21 @@ Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions option
   m_parent.out.resize(n);
   m_kept.out.resize(n);
   m_child.out.resize(n);
+  // Images with the most foreground first: they move the MCC most, so screening's bound
+  // tightens soonest (confusions are integer sums: the order changes no score).
+  std::vector<std::int64_t> positives(n);
+  for (size_t k = 0; k < n; ++k) positives[k] = cv::countNonZero(samples[k].mask);
+  m_order.resize(n);
+  for (size_t k = 0; k < n; ++k) m_order[k] = k;
+  std::stable_sort(m_order.begin(), m_order.end(),
+                   [&](size_t a, size_t b) { return positives[a] > positives[b]; });
   m_restPositives.assign(n + 1, 0);
   m_restNegatives.assign(n + 1, 0);
   for (size_t k = n; k-- > 0;) {
-    const std::int64_t pos = cv::countNonZero(samples[k].mask);
-    m_restPositives[k] = m_restPositives[k + 1] + pos;
+    const size_t s = m_order[k];
+    m_restPositives[k] = m_restPositives[k + 1] + positives[s];
     m_restNegatives[k] =
-        m_restNegatives[k + 1] + static_cast<std::int64_t>(samples[k].mask.total()) - pos;
+        m_restNegatives[k + 1] + static_cast<std::int64_t>(samples[s].mask.total()) - positives[s];
   }
   if (n > 0) {
     const cv::Size size = samples.front().mask.size();
@@ -375,7 +383,8 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   const bool screen = m_options.screen && ref == &m_parent && m_parent.valid;
   const double parentFitness = screen ? m_parent.score.fitness : 0.0;
   imaging::Confusion total;
-  for (size_t s = 0; s < m_samples.size(); ++s) {
+  for (size_t step = 0; step < m_samples.size(); ++step) {
+    const size_t s = m_order[step];
     const Sample& sample = m_samples[s];
     std::vector<cv::Mat>& out = dst.out[s];
     m_transientNodes.clear();
@@ -405,8 +414,8 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     total += confusionAbove(out[outNode], g.threshold, sample.mask);
     // Transient buffers serve the next sample: this sample's images of those nodes are gone.
     for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
-    if (screen && s + 1 < m_samples.size()) {
-      const double bound = fitnessBound(total, m_restPositives[s + 1], m_restNegatives[s + 1]);
+    if (screen && step + 1 < m_samples.size()) {
+      const double bound = fitnessBound(total, m_restPositives[step + 1], m_restNegatives[step + 1]);
       // The margin keeps rounding of the bound from ever rejecting an offspring that ties.
       if (bound > parentFitness + 1e-9) {
         dst.score = Score{};

@@ -124,7 +124,8 @@ class Evaluator {
   std::size_t m_poolBuffers = 0, m_maxPoolBuffers = 0, m_imageBytes = 0;
   std::vector<std::uint8_t> m_same;          ///< per node: equals the reference's output
   std::vector<int> m_transientNodes;         ///< nodes of the current sample in m_transient
-  std::vector<std::int64_t> m_restPositives, m_restNegatives;  ///< over samples after k
+  std::vector<size_t> m_order;               ///< evaluation order of the samples
+  std::vector<std::int64_t> m_restPositives, m_restNegatives;  ///< over samples after step k
   cgprt::Scratch m_scratch;
   std::int64_t m_nodeEvals = 0;
   bool m_lastSkipped = false;
