@@ -6,6 +6,7 @@
 # which never enter the project, and the baseline trained on the same labelled images.
 #   bash bench/segmentation/run.sh            needs a build (scripts/build.sh) in build/
 #   SECONDS_PER_RUN=120 THREADS=2 TASKS="dark-caps thin-parts" EVOLVE_ARGS="--islands 4"
+#   The baseline's threshold on the forest's votes is the one with the best training MCC.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$(pwd)
@@ -57,7 +58,14 @@ for task in $tasks; do
   rm -rf "$out/applied/$task"
   "$hy" evolve apply "$project" "$run" "$dir"/test/*.png --out "$out/applied/$task" >/dev/null
   h_test=$("$tool" score "$dir/test-masks" "$out/applied/$task")
-  read -r b_train b_test < <("$tool" baseline "$dir")
+  # BASELINE_CACHE=1 (development only) reuses a baseline computed by this very tool binary.
+  cache="$out/baseline-$task.txt"
+  if [[ "${BASELINE_CACHE:-0}" == 1 && "$cache" -nt "$tool" ]]; then
+    read -r b_train b_test <"$cache"
+  else
+    "$tool" baseline "$dir" >"$cache"
+    read -r b_train b_test <"$cache"
+  fi
   rows+=("$task $h_train $h_test $b_train $b_test $evals")
   printf '%s done: handeye test %s, baseline test %s, %s evaluations\n' "$task" "$h_test" "$b_test" "$evals" >&2
 done

@@ -425,47 +425,62 @@ cv::Mat featureRows(const std::vector<cv::Mat>& bank) {
   return rows;
 }
 
-cv::Mat predictMask(const cv::Ptr<cv::ml::RTrees>& forest, const cv::Mat& bgr) {
+// Per pixel, how many trees vote foreground (CV_32SC1 of the image's size).
+cv::Mat foregroundVotes(const cv::Ptr<cv::ml::RTrees>& forest, const cv::Mat& bgr) {
   const cv::Mat rows = featureRows(filterBank(bgr));
-  cv::Mat out;
-  forest->predict(rows, out);
-  cv::Mat mask = (out.reshape(1, bgr.rows) > 0.5);
-  return mask;
+  cv::Mat votes;
+  forest->getVotes(rows, votes, 0);  // row 0: the class labels, then one row per sample
+  int column = 0;
+  for (int c = 0; c < votes.cols; ++c)
+    if (votes.at<int>(0, c) == 1) column = c;
+  cv::Mat fg = votes.rowRange(1, votes.rows).col(column).clone();
+  return fg.reshape(1, bgr.rows);
 }
-
 int baseline(const fs::path& dir) {
-  // Trained on every labelled image the evolution sees (train and validation), balanced samples.
+  // Trained on every labelled image the evolution sees (train and validation): kPerClass pixels
+  // of each class drawn uniformly over all those images, then the features of only those.
   Rand r(7);
   constexpr int kPerClass = 8000;
-  std::vector<cv::Mat> fgRows, bgRows;
-  std::vector<std::pair<cv::Mat, cv::Mat>> train;
+  struct Labelled {
+    cv::Mat img, mask;
+    bool train;
+  };
+  std::vector<Labelled> images;
+  std::vector<std::pair<int, int>> fgPix, bgPix;  // (image, pixel index)
   for (const char* role : {"train", "validation"})
     for (const fs::path& p : pngs(dir / role)) {
-      const cv::Mat img = cv::imread(p.string(), cv::IMREAD_COLOR);
-      const cv::Mat mask = cv::imread((dir / "masks" / p.filename()).string(), cv::IMREAD_GRAYSCALE);
-      if (img.empty() || mask.empty()) {
+      Labelled l{cv::imread(p.string(), cv::IMREAD_COLOR),
+                 cv::imread((dir / "masks" / p.filename()).string(), cv::IMREAD_GRAYSCALE),
+                 std::string(role) == "train"};
+      if (l.img.empty() || l.mask.empty()) {
         std::fprintf(stderr, "error: %s: cannot read the image or its mask\n", p.c_str());
         return 1;
       }
-      if (std::string(role) == "train") train.emplace_back(img, mask);
-      const cv::Mat rows = featureRows(filterBank(img));
-      const cv::Mat flat = mask.reshape(1, static_cast<int>(mask.total()));
-      cv::Mat fg, bg;
-      for (int i = 0; i < rows.rows; ++i) (flat.at<std::uint8_t>(i) ? fg : bg).push_back(rows.row(i));
-      fgRows.push_back(fg);
-      bgRows.push_back(bg);
+      const int k = static_cast<int>(images.size());
+      for (int i = 0; i < static_cast<int>(l.mask.total()); ++i)
+        (l.mask.data[i] ? fgPix : bgPix).emplace_back(k, i);
+      images.push_back(std::move(l));
     }
-  auto sample = [&](const std::vector<cv::Mat>& parts, cv::Mat& x, cv::Mat& y, int label) {
-    cv::Mat all;
-    cv::vconcat(parts, all);
-    for (int i = 0; i < kPerClass; ++i) {
-      x.push_back(all.row(r.inti(0, all.rows - 1)));
+  if (fgPix.empty() || bgPix.empty()) {
+    std::fprintf(stderr, "error: %s: the masks need both classes\n", dir.c_str());
+    return 1;
+  }
+  std::vector<std::vector<std::pair<int, int>>> picks(images.size());  // (pixel, label) per image
+  for (int i = 0; i < kPerClass; ++i) {
+    const auto& f = fgPix[static_cast<size_t>(r.inti(0, static_cast<int>(fgPix.size()) - 1))];
+    picks[static_cast<size_t>(f.first)].emplace_back(f.second, 1);
+    const auto& b = bgPix[static_cast<size_t>(r.inti(0, static_cast<int>(bgPix.size()) - 1))];
+    picks[static_cast<size_t>(b.first)].emplace_back(b.second, 0);
+  }
+  cv::Mat x, y;
+  for (size_t k = 0; k < images.size(); ++k) {
+    if (picks[k].empty()) continue;
+    const cv::Mat rows = featureRows(filterBank(images[k].img));
+    for (const auto& [pixel, label] : picks[k]) {
+      x.push_back(rows.row(pixel));
       y.push_back(label);
     }
-  };
-  cv::Mat x, y;
-  sample(fgRows, x, y, 1);
-  sample(bgRows, x, y, 0);
+  }
   cv::theRNG().state = 12345;  // the forest's bootstrap and feature draws
   auto forest = cv::ml::RTrees::create();
   forest->setMaxDepth(20);
@@ -473,12 +488,31 @@ int baseline(const fs::path& dir) {
   forest->setActiveVarCount(0);  // sqrt(features)
   forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, 100, 0));
   forest->train(cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, y));
+  // Balanced samples make the forest's majority vote over-segment rare classes, so the vote
+  // count that maximises the training MCC is chosen (as the evolution chooses its threshold).
+  std::vector<std::pair<cv::Mat, cv::Mat>> trainVotes;
+  for (const Labelled& l : images)
+    if (l.train) trainVotes.emplace_back(foregroundVotes(forest, l.img), l.mask);
+  int cut = 50;
+  double best = -2;
+  for (int k = 0; k < 100; ++k) {
+    Confusion c;
+    for (const auto& [v, m] : trainVotes) c.add(v > k, m);
+    if (c.mcc() > best) {
+      best = c.mcc();
+      cut = k;
+    }
+  }
   Confusion trainC, testC;
-  for (const auto& [img, mask] : train) trainC.add(predictMask(forest, img), mask);
+  for (const auto& [v, m] : trainVotes) trainC.add(v > cut, m);
   for (const fs::path& p : pngs(dir / "test")) {
     const cv::Mat img = cv::imread(p.string(), cv::IMREAD_COLOR);
     const cv::Mat mask = cv::imread((dir / "test-masks" / p.filename()).string(), cv::IMREAD_GRAYSCALE);
-    testC.add(predictMask(forest, img), mask);
+    if (img.empty() || mask.empty()) {
+      std::fprintf(stderr, "error: %s: cannot read the image or its mask\n", p.c_str());
+      return 1;
+    }
+    testC.add(foregroundVotes(forest, img) > cut, mask);
   }
   std::printf("%.4f %.4f\n", trainC.mcc(), testC.mcc());
   return 0;

@@ -11,7 +11,7 @@ namespace detail {
 
 nlohmann::json paramsToObject(const EvolveParams& p) {
   return nlohmann::json{{"format", "handeye-cgp-params"},
-                        {"version", 1},
+                        {"version", 2},
                         {"islands", p.islands},
                         {"nodes", p.nodes},
                         {"offspring", p.offspring},
@@ -24,12 +24,26 @@ nlohmann::json paramsToObject(const EvolveParams& p) {
                         {"targetFitness", p.targetFitness},
                         {"threads", p.threads},
                         {"functions", p.functions},
-                        {"workingSize", {p.workingSize.width, p.workingSize.height}}};
+                        {"workingSize", {p.workingSize.width, p.workingSize.height}},
+                        {"threshold", p.threshold},
+                        {"mutation", p.mutation},
+                        {"p0RedrawRate", p.p0RedrawRate},
+                        {"migration", p.migration},
+                        {"migrationMargin", p.migrationMargin}};
 }
 
 Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   if (!j.is_object()) return fail("params JSON is not an object");
   EvolveParams p;
+  // Settings of version 1 (engine 1) had none of engine 2's search settings: they ran the
+  // paper's choices.
+  if (j.value("version", 1) < 2) {
+    p.threshold = "gene";
+    p.mutation = "point";
+    p.p0RedrawRate = 0.0;
+    p.migration = "best-to-all";
+    p.migrationMargin = 0.0;
+  }
   std::string key;
   try {
     auto read = [&](const char* name, auto& field) {
@@ -48,6 +62,11 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
     read("targetFitness", p.targetFitness);
     read("threads", p.threads);
     read("functions", p.functions);
+    read("threshold", p.threshold);
+    read("mutation", p.mutation);
+    read("p0RedrawRate", p.p0RedrawRate);
+    read("migration", p.migration);
+    read("migrationMargin", p.migrationMargin);
     key = "workingSize";
     if (j.contains("workingSize")) {
       const auto& w = j.at("workingSize");

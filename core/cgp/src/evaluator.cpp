@@ -5,6 +5,7 @@
 // input-select nodes), so they are resolved to that input at decode time. A node is "same" as in
 // the reference (the parent) when all of this is equal and its node sources are "same" too.
 #include <handeye/cgp/evaluator.h>
+#include <handeye/cgp/threshold.h>
 
 #include <cmath>
 #include <cstring>
@@ -240,10 +241,15 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   }
   const size_t outNode = static_cast<size_t>(n - 1);
   m_lastSkipped = false;
-  if (haveRef && m_options.skipUnchanged && m_same[outNode] && g.threshold == ref->genome.threshold) {
+  // With the automatic threshold the gene is derived from the output: an unchanged output
+  // gets the parent's threshold and score.
+  const bool sameThreshold =
+      haveRef && (m_options.autoThreshold || g.threshold == ref->genome.threshold);
+  if (m_options.skipUnchanged && sameThreshold && m_same[outNode]) {
     // Nothing that matters changed: the parent's score, and its images for a later keepLast().
     for (size_t s = 0; s < m_samples.size(); ++s)
       for (int i : plan.active) dst.out[s][static_cast<size_t>(i)] = ref->out[s][static_cast<size_t>(i)];
+    dst.genome.threshold = ref->genome.threshold;
     dst.score = ref->score;
     dst.valid = true;
     m_lastSkipped = true;
@@ -275,7 +281,16 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       ++m_nodeEvals;
     }
   }
-  dst.score = scoreOutputs(dst, g.threshold);
+  if (m_options.autoThreshold) {
+    std::vector<const cv::Mat*> outs, masks;
+    for (size_t s = 0; s < m_samples.size(); ++s) {
+      outs.push_back(&dst.out[s][outNode]);
+      masks.push_back(&m_samples[s].mask);
+    }
+    dst.genome.threshold = bestThreshold(outs, masks);
+  }
+  dst.score = scoreOutputs(dst, dst.genome.threshold);
+  dst.score.threshold = dst.genome.threshold;
   dst.valid = true;
 }
 

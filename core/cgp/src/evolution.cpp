@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -52,7 +53,21 @@ Result<void> checkParams(const EvolveParams& p) {
   HANDEYE_TRY(e, range("thresholdMutationRate", p.thresholdMutationRate, 0, 1));
   HANDEYE_TRY(f, range("syncInterval", p.syncInterval, 1, 1000000));
   HANDEYE_TRY(g, range("threads", p.threads, 0, 1024));
+  HANDEYE_TRY(h, range("p0RedrawRate", p.p0RedrawRate, 0, 1));
+  HANDEYE_TRY(i, range("migrationMargin", p.migrationMargin, 0, 1));
   if (!(p.mutationRate > 0)) return fail("mutationRate must be greater than 0");
+  auto oneOf = [](const char* name, const std::string& v,
+                  std::initializer_list<const char*> allowed) -> Result<void> {
+    std::string list;
+    for (const char* a : allowed) {
+      if (v == a) return success();
+      list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    return fail(std::string(name) + " '" + v + "' is not one of " + list);
+  };
+  HANDEYE_TRY(j, oneOf("threshold", p.threshold, {"auto", "gene"}));
+  HANDEYE_TRY(k, oneOf("mutation", p.mutation, {"single-active", "point"}));
+  HANDEYE_TRY(l, oneOf("migration", p.migration, {"ring", "best-to-worst", "best-to-all"}));
   if (!std::isfinite(p.maxSeconds)) return fail("maxSeconds must be finite");
   if (!std::isfinite(p.targetFitness)) return fail("targetFitness must be finite");
   return success();
@@ -85,9 +100,11 @@ class EvolutionImpl final : public Evolution {
   EvolutionImpl(EvolveParams params, MutationSpec spec, Dataset dataset)
       : m_params(std::move(params)), m_spec(std::move(spec)), m_data(std::move(dataset)) {
     m_islands.resize(static_cast<size_t>(m_params.islands));
+    EvaluatorOptions options;
+    options.autoThreshold = m_params.threshold == "auto";
     for (size_t i = 0; i < m_islands.size(); ++i) {
       m_islands[i].rng = Rng(m_params.seed, i);
-      m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train);
+      m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train, options);
     }
     if (!m_data.validation.empty()) m_validation = std::make_unique<Evaluator>(m_data.validation);
   }
@@ -98,7 +115,9 @@ class EvolutionImpl final : public Evolution {
       is.parent = randomGenome(m_spec, is.rng);
       is.score = is.evaluator->setParent(is.parent);
       is.parent.inverted = is.score.inverted;
+      is.parent.threshold = is.score.threshold;
     }
+    m_distinctParents = distinctParents();
   }
 
   Result<void> restore(const nlohmann::json& j) {
@@ -124,6 +143,7 @@ class EvolutionImpl final : public Evolution {
         // Rebuilding the parent cache is not an evaluation.
         is.score = is.evaluator->setParent(is.parent);
         is.parent.inverted = is.score.inverted;
+        is.parent.threshold = is.score.threshold;
         const double stored = islands[i].at("fitness").get<double>();
         if (stored != is.score.fitness)
           return fail(what + "'s parent scores " + std::to_string(is.score.fitness) +
@@ -141,6 +161,7 @@ class EvolutionImpl final : public Evolution {
         m_best.genome.inverted = m_best.train.inverted;
         m_best.validation = scoreValidation(m_best.genome);
       }
+      m_distinctParents = distinctParents();
     } catch (const nlohmann::json::exception& e) {
       return fail("checkpoint is malformed (" + std::string(e.what()) + ")");
     }
@@ -173,6 +194,7 @@ class EvolutionImpl final : public Evolution {
       epoch.generation = m_generation;
       epoch.evaluations = m_evaluations;
       epoch.skipped = m_skipped;
+      epoch.distinctParents = m_distinctParents;
       epoch.seconds = now;
       for (Island& is : m_islands) {
         epoch.stats.insert(epoch.stats.end(), is.rows.begin(), is.rows.end());
@@ -200,6 +222,7 @@ class EvolutionImpl final : public Evolution {
     m_secondsBefore = seconds();
     summary.evaluations = m_evaluations;
     summary.skipped = m_skipped;
+    summary.distinctParents = m_distinctParents;
     summary.generations = m_generation;
     summary.seconds = m_secondsBefore;
     summary.best = m_best.genome;
@@ -221,6 +244,7 @@ class EvolutionImpl final : public Evolution {
       Genome child = mutate(is.parent, m_spec, is.rng);
       bool wasSkipped = false;
       const Score s = is.evaluator->evaluate(child, &wasSkipped);
+      child.threshold = s.threshold;
       skipped += wasSkipped ? 1 : 0;
       sum += s.fitness;
       // Best offspring; ties go to the later one (neutral drift).
@@ -236,6 +260,7 @@ class EvolutionImpl final : public Evolution {
       is.score = is.evaluator->parentScore();
       is.parent = std::move(chosenGenome);
       is.parent.inverted = is.score.inverted;
+      is.parent.threshold = is.score.threshold;
     }
     is.skipped += skipped;
     IslandStat row;
@@ -296,7 +321,7 @@ class EvolutionImpl final : public Evolution {
   }
 
   /// In island order: an island strictly better than the shared best becomes it (a new best,
-  /// validated now); an island strictly worse adopts it. Ties change nothing.
+  /// validated now); then the migration of the run's island model (see evolution.h).
   void synchronise(std::vector<NewBest>& bests, double now) {
     for (size_t i = 0; i < m_islands.size(); ++i) {
       Island& is = m_islands[i];
@@ -315,13 +340,50 @@ class EvolutionImpl final : public Evolution {
         nb.train = m_best.train;
         nb.validation = m_best.validation;
         bests.push_back(std::move(nb));
-      } else if (m_best.train.fitness < is.score.fitness) {
-        // Adopting rebuilds the island's parent cache; not an evaluation.
-        is.score = is.evaluator->adopt(m_best.genome);
-        is.parent = m_best.genome;
-        is.parent.inverted = is.score.inverted;
       }
     }
+    const double margin = m_params.migrationMargin;
+    auto worse = [&](const Island& is, double fitness) { return is.score.fitness > fitness + margin; };
+    if (m_params.migration == "best-to-all") {
+      for (Island& is : m_islands)
+        if (worse(is, m_best.train.fitness)) adoptInto(is, m_best.genome);
+    } else if (m_params.migration == "best-to-worst") {
+      size_t worst = 0;
+      for (size_t i = 1; i < m_islands.size(); ++i)
+        if (m_islands[i].score.fitness > m_islands[worst].score.fitness) worst = i;
+      if (worse(m_islands[worst], m_best.train.fitness)) adoptInto(m_islands[worst], m_best.genome);
+    } else {  // ring, from the parents as they were before anyone migrated
+      const size_t n = m_islands.size();
+      std::vector<Genome> parents;
+      std::vector<double> fitness;
+      for (const Island& is : m_islands) {
+        parents.push_back(is.parent);
+        fitness.push_back(is.score.fitness);
+      }
+      for (size_t i = 0; i < n; ++i) {
+        const size_t donor = (i + n - 1) % n;
+        if (donor != i && worse(m_islands[i], fitness[donor])) adoptInto(m_islands[i], parents[donor]);
+      }
+    }
+    m_distinctParents = distinctParents();
+  }
+
+  /// Adopting rebuilds the island's parent cache; not an evaluation.
+  void adoptInto(Island& is, const Genome& g) {
+    is.score = is.evaluator->adopt(g);
+    is.parent = g;
+    is.parent.inverted = is.score.inverted;
+    is.parent.threshold = is.score.threshold;
+  }
+
+  int distinctParents() const {
+    int distinct = 0;
+    for (size_t i = 0; i < m_islands.size(); ++i) {
+      bool seen = false;
+      for (size_t j = 0; j < i && !seen; ++j) seen = m_islands[j].parent == m_islands[i].parent;
+      distinct += seen ? 0 : 1;
+    }
+    return distinct;
   }
 
   std::string checkpoint(double now) const {
@@ -362,6 +424,7 @@ class EvolutionImpl final : public Evolution {
   std::int64_t m_generation = 0;
   std::int64_t m_evaluations = 0;
   std::int64_t m_skipped = 0;
+  int m_distinctParents = 0;
   double m_secondsBefore = 0.0;
 };
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 namespace handeye::cgp {
 namespace {
@@ -30,6 +31,21 @@ constexpr double kP0Step = 2.0;   // p0 perturbation: uniform step in [-2, 2]
 constexpr double kP0Limit = 255.0;
 constexpr double kThresholdMax = 255.0;  // threshold gene in [0, 255], the inputs' range
 
+// Whether gene `gene` of node `n` is read when the node is active.
+bool geneRead(const Node& n, int gene) {
+  const unsigned uses = cgprt::functions()[n.function].uses;
+  switch (gene) {
+    case 0: return true;
+    case 1: return (uses & cgprt::kUsesA) && !(uses & cgprt::kInputSelect);
+    case 2: return (uses & cgprt::kUsesB) && !(uses & cgprt::kInputSelect);
+    case 3: return (uses & cgprt::kUsesP0) != 0;
+    case 4: return (uses & cgprt::kUsesP1) != 0;
+    case 5: return (uses & cgprt::kUsesP2) != 0;
+    case 6: return (uses & cgprt::kUsesGaborFreq) != 0;
+    default: return (uses & cgprt::kUsesGaborOrient) != 0;
+  }
+}
+
 void redraw(Node& n, int gene, const MutationSpec& spec, Rng& rng) {
   switch (gene) {
     case 0:
@@ -39,7 +55,12 @@ void redraw(Node& n, int gene, const MutationSpec& spec, Rng& rng) {
     case 1: n.con0 = rng.uniformInt(1, spec.nodes + kInputCount); break;
     case 2: n.con1 = rng.uniformInt(1, spec.nodes + kInputCount); break;
     case 3:
-      n.p0 = toFloat(std::clamp(n.p0 + rng.uniformReal(-kP0Step, kP0Step), -kP0Limit, kP0Limit));
+      // Nudged (paper's real parameter walk) or, engine 2, sometimes redrawn: a nudge of +-2
+      // alone takes hundreds of generations to move p0 across its useful range.
+      if (spec.p0RedrawRate > 0 && rng.uniform01() < spec.p0RedrawRate)
+        n.p0 = toFloat(rng.uniformReal(-kP0Init, kP0Init));
+      else
+        n.p0 = toFloat(std::clamp(n.p0 + rng.uniformReal(-kP0Step, kP0Step), -kP0Limit, kP0Limit));
       break;
     case 4: n.p1 = rng.uniformInt(kIntParamMin, kIntParamMax); break;
     case 5: n.p2 = rng.uniformInt(kIntParamMin, kIntParamMax); break;
@@ -89,6 +110,8 @@ Result<MutationSpec> mutationSpec(const EvolveParams& params) {
   spec.nodes = params.nodes;
   spec.rate = params.mutationRate;
   spec.thresholdRate = params.thresholdMutationRate;
+  spec.singleActive = params.mutation == "single-active";
+  spec.p0RedrawRate = params.p0RedrawRate;
   if (params.functions.empty()) {
     for (int i = 0; i < cgprt::functionCount(); ++i) spec.functions.push_back(i);
   } else {
@@ -121,10 +144,27 @@ Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng) {
   Genome g = parent;
   g.inverted = false;
   const int genes = static_cast<int>(g.nodes.size()) * kGenesPerNode;
-  const int count = std::max(1, static_cast<int>(std::lround(spec.rate * genes)));
-  for (int m = 0; m < count; ++m) {
-    const int gene = rng.uniformInt(0, genes - 1);
-    redraw(g.nodes[static_cast<size_t>(gene / kGenesPerNode)], gene % kGenesPerNode, spec, rng);
+  if (spec.singleActive) {
+    // Goldman and Punch: mutate uniformly chosen genes until one that the active graph reads
+    // has changed value (inactive genes changed on the way drift neutrally). The bound only
+    // matters for a graph that cannot change (one function, nothing read).
+    std::vector<std::uint8_t> active(g.nodes.size(), 0);
+    for (int i : activeNodes(parent)) active[static_cast<size_t>(i)] = 1;
+    for (int tries = 0; tries < 100 * genes; ++tries) {
+      const int gene = rng.uniformInt(0, genes - 1);
+      Node& n = g.nodes[static_cast<size_t>(gene / kGenesPerNode)];
+      const Node before = n;
+      redraw(n, gene % kGenesPerNode, spec, rng);
+      if (active[static_cast<size_t>(gene / kGenesPerNode)] && geneRead(before, gene % kGenesPerNode) &&
+          !(n == before))
+        break;
+    }
+  } else {
+    const int count = std::max(1, static_cast<int>(std::lround(spec.rate * genes)));
+    for (int m = 0; m < count; ++m) {
+      const int gene = rng.uniformInt(0, genes - 1);
+      redraw(g.nodes[static_cast<size_t>(gene / kGenesPerNode)], gene % kGenesPerNode, spec, rng);
+    }
   }
   if (rng.uniform01() < spec.thresholdRate) g.threshold = toFloat(rng.uniformReal(0.0, kThresholdMax));
   return g;

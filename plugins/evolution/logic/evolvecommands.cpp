@@ -136,6 +136,8 @@ int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
            {"stopReason", sm.stopReason},
            {"evaluations", sm.evaluations},
            {"generations", sm.generations},
+           {"skipped", sm.skipped},
+           {"distinctParents", sm.distinctParents},
            {"seconds", sm.seconds},
            {"train", scoreObject(sm.train)},
            {"validation", hasValidation ? scoreObject(sm.validation) : json(nullptr)},
@@ -209,6 +211,19 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
       {"working-size", "Evaluate at WxH instead of the images' size.", "WxH"},
       {"functions", "Comma-separated function subset (default: all).", "a,b,c"},
       {"allow-no-validation", "Allow a dataset without validation images."},
+      {"offspring", "Offspring per generation, the lambda of 1+lambda (default 4).", "N"},
+      {"sync-interval", "Generations between island synchronisations (default 10).", "N"},
+      {"threshold", "Output threshold: auto (best training MCC over the output's range, "
+                    "default) or gene (paper: an evolved gene in [0, 255]).", "auto|gene"},
+      {"mutation", "single-active (Goldman and Punch, default) or point (paper: "
+                   "--mutation-rate of all genes).", "KIND"},
+      {"mutation-rate", "Fraction of genes redrawn by point mutation (default 0.1).", "R"},
+      {"threshold-mutation-rate", "Probability the threshold gene is redrawn (default 0.01).", "R"},
+      {"p0-redraw-rate", "Probability a mutated p0 is redrawn instead of nudged (default 0.5; "
+                         "paper 0).", "R"},
+      {"migration", "Island model: ring (default), best-to-worst or best-to-all (paper).", "KIND"},
+      {"migration-margin", "Adopt a migrant only when worse by more than this fitness "
+                           "(default 0).", "F"},
   });
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   const QString projectPath = inv.pos().at(0);
@@ -228,7 +243,8 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
   };
   for (auto r : {takeInt("seed", p.seed, 0), takeInt("islands", p.islands, 1),
                  takeInt("nodes", p.nodes, 1), takeInt("max-evaluations", p.maxEvaluations, 0),
-                 takeInt("threads", p.threads, 0)})
+                 takeInt("threads", p.threads, 0), takeInt("offspring", p.offspring, 1),
+                 takeInt("sync-interval", p.syncInterval, 1)})
     if (!r.ok()) return inv.error(r.message());
   if (inv.parser.isSet("max-seconds")) {
     auto v = realOption("max-seconds", inv.parser.value("max-seconds"), 0.0);
@@ -240,6 +256,19 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
     if (!v.ok()) return inv.error(v.message());
     p.targetFitness = *v;
   }
+  for (auto [name, field] : {std::pair<const char*, double*>{"mutation-rate", &p.mutationRate},
+                             {"threshold-mutation-rate", &p.thresholdMutationRate},
+                             {"p0-redraw-rate", &p.p0RedrawRate},
+                             {"migration-margin", &p.migrationMargin}}) {
+    if (!inv.parser.isSet(name)) continue;
+    auto v = realOption(name, inv.parser.value(name), 0.0);
+    if (!v.ok()) return inv.error(v.message());
+    *field = *v;
+  }
+  for (auto [name, field] : {std::pair<const char*, std::string*>{"threshold", &p.threshold},
+                             {"mutation", &p.mutation},
+                             {"migration", &p.migration}})
+    if (inv.parser.isSet(name)) *field = s(inv.parser.value(name));
   if (inv.parser.isSet("working-size")) {
     auto v = parseSize(s(inv.parser.value("working-size")));
     if (!v.ok()) return inv.error(v.message());

@@ -22,6 +22,9 @@ struct EvaluatorOptions {
   /// Reuse the parent's output of every active node whose function, sources and read
   /// parameters are unchanged.
   bool reuse = true;
+  /// Choose each genome's threshold from its output (bestThreshold) and write it into the
+  /// genome's threshold gene instead of using the gene (engine 2's "auto" threshold).
+  bool autoThreshold = false;
 };
 
 /// The decoded structure of a genome that the evaluator diffs against its parent.
@@ -61,6 +64,8 @@ class Evaluator {
   /// Makes the kept candidate the parent.
   void acceptKept();
 
+  /// The genome of the parent with its threshold as scored (the chosen one with autoThreshold).
+  const Genome& parentGenome() const { return m_parent.genome; }
   /// The parent's score (valid after setParent / adopt / acceptKept).
   const Score& parentScore() const { return m_parent.score; }
   /// The output image (CV_32FC1) of the last evaluated child for sample `i` (the parent's when

@@ -20,7 +20,9 @@
 namespace handeye::cgp {
 
 /// Version of the engine; stored with every run so a mismatching record can be refused.
-inline constexpr const char* kEngineVersion = "1";
+/// Version 2: threshold chosen from the output, single active mutation, ring migration; runs of
+/// version 1 stay readable, their checkpoints are refused by resume.
+inline constexpr const char* kEngineVersion = "2";
 
 /// Settings of a run; defaults from paper 000, III.C.
 struct EvolveParams {
@@ -37,6 +39,21 @@ struct EvolveParams {
   int threads = 0;                       ///< worker threads, 0 = hardware concurrency
   std::vector<std::string> functions;    ///< function subset by name; empty = all
   cv::Size workingSize{};                ///< empty = images' own size
+  // Search settings of engine 2; the paper's choice is named with each.
+  /// "auto": after each evaluation the threshold that maximises the training MCC of the output
+  /// (over its own range) is written into the threshold gene; "gene" (paper): an evolved gene
+  /// in [0, 255] redrawn with thresholdMutationRate.
+  std::string threshold = "auto";
+  /// "single-active" (Goldman and Punch): genes are redrawn until one that an active node reads
+  /// has changed; "point" (paper): round(mutationRate * genes) genes redrawn.
+  std::string mutation = "single-active";
+  /// Probability that a mutated p0 is redrawn in [-16, 16] instead of nudged by [-2, 2] (paper: 0).
+  double p0RedrawRate = 0.5;
+  /// "ring": island i adopts island i-1's parent; "best-to-worst": the shared best replaces the
+  /// worst island only; "best-to-all" (paper): every worse island adopts the shared best.
+  std::string migration = "ring";
+  /// An island adopts a migrant only when its own fitness is worse by more than this (paper: 0).
+  double migrationMargin = 0.0;
 };
 /// JSON round trip of the settings (stored with the run).
 std::string toJson(const EvolveParams& p);
@@ -72,6 +89,7 @@ struct Score {
   double precision = 0.0;
   double recall = 0.0;
   bool inverted = false;
+  double threshold = 0.0;  ///< the output threshold that gave this score
   imaging::Confusion confusion;
 };
 /// Plain scoring with runFilter (reference for the fast evaluator).
@@ -105,6 +123,7 @@ struct Epoch {
   std::vector<NewBest> bests;
   std::string checkpointJson;
   std::int64_t skipped = 0;  ///< of `evaluations`, how many were skipped-unchanged offspring
+  int distinctParents = 0;   ///< distinct island parents after the synchronisation
 };
 struct Summary {
   std::int64_t evaluations = 0;
@@ -112,6 +131,7 @@ struct Summary {
   double seconds = 0.0;
   std::string stopReason;  ///< "target fitness", "max evaluations", "max seconds", "cancelled"
   std::int64_t skipped = 0;  ///< of `evaluations`, how many were skipped-unchanged offspring
+  int distinctParents = 0;  ///< distinct island parents at the end
   Genome best;
   Score train;
   Score validation;
@@ -144,6 +164,8 @@ struct MutationSpec {
   int nodes = 50;
   double rate = 0.10;           ///< fraction of node genes mutated per offspring
   double thresholdRate = 0.01;  ///< probability the threshold gene is redrawn
+  bool singleActive = false;    ///< Goldman and Punch's single active mutation instead of `rate`
+  double p0RedrawRate = 0.0;    ///< probability a mutated p0 is redrawn rather than nudged
 };
 /// Builds the mutation spec of a run; fails on an unknown function name ("unknown function 'x'").
 Result<MutationSpec> mutationSpec(const EvolveParams& params);
@@ -153,7 +175,10 @@ Result<MutationSpec> mutationSpec(const EvolveParams& params);
 Genome randomGenome(const MutationSpec& spec, Rng& rng);
 /// Point mutation: round(rate * 8 * nodes) node genes chosen uniformly (with replacement) are
 /// redrawn as in randomGenome, except p0, which moves by a uniform step in [-2, 2] (clamped to
-/// [-255, 255]); the threshold is redrawn in [0, 255] with probability thresholdRate.
+/// [-255, 255]) or, with probability p0RedrawRate, is redrawn in [-16, 16]; the threshold is
+/// redrawn in [0, 255] with probability thresholdRate. With singleActive, genes chosen
+/// uniformly are redrawn the same way until one that the parent's active graph reads has
+/// changed (the function, a connection the function reads, a parameter it reads).
 Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 
 /// The island model. Rules where paper 000 leaves a choice:
@@ -164,8 +189,11 @@ Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 ///   all unchanged receive the parent's fitness unevaluated and are counted as evaluations and,
 ///   separately, as `skipped`;
 /// - synchronisation every syncInterval generations, in island order: an island strictly better
-///   than the shared best becomes it (a NewBest, validation scored then), an island strictly worse
-///   adopts it; ties change nothing. Adopting / resuming rebuilds caches, never counted;
+///   than the shared best becomes it (a NewBest, validation scored then); then migration:
+///   "best-to-all", every island worse than the shared best by more than migrationMargin adopts
+///   it; "best-to-worst", only the worst such island (ties: the lowest index); "ring", from the
+///   parents as they were before migrating, island i adopts island (i - 1) mod n's parent when
+///   worse by more than the margin. Adopting / resuming rebuilds caches, never counted;
 /// - stop rules are checked after each epoch: cancelled, target fitness, max evaluations, max
 ///   seconds (in that order of precedence).
 class Evolution {
