@@ -2,6 +2,7 @@
 // whole suite fast; nothing here compares against numbers copied from a run.
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/threshold.h>
 #include <handeye/imaging/imaging.h>
 
 #include <cgpruntime.h>
@@ -10,7 +11,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <random>
 
@@ -210,6 +213,8 @@ TEST(Rng, RangeAndStateRoundTrip) {
 
 TEST(Mutation, ChangesAboutTenPercentOfGenesAndStaysValid) {
   EvolveParams p;
+  p.mutation = "point";  // the paper's rate
+  p.p0RedrawRate = 0.0;
   auto spec = mutationSpec(p);
   ASSERT_TRUE(spec.ok());
   Rng rng(3);
@@ -231,6 +236,46 @@ TEST(Mutation, ChangesAboutTenPercentOfGenesAndStaysValid) {
   const double mean = changedTotal / 200.0;
   EXPECT_GT(mean, 30.0);
   EXPECT_LE(mean, 40.0);
+}
+
+// Goldman and Punch: exactly one gene that the parent's active graph reads changes per child
+// (inactive genes may change on the way); p0 is sometimes redrawn far from its old value.
+TEST(Mutation, SingleActiveChangesExactlyOneActiveGene) {
+  EvolveParams p;
+  p.mutation = "single-active";
+  p.p0RedrawRate = 0.5;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  EXPECT_TRUE(spec->singleActive);
+  Rng rng(9);
+  Genome g = randomGenome(*spec, rng);
+  int bigP0Jumps = 0, inactiveChanges = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Genome c = mutate(g, *spec, rng);
+    ASSERT_TRUE(validate(c).ok()) << validate(c).message();
+    std::vector<int> act = activeNodes(g);
+    int activeChanged = 0;
+    for (size_t i = 0; i < g.nodes.size(); ++i) {
+      const Node& a = g.nodes[i];
+      const Node& b = c.nodes[i];
+      const unsigned uses = cgprt::functions()[a.function].uses;
+      const bool isActive = std::find(act.begin(), act.end(), int(i)) != act.end();
+      const bool sel = uses & cgprt::kInputSelect;
+      const int read = (a.function != b.function) + ((uses & cgprt::kUsesA) && !sel && a.con0 != b.con0) +
+                       ((uses & cgprt::kUsesB) && !sel && a.con1 != b.con1) +
+                       ((uses & cgprt::kUsesP0) && a.p0 != b.p0) + ((uses & cgprt::kUsesP1) && a.p1 != b.p1) +
+                       ((uses & cgprt::kUsesP2) && a.p2 != b.p2) +
+                       ((uses & cgprt::kUsesGaborFreq) && a.gaborFreq != b.gaborFreq) +
+                       ((uses & cgprt::kUsesGaborOrient) && a.gaborOrient != b.gaborOrient);
+      if (isActive) activeChanged += read;
+      if (!isActive && !(a == b)) ++inactiveChanges;
+      if (std::fabs(a.p0 - b.p0) > 2.0001) ++bigP0Jumps;
+    }
+    EXPECT_EQ(activeChanged, 1) << "child " << k;
+    g = c;  // walk on, so the active graph changes too
+  }
+  EXPECT_GT(inactiveChanges, 0);
+  EXPECT_GT(bigP0Jumps, 0);
 }
 
 TEST(Mutation, FunctionSubsetAndUnknownName) {
@@ -263,6 +308,26 @@ TEST(Params, JsonRoundTripAndErrors) {
   EXPECT_EQ(q->functions, p.functions);
   EXPECT_EQ(q->workingSize, p.workingSize);
   EXPECT_EQ(q->targetFitness, 0.125);
+  EXPECT_EQ(q->threshold, "auto");
+  EXPECT_EQ(q->mutation, "single-active");
+  EXPECT_EQ(q->migration, "ring");
+  p.threshold = "gene";
+  p.migration = "best-to-worst";
+  p.migrationMargin = 0.02;
+  p.p0RedrawRate = 0.25;
+  q = paramsFromJson(toJson(p));
+  ASSERT_TRUE(q.ok()) << q.message();
+  EXPECT_EQ(q->threshold, "gene");
+  EXPECT_EQ(q->migration, "best-to-worst");
+  EXPECT_EQ(q->migrationMargin, 0.02);
+  EXPECT_EQ(q->p0RedrawRate, 0.25);
+  // Settings stored by engine 1 (params version 1) ran the paper's choices.
+  auto v1 = paramsFromJson(R"({"format":"handeye-cgp-params","version":1,"islands":8})");
+  ASSERT_TRUE(v1.ok()) << v1.message();
+  EXPECT_EQ(v1->threshold, "gene");
+  EXPECT_EQ(v1->mutation, "point");
+  EXPECT_EQ(v1->migration, "best-to-all");
+  EXPECT_EQ(v1->p0RedrawRate, 0.0);
   EXPECT_EQ(paramsFromJson("{").message(), "params JSON does not parse");
   EXPECT_NE(paramsFromJson(R"({"islands":"many"})").message().find("'islands'"), std::string::npos);
 }
@@ -618,4 +683,174 @@ TEST(Evolution, ValidationNeverAffectsSelection) {
   EXPECT_EQ(la.summary.best, lb.summary.best);
   EXPECT_NE(la.summary.validation.confusion.tp + la.summary.validation.confusion.fn,
             lb.summary.validation.confusion.tp + lb.summary.validation.confusion.fn);
+}
+
+// ---- engine 2: threshold from the output, island models ---------------------------------------
+
+namespace {
+// An output whose background lies in [lo, lo + gap * span) and foreground above, on a mask.
+void rangedOutput(double lo, double span, cv::Mat& out, cv::Mat& mask, int seed) {
+  cv::RNG rng(static_cast<std::uint64_t>(seed));
+  out.create(30, 40, CV_32FC1);
+  mask = cv::Mat::zeros(30, 40, CV_8UC1);
+  mask(cv::Rect(5, 5, 12, 10)).setTo(255);
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x) {
+      const bool fg = mask.at<std::uint8_t>(y, x) != 0;
+      out.at<float>(y, x) = static_cast<float>(lo + span * (fg ? rng.uniform(0.62, 1.0) : rng.uniform(0.0, 0.58)));
+    }
+}
+}  // namespace
+
+TEST(Threshold, FollowsTheOutputRange) {
+  for (auto [lo, span] : {std::pair{0.0, 255.0}, {1000.0, 1000.0}, {-0.004, 0.01}, {-3e6, 1e6}}) {
+    cv::Mat out, mask;
+    rangedOutput(lo, span, out, mask, 3);
+    const double t = bestThreshold({&out}, {&mask});
+    // Inside the output's own range, near the middle of the gap between the classes.
+    double maxBg = -1e300, minFg = 1e300;
+    for (int i = 0; i < int(out.total()); ++i)
+      (mask.data[i] ? minFg : maxBg) =
+          mask.data[i] ? std::min(minFg, double(out.at<float>(i))) : std::max(maxBg, double(out.at<float>(i)));
+    EXPECT_GE(t, maxBg) << lo;
+    EXPECT_LT(t, minFg) << lo;
+    EXPECT_NEAR(t, 0.5 * (maxBg + minFg), 0.25 * (minFg - maxBg)) << lo;
+    EXPECT_EQ(static_cast<double>(static_cast<float>(t)), t);
+    const Score s = scoreConfusion(confusionAbove(out, t, mask));
+    EXPECT_EQ(s.mcc, 1.0) << lo;
+  }
+  // An outlier far above does not coarsen the cut; inverted classes are cut as well.
+  cv::Mat out, mask;
+  rangedOutput(0.0, 1.0, out, mask, 4);
+  out.at<float>(29, 39) = 1e7f;
+  cv::Mat neg = -out;
+  // (the outlier is a background pixel: one false positive is the best cut can do)
+  EXPECT_GT(scoreConfusion(confusionAbove(out, bestThreshold({&out}, {&mask}), mask)).mcc, 0.99);
+  const Score inv = scoreConfusion(confusionAbove(neg, bestThreshold({&neg}, {&mask}), mask));
+  EXPECT_TRUE(inv.inverted);
+  EXPECT_GT(inv.mcc, 0.99);
+  cv::Mat flat(4, 4, CV_32FC1, cv::Scalar(7.0f)), m4 = cv::Mat::zeros(4, 4, CV_8UC1);
+  EXPECT_EQ(bestThreshold({&flat}, {&m4}), 7.0);
+}
+
+// With the automatic threshold the evaluator writes the chosen threshold into the genome, and
+// that genome scored plainly (runFilter + thresholdOutput) gives the same confusion.
+TEST(Threshold, EvaluatorScoresTheWrittenThresholdExactly) {
+  const Dataset d = dataset(2, 0, 71, {32, 24});
+  EvolveParams p;
+  p.nodes = 20;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  EvaluatorOptions options;
+  options.autoThreshold = true;
+  Evaluator e(d.train, options);
+  Evaluator gene(d.train);
+  Rng rng(5);
+  int better = 0;
+  for (int k = 0; k < 40; ++k) {
+    Genome g = randomGenome(*spec, rng);
+    const Score s = e.setParent(g);
+    const Genome& chosen = e.parentGenome();
+    EXPECT_EQ(chosen.threshold, s.threshold);
+    Genome plain = chosen;
+    const Score ref = scoreGenome(plain, d.train);
+    EXPECT_TRUE(sameConfusion(ref.confusion, s.confusion)) << k;
+    EXPECT_EQ(ref.fitness, s.fitness);
+    if (s.fitness < gene.setParent(g).fitness) ++better;
+    EXPECT_LE(s.fitness, gene.setParent(g).fitness + 1e-9) << k;
+  }
+  EXPECT_GT(better, 10);
+}
+
+namespace {
+std::vector<double> islandFitness(const std::string& checkpoint) {
+  std::vector<double> f;
+  const nlohmann::json j = nlohmann::json::parse(checkpoint);
+  for (const auto& is : j.at("islands")) f.push_back(is.at("fitness").get<double>());
+  return f;
+}
+}  // namespace
+
+TEST(Evolution, IslandModelsMigrateAsTheirOptionSays) {
+  const Dataset d = dataset(2, 0, 81, {32, 24});
+  // A margin no fitness difference can exceed: islands never adopt, so all stay distinct.
+  EvolveParams p = smallParams();
+  p.migration = "ring";
+  p.migrationMargin = 1.0;
+  auto isolated = Evolution::create(p, d);
+  ASSERT_TRUE(isolated.ok());
+  const RunLog li = runFor(**isolated, 4);
+  ASSERT_EQ(li.raw.size(), 4u);
+  for (const Epoch& ep : li.raw) EXPECT_EQ(ep.distinctParents, p.islands);
+  // Paper: every worse island adopts the shared best at once.
+  p.migration = "best-to-all";
+  p.migrationMargin = 0.0;
+  auto all = Evolution::create(p, d);
+  ASSERT_TRUE(all.ok());
+  RunLog la = runFor(**all, 4);
+  for (const Epoch& ep : la.raw) {
+    const std::vector<double> f = islandFitness(ep.checkpointJson);
+    for (double x : f) EXPECT_EQ(x, f[0]);
+  }
+  // Ring: after the synchronisation, island i is no worse than island i-1 was before it.
+  p.migration = "ring";
+  auto ring = Evolution::create(p, d);
+  ASSERT_TRUE(ring.ok());
+  RunLog lr = runFor(**ring, 4);
+  int moreDistinct = 0;
+  for (size_t k = 0; k < lr.raw.size(); ++k) {
+    const Epoch& ep = lr.raw[k];
+    std::vector<double> before(static_cast<size_t>(p.islands));
+    for (const IslandStat& s : ep.stats) before[static_cast<size_t>(s.island)] = s.bestFitness;
+    const std::vector<double> after = islandFitness(ep.checkpointJson);
+    for (int i = 0; i < p.islands; ++i)
+      EXPECT_LE(after[static_cast<size_t>(i)], before[static_cast<size_t>((i + p.islands - 1) % p.islands)]);
+    // distinctParents counts the distinct parents the checkpoint holds.
+    const nlohmann::json j = nlohmann::json::parse(ep.checkpointJson);
+    std::vector<std::string> parents;
+    for (const auto& is : j.at("islands")) {
+      const std::string g = is.at("parent").dump();
+      if (std::find(parents.begin(), parents.end(), g) == parents.end()) parents.push_back(g);
+    }
+    EXPECT_EQ(ep.distinctParents, static_cast<int>(parents.size()));
+    moreDistinct += ep.distinctParents > 1;
+  }
+  EXPECT_GT(moreDistinct, 0);
+}
+
+TEST(Evolution, PaperSettingsStayReproducibleAndResumable) {
+  const Dataset d = dataset(2, 1, 91, {32, 24});
+  EvolveParams p = smallParams();
+  p.threshold = "gene";
+  p.mutation = "point";
+  p.p0RedrawRate = 0.0;
+  p.migration = "best-to-all";
+  p.threads = 1;
+  auto a = Evolution::create(p, d);
+  p.threads = 3;
+  auto b = Evolution::create(p, d);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const RunLog la = runFor(**a, 4);
+  EXPECT_EQ(la.epochs, runFor(**b, 4).epochs);
+  auto first = Evolution::create(p, d);
+  ASSERT_TRUE(first.ok());
+  const RunLog head = runFor(**first, 2);
+  auto resumed = Evolution::resume(head.checkpoints.back(), d);
+  ASSERT_TRUE(resumed.ok()) << resumed.message();
+  const RunLog tail = runFor(**resumed, 2);
+  EXPECT_EQ(tail.epochs[1], la.epochs[3]);
+  EXPECT_EQ(tail.summary.best, la.summary.best);
+}
+
+TEST(Evolution, ChecksTheSearchSettings) {
+  EvolveParams p = smallParams();
+  p.migration = "everywhere";
+  EXPECT_EQ(Evolution::create(p, dataset(1, 0)).message(),
+            "migration 'everywhere' is not one of ring, best-to-worst, best-to-all");
+  p = smallParams();
+  p.threshold = "otsu";
+  EXPECT_EQ(Evolution::create(p, dataset(1, 0)).message(), "threshold 'otsu' is not one of auto, gene");
+  p = smallParams();
+  p.p0RedrawRate = 2;
+  EXPECT_NE(Evolution::create(p, dataset(1, 0)).message().find("p0RedrawRate"), std::string::npos);
 }
