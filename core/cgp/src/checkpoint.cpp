@@ -2,6 +2,8 @@
 // nlohmann-json with round-trip precision, so a resumed run continues bit-exactly.
 #include "engineio.h"
 
+#include <handeye/cgp/settings.h>
+
 #include <cgpruntime.h>
 
 #include <cmath>
@@ -10,26 +12,11 @@ namespace handeye::cgp {
 namespace detail {
 
 nlohmann::json paramsToObject(const EvolveParams& p) {
-  return nlohmann::json{{"format", "handeye-cgp-params"},
-                        {"version", 2},
-                        {"islands", p.islands},
-                        {"nodes", p.nodes},
-                        {"offspring", p.offspring},
-                        {"mutationRate", p.mutationRate},
-                        {"thresholdMutationRate", p.thresholdMutationRate},
-                        {"syncInterval", p.syncInterval},
-                        {"seed", p.seed},
-                        {"maxEvaluations", p.maxEvaluations},
-                        {"maxSeconds", p.maxSeconds},
-                        {"targetFitness", p.targetFitness},
-                        {"threads", p.threads},
-                        {"functions", p.functions},
-                        {"workingSize", {p.workingSize.width, p.workingSize.height}},
-                        {"threshold", p.threshold},
-                        {"mutation", p.mutation},
-                        {"p0RedrawRate", p.p0RedrawRate},
-                        {"migration", p.migration},
-                        {"migrationMargin", p.migrationMargin}};
+  nlohmann::json j{{"format", "handeye-cgp-params"}, {"version", 2}};
+  for (const Setting& s : settings()) std::visit([&](auto member) { j[s.key] = p.*member; }, s.field);
+  j["functions"] = p.functions;
+  j["workingSize"] = {p.workingSize.width, p.workingSize.height};
+  return j;
 }
 
 Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
@@ -46,27 +33,12 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   }
   std::string key;
   try {
-    auto read = [&](const char* name, auto& field) {
-      key = name;
-      if (j.contains(name)) j.at(name).get_to(field);
-    };
-    read("islands", p.islands);
-    read("nodes", p.nodes);
-    read("offspring", p.offspring);
-    read("mutationRate", p.mutationRate);
-    read("thresholdMutationRate", p.thresholdMutationRate);
-    read("syncInterval", p.syncInterval);
-    read("seed", p.seed);
-    read("maxEvaluations", p.maxEvaluations);
-    read("maxSeconds", p.maxSeconds);
-    read("targetFitness", p.targetFitness);
-    read("threads", p.threads);
-    read("functions", p.functions);
-    read("threshold", p.threshold);
-    read("mutation", p.mutation);
-    read("p0RedrawRate", p.p0RedrawRate);
-    read("migration", p.migration);
-    read("migrationMargin", p.migrationMargin);
+    for (const Setting& s : settings()) {
+      key = s.key;
+      if (j.contains(s.key)) std::visit([&](auto member) { j.at(s.key).get_to(p.*member); }, s.field);
+    }
+    key = "functions";
+    if (j.contains("functions")) j.at("functions").get_to(p.functions);
     key = "workingSize";
     if (j.contains("workingSize")) {
       const auto& w = j.at("workingSize");

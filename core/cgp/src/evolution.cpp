@@ -4,6 +4,7 @@
 // and synchronisation is sequential, so the result does not depend on the number of threads.
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/settings.h>
 
 #include "engineio.h"
 
@@ -11,7 +12,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <initializer_list>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -40,34 +40,8 @@ struct SharedBest {
 };
 
 Result<void> checkParams(const EvolveParams& p) {
-  auto range = [](const char* name, double v, double lo, double hi) -> Result<void> {
-    if (!(v >= lo && v <= hi))
-      return fail(std::string(name) + " = " + std::to_string(v) + " is outside [" + std::to_string(lo) +
-                  ", " + std::to_string(hi) + "]");
-    return success();
-  };
-  HANDEYE_TRY(a, range("islands", p.islands, 1, 1024));
-  HANDEYE_TRY(b, range("nodes", p.nodes, 1, 10000));
-  HANDEYE_TRY(c, range("offspring", p.offspring, 1, 1000));
-  HANDEYE_TRY(d, range("mutationRate", p.mutationRate, 0, 1));
-  HANDEYE_TRY(e, range("thresholdMutationRate", p.thresholdMutationRate, 0, 1));
-  HANDEYE_TRY(f, range("syncInterval", p.syncInterval, 1, 1000000));
-  HANDEYE_TRY(g, range("threads", p.threads, 0, 1024));
-  HANDEYE_TRY(h, range("p0RedrawRate", p.p0RedrawRate, 0, 1));
-  HANDEYE_TRY(i, range("migrationMargin", p.migrationMargin, 0, 1));
-  if (!(p.mutationRate > 0)) return fail("mutationRate must be greater than 0");
-  auto oneOf = [](const char* name, const std::string& v,
-                  std::initializer_list<const char*> allowed) -> Result<void> {
-    std::string list;
-    for (const char* a : allowed) {
-      if (v == a) return success();
-      list += (list.empty() ? "" : ", ") + std::string(a);
-    }
-    return fail(std::string(name) + " '" + v + "' is not one of " + list);
-  };
-  HANDEYE_TRY(j, oneOf("threshold", p.threshold, {"auto", "gene"}));
-  HANDEYE_TRY(k, oneOf("mutation", p.mutation, {"single-active", "point"}));
-  HANDEYE_TRY(l, oneOf("migration", p.migration, {"ring", "best-to-worst", "best-to-all"}));
+  // Ranges and choices come from the settings table (settings.cpp).
+  HANDEYE_TRY(r, checkSettings(p));
   if (!std::isfinite(p.maxSeconds)) return fail("maxSeconds must be finite");
   if (!std::isfinite(p.targetFitness)) return fail("targetFitness must be finite");
   return success();

@@ -4,6 +4,7 @@
 #include "runcontroller.h"
 
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/settings.h>
 #include <handeye/project/project.h>
 
 #include <nlohmann/json.hpp>
@@ -90,21 +91,6 @@ struct Invocation {
 };
 
 // ---- option parsing --------------------------------------------------------------------------
-
-Result<std::int64_t> intOption(const QString& opt, const QString& text, std::int64_t min) {
-  bool ok = false;
-  const qlonglong v = text.toLongLong(&ok);
-  if (!ok || v < min)
-    return fail("--" + s(opt) + " '" + s(text) + "' is not an integer >= " + std::to_string(min));
-  return std::int64_t(v);
-}
-Result<double> realOption(const QString& opt, const QString& text, double min) {
-  bool ok = false;
-  const double v = text.toDouble(&ok);
-  if (!ok || !std::isfinite(v) || v < min)
-    return fail("--" + s(opt) + " '" + s(text) + "' is not a number >= " + std::to_string(min));
-  return v;
-}
 
 Result<Id> runIdArgument(const QString& text) {
   bool ok = false;
@@ -198,77 +184,37 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
   Invocation inv(io, "run", "Evolves a CGP-IP filter for one class of a project, storing every "
                             "epoch (statistics, new bests, checkpoint) as it happens.");
   inv.positional("project", "The project file (*.handeye).", "PROJECT");
+  // The engine's settings, their help and defaults come from cgp::settings().
   const cgp::EvolveParams defaults;
+  for (const cgp::Setting& st : cgp::settings()) {
+    QString help = q(st.help);
+    help[0] = help[0].toUpper();
+    help += " (default " + q(cgp::settingText(defaults, st));
+    if (*st.paper) help += "; paper " + q(st.paper);
+    help += ").";
+    QString value = st.isChoice() ? q(st.choices.front()) : st.isInteger() ? "N" : "X";
+    if (st.isChoice()) {
+      value.clear();
+      for (const char* c : st.choices) value += (value.isEmpty() ? "" : "|") + QString(c);
+    }
+    inv.parser.addOption({q(st.option), help, value});
+  }
   inv.parser.addOptions({
-      {"seed", "Random seed (default 1).", "N"},
-      {"islands", "Number of islands (default 8).", "N"},
-      {"nodes", "Genome length in nodes (default 50).", "N"},
-      {"max-evaluations", "Stop after N evaluations (default 100000, 0 = no limit).", "N"},
-      {"max-seconds", "Stop after S seconds (0 = no limit; breaks reproducibility).", "S"},
-      {"target-fitness", "Stop when the best fitness 1-|MCC| is <= F (default 0).", "F"},
-      {"threads", "Worker threads (default 0 = all cores).", "N"},
       {"class", "Label class to learn (default: the only class that has masks).", "NAME"},
       {"working-size", "Evaluate at WxH instead of the images' size.", "WxH"},
       {"functions", "Comma-separated function subset (default: all).", "a,b,c"},
       {"allow-no-validation", "Allow a dataset without validation images."},
-      {"offspring", "Offspring per generation, the lambda of 1+lambda (default 4).", "N"},
-      {"sync-interval", "Generations between island synchronisations (default 10).", "N"},
-      {"threshold", "Output threshold: auto (best training MCC over the output's range, "
-                    "default) or gene (paper: an evolved gene in [0, 255]).", "auto|gene"},
-      {"mutation", "single-active (Goldman and Punch, default) or point (paper: "
-                   "--mutation-rate of all genes).", "KIND"},
-      {"mutation-rate", "Fraction of genes redrawn by point mutation (default 0.1).", "R"},
-      {"threshold-mutation-rate", "Probability the threshold gene is redrawn (default 0.01).", "R"},
-      {"p0-redraw-rate", "Probability a mutated p0 is redrawn instead of nudged (default 0.5; "
-                         "paper 0).", "R"},
-      {"migration", "Island model: ring (default), best-to-worst or best-to-all (paper).", "KIND"},
-      {"migration-margin", "Adopt a migrant only when worse by more than this fitness "
-                           "(default 0).", "F"},
   });
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   const QString projectPath = inv.pos().at(0);
 
   RunRequest req;
   cgp::EvolveParams& p = req.params;
-  auto takeInt = [&](const char* name, auto& field, std::int64_t min) -> Result<void> {
-    if (!inv.parser.isSet(name)) return success();
-    HANDEYE_TRY(v, intOption(name, inv.parser.value(name), min));
-    using Field = std::remove_reference_t<decltype(field)>;
-    // min >= 0 here, so comparing as unsigned is exact for every field type.
-    if (static_cast<unsigned long long>(*v) >
-        static_cast<unsigned long long>(std::numeric_limits<Field>::max()))
-      return fail("--" + std::string(name) + " '" + s(inv.parser.value(name)) + "' is too large");
-    field = static_cast<Field>(*v);
-    return success();
-  };
-  for (auto r : {takeInt("seed", p.seed, 0), takeInt("islands", p.islands, 1),
-                 takeInt("nodes", p.nodes, 1), takeInt("max-evaluations", p.maxEvaluations, 0),
-                 takeInt("threads", p.threads, 0), takeInt("offspring", p.offspring, 1),
-                 takeInt("sync-interval", p.syncInterval, 1)})
+  for (const cgp::Setting& st : cgp::settings()) {
+    if (!inv.parser.isSet(q(st.option))) continue;
+    auto r = cgp::setSetting(p, st, s(inv.parser.value(q(st.option))));
     if (!r.ok()) return inv.error(r.message());
-  if (inv.parser.isSet("max-seconds")) {
-    auto v = realOption("max-seconds", inv.parser.value("max-seconds"), 0.0);
-    if (!v.ok()) return inv.error(v.message());
-    p.maxSeconds = *v;
   }
-  if (inv.parser.isSet("target-fitness")) {
-    auto v = realOption("target-fitness", inv.parser.value("target-fitness"), 0.0);
-    if (!v.ok()) return inv.error(v.message());
-    p.targetFitness = *v;
-  }
-  for (auto [name, field] : {std::pair<const char*, double*>{"mutation-rate", &p.mutationRate},
-                             {"threshold-mutation-rate", &p.thresholdMutationRate},
-                             {"p0-redraw-rate", &p.p0RedrawRate},
-                             {"migration-margin", &p.migrationMargin}}) {
-    if (!inv.parser.isSet(name)) continue;
-    auto v = realOption(name, inv.parser.value(name), 0.0);
-    if (!v.ok()) return inv.error(v.message());
-    *field = *v;
-  }
-  for (auto [name, field] : {std::pair<const char*, std::string*>{"threshold", &p.threshold},
-                             {"mutation", &p.mutation},
-                             {"migration", &p.migration}})
-    if (inv.parser.isSet(name)) *field = s(inv.parser.value(name));
   if (inv.parser.isSet("working-size")) {
     auto v = parseSize(s(inv.parser.value("working-size")));
     if (!v.ok()) return inv.error(v.message());

@@ -181,8 +181,13 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
   Output o = runHandeye(evolve({"run", "--help"}));
   for (const char* opt : {"--seed", "--islands", "--nodes", "--max-evaluations", "--max-seconds",
                           "--target-fitness", "--threads", "--class", "--working-size",
-                          "--functions", "--allow-no-validation"})
+                          "--functions", "--allow-no-validation", "--offspring", "--sync-interval",
+                          "--mutation", "--mutation-rate", "--threshold", "--threshold-mutation-rate",
+                          "--p0-redraw-rate", "--migration", "--migration-margin"})
     EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
+  // Help derived from the settings table: the default and the paper's value of each setting.
+  EXPECT_NE(o.out.find("(default 8; paper 8)"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("(default ring; paper best-to-all)"), std::string::npos) << o.out;
 }
 
 TEST(EvolveCli, RunStatusExportGraphApply) {
@@ -345,6 +350,10 @@ TEST(EvolveCli, BadInputIsRefusedWithOneLineAndNothingStored) {
                 "class 'hand' does not exist in 'demo.handeye'");
   expectRefused(project, evolve({"run", q(project), "--seed", "abc"}),
                 "--seed 'abc' is not an integer");
+  expectRefused(project, evolve({"run", q(project), "--migration", "everywhere"}),
+                "--migration 'everywhere' is not one of ring, best-to-worst, best-to-all");
+  expectRefused(project, evolve({"run", q(project), "--islands", "0"}),
+                "--islands '0' is outside [1, 1024]");
   expectRefused(project, evolve({"run", q(project), "--working-size", "12"}),
                 "working size '12' is not WxH");
   expectRefused(project,
