@@ -6,6 +6,7 @@
 #include "runcontroller.h"
 
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/settings.h>
 #include <handeye/cgp/genome.h>
 
 #include <cgpruntime.h>
@@ -42,6 +43,7 @@
 
 #include <chrono>
 #include <thread>
+#include <string_view>
 
 namespace handeye::evolution {
 
@@ -125,22 +127,33 @@ void EvolutionPage::buildUi() {
   m_class->setToolTip(tr("Label class to evolve a filter for: images with a mask of this class "
                          "are the dataset, split by their role (train / validation)"));
   form->addRow(tr("Class"), m_class);
-  m_islands = spin(1, 64, 8, tr("Separate populations evolved in parallel (paper: 8, one per core)"), settings);
-  form->addRow(tr("Islands"), m_islands);
-  m_nodes = spin(5, 500, 50, tr("Graph length: nodes in the genome (paper: 50)"), settings);
-  form->addRow(tr("Nodes"), m_nodes);
-  m_mutation = dspin(0.001, 1.0, 0.10, 3, tr("Share of genes mutated per offspring (paper: 10 %)"), settings);
-  form->addRow(tr("Mutation rate"), m_mutation);
-  m_thresholdMutation = dspin(0.0, 1.0, 0.01, 3, tr("Probability that the threshold gene mutates (paper: 1 %)"), settings);
-  form->addRow(tr("Threshold mutation"), m_thresholdMutation);
-  m_seed = spin(0, 2147483647, 1, tr("Random seed: the same seed and settings give the same run"), settings);
-  form->addRow(tr("Seed"), m_seed);
-  m_maxEvaluations = spin(0, 2000000000, 20000, tr("Stop after this many evaluations (0 = no limit)"), settings);
-  form->addRow(tr("Max evaluations"), m_maxEvaluations);
-  m_maxSeconds = dspin(0.0, 1e7, 0.0, 0, tr("Stop after this many seconds (0 = no limit; breaks exact reproducibility)"), settings);
-  form->addRow(tr("Max seconds"), m_maxSeconds);
-  m_targetFitness = dspin(0.0, 1.0, 0.0, 3, tr("Stop when the best fitness (1 - |MCC|) reaches this"), settings);
-  form->addRow(tr("Target fitness"), m_targetFitness);
+  // One row per engine setting, derived from cgp::settings() (the CLI's options come from the
+  // same table): range, default and tooltip (help and the paper's value).
+  const cgp::EvolveParams defaults;
+  for (const cgp::Setting& st : cgp::settings()) {
+    QString tip = QString::fromUtf8(st.help);
+    tip[0] = tip[0].toUpper();
+    if (*st.paper) tip += tr(" (paper: %1)").arg(QString::fromUtf8(st.paper));
+    const QString value = qs(cgp::settingText(defaults, st));
+    QWidget* field = nullptr;
+    if (st.isChoice()) {
+      auto* box = new QComboBox(settings);
+      for (const char* c : st.choices) box->addItem(QString::fromLatin1(c));
+      box->setCurrentText(value);
+      box->setToolTip(tip);
+      field = box;
+    } else if (st.isInteger()) {
+      const double top = std::min(st.max, 2147483647.0);
+      field = spin(int(st.min), int(top), value.toInt(), tip, settings);
+    } else {
+      field = dspin(st.min, st.max, value.toDouble(), st.max > 10 ? 1 : 4, tip, settings);
+    }
+    field->setObjectName(QString::fromLatin1(st.key));
+    form->addRow(QString::fromUtf8(st.label), field);
+    m_settingFields.emplace_back(&st, field);
+    if (std::string_view(st.key) == "islands") m_islands = qobject_cast<QSpinBox*>(field);
+    if (std::string_view(st.key) == "maxEvaluations") m_maxEvaluations = qobject_cast<QSpinBox*>(field);
+  }
   m_workingSize = new QLineEdit(settings);
   m_workingSize->setPlaceholderText(tr("native"));
   m_workingSize->setToolTip(tr("Working resolution WxH the filter is evolved at (empty = the images' own size)"));
@@ -613,14 +626,19 @@ void EvolutionPage::startRun() {
   request.className = m_class->currentText().toStdString();
   request.allowNoValidation = m_allowNoValidation->isChecked();
   cgp::EvolveParams& p = request.params;
-  p.islands = m_islands->value();
-  p.nodes = m_nodes->value();
-  p.mutationRate = m_mutation->value();
-  p.thresholdMutationRate = m_thresholdMutation->value();
-  p.seed = static_cast<std::uint64_t>(m_seed->value());
-  p.maxEvaluations = m_maxEvaluations->value();
-  p.maxSeconds = m_maxSeconds->value();
-  p.targetFitness = m_targetFitness->value();
+  for (const auto& [st, field] : m_settingFields) {
+    std::string text;
+    if (auto* box = qobject_cast<QComboBox*>(field))
+      text = box->currentText().toStdString();
+    else if (auto* sp = qobject_cast<QSpinBox*>(field))
+      text = std::to_string(sp->value());
+    else if (auto* dsp = qobject_cast<QDoubleSpinBox*>(field))
+      text = QString::number(dsp->value(), 'g', 17).toStdString();
+    if (auto r = cgp::setSetting(p, *st, text); !r.ok()) {
+      setMessage(qs(r.message()), true);
+      return;
+    }
+  }
   if (!m_workingSize->text().trimmed().isEmpty()) {
     auto size = parseSize(m_workingSize->text().trimmed().toStdString());
     if (!size) {

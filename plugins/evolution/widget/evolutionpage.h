@@ -15,6 +15,8 @@
 #include <QWidget>
 
 #include <memory>
+#include <utility>
+#include <vector>
 
 class QCheckBox;
 class QComboBox;
@@ -29,6 +31,10 @@ class QSvgWidget;
 class QTabWidget;
 class QTableWidget;
 class QTimer;
+
+namespace handeye::cgp {
+struct Setting;
+}
 
 namespace handeye::evolution {
 
@@ -143,14 +149,10 @@ class EvolutionPage : public QWidget {
   QLabel* m_message = nullptr;
   QLabel* m_status = nullptr;
   QComboBox* m_class = nullptr;
-  QSpinBox* m_islands = nullptr;
-  QSpinBox* m_nodes = nullptr;
-  QDoubleSpinBox* m_mutation = nullptr;
-  QDoubleSpinBox* m_thresholdMutation = nullptr;
-  QSpinBox* m_seed = nullptr;
-  QSpinBox* m_maxEvaluations = nullptr;
-  QDoubleSpinBox* m_maxSeconds = nullptr;
-  QDoubleSpinBox* m_targetFitness = nullptr;
+  /// The fields built from cgp::settings(), one per setting.
+  std::vector<std::pair<const cgp::Setting*, QWidget*>> m_settingFields;
+  QSpinBox* m_islands = nullptr;         ///< the "islands" field of m_settingFields
+  QSpinBox* m_maxEvaluations = nullptr;  ///< the "maxEvaluations" field
   QLineEdit* m_workingSize = nullptr;
   QCheckBox* m_allowNoValidation = nullptr;
   QListWidget* m_functions = nullptr;
