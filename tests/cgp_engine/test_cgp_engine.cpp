@@ -2,6 +2,7 @@
 // whole suite fast; nothing here compares against numbers copied from a run.
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/settings.h>
 #include <handeye/cgp/threshold.h>
 #include <handeye/imaging/imaging.h>
 
@@ -853,4 +854,40 @@ TEST(Evolution, ChecksTheSearchSettings) {
   p = smallParams();
   p.p0RedrawRate = 2;
   EXPECT_NE(Evolution::create(p, dataset(1, 0)).message().find("p0RedrawRate"), std::string::npos);
+}
+
+// ---- the settings table -----------------------------------------------------------------------
+
+TEST(Settings, OneDescriptionDrivesTextChecksAndJson) {
+  const EvolveParams defaults;
+  const nlohmann::json stored = nlohmann::json::parse(toJson(defaults));
+  for (const Setting& st : settings()) {
+    EXPECT_EQ(findSetting(st.key), &st);
+    EXPECT_EQ(findSetting(st.option), &st);
+    EXPECT_TRUE(stored.contains(st.key)) << st.key;  // the stored JSON has every setting
+    EvolveParams p;
+    ASSERT_TRUE(setSetting(p, st, settingText(defaults, st)).ok()) << st.key;
+    EXPECT_EQ(toJson(p), toJson(defaults)) << st.key;  // text round trip
+    EXPECT_NE(std::string(st.help), "");
+    if (st.isChoice()) {
+      for (const char* c : st.choices) EXPECT_TRUE(setSetting(p, st, c).ok()) << c;
+      EXPECT_NE(setSetting(p, st, "nonsense").message().find("is not one of"), std::string::npos);
+    } else {
+      EXPECT_NE(setSetting(p, st, "1e400").message(), "") << st.key;
+      const std::string tooBig = st.max > 1e18       ? std::string("40000000000000000000")
+                                 : st.isInteger() ? std::to_string(static_cast<long long>(st.max) + 1)
+                                                  : std::to_string(st.max * 2 + 2);
+      EXPECT_NE(setSetting(p, st, tooBig).message().find("is outside"), std::string::npos) << st.key;
+    }
+  }
+  EvolveParams p;
+  EXPECT_EQ(setSetting(p, *findSetting("islands"), "0").message(), "--islands '0' is outside [1, 1024]");
+  EXPECT_EQ(setSetting(p, *findSetting("seed"), "abc").message(), "--seed 'abc' is not an integer");
+  EXPECT_EQ(setSetting(p, *findSetting("mutation-rate"), "x").message(), "--mutation-rate 'x' is not a number");
+  ASSERT_TRUE(setSetting(p, *findSetting("seed"), "18446744073709551615").ok());
+  EXPECT_EQ(p.seed, 18446744073709551615ull);  // integers are parsed as integers, not doubles
+  ASSERT_TRUE(setSetting(p, *findSetting("migration-margin"), "0.05").ok());
+  EXPECT_EQ(p.migrationMargin, 0.05);
+  p.islands = 0;
+  EXPECT_EQ(checkSettings(p).message(), "islands = 0 is outside [1, 1024]");
 }
