@@ -67,6 +67,7 @@ for task in $tasks; do
     read -r b_train b_test <"$cache"
   fi
   rows+=("$task $h_train $h_test $b_train $b_test $evals")
+  echo "$task $h_train $h_test $b_train $b_test $evals" >"$out/row-$task.txt"
   printf '%s done: handeye test %s, baseline test %s, %s evaluations\n' "$task" "$h_test" "$b_test" "$evals" >&2
 done
 
@@ -78,4 +79,4 @@ printf '%s\n' "${rows[@]}" | awk '
     for (i = 2; i <= 5; ++i) s[i] += $i; n += 1; if ($3 < $5) lose += 1 }
   END { printf "%-12s %9.4f %9.4f %9.4f %9.4f\n", "mean", s[2]/n, s[3]/n, s[4]/n, s[5]/n
         printf "bar: every task cgp-test >= rf-test: %s; mean cgp-test >= 0.8: %s\n",
-               lose ? "no" : "yes", s[3]/n >= 0.8 ? "yes" : "no" }'
+               (lose ? "no" : "yes"), ((s[3] / n >= 0.8) ? "yes" : "no") }'
