@@ -13,6 +13,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -185,9 +186,14 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
                           "--mutation", "--mutation-rate", "--threshold", "--threshold-mutation-rate",
                           "--p0-redraw-rate", "--migration", "--migration-margin"})
     EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
-  // Help derived from the settings table: the default and the paper's value of each setting.
-  EXPECT_NE(o.out.find("(default 8; paper 8)"), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("(default ring; paper best-to-all)"), std::string::npos) << o.out;
+  // Help derived from the settings table: the default and the paper's value of each setting
+  // (the help wraps lines, so whitespace is collapsed first).
+  std::string flat;
+  for (char c : o.out)
+    if (!std::isspace(static_cast<unsigned char>(c)) || (!flat.empty() && flat.back() != ' '))
+      flat += std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
+  EXPECT_NE(flat.find("(default 8; paper 8)"), std::string::npos) << flat;
+  EXPECT_NE(flat.find("(default ring; paper best-to-all)"), std::string::npos) << flat;
 }
 
 TEST(EvolveCli, RunStatusExportGraphApply) {
