@@ -192,8 +192,8 @@ class CliTest : public QObject {
       }
       ++checked;
     }
-    // project x7, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins.
-    QCOMPARE(checked, QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so")) ? 21 : 10);
+    // project x8, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins.
+    QCOMPARE(checked, QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so")) ? 22 : 11);
   }
 
   void unknownCommandAndUsage() {

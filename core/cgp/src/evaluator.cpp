@@ -5,6 +5,7 @@
 // input-select nodes), so they are resolved to that input at decode time. A node is "same" as in
 // the reference (the parent) when all of this is equal and its node sources are "same" too.
 #include <handeye/cgp/evaluator.h>
+#include <handeye/cgp/threshold.h>
 
 #include <algorithm>
 #include <cmath>
@@ -368,11 +369,15 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   }
   const size_t outNode = static_cast<size_t>(n - 1);
   m_lastSkipped = false;
-  if (haveRef && m_options.skipUnchanged && m_same[outNode] && g.threshold == ref->genome.threshold &&
-      !ref->screened) {
+  // With the automatic threshold the gene is derived from the output: an unchanged output
+  // gets the parent's threshold and score.
+  const bool sameThreshold =
+      haveRef && (m_options.autoThreshold || g.threshold == ref->genome.threshold);
+  if (haveRef && m_options.skipUnchanged && sameThreshold && m_same[outNode] && !ref->screened) {
     // Nothing that matters changed: the parent's score, and its images for a later keepLast().
     for (size_t s = 0; s < m_samples.size(); ++s)
       for (int i : plan.active) dst.out[s][static_cast<size_t>(i)] = ref->out[s][static_cast<size_t>(i)];
+    dst.genome.threshold = ref->genome.threshold;
     dst.score = ref->score;
     dst.valid = true;
     m_lastSkipped = true;
@@ -380,7 +385,15 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   }
   const bool reuse = haveRef && m_options.reuse;
   // Screening compares with the parent (the reference of an offspring evaluation).
-  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid;
+  // The automatic threshold needs every image's output first: no screening then.
+  const bool autoThreshold = m_options.autoThreshold;
+  const bool screen = m_options.screen && !autoThreshold && ref == &m_parent && m_parent.valid;
+  if (autoThreshold) {
+    m_autoOut.assign(m_samples.size(), nullptr);
+    m_autoCopy.resize(m_samples.size());
+    m_autoMasks.resize(m_samples.size());
+    for (size_t s = 0; s < m_samples.size(); ++s) m_autoMasks[s] = &m_samples[s].mask;
+  }
   const double parentFitness = screen ? m_parent.score.fitness : 0.0;
   imaging::Confusion total;
   for (size_t step = 0; step < m_samples.size(); ++step) {
@@ -411,7 +424,19 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       fs[node.function].kernel(a, b, p, out[k], m_scratch);
       ++m_nodeEvals;
     }
-    total += confusionAbove(out[outNode], g.threshold, sample.mask);
+    if (autoThreshold) {
+      // A transient output buffer serves the next sample: keep a copy of this one's.
+      const bool outTransient = std::find(m_transientNodes.begin(), m_transientNodes.end(),
+                                          static_cast<int>(outNode)) != m_transientNodes.end();
+      if (outTransient) {
+        out[outNode].copyTo(m_autoCopy[s]);
+        m_autoOut[s] = &m_autoCopy[s];
+      } else {
+        m_autoOut[s] = &out[outNode];
+      }
+    } else {
+      total += confusionAbove(out[outNode], g.threshold, sample.mask);
+    }
     // Transient buffers serve the next sample: this sample's images of those nodes are gone.
     for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
     if (screen && step + 1 < m_samples.size()) {
@@ -422,13 +447,22 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
         dst.score.fitness = bound;
         dst.score.mcc = 1.0 - bound;
         dst.score.confusion = total;
+        dst.score.threshold = dst.genome.threshold;
         dst.screened = true;
         dst.valid = true;
         return;
       }
     }
   }
+  if (autoThreshold) {
+    // The threshold that maximises the training MCC of this output, then the exact count of
+    // `v > t` with it (what apply and export decide).
+    dst.genome.threshold = bestThreshold(m_autoOut, m_autoMasks);
+    for (size_t s = 0; s < m_samples.size(); ++s)
+      total += confusionAbove(*m_autoOut[s], dst.genome.threshold, m_samples[s].mask);
+  }
   dst.score = scoreConfusion(total);
+  dst.score.threshold = dst.genome.threshold;
   dst.valid = true;
 }
 
