@@ -391,6 +391,57 @@ TEST_F(Interchange, CocoUncompressedRleAndUnionOfAnnotations) {
   EXPECT_TRUE(same(maskOf(*p, "pic", "cup"), expected));
 }
 
+TEST_F(Interchange, CocoNumbersOutOfRangeAreRefusedNotConverted) {
+  // Found by fuzz_coco_json: get<int>() of 1e12 was undefined behaviour.
+  auto p = newProject("a");
+  populate(*p, 1, 40);
+  const int before = revisionCount(*p);
+  const fs::path file = m_dir / "n.json";
+  auto doc = [] {
+    return json{{"images", {{{"id", 1}, {"file_name", "img_001.png"}, {"width", 40}, {"height", 30}}}},
+                {"categories", {{{"id", 1}, {"name", "hand"}}}},
+                {"annotations",
+                 {{{"id", 1}, {"image_id", 1}, {"category_id", 1},
+                   {"segmentation", {{"size", {30, 40}}, {"counts", {1200}}}}}}}};
+  };
+  struct Case {
+    void (*edit)(json&);
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {[](json& d) { d["images"][0]["width"] = 1e12; },
+       "image 'img_001': width 1000000000000.0 is not a whole number in [0, 1048576]"},
+      {[](json& d) { d["images"][0]["height"] = 30.5; },
+       "image 'img_001': height 30.5 is not a whole number in [0, 1048576]"},
+      {[](json& d) { d["images"][0]["id"] = 1e30; },
+       "image id 1e+30 is not a whole number in [-9007199254740991, 9007199254740991]"},
+      {[](json& d) { d["categories"][0]["id"] = "one"; }, "category 'hand': id \"one\" is not a number"},
+      {[](json& d) { d["annotations"][0]["image_id"] = -1e300; },
+       "annotation 1: image_id -1e+300 is not a whole number in [-9007199254740991, 9007199254740991]"},
+      {[](json& d) { d["annotations"][0]["category_id"] = 18446744073709551615ULL; },
+       "annotation 1: category_id 18446744073709551615 is not a whole number in [-9007199254740991, "
+       "9007199254740991]"},
+      {[](json& d) { d["annotations"][0]["segmentation"]["size"] = {3e9, 40}; },
+       "annotation 1: rle height 3000000000.0 is not a whole number in [0, 1048576]"},
+      {[](json& d) { d["annotations"][0]["segmentation"]["counts"] = {4294967296ULL}; },
+       "annotation 1: rle counts must be non-negative integers below 2^32"},
+  };
+  for (const Case& c : cases) {
+    json d = doc();
+    c.edit(d);
+    writeText(file, d.dump());
+    auto r = ix::importCoco(*p, file);
+    ASSERT_FALSE(r.ok()) << c.message;
+    EXPECT_EQ(r.message(), "coco '" + file.string() + "': " + c.message);
+  }
+  EXPECT_EQ(revisionCount(*p), before);
+  // The unmodified document imports: the checks refuse only what is out of range.
+  writeText(file, doc().dump());
+  auto ok = ix::importCoco(*p, file);
+  ASSERT_TRUE(ok.ok()) << ok.message();
+  EXPECT_EQ(ok->imported, 1);
+}
+
 TEST_F(Interchange, CocoErrorsLeaveProjectUnchanged) {
   auto p = newProject("a");
   populate(*p, 2, 40);

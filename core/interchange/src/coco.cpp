@@ -7,9 +7,11 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <ctime>
 #include <map>
 #include <set>
+#include <stdexcept>
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -107,6 +109,46 @@ Result<void> exportCoco(project::Project& project, const fs::path& file,
 
 namespace {
 
+// A number field that is not a whole number in its range: reported as a message, never
+// converted (nlohmann's get<int>() of 1e12 is undefined behaviour; found by fuzz_coco_json).
+struct BadNumber : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// The value of a JSON integer field; throws BadNumber naming `what` when it is not a whole
+/// number in [lo, hi].
+long long wholeNumber(const json& v, const std::string& what, long long lo, long long hi) {
+  const std::string range = " is not a whole number in [" + std::to_string(lo) + ", " +
+                            std::to_string(hi) + "]";
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<unsigned long long>();
+    if (u > static_cast<unsigned long long>(hi)) throw BadNumber(what + " " + v.dump() + range);
+    return static_cast<long long>(u);
+  }
+  if (v.is_number_integer()) {
+    const long long i = v.get<long long>();
+    if (i < lo || i > hi) throw BadNumber(what + " " + v.dump() + range);
+    return i;
+  }
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    // Both bounds are exact doubles for the ranges used here (|bound| <= 2^53).
+    if (!std::isfinite(d) || d != std::floor(d) || d < double(lo) || d > double(hi))
+      throw BadNumber(what + " " + v.dump() + range);
+    return static_cast<long long>(d);
+  }
+  throw BadNumber(what + " " + v.dump() + " is not a number");
+}
+
+// Image sides (beyond any camera, and within int); ids as JSON numbers exact in a double.
+constexpr long long kMaxSide = 1 << 20;
+constexpr long long kMaxId = (1LL << 53) - 1;
+
+int sideNumber(const json& v, const std::string& what) {
+  return static_cast<int>(wholeNumber(v, what, 0, kMaxSide));
+}
+long long idNumber(const json& v, const std::string& what) { return wholeNumber(v, what, -kMaxId, kMaxId); }
+
 // Decodes one annotation's segmentation into a mask of the image's size.
 Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
                                    const std::string& where) {
@@ -115,7 +157,8 @@ Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
         !seg.contains("counts")) {
       return fail(where + ": rle segmentation needs \"size\" [h, w] and \"counts\"");
     }
-    const int h = seg["size"][0].get<int>(), w = seg["size"][1].get<int>();
+    const int h = sideNumber(seg["size"][0], where + ": rle height");
+    const int w = sideNumber(seg["size"][1], where + ": rle width");
     if (h != height || w != width) {
       return fail(where + ": rle size is " + sizeText(w, h) + " but the image is " +
                   sizeText(width, height));
@@ -129,10 +172,11 @@ Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
       rle.height = h;
       rle.width = w;
       for (const json& c : seg["counts"]) {
-        if (!c.is_number_integer() || c.get<long long>() < 0) {
-          return fail(where + ": rle counts must be non-negative integers");
+        if (!c.is_number_integer() || (!c.is_number_unsigned() && c.get<long long>() < 0) ||
+            c.get<unsigned long long>() > 0xffffffffULL) {
+          return fail(where + ": rle counts must be non-negative integers below 2^32");
         }
-        rle.counts.push_back(static_cast<std::uint32_t>(c.get<long long>()));
+        rle.counts.push_back(static_cast<std::uint32_t>(c.get<unsigned long long>()));
       }
     } else {
       return fail(where + ": rle counts must be a string or a list");
@@ -183,7 +227,7 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
     std::map<long long, project::ImageInfo> imageOf;
     std::set<long long> unmatched;
     for (const json& i : doc["images"]) {
-      const long long id = i.at("id").get<long long>();
+      const long long id = idNumber(i.at("id"), "image id");
       const std::string stem = fs::path(i.at("file_name").get<std::string>()).stem().string();
       auto match = known.value().find(stem);
       if (match == known.value().end()) {
@@ -193,9 +237,10 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
       }
       const auto& info = match->second;
       if (i.contains("width") && i.contains("height") &&
-          (i["width"].get<int>() != info.width || i["height"].get<int>() != info.height)) {
+          (sideNumber(i["width"], "image '" + stem + "': width") != info.width ||
+           sideNumber(i["height"], "image '" + stem + "': height") != info.height)) {
         return fail(name + ": image '" + stem + "' is " +
-                    sizeText(i["width"].get<int>(), i["height"].get<int>()) +
+                    sizeText(sideNumber(i["width"], "width"), sideNumber(i["height"], "height")) +
                     " but the project image is " + sizeText(info.width, info.height));
       }
       imageOf.emplace(id, info);
@@ -207,7 +252,7 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
       const std::string color = c.contains("color") && c["color"].is_string()
                                     ? c["color"].get<std::string>()
                                     : std::string();
-      categoryOf[c.at("id").get<long long>()] = {cname, color};
+      categoryOf[idNumber(c.at("id"), "category '" + cname + "': id")] = {cname, color};
       colors[cname] = color;
     }
     if (!className.empty()) {
@@ -222,8 +267,8 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
     for (const json& a : doc["annotations"]) {
       ++index;
       const std::string where = name + ": annotation " + std::to_string(index);
-      const long long imageId = a.at("image_id").get<long long>();
-      const long long categoryId = a.at("category_id").get<long long>();
+      const long long imageId = idNumber(a.at("image_id"), where + ": image_id");
+      const long long categoryId = idNumber(a.at("category_id"), where + ": category_id");
       auto category = categoryOf.find(categoryId);
       if (category == categoryOf.end()) {
         return fail(where + " has unknown category_id " + std::to_string(categoryId));
@@ -250,6 +295,9 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
     HANDEYE_TRY(saved, detail::saveMasks(project, pending, colors, "import coco", onImported));
     report.imported = saved.value();
     return report;
+  } catch (const BadNumber& e) {
+    const std::string m = e.what();
+    return fail(m.rfind(name, 0) == 0 ? m : name + ": " + m);
   } catch (const json::exception& e) {
     return fail(name + " is not a coco instances file: " + e.what());
   } catch (const cv::Exception& e) {
