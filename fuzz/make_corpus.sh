@@ -99,6 +99,9 @@ J
 cat > "$corpus/coco_json/polygons.json" <<'J'
 {"images":[{"id":7,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":3,"name":"hand"}],"annotations":[{"id":1,"image_id":7,"category_id":3,"iscrowd":0,"bbox":[2,2,10,8],"area":80,"segmentation":[[2,2,12,2,12,10,2,10],[20.5,3.5,30,3.5,25,20]]},{"id":2,"image_id":7,"category_id":3,"segmentation":[[0,0,32,0,32,24]]}]}
 J
+# Numbers out of range (get<int>() of them was undefined behaviour before the checks).
+printf '{"images":[{"id":1,"file_name":"img.png","width":1e12,"height":24}],"categories":[{"id":1,"name":"hand"}],"annotations":[]}' > "$corpus/coco_json/huge_width.json"
+printf '{"images":[{"id":1e30,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":1e20,"name":"hand"}],"annotations":[{"id":1,"image_id":1e30,"category_id":1e20,"segmentation":{"size":[24,32],"counts":[1e15]}}]}' > "$corpus/coco_json/huge_ids.json"
 # labelme_json: every shape type.
 cat > "$corpus/labelme_json/shapes.json" <<'J'
 {"version":"5.2.1","imagePath":"..\\images\\img.jpg","imageWidth":32,"imageHeight":24,"imageData":null,"shapes":[{"label":"hand","shape_type":"rectangle","points":[[1,2],[9,9]]},{"label":"hand","shape_type":"polygon","points":[[10,10],[20,10],[20,20],[10,20]]},{"label":"cup","shape_type":"circle","points":[[25,12],[28,12]]},{"label":"hand","shape_type":"point","points":[[5,5]]},{"label":"hand","points":[[3,3],[6,3],[6,6]]}]}
