@@ -392,7 +392,7 @@ TEST_F(Interchange, CocoUncompressedRleAndUnionOfAnnotations) {
 }
 
 TEST_F(Interchange, CocoNumbersOutOfRangeAreRefusedNotConverted) {
-  // Found by fuzz_coco_json: get<int>() of 1e12 was undefined behaviour.
+  // get<int>() of 1e12 was undefined behaviour (UBSan in fuzz_coco_json, seed huge_width.json).
   auto p = newProject("a");
   populate(*p, 1, 40);
   const int before = revisionCount(*p);

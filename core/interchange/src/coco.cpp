@@ -110,7 +110,8 @@ Result<void> exportCoco(project::Project& project, const fs::path& file,
 namespace {
 
 // A number field that is not a whole number in its range: reported as a message, never
-// converted (nlohmann's get<int>() of 1e12 is undefined behaviour; found by fuzz_coco_json).
+// converted (nlohmann's get<int>() of 1e12 is undefined behaviour: UBSan in fuzz_coco_json
+// reports it on the seeds huge_width.json / huge_ids.json).
 struct BadNumber : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
