@@ -102,12 +102,14 @@ class BackupTest : public QObject {
     std::thread writer([&] {
       auto w = Project::open(file.toStdString());
       if (!w) return;
-      for (int i = 2; !stop && i < 500; ++i) {
+      for (int i = 2; !stop && i < 20000; ++i) {
         if (!(*w)->addImage(imageName(i).toStdString(), makeImage(i))) return;
         ++committed;
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
     });
+    while (committed < 5) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    const int atStart = committed;
     int previous = 0;
     for (int k = 0; k < 3; ++k) {
       const int before = committed;
@@ -123,9 +125,11 @@ class BackupTest : public QObject {
       QVERIFY(n >= previous);
       previous = n;
     }
+    const int atEnd = committed;
     stop = true;
     writer.join();
-    QVERIFY2(previous < committed, "the writer did not write during the backups");
+    // The writer committed while the backups ran (else this would not test concurrency).
+    QVERIFY2(atEnd > atStart, qPrintable(QStringLiteral("%1 -> %2").arg(atStart).arg(atEnd)));
   }
 
   void refusesExistingOutputUnlessForced() {
