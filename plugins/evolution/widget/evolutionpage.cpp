@@ -414,8 +414,6 @@ void EvolutionPage::refreshRuns() {
     const double trainMcc = fig.trainMcc, valMcc = fig.validationMcc, evals = fig.evaluations;
     if (r.id == m_watchRun) {
       m_watchSkipped = fig.skipped > 0 ? static_cast<std::int64_t>(fig.skipped) : 0;
-      m_watchValidationImages =
-          fig.validationImages >= 0 ? static_cast<int>(fig.validationImages) : m_datasetValidation;
     }
     const QStringList cells = {QString::number(r.id), qs(r.status), qs(r.className),
                                QString::number(r.seed),

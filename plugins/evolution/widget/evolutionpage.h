@@ -136,7 +136,6 @@ class EvolutionPage : public QWidget {
   int m_previewCount = 0;
   std::int64_t m_lastEvaluations = 0;
   std::int64_t m_watchSkipped = 0;      // skipped offspring of the watched (finished) run
-  int m_watchValidationImages = -1;     // of the watched run; 0 shows "none", -1 unknown
   int m_datasetValidation = -1;         // validation images of the current class's dataset
   double m_lastSeconds = 0.0;
   double m_evalRate = 0.0;
