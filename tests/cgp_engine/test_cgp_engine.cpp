@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <cstring>
 #include <random>
@@ -496,13 +497,16 @@ TEST(Evaluator, ScreeningDecidesAsFullEvaluation) {
   p.nodes = 30;
   auto spec = mutationSpec(p);
   ASSERT_TRUE(spec.ok());
+  // With the gene threshold and with the automatic one (the bound then covers every cut).
+  for (const bool automatic : {false, true}) {
   int screenedSeen = 0, accepted = 0;
   for (int trace = 0; trace < 4; ++trace) {
     Rng rng(300 + trace);
-    EvaluatorOptions on;
+    EvaluatorOptions on, off;
     on.screen = true;
+    on.autoThreshold = off.autoThreshold = automatic;
     Evaluator fast(d.train, on);
-    Evaluator full(d.train);
+    Evaluator full(d.train, off);
     Genome parent = randomGenome(*spec, rng);
     fast.setParent(parent);
     full.setParent(parent);
@@ -536,14 +540,17 @@ TEST(Evaluator, ScreeningDecidesAsFullEvaluation) {
         full.acceptKept();
         parent = kids[static_cast<size_t>(chosenFull)];
         ++accepted;
-        const Score plain = scoreGenome(parent, d.train);
+        Genome chosen = fast.parentGenome();
+        ASSERT_EQ(chosen.threshold, full.parentGenome().threshold);
+        const Score plain = scoreGenome(chosen, d.train);
         ASSERT_EQ(fast.parentScore().fitness, plain.fitness);
         ASSERT_TRUE(sameConfusion(fast.parentScore().confusion, plain.confusion));
       }
     }
   }
-  EXPECT_GT(screenedSeen, 0);
-  EXPECT_GT(accepted, 0);
+  EXPECT_GT(screenedSeen, 0) << automatic;
+  EXPECT_GT(accepted, 0) << automatic;
+  }
 }
 
 // fitnessBound() is a bound: no prediction on the remaining pixels does better. Brute force over
@@ -925,6 +932,59 @@ TEST(Threshold, FollowsTheOutputRange) {
   EXPECT_GT(inv.mcc, 0.99);
   cv::Mat flat(4, 4, CV_32FC1, cv::Scalar(7.0f)), m4 = cv::Mat::zeros(4, 4, CV_8UC1);
   EXPECT_EQ(bestThreshold({&flat}, {&m4}), 7.0);
+}
+
+// The search's confusion is the exact count of `output > threshold`, over several outputs with
+// negative values, -0, +-inf and NaN, and reset() forgets everything added before.
+TEST(Threshold, SearchCountsItsCutExactly) {
+  cv::RNG rng(17);
+  ThresholdSearch search;
+  for (int trial = 0; trial < 30; ++trial) {
+    search.reset();
+    std::vector<cv::Mat> outs, masks;
+    const double scale = std::pow(10.0, rng.uniform(-4.0, 6.0));
+    const double offset = rng.uniform(-2.0, 2.0) * scale;
+    for (int k = 0; k < 3; ++k) {
+      cv::Mat out(24, 31, CV_32FC1), mask = cv::Mat::zeros(24, 31, CV_8UC1);
+      for (int i = 0; i < int(out.total()); ++i) {
+        const bool fg = rng.uniform(0.0, 1.0) < 0.2;
+        mask.data[i] = fg ? 255 : 0;
+        float v = static_cast<float>(offset + scale * (rng.gaussian(1.0) + (fg ? 1.5 : 0.0)));
+        const int odd = rng.uniform(0, 200);
+        if (odd == 0) v = std::numeric_limits<float>::quiet_NaN();
+        if (odd == 1) v = -0.0f;
+        if (odd == 2) v = 0.0f;
+        if (odd == 3) v = std::numeric_limits<float>::infinity();
+        if (odd == 4) v = -std::numeric_limits<float>::infinity();
+        out.at<float>(i) = v;
+      }
+      outs.push_back(out);
+      masks.push_back(mask);
+    }
+    for (size_t k = 0; k < outs.size(); ++k) search.add(outs[k], masks[k]);
+    const ThresholdSearch::Best best = search.best();
+    EXPECT_EQ(static_cast<double>(static_cast<float>(best.threshold)), best.threshold);
+    imaging::Confusion exact;
+    for (size_t k = 0; k < outs.size(); ++k) exact += confusionAbove(outs[k], best.threshold, masks[k]);
+    EXPECT_TRUE(sameConfusion(exact, best.confusion)) << trial;
+    // Separable classes in every trial: the cut is far better than chance and not the trivial one.
+    EXPECT_GT(scoreConfusion(exact).mcc, 0.4) << trial;
+    // No other cut among the output values scores a higher |MCC| than one bin's width allows.
+    double bestOther = 0;
+    for (int probe = 0; probe < 40; ++probe) {
+      const double t = offset + scale * rng.uniform(-2.0, 3.5);
+      imaging::Confusion c;
+      for (size_t k = 0; k < outs.size(); ++k) c += confusionAbove(outs[k], t, masks[k]);
+      bestOther = std::max(bestOther, scoreConfusion(c).mcc);
+    }
+    EXPECT_GE(scoreConfusion(exact).mcc, bestOther - 0.01) << trial;
+  }
+  // After reset a constant output is cut at its own value, nothing foreground.
+  search.reset();
+  cv::Mat flat(5, 6, CV_32FC1, cv::Scalar(-3.5f)), none = cv::Mat::zeros(5, 6, CV_8UC1);
+  search.add(flat, none);
+  EXPECT_EQ(search.best().threshold, -3.5);
+  EXPECT_EQ(search.best().confusion.tn, 30);
 }
 
 // With the automatic threshold the evaluator writes the chosen threshold into the genome, and

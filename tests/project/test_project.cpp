@@ -314,7 +314,8 @@ TEST_F(ProjectTest, OpenRefusesNewerSchemaUntouched) {
     auto r = Project::open(full, readOnly);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.message(), "project '" + full.string() +
-                               "' has schema version 7; this build reads up to 2");
+                               "' has schema version 7; this build reads up to " +
+                               std::to_string(Project::kSchemaVersion));
     EXPECT_EQ(fileBytes(full), before);
     expectNoSidecars(full);
   }
@@ -336,7 +337,7 @@ TEST_F(ProjectTest, ReopenKeepsData) {
   auto loaded = (*p)->loadImage((*imgs)[3].id);
   ASSERT_TRUE(loaded.ok());
   EXPECT_TRUE(sameMat(*loaded, randomImage(96, 64, CV_8UC3, 3)));
-  EXPECT_EQ((*p)->schemaVersion(), 2);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
 }
 
 TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
@@ -361,7 +362,7 @@ TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
   }
   auto p = Project::open(old);
   ASSERT_TRUE(p.ok()) << p.message();
-  EXPECT_EQ((*p)->schemaVersion(), 2);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
   auto cls = (*p)->classByName("hand");
   ASSERT_TRUE(cls.ok());
   ASSERT_TRUE(cls->has_value());
@@ -374,6 +375,48 @@ TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
   auto check = (*p)->integrityCheck();
   ASSERT_TRUE(check.ok());
   EXPECT_EQ(*check, "ok");
+}
+
+// Version 3 adds the skipped count per generation row: a version-2 file reads 0 read-only,
+// keeps its rows when upgraded, and new rows store their count.
+TEST_F(ProjectTest, MigratesVersion2RunsToVersion3) {
+  const fs::path old = file("v2.handeye");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
+  rawExec(db, "PRAGMA journal_mode = WAL");
+  rawExec(db, std::string("BEGIN; ") + detail::migrationSql(1) + "; " + detail::migrationSql(2) +
+                  "; PRAGMA application_id = " + std::to_string(detail::kApplicationId) +
+                  "; PRAGMA user_version = 2; INSERT INTO runs (status, seed, class_name, "
+                  "engine_version, settings, dataset, result) VALUES ('finished', 1, 'hand', '1', "
+                  "'{}', '{}', ''); INSERT INTO run_generations (run_id, island, generation, "
+                  "evaluations, best_fitness, mean_fitness, seconds) VALUES (1, 0, 10, 40, 0.5, "
+                  "0.6, 2.0); COMMIT");
+  sqlite3_close(db);
+  {
+    auto ro = Project::open(old, true);
+    ASSERT_TRUE(ro.ok()) << ro.message();
+    EXPECT_EQ((*ro)->schemaVersion(), 2);
+    auto stats = (*ro)->runStore().generationStats(1);
+    ASSERT_TRUE(stats.ok()) << stats.message();
+    ASSERT_EQ(stats->size(), 1u);
+    EXPECT_EQ((*stats)[0].evaluations, 40);
+    EXPECT_EQ((*stats)[0].skipped, 0);
+  }
+  auto p = Project::open(old);
+  ASSERT_TRUE(p.ok()) << p.message();
+  EXPECT_GE((*p)->schemaVersion(), 3);
+  EpochWrite epoch;
+  GenerationStat g{0, 1, 20, 90, 0.4, 0.5, 3.0};
+  g.skipped = 7;
+  epoch.stats.push_back(g);
+  ASSERT_TRUE((*p)->writeEpoch(1, epoch).ok());
+  auto stats = (*p)->runStore().generationStats(1);
+  ASSERT_TRUE(stats.ok()) << stats.message();
+  ASSERT_EQ(stats->size(), 2u);
+  EXPECT_EQ((*stats)[0].evaluations, 40);
+  EXPECT_EQ((*stats)[0].skipped, 0);
+  EXPECT_EQ((*stats)[1].island, 1);
+  EXPECT_EQ((*stats)[1].skipped, 7);
 }
 
 TEST_F(ProjectTest, MigrationStepsAreKnown) {
@@ -982,9 +1025,11 @@ TEST_F(ProjectTest, RunLifecycle) {
 TEST_F(ProjectTest, RunStoreOwnsTheRunTables) {
   auto p = make();
   ASSERT_TRUE(p);
-  // Schema step 2 is the run store's own migration.
-  EXPECT_STREQ(detail::migrationSql(2), detail::runStoreMigration());
-  EXPECT_NE(std::string(detail::runStoreMigration()).find("CREATE TABLE runs"), std::string::npos);
+  // Schema steps 2 and 3 are the run store's own migrations.
+  EXPECT_STREQ(detail::migrationSql(2), detail::runStoreMigration(2));
+  EXPECT_STREQ(detail::migrationSql(3), detail::runStoreMigration(3));
+  EXPECT_NE(std::string(detail::runStoreMigration(2)).find("CREATE TABLE runs"), std::string::npos);
+  EXPECT_NE(std::string(detail::runStoreMigration(3)).find("run_generations"), std::string::npos);
   RunStore store = p->runStore();
   RunRecord r;
   r.seed = 42;

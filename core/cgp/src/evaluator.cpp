@@ -385,15 +385,10 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   }
   const bool reuse = haveRef && m_options.reuse;
   // Screening compares with the parent (the reference of an offspring evaluation).
-  // The automatic threshold needs every image's output first: no screening then.
+  // With the automatic threshold the bound is taken over every cut still possible.
   const bool autoThreshold = m_options.autoThreshold;
-  const bool screen = m_options.screen && !autoThreshold && ref == &m_parent && m_parent.valid;
-  if (autoThreshold) {
-    m_autoOut.assign(m_samples.size(), nullptr);
-    m_autoCopy.resize(m_samples.size());
-    m_autoMasks.resize(m_samples.size());
-    for (size_t s = 0; s < m_samples.size(); ++s) m_autoMasks[s] = &m_samples[s].mask;
-  }
+  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid;
+  if (autoThreshold) m_thresholds.reset();
   const double parentFitness = screen ? m_parent.score.fitness : 0.0;
   imaging::Confusion total;
   for (size_t step = 0; step < m_samples.size(); ++step) {
@@ -424,23 +419,16 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       fs[node.function].kernel(a, b, p, out[k], m_scratch);
       ++m_nodeEvals;
     }
-    if (autoThreshold) {
-      // A transient output buffer serves the next sample: keep a copy of this one's.
-      const bool outTransient = std::find(m_transientNodes.begin(), m_transientNodes.end(),
-                                          static_cast<int>(outNode)) != m_transientNodes.end();
-      if (outTransient) {
-        out[outNode].copyTo(m_autoCopy[s]);
-        m_autoOut[s] = &m_autoCopy[s];
-      } else {
-        m_autoOut[s] = &out[outNode];
-      }
-    } else {
+    if (autoThreshold)
+      m_thresholds.add(out[outNode], sample.mask);
+    else
       total += confusionAbove(out[outNode], g.threshold, sample.mask);
-    }
     // Transient buffers serve the next sample: this sample's images of those nodes are gone.
     for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
     if (screen && step + 1 < m_samples.size()) {
-      const double bound = fitnessBound(total, m_restPositives[step + 1], m_restNegatives[step + 1]);
+      const std::int64_t restP = m_restPositives[step + 1], restN = m_restNegatives[step + 1];
+      const double bound =
+          autoThreshold ? m_thresholds.fitnessBound(restP, restN) : fitnessBound(total, restP, restN);
       // The margin keeps rounding of the bound from ever rejecting an offspring that ties.
       if (bound > parentFitness + 1e-9) {
         dst.score = Score{};
@@ -455,11 +443,11 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     }
   }
   if (autoThreshold) {
-    // The threshold that maximises the training MCC of this output, then the exact count of
-    // `v > t` with it (what apply and export decide).
-    dst.genome.threshold = bestThreshold(m_autoOut, m_autoMasks);
-    for (size_t s = 0; s < m_samples.size(); ++s)
-      total += confusionAbove(*m_autoOut[s], dst.genome.threshold, m_samples[s].mask);
+    // The threshold that maximises the training MCC of this output, with the exact count of
+    // `v > t` (what apply and export decide).
+    const ThresholdSearch::Best cut = m_thresholds.best();
+    dst.genome.threshold = cut.threshold;
+    total = cut.confusion;
   }
   dst.score = scoreConfusion(total);
   dst.score.threshold = dst.genome.threshold;

@@ -96,7 +96,7 @@ class EvolutionImpl final : public Evolution {
   /// Evaluator options of an island: exact screening on, memoryLimit shared by the islands.
   EvaluatorOptions islandOptions() const {
     EvaluatorOptions o;
-    o.screen = true;  // exact; switched off by the evaluator while the threshold is automatic
+    o.screen = true;  // exact, with the gene or the automatic threshold
     o.autoThreshold = m_params.threshold == "auto";
     o.memoryLimitBytes = m_params.memoryLimit == 0
                              ? 0

@@ -1,56 +1,29 @@
-// Why two histogram levels: one fixed bin width fails on outputs with outliers (a few pixels
-// at 1e6 leave every other pixel in bin 0); the second level re-bins the two bins around the
-// first level's best cut. The score the evaluator reports is recounted exactly at the chosen
-// threshold, so the histogram only has to choose well, not count exactly.
+// Keys: a float's bits, flipped so that unsigned order is numeric order (negative values have
+// every bit inverted, non-negative ones the sign bit set). -0 is folded into +0 first, because
+// `output > t` treats them alike. A bin is 2^14 consecutive keys.
 #include <handeye/cgp/threshold.h>
 
+#include <handeye/cgp/evaluator.h>
+
 #include <algorithm>
-#include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
-#include <vector>
 
 namespace handeye::cgp {
 namespace {
 
-constexpr int kBins = 1024;
+constexpr int kShift = 14;
+constexpr std::size_t kBinCount = std::size_t{1} << (32 - kShift);
+constexpr std::uint32_t kSign = 0x80000000u;
 
-struct Histogram {
-  std::array<std::int64_t, kBins> fg{}, all{};
-  std::int64_t fgBelow = 0, allBelow = 0, fgAbove = 0, allAbove = 0;
-};
-
-// Counts pixels of [lo, hi) into kBins bins; below lo / at or above hi into the outer counts.
-void count(const std::vector<const cv::Mat*>& outputs, const std::vector<const cv::Mat*>& masks, double lo,
-           double hi, Histogram& h) {
-  const double scale = kBins / (hi - lo);
-  for (size_t k = 0; k < outputs.size(); ++k) {
-    const cv::Mat& out = *outputs[k];
-    const cv::Mat& mask = *masks[k];
-    for (int y = 0; y < out.rows; ++y) {
-      const float* o = out.ptr<float>(y);
-      const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-      for (int x = 0; x < out.cols; ++x) {
-        const double v = o[x];
-        const int t = m[x] != 0;
-        if (!std::isfinite(v)) continue;
-        if (v < lo) {
-          h.fgBelow += t;
-          ++h.allBelow;
-        } else if (v >= hi) {
-          h.fgAbove += t;
-          ++h.allAbove;
-        } else {
-          const int b = std::min(kBins - 1, static_cast<int>((v - lo) * scale));
-          h.fg[static_cast<size_t>(b)] += t;
-          ++h.all[static_cast<size_t>(b)];
-        }
-      }
-    }
-  }
+inline std::uint32_t keyOf(std::uint32_t bits) { return (bits & kSign) ? ~bits : (bits | kSign); }
+inline float valueOf(std::uint32_t key) {
+  return std::bit_cast<float>((key & kSign) ? (key & ~kSign) : ~key);
 }
+inline bool isNan(std::uint32_t bits) { return (bits & ~kSign) > 0x7f800000u; }
 
 double absMcc(double tp, double pred, double pos, double n) {
   const double fp = pred - tp, fn = pos - tp, tn = n - pred - fn;
@@ -58,92 +31,115 @@ double absMcc(double tp, double pred, double pos, double n) {
   return d > 0 ? std::fabs(tp * tn - fp * fn) / std::sqrt(d) : 0.0;
 }
 
-// Best cut position in bins (foreground = bins >= the cut plus everything above). Where several
-// neighbouring cuts score the same best MCC (empty bins between the classes), the middle of
-// them: the cut with the widest margin on both sides, which generalises best to new images.
-double bestCut(const Histogram& h, double& bestMcc) {
-  std::int64_t pos = h.fgBelow + h.fgAbove, n = h.allBelow + h.allAbove;
-  for (int b = 0; b < kBins; ++b) {
-    pos += h.fg[static_cast<size_t>(b)];
-    n += h.all[static_cast<size_t>(b)];
+}  // namespace
+
+ThresholdSearch::ThresholdSearch() : m_bins(kBinCount) { reset(); }
+
+void ThresholdSearch::reset() {
+  if (m_minKey <= m_maxKey)
+    std::fill(m_bins.begin() + (m_minKey >> kShift), m_bins.begin() + (m_maxKey >> kShift) + 1, Bin{});
+  m_minKey = std::numeric_limits<std::uint32_t>::max();
+  m_maxKey = 0;
+  m_nanAll = m_nanFg = m_all = m_fg = 0;
+}
+
+void ThresholdSearch::add(const cv::Mat& output, const cv::Mat& mask) {
+  CV_Assert(output.type() == CV_32FC1 && mask.type() == CV_8UC1 && output.size() == mask.size());
+  std::uint32_t lo = m_minKey, hi = m_maxKey;
+  std::int64_t fgCount = 0;
+  Bin* bins = m_bins.data();
+  for (int y = 0; y < output.rows; ++y) {
+    const float* o = output.ptr<float>(y);
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    for (int x = 0; x < output.cols; ++x) {
+      const std::uint32_t bits = std::bit_cast<std::uint32_t>(o[x] + 0.0f);  // -0 -> +0
+      const std::uint32_t fg = m[x] != 0;
+      fgCount += fg;
+      if (isNan(bits)) [[unlikely]] {
+        ++m_nanAll;
+        m_nanFg += fg;
+        continue;
+      }
+      const std::uint32_t key = keyOf(bits);
+      lo = std::min(lo, key);
+      hi = std::max(hi, key);
+      Bin& b = bins[key >> kShift];
+      ++b.all;
+      b.fg += fg;
+    }
   }
-  std::int64_t tp = h.fgAbove, pred = h.allAbove;
-  int high = kBins, low = kBins;
-  bestMcc = absMcc(double(tp), double(pred), double(pos), double(n));
-  for (int c = kBins - 1; c >= 0; --c) {
-    tp += h.fg[static_cast<size_t>(c)];
-    pred += h.all[static_cast<size_t>(c)];
+  m_minKey = lo;
+  m_maxKey = hi;
+  m_all += static_cast<std::int64_t>(output.total());
+  m_fg += fgCount;
+}
+
+ThresholdSearch::Best ThresholdSearch::best() const {
+  Best best;
+  if (m_minKey > m_maxKey) return best;
+  const std::size_t first = m_minKey >> kShift, last = m_maxKey >> kShift;
+  const std::int64_t pos = m_fg, n = m_all;
+  // Cut c: foreground = bins >= c. Start above the last bin (nothing foreground) and walk down.
+  std::int64_t tp = 0, pred = 0, bestTp = 0, bestPred = 0;
+  double bestMcc = 0.0;
+  std::size_t high = last + 1, low = last + 1;
+  for (std::size_t c = last + 1; c-- > first;) {
+    const Bin& bin = m_bins[c];
+    if (bin.all == 0) {
+      if (low == c + 1 && high <= last) low = c;  // an empty bin right below the best cut ties
+      continue;
+    }
+    tp += bin.fg;
+    pred += bin.all;
     const double m = absMcc(double(tp), double(pred), double(pos), double(n));
     if (m > bestMcc) {
       bestMcc = m;
       high = low = c;
-    } else if (m == bestMcc && low == c + 1 && h.all[static_cast<size_t>(c)] == 0) {
-      low = c;
+      bestTp = tp;
+      bestPred = pred;
     }
   }
-  return 0.5 * (low + high);
+  best.confusion.tp = bestTp;
+  best.confusion.fp = bestPred - bestTp;
+  best.confusion.fn = pos - bestTp;
+  best.confusion.tn = n - bestPred - best.confusion.fn;
+  if (high > last) {
+    // No cut separates anything: nothing is foreground (v > the largest value).
+    best.threshold = static_cast<double>(valueOf(m_maxKey));
+    return best;
+  }
+  // Any key in [low, high] bins' start keys gives the same cut; take the middle one. The
+  // smallest foreground value is valueOf(cutKey); t is the float just below it.
+  const std::uint64_t lowKey = std::uint64_t{low} << kShift, highKey = std::uint64_t{high} << kShift;
+  const auto cutKey = static_cast<std::uint32_t>(std::max<std::uint64_t>(lowKey + (highKey - lowKey) / 2, 0x007fffffu));
+  best.threshold = static_cast<double>(std::nextafter(valueOf(cutKey), -std::numeric_limits<float>::infinity()));
+  return best;
 }
 
-// The value at quantile q of v (v is reordered).
-double quantile(std::vector<float>& v, double q) {
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
+double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t restNegatives) const {
+  if (m_minKey > m_maxKey) return 0.0;
+  const std::size_t first = m_minKey >> kShift, last = m_maxKey >> kShift;
+  const std::int64_t pos = m_fg, n = m_all;
+  imaging::Confusion c;  // nothing foreground
+  c.fn = pos;
+  c.tn = n - pos;
+  double bound = cgp::fitnessBound(c, restPositives, restNegatives);
+  for (std::size_t b = last + 1; b-- > first && bound > 0.0;) {
+    const Bin& bin = m_bins[b];
+    if (bin.all == 0) continue;
+    c.tp += bin.fg;
+    c.fn -= bin.fg;
+    c.fp += bin.all - bin.fg;
+    c.tn -= bin.all - bin.fg;
+    bound = std::min(bound, cgp::fitnessBound(c, restPositives, restNegatives));
+  }
+  return bound;
 }
-
-}  // namespace
 
 double bestThreshold(const std::vector<const cv::Mat*>& outputs, const std::vector<const cv::Mat*>& masks) {
-  // The search range: from a subsample, the 1 % and 99 % quantiles of each class, so that a
-  // few extreme pixels do not stretch the bins (cuts beyond them cannot score well anyway).
-  std::vector<float> fgValues, bgValues;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (size_t k = 0; k < outputs.size(); ++k) {
-    const cv::Mat& o = *outputs[k];
-    for (int y = 0; y < o.rows; ++y) {
-      const float* p = o.ptr<float>(y);
-      const std::uint8_t* m = masks[k]->ptr<std::uint8_t>(y);
-      for (int x = 0; x < o.cols; ++x) {
-        if (!std::isfinite(p[x])) continue;
-        lo = std::min(lo, double(p[x]));
-        hi = std::max(hi, double(p[x]));
-        if (m[x] != 0)
-          fgValues.push_back(p[x]);
-        else if (((x + y) & 7) == 0)
-          bgValues.push_back(p[x]);
-      }
-    }
-  }
-  if (!(lo < hi)) return std::isfinite(lo) ? lo : 0.0;
-  if (!fgValues.empty() && !bgValues.empty()) {
-    const double rlo = std::min(quantile(fgValues, 0.01), quantile(bgValues, 0.01));
-    const double rhi = std::max(quantile(fgValues, 0.99), quantile(bgValues, 0.99));
-    if (rlo < rhi) {
-      lo = rlo;
-      hi = rhi;
-    }
-  }
-  // Level 1 over [lo, hi] (hi nudged up so the maximum falls in the last bin).
-  const double top = std::nextafter(hi, std::numeric_limits<double>::infinity());
-  Histogram h1;
-  count(outputs, masks, lo, top, h1);
-  double m1 = 0;
-  const double c1 = bestCut(h1, m1);
-  const double w1 = (top - lo) / kBins;
-  double cut = lo + c1 * w1;
-  // Level 2 over one bin on either side of the cut.
-  const double lo2 = cut - w1, hi2 = cut + w1;
-  if (hi2 > lo2) {
-    Histogram h2;
-    count(outputs, masks, lo2, hi2, h2);
-    double m2 = 0;
-    const double c2 = bestCut(h2, m2);
-    if (m2 >= m1) cut = lo2 + c2 * (hi2 - lo2) / kBins;
-  }
-  // Foreground is v >= cut; as `v > t`, t is the largest float below the cut.
-  float t = static_cast<float>(cut);
-  if (static_cast<double>(t) >= cut) t = std::nextafter(t, -std::numeric_limits<float>::infinity());
-  return static_cast<double>(t);
+  ThresholdSearch search;
+  for (std::size_t k = 0; k < outputs.size(); ++k) search.add(*outputs[k], *masks[k]);
+  return search.best().threshold;
 }
 
 }  // namespace handeye::cgp

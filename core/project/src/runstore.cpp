@@ -87,7 +87,18 @@ CREATE TRIGGER run_checkpoints_are_append_only BEFORE UPDATE ON run_checkpoints
 
 }  // namespace
 
-const char* runStoreMigration() { return kV2; }
+// v3: offspring skipped unchanged, per island and generation (never counted as evaluations).
+constexpr const char* kV3 = R"sql(
+ALTER TABLE run_generations ADD COLUMN skipped INTEGER NOT NULL DEFAULT 0;
+)sql";
+
+const char* runStoreMigration(int version) {
+  switch (version) {
+    case 2: return kV2;
+    case 3: return kV3;
+    default: return nullptr;
+  }
+}
 
 }  // namespace detail
 
@@ -225,12 +236,13 @@ Result<void> RunStore::writeEpoch(Id run, const EpochWrite& epoch) {
       HANDEYE_TRY(s, Statement::prepare(
                          db(),
                          "INSERT INTO run_generations (run_id, island, generation, evaluations, "
-                         "best_fitness, mean_fitness, seconds) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                         "best_fitness, mean_fitness, seconds, skipped) "
+                         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
                          action));
       for (const GenerationStat& g : epoch.stats) {
         s->reset();
         s->bind(1, run).bind(2, g.island).bind(3, g.generation).bind(4, g.evaluations);
-        s->bind(5, g.bestFitness).bind(6, g.meanFitness).bind(7, g.seconds);
+        s->bind(5, g.bestFitness).bind(6, g.meanFitness).bind(7, g.seconds).bind(8, g.skipped);
         HANDEYE_TRY(done, s->run());
       }
     }
@@ -266,11 +278,12 @@ Result<std::vector<GenerationStat>> RunStore::generationStats(Id run, std::int64
   const std::string action = "cannot read the statistics of run " + std::to_string(run);
   HANDEYE_TRY(v2, requireRuns(action));
   HANDEYE_TRY(exists, requireRun(db(), run));
-  HANDEYE_TRY(s, Statement::prepare(db(),
-                                    "SELECT id, island, generation, evaluations, best_fitness, "
-                                    "mean_fitness, seconds FROM run_generations WHERE run_id = ?1 "
-                                    "AND id > ?2 ORDER BY id",
-                                    action));
+  // A version-2 file opened read-only has no skipped column: it reads as 0 there.
+  const std::string sql = std::string("SELECT id, island, generation, evaluations, best_fitness, "
+                                      "mean_fitness, seconds, ") +
+                          (m_project.schemaVersion() >= 3 ? "skipped" : "0") +
+                          " FROM run_generations WHERE run_id = ?1 AND id > ?2 ORDER BY id";
+  HANDEYE_TRY(s, Statement::prepare(db(), sql.c_str(), action));
   s->bind(1, run).bind(2, afterRowId);
   std::vector<GenerationStat> out;
   for (;;) {
@@ -284,6 +297,7 @@ Result<std::vector<GenerationStat>> RunStore::generationStats(Id run, std::int64
     g.bestFitness = s->real(4);
     g.meanFitness = s->real(5);
     g.seconds = s->real(6);
+    g.skipped = s->int64(7);
     out.push_back(g);
   }
   return out;

@@ -77,7 +77,8 @@ Result<int> userVersion(sqlite3* db) {
 const char* migrationSql(int version) {
   switch (version) {
     case 1: return kV1;
-    case 2: return runStoreMigration();
+    case 2:
+    case 3: return runStoreMigration(version);
     default: return nullptr;
   }
 }

@@ -17,8 +17,9 @@ inline constexpr std::int32_t kApplicationId = 0x48455945;
 /// the user_version bump; nullptr for an unknown version.
 const char* migrationSql(int version);
 
-/// The step to schema version 2: the run tables of RunStore (defined in runstore.cpp).
-const char* runStoreMigration();
+/// The steps to schema versions 2 (the run tables of RunStore) and 3 (their skipped counts),
+/// defined in runstore.cpp; nullptr for another version.
+const char* runStoreMigration(int version);
 
 /// Migrates db from its user_version up to `target`, one transaction per step (each step also
 /// sets application_id and user_version inside its transaction).

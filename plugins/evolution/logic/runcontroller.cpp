@@ -357,6 +357,7 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
       g.bestFitness = s.bestFitness;
       g.meanFitness = s.meanFitness;
       g.seconds = epoch.seconds;
+      g.skipped = s.skipped;
       w.stats.push_back(g);
     }
     for (const auto& b : epoch.bests) {

@@ -5,6 +5,7 @@
 
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgp/genome.h>
+#include <handeye/cgp/threshold.h>
 
 #include <cgpruntime.h>
 
@@ -37,7 +38,7 @@ struct EvaluatorOptions {
   /// live in a few transient buffers and are recomputed when needed (results are the same,
   /// reuse degrades for the later images only).
   std::size_t memoryLimitBytes = 0;
-  /// Choose each genome's threshold from its output (bestThreshold) and write it into the
+  /// Choose each genome's threshold from its output (ThresholdSearch) and write it into the
   /// genome's threshold gene instead of using the gene (engine 2's "auto" threshold).
   bool autoThreshold = false;
 };
@@ -128,9 +129,7 @@ class Evaluator {
   std::vector<cv::Mat> m_transient;          ///< buffers beyond the budget, reused per sample
   std::size_t m_poolBuffers = 0, m_maxPoolBuffers = 0, m_imageBytes = 0;
   std::vector<std::uint8_t> m_same;          ///< per node: equals the reference's output
-  std::vector<const cv::Mat*> m_autoOut;     ///< per sample: the output the auto threshold reads
-  std::vector<cv::Mat> m_autoCopy;           ///< copies of transient outputs for it
-  std::vector<const cv::Mat*> m_autoMasks;   ///< per sample: its mask
+  ThresholdSearch m_thresholds;              ///< the automatic threshold, fed image by image
   std::vector<int> m_transientNodes;         ///< nodes of the current sample in m_transient
   std::vector<size_t> m_order;               ///< evaluation order of the samples
   std::vector<std::int64_t> m_restPositives, m_restNegatives;  ///< over samples after step k

@@ -75,7 +75,7 @@ struct BackupInfo {
 class Project {
  public:
   /// Schema version this build writes; files with a larger user_version are refused untouched.
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   /// Creates a new project file; fails if the file exists or the folder is not writable.
   static Result<std::unique_ptr<Project>> create(const std::filesystem::path& file);

@@ -1,6 +1,6 @@
 #pragma once
 // The evolution runs' storage in a project file: the tables runs, run_generations, run_bests and
-// run_checkpoints (schema version 2, their own migration step). RunStore works on its Project's
+// run_checkpoints (schema versions 2 and 3, their own migration steps). RunStore works on its Project's
 // connection and transactions; Project keeps the file, the migrations and the shared tables.
 
 #include <handeye/common/result.h>
@@ -39,6 +39,7 @@ struct GenerationStat {
   double bestFitness = 1.0;
   double meanFitness = 1.0;
   double seconds = 0.0;          ///< wall-clock seconds of the run so far
+  std::int64_t skipped = 0;      ///< offspring of this generation skipped unchanged (schema 3)
 };
 
 /// A new overall best individual.
