@@ -4,3 +4,8 @@ add_executable(bench_cgp bench_cgp.cpp v1evaluator.cpp)
 target_link_libraries(bench_cgp PRIVATE handeye::cgp handeye::demo handeye::imaging
                       benchmark::benchmark nlohmann_json::nlohmann_json opencv_core Threads::Threads)
 handeye_warnings(bench_cgp)
+
+# Demo fingertip scenes at any size and count, for memory.sh (peak memory of a real run).
+add_executable(handeye_bench_scenes scenes.cpp)
+target_link_libraries(handeye_bench_scenes PRIVATE handeye::demo opencv_core opencv_imgcodecs)
+handeye_warnings(handeye_bench_scenes)

@@ -202,9 +202,16 @@ BENCHMARK(BM_SkipReuse)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()
 // (neutral gene values) but the rate is counted on the same offspring for both. Rates are per
 // CPU second of the process (= per busy core), as the machine may be shared.
 
-constexpr int kWarmGenerations = 500;
+constexpr int kDefaultWarmGenerations = 500;
 constexpr int kRealGenerations = 250;
 constexpr std::uint64_t kRealSeed = 1;
+
+// HANDEYE_BENCH_WARM overrides the warm-up generations (the trace starts there; at least 500).
+int warmGenerations() {
+  const char* v = std::getenv("HANDEYE_BENCH_WARM");
+  return v != nullptr ? std::max(kDefaultWarmGenerations, std::atoi(v)) : kDefaultWarmGenerations;
+}
+const int kWarmGenerations = warmGenerations();
 
 // HANDEYE_BENCH_SEED overrides the seed (to look at other runs); the table names the seed.
 std::uint64_t realSeed() {
@@ -408,7 +415,10 @@ double v1MemoryMB(const v1::Evaluator& e, const Dataset& d) {
   return double(e.bufferCount()) * s.area() * sizeof(float) / (1024.0 * 1024.0);
 }
 
-// engine: 1 = v1, 2 = v2 (engine options), 3 = v2 with an unlimited budget; images 10 / 100.
+// engine: 1 = v1, 2 = v2 (engine options), 3 = v2 with an unlimited budget, 4 = v2 with the
+// automatic threshold (engine 2's default; its answers differ from v1's by design, so the
+// recorded decisions are replayed, and without screening, which would refuse to accept a
+// recorded child that the automatic threshold scores worse); images 10 / 100.
 void BM_Real(benchmark::State& state) {
   const RealWorkload& w = realWorkload();
   if (!w.error.empty()) {
@@ -420,9 +430,10 @@ void BM_Real(benchmark::State& state) {
   const int images = static_cast<int>(state.range(1));
   const Dataset& d = images == 10 ? w.ten : w.hundred;
   // Screening needs the evaluator's own decisions; on 100 images the recorded ones are forced.
-  const bool natural = images == 10;
+  const bool natural = images == 10 && engine != 4;
   EvaluatorOptions opt;
   opt.screen = natural;
+  opt.autoThreshold = engine == 4;
   opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
   std::int64_t nodes = 0;
   double cpu = 0, memory = 0;
@@ -457,6 +468,7 @@ BENCHMARK(BM_Real)
     ->Args({1, 10})
     ->Args({2, 10})
     ->Args({3, 10})
+    ->Args({4, 10})
     ->Args({1, 100})
     ->Args({2, 100})
     ->Args({3, 100})
@@ -475,16 +487,17 @@ void printRealTable() {
               static_cast<unsigned long long>(realSeed()), w.trace.offspring.size() * kOffspring,
               static_cast<long long>(w.trace.computed), w.trace.medianActive, w.trace.medianKernels,
               w.trace.finalFitness);
-  std::printf("%-28s %8s %16s %20s %14s %8s\n", "engine", "images", "evals/s per core",
+  std::printf("%-31s %8s %16s %20s %14s %8s\n", "engine", "images", "evals/s per core",
               "node-evals/s per core", "MB per island", "vs v1");
-  const char* names[] = {"", "v1", "v2 (engine, 1 GB / 8)", "v2 (unlimited memory)"};
+  const char* names[] = {"", "v1", "v2 (engine, 1 GB / 8)", "v2 (unlimited memory)",
+                         "v2 (auto threshold, no screen)"};
   for (int images : {10, 100})
-    for (int engine = 1; engine <= 3; ++engine) {
+    for (int engine = 1; engine <= 4; ++engine) {
       auto it = r.find(std::to_string(engine) + "/" + std::to_string(images));
       if (it == r.end()) continue;
       auto base = r.find("1/" + std::to_string(images));
       const double ratio = base == r.end() ? 0.0 : it->second.evalsPerCore / base->second.evalsPerCore;
-      std::printf("%-28s %8d %16.1f %20.1f %14.1f %7.2fx\n", names[engine], images,
+      std::printf("%-31s %8d %16.1f %20.1f %14.1f %7.2fx\n", names[engine], images,
                   it->second.evalsPerCore, it->second.nodeEvalsPerCore, it->second.memoryMB, ratio);
     }
   std::printf("(100 images: the recorded decisions are replayed, screening off)\n");

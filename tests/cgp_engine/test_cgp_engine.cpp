@@ -1025,6 +1025,31 @@ std::vector<double> islandFitness(const std::string& checkpoint) {
 }
 }  // namespace
 
+// Screening is exact: with it on or off a run makes the same selections, so the same parents,
+// bests and evaluation counts (with the gene threshold and with the automatic one).
+TEST(Evolution, ScreeningLeavesTheRunUnchanged) {
+  const Dataset d = dataset(4, 1, 91, {32, 24});
+  for (const char* threshold : {"gene", "auto"}) {
+    EvolveParams p = smallParams();
+    p.threshold = threshold;
+    p.screening = "exact";
+    auto on = Evolution::create(p, d);
+    p.screening = "off";
+    auto off = Evolution::create(p, d);
+    ASSERT_TRUE(on.ok() && off.ok());
+    const RunLog a = runFor(**on, 6), b = runFor(**off, 6);
+    ASSERT_EQ(a.raw.size(), b.raw.size());
+    for (size_t k = 0; k < a.raw.size(); ++k) {
+      EXPECT_EQ(a.raw[k].evaluations, b.raw[k].evaluations) << threshold;
+      EXPECT_EQ(a.raw[k].skipped, b.raw[k].skipped) << threshold;
+      EXPECT_EQ(islandFitness(a.raw[k].checkpointJson), islandFitness(b.raw[k].checkpointJson)) << threshold;
+    }
+    EXPECT_EQ(a.summary.best, b.summary.best) << threshold;
+    EXPECT_EQ(a.summary.train.fitness, b.summary.train.fitness) << threshold;
+    EXPECT_EQ(a.summary.validation.fitness, b.summary.validation.fitness) << threshold;
+  }
+}
+
 TEST(Evolution, IslandModelsMigrateAsTheirOptionSays) {
   const Dataset d = dataset(2, 0, 81, {32, 24});
   // A margin no fitness difference can exceed: islands never adopt, so all stay distinct.

@@ -427,10 +427,11 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
     if (screen && step + 1 < m_samples.size()) {
       const std::int64_t restP = m_restPositives[step + 1], restN = m_restNegatives[step + 1];
-      const double bound =
-          autoThreshold ? m_thresholds.fitnessBound(restP, restN) : fitnessBound(total, restP, restN);
       // The margin keeps rounding of the bound from ever rejecting an offspring that ties.
-      if (bound > parentFitness + 1e-9) {
+      const double enough = parentFitness + 1e-9;
+      const double bound = autoThreshold ? m_thresholds.fitnessBound(restP, restN, enough)
+                                         : fitnessBound(total, restP, restN);
+      if (bound > enough) {
         dst.score = Score{};
         dst.score.fitness = bound;
         dst.score.mcc = 1.0 - bound;

@@ -93,10 +93,10 @@ class EvolutionImpl final : public Evolution {
       m_validation = std::make_unique<Evaluator>(m_data.validation, EvaluatorOptions{true, true, false, 1});
   }
 
-  /// Evaluator options of an island: exact screening on, memoryLimit shared by the islands.
+  /// Evaluator options of an island: screening as set, memoryLimit shared by the islands.
   EvaluatorOptions islandOptions() const {
     EvaluatorOptions o;
-    o.screen = true;  // exact, with the gene or the automatic threshold
+    o.screen = m_params.screening == "exact";  // with the gene or the automatic threshold
     o.autoThreshold = m_params.threshold == "auto";
     o.memoryLimitBytes = m_params.memoryLimit == 0
                              ? 0

@@ -53,6 +53,9 @@ const std::vector<Setting>& settings() {
        "island; best-to-all: every worse island adopts the best", "best-to-all"},
       {"migrationMargin", "migration-margin", "Migration margin", &P::migrationMargin, 0, 1, {},
        "an island adopts a migrant only when worse by more than this fitness", "0"},
+      {"screening", "screening", "Screening", &P::screening, 0, 0, {"exact", "off"},
+       "exact: stop scoring an offspring once it cannot reach its parent (same run, less work); "
+       "off: score every image", "off"},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

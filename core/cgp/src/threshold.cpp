@@ -116,7 +116,8 @@ ThresholdSearch::Best ThresholdSearch::best() const {
   return best;
 }
 
-double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t restNegatives) const {
+double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t restNegatives,
+                                     double enough) const {
   if (m_minKey > m_maxKey) return 0.0;
   const std::size_t first = m_minKey >> kShift, last = m_maxKey >> kShift;
   const std::int64_t pos = m_fg, n = m_all;
@@ -124,7 +125,7 @@ double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t re
   c.fn = pos;
   c.tn = n - pos;
   double bound = cgp::fitnessBound(c, restPositives, restNegatives);
-  for (std::size_t b = last + 1; b-- > first && bound > 0.0;) {
+  for (std::size_t b = last + 1; b-- > first && bound > enough;) {
     const Bin& bin = m_bins[b];
     if (bin.all == 0) continue;
     c.tp += bin.fg;

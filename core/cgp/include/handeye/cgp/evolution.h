@@ -57,6 +57,10 @@ struct EvolveParams {
   std::string migration = "ring";
   /// An island adopts a migrant only when its own fitness is worse by more than this (paper: 0).
   double migrationMargin = 0.0;
+  /// "exact": an offspring's images are scored one by one and it is dropped once it can no
+  /// longer reach its parent's fitness (fitnessBound: the same selections, so the same run, with
+  /// less work; only the mean-fitness statistics differ); "off" (paper): every image is scored.
+  std::string screening = "exact";
 };
 /// JSON round trip of the settings (stored with the run).
 std::string toJson(const EvolveParams& p);

@@ -39,8 +39,10 @@ class ThresholdSearch {
   /// The lowest fitness (1 - |MCC|) any cut can still reach once outputs holding
   /// `restPositives` foreground and `restNegatives` background pixels are added, whatever
   /// those outputs are: fitnessBound() of every cut's confusion so far, minimised over the cuts.
-  /// Cuts only fall on bin boundaries, so the cut best() will choose is among them.
-  double fitnessBound(std::int64_t restPositives, std::int64_t restNegatives) const;
+  /// Cuts only fall on bin boundaries, so the cut best() will choose is among them. The scan
+  /// stops at the first cut whose bound is at most `enough` (the caller only asks whether the
+  /// bound exceeds it), returning that cut's bound.
+  double fitnessBound(std::int64_t restPositives, std::int64_t restNegatives, double enough = 0.0) const;
 
  private:
   struct Bin {
