@@ -41,11 +41,15 @@ Conventions:
   `cv::Mat node7 = cgprt::fn::gauss(node3, {.p1 = 7, .p2 = -7});`; `const` is
   `cgprt::fn::constant(size, params)`.
 """)
-out.append("| # | name | arity | reads | OpenCV | meaning |")
-out.append("|---|------|-------|-------|--------|---------|")
+out.append("""`cost` is the time of one call on a 320x240 image in microseconds, one core, as
+`bench_cgp_functions` measured it when the table was last updated (a guide to what a genome
+costs; the benchmark prints the current figures).
+""")
+out.append("| # | name | arity | reads | OpenCV | meaning | cost (us) |")
+out.append("|---|------|-------|-------|--------|---------|-----------|")
 for i, r in enumerate(rows):
     meaning = r["meaning"].replace("|", "\\|")
-    out.append(f"| {i} | `{r['name']}` | {r['arity']} | {r['reads']} | `{r['opencv']}` | {meaning} |")
+    out.append(f"| {i} | `{r['name']}` | {r['arity']} | {r['reads']} | `{r['opencv']}` | {meaning} | {r['cost_us']} |")
 out.append("")
 (root / "docs" / "cgp-functions.md").write_text("\n".join(out) + "\n")
 print(f"wrote docs/cgp-functions.md ({len(rows)} functions)")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # THE MAIN JOB: install, build, create the demo project, evolve a fingertip filter, export it,
 # draw it, apply it, and take a screenshot of every page. Everything lands in build/demo/.
-#   DEMO_EVALUATIONS=N   evolution budget (default 80000; the run stops earlier at fitness 0.1)    DEMO_SEED=N  demo scene seed (default 1)
+#   DEMO_EVALUATIONS=N   evolution budget (default 40000; the run stops earlier at training MCC 0.85)
+#   DEMO_TARGET=F        target fitness 1 - |MCC| (default 0.15)    DEMO_SEED=N  demo scene seed (default 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -13,7 +14,8 @@ hy="$root/build/bin/handeye"
 out="$root/build/demo"
 project="$out/demo.handeye"
 seed=${DEMO_SEED:-1}
-evaluations=${DEMO_EVALUATIONS:-80000}
+evaluations=${DEMO_EVALUATIONS:-40000}
+target=${DEMO_TARGET:-0.15}
 export QT_QPA_PLATFORM=${QT_QPA_PLATFORM:-offscreen}
 
 mkdir -p "$out"
@@ -31,7 +33,7 @@ have_evolution=0
 if ((have_evolution)); then
   echo "== evolve run (class icub-fingertips, $evaluations evaluations)"
   run_json=$("$hy" evolve run "$project" --class icub-fingertips \
-    --max-evaluations "$evaluations" --target-fitness 0.1 --json | tail -n 1)
+    --max-evaluations "$evaluations" --target-fitness "$target" --json | tail -n 1)
   run=$(sed -n 's/.*"run":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
   [[ -n "$run" ]] || { echo "demo: could not read the run id from: $run_json" >&2; exit 1; }
   "$hy" evolve status "$project" "$run"

@@ -489,7 +489,7 @@ void printRealTable() {
               w.trace.finalFitness);
   std::printf("%-31s %8s %16s %20s %14s %8s\n", "engine", "images", "evals/s per core",
               "node-evals/s per core", "MB per island", "vs v1");
-  const char* names[] = {"", "v1", "v2 (engine, 1 GB / 8)", "v2 (unlimited memory)",
+  const char* names[] = {"", "v1", "v2 (engine, 768 MB / 8)", "v2 (unlimited memory)",
                          "v2 (auto threshold, no screen)"};
   for (int images : {10, 100})
     for (int engine = 1; engine <= 4; ++engine) {

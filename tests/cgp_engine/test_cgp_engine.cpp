@@ -1050,6 +1050,62 @@ TEST(Evolution, ScreeningLeavesTheRunUnchanged) {
   }
 }
 
+TEST(Evolution, FinalBestIndexRule) {
+  EXPECT_EQ(finalBestIndex({}, true), 0u);
+  EXPECT_EQ(finalBestIndex({0.3, 0.7, 0.5}, false), 2u);
+  EXPECT_EQ(finalBestIndex({0.3, 0.7, 0.5}, true), 1u);
+  EXPECT_EQ(finalBestIndex({0.3, 0.7, 0.7, 0.2}, true), 2u);  // ties go to the later
+  EXPECT_EQ(finalBestIndex({0.0, 0.0, 0.0}, true), 2u);       // no validation: the last
+}
+
+// The final filter follows the selection setting: "train" is the last new best, "validation"
+// the new best with the highest validation MCC (what finalBestIndex finds in the stored bests);
+// both runs are the same search.
+TEST(Evolution, SelectionPicksTheFinalFilter) {
+  int differing = 0;
+  EvolveParams p = smallParams();
+  p.threshold = "gene";  // slower to solve: several new bests per run
+  for (int seed = 0; seed < 8; ++seed) {
+    Dataset d = dataset(3, 3, 97 + seed, {32, 24});
+    // Validation masks shifted off their objects: validation disagrees with training progress,
+    // so the best validation MCC is not always the last new best's.
+    for (Sample& v : d.validation) {
+      const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 4, 0, 1, 3);
+      cv::warpAffine(v.mask, v.mask, shift, v.mask.size(), cv::INTER_NEAREST);
+    }
+    p.seed = 40 + static_cast<std::uint64_t>(seed);
+    p.selection = "train";
+    auto byTrain = Evolution::create(p, d);
+    p.selection = "validation";
+    auto byValidation = Evolution::create(p, d);
+    ASSERT_TRUE(byTrain.ok() && byValidation.ok());
+    const RunLog t = runFor(**byTrain, 12), v = runFor(**byValidation, 12);
+    std::vector<NewBest> bests;
+    for (const Epoch& ep : v.raw) bests.insert(bests.end(), ep.bests.begin(), ep.bests.end());
+    ASSERT_FALSE(bests.empty());
+    std::vector<double> mccs;
+    for (const NewBest& b : bests) mccs.push_back(b.validation.mcc);
+    EXPECT_EQ(t.summary.best, bests.back().genome);
+    const std::size_t k = finalBestIndex(mccs, true);
+    const NewBest& chosen = bests[k];
+    EXPECT_EQ(v.summary.best, chosen.genome);
+    EXPECT_EQ(v.summary.validation.mcc, chosen.validation.mcc);
+    EXPECT_EQ(v.summary.train.fitness, chosen.train.fitness);
+    EXPECT_GE(v.summary.validation.mcc, t.summary.validation.mcc);
+    differing += k + 1 < bests.size() ? 1 : 0;
+  }
+  EXPECT_GT(differing, 0);  // some run's validation choice is not its last new best
+  // Stored settings keep the choice; settings stored before it existed read as "train".
+  auto back = paramsFromJson(toJson(p));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->selection, "validation");
+  nlohmann::json old = nlohmann::json::parse(toJson(p));
+  old.erase("selection");
+  auto legacy = paramsFromJson(old.dump());
+  ASSERT_TRUE(legacy.ok());
+  EXPECT_EQ(legacy->selection, "train");
+}
+
 TEST(Evolution, IslandModelsMigrateAsTheirOptionSays) {
   const Dataset d = dataset(2, 0, 81, {32, 24});
   // A margin no fitness difference can exceed: islands never adopt, so all stay distinct.

@@ -51,6 +51,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   } catch (const nlohmann::json::exception& e) {
     return fail("params JSON: '" + key + "' has the wrong type (" + e.what() + ")");
   }
+  // Runs stored before the selection setting existed kept their last new best.
+  if (!j.contains("selection")) p.selection = "train";
   return p;
 }
 

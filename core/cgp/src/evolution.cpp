@@ -156,6 +156,17 @@ class EvolutionImpl final : public Evolution {
         m_best.genome.inverted = m_best.train.inverted;
         m_best.validation = scoreValidation(m_best.genome);
       }
+      m_final = m_best;
+      if (j.contains("final") && !j.at("final").is_null()) {
+        HANDEYE_TRY(g, detail::genomeFromObject(j.at("final").at("genome"), "checkpoint final"));
+        m_final.valid = true;
+        m_final.island = j.at("final").at("island").get<int>();
+        m_final.genome = g.value();
+        Evaluator e(m_data.train, EvaluatorOptions{true, true, false, 1});
+        m_final.train = e.setParent(m_final.genome);
+        m_final.genome.inverted = m_final.train.inverted;
+        m_final.validation = scoreValidation(m_final.genome);
+      }
       m_distinctParents = distinctParents();
     } catch (const nlohmann::json::exception& e) {
       return fail("checkpoint is malformed (" + std::string(e.what()) + ")");
@@ -220,9 +231,11 @@ class EvolutionImpl final : public Evolution {
     summary.distinctParents = m_distinctParents;
     summary.generations = m_generation;
     summary.seconds = m_secondsBefore;
-    summary.best = m_best.genome;
-    summary.train = m_best.train;
-    summary.validation = m_best.validation;
+    // The final filter (EvolveParams::selection); the target-fitness rule above uses the best.
+    const SharedBest& final = byValidation() && m_final.valid ? m_final : m_best;
+    summary.best = final.genome;
+    summary.train = final.train;
+    summary.validation = final.validation;
     summary.peakMemoryBytes = peakMemoryBytes();
     return summary;
   }
@@ -317,6 +330,8 @@ class EvolutionImpl final : public Evolution {
     return success();
   }
 
+  bool byValidation() const { return m_params.selection == "validation"; }
+
   Score scoreValidation(const Genome& g) {
     if (!m_validation) return Score{};
     return m_validation->setParent(g);
@@ -342,6 +357,8 @@ class EvolutionImpl final : public Evolution {
         nb.train = m_best.train;
         nb.validation = m_best.validation;
         bests.push_back(std::move(nb));
+        // The same rule as finalBestIndex(): the highest validation MCC, ties to the later.
+        if (!m_final.valid || m_best.validation.mcc >= m_final.validation.mcc) m_final = m_best;
       }
     }
     const double margin = m_params.migrationMargin;
@@ -413,7 +430,10 @@ class EvolutionImpl final : public Evolution {
                         {"skipped", m_skipped},
                         {"seconds", now},
                         {"islands", islands},
-                        {"best", best}};
+                        {"best", best},
+                        {"final", m_final.valid ? nlohmann::json{{"genome", detail::genomeToObject(m_final.genome)},
+                                                                 {"island", m_final.island}}
+                                                : nlohmann::json(nullptr)}};
     return j.dump();
   }
 
@@ -423,6 +443,7 @@ class EvolutionImpl final : public Evolution {
   std::vector<Island> m_islands;
   std::unique_ptr<Evaluator> m_validation;
   SharedBest m_best;
+  SharedBest m_final;  ///< the validation-selected new best (kept whatever the selection)
   std::int64_t m_generation = 0;
   std::int64_t m_evaluations = 0;
   std::int64_t m_skipped = 0;
@@ -431,6 +452,15 @@ class EvolutionImpl final : public Evolution {
 };
 
 }  // namespace
+
+std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byValidation) {
+  if (validationMccs.empty()) return 0;
+  if (!byValidation) return validationMccs.size() - 1;
+  std::size_t chosen = 0;
+  for (std::size_t k = 1; k < validationMccs.size(); ++k)
+    if (validationMccs[k] >= validationMccs[chosen]) chosen = k;
+  return chosen;
+}
 
 Result<std::unique_ptr<Evolution>> Evolution::create(const EvolveParams& params, Dataset dataset) {
   HANDEYE_TRY(p, checkParams(params));

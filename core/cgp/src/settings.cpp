@@ -56,6 +56,9 @@ const std::vector<Setting>& settings() {
       {"screening", "screening", "Screening", &P::screening, 0, 0, {"exact", "off"},
        "exact: stop scoring an offspring once it cannot reach its parent (same run, less work); "
        "off: score every image", "off"},
+      {"selection", "selection", "Final filter", &P::selection, 0, 0, {"validation", "train"},
+       "validation: of the new bests, the one with the best validation MCC; train: the last "
+       "(best training fitness)", "train"},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

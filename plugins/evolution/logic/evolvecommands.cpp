@@ -226,7 +226,7 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
       {"working-size", "Evaluate at WxH instead of the images' size.", "WxH"},
       {"functions", "Comma-separated function subset (default: all).", "a,b,c"},
       {"allow-no-validation", "Allow a dataset without validation images."},
-      {"memory-limit", "Budget for cached node images of all islands, e.g. 512M, 1G (default 1G, "
+      {"memory-limit", "Budget for cached node images of all islands, e.g. 512M, 1G (default 768M, "
                        "0 = no limit); results do not depend on it.", "SIZE"},
   });
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
@@ -324,7 +324,10 @@ Result<RunFigures> figuresOf(project::Project& p, Id run) {
   }
   HANDEYE_TRY(bests, p.bests(run));
   f.bestCount = std::int64_t(bests->size());
-  if (!bests->empty()) f.best = bests->back();
+  if (!bests->empty()) {
+    HANDEYE_TRY(chosen, finalBestOfRun(p, run));
+    f.best = *chosen;
+  }
   HANDEYE_TRY(cp, p.latestCheckpoint(run));
   if (cp->has_value()) f.checkpoint = **cp;
   return f;
@@ -433,8 +436,12 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
   io.out << "  statistics rows: " << f->statRows << '\n';
   io.out << "  new bests:       " << f->bestCount << '\n';
   if (f->best) {
-    io.out << "  best:            fitness " << QString::number(f->best->trainFitness, 'f', 4)
-           << " at generation " << f->best->generation << '\n';
+    const std::string selection = settings.is_object() ? settings.value("selection", "train") : "train";
+    io.out << "  final filter:    fitness " << QString::number(f->best->trainFitness, 'f', 4)
+           << " at generation " << f->best->generation
+           << (selection == "validation" ? " (the new best with the highest validation MCC)"
+                                         : " (the last new best)")
+           << '\n';
     io.out << "  training MCC     " << QString::number(f->best->trainMcc, 'f', 4) << "  IoU "
            << QString::number(f->best->trainIou, 'f', 4) << '\n';
     if (hasValidation(*run))

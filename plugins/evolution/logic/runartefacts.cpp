@@ -65,8 +65,8 @@ Result<ExportResult> exportRun(project::Project& project, Id runId, const fs::pa
                                const std::string& name) {
   HANDEYE_TRY(filter, filterOfRun(project, runId));
   HANDEYE_TRY(run, findRun(project, runId));
-  HANDEYE_TRY(bests, project.bests(runId));
-  const project::BestRecord& best = bests->back();
+  HANDEYE_TRY(chosen, finalBestOfRun(project, runId));
+  const project::BestRecord& best = *chosen;
 
   cgp::ExportOptions opt;
   opt.name = name.empty() ? exportName(runId, run->className) : name;

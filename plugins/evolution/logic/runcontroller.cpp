@@ -181,12 +181,21 @@ Result<project::RunRecord> findRun(Project& project, Id runId) {
   return fail("run " + std::to_string(runId) + " does not exist in '" + fileName(project) + "'");
 }
 
-Result<cgp::Genome> bestGenomeOfRun(Project& project, Id runId) {
+Result<project::BestRecord> finalBestOfRun(Project& project, Id runId) {
   HANDEYE_TRY(run, findRun(project, runId));
   HANDEYE_TRY(bests, project.bests(runId));
   if (bests->empty())
     return fail("run " + std::to_string(runId) + " has no best genome yet");
-  auto g = cgp::fromJson(bests->back().genomeJson);
+  auto params = cgp::paramsFromJson(run->settingsJson);
+  const bool byValidation = params.ok() && params->selection == "validation";
+  std::vector<double> mccs;
+  for (const auto& b : *bests) mccs.push_back(b.validationMcc);
+  return (*bests)[cgp::finalBestIndex(mccs, byValidation)];
+}
+
+Result<cgp::Genome> bestGenomeOfRun(Project& project, Id runId) {
+  HANDEYE_TRY(best, finalBestOfRun(project, runId));
+  auto g = cgp::fromJson(best->genomeJson);
   if (!g.ok())
     return fail("best genome of run " + std::to_string(runId) + " is unreadable: " + g.message());
   return std::move(*g);

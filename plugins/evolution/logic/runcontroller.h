@@ -142,7 +142,11 @@ class RunController {
 
 /// "run 7 does not exist in 'demo.handeye'" when absent, else the record.
 Result<project::RunRecord> findRun(project::Project& project, project::Id runId);
-/// The best genome of a run (its newest best record); fails when the run has no best yet.
+/// The run's final filter among its stored new bests (cgp::finalBestIndex with the run's
+/// `selection` setting: the best validation MCC, or the newest for "train" and for runs stored
+/// before the setting); fails when the run has no best yet.
+Result<project::BestRecord> finalBestOfRun(project::Project& project, project::Id runId);
+/// The genome of finalBestOfRun(): what apply, export and graph use.
 Result<cgp::Genome> bestGenomeOfRun(project::Project& project, project::Id runId);
 /// Reads a genome JSON file ("genome file 'g.json' ...: <fromJson message>").
 Result<cgp::Genome> readGenomeFile(const std::filesystem::path& file);

@@ -231,8 +231,18 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     // Evolution improved on its first generation: later new bests have a lower fitness.
     ASSERT_GE(bests->size(), 2u);
     EXPECT_LT(bests->back().trainFitness, bests->front().trainFitness);
-    EXPECT_DOUBLE_EQ(bests->back().trainMcc, j["train"]["mcc"].get<double>());
-    EXPECT_DOUBLE_EQ(bests->back().validationMcc, j["validation"]["mcc"].get<double>());
+    // The run's final filter (default selection "validation") is the new best with the
+    // highest validation MCC, and the run reports its figures.
+    double highest = -1.0;
+    std::vector<double> mccs;
+    for (const auto& b : *bests) {
+      highest = std::max(highest, b.validationMcc);
+      mccs.push_back(b.validationMcc);
+    }
+    const auto* final = &(*bests)[cgp::finalBestIndex(mccs, true)];
+    EXPECT_EQ(final->validationMcc, highest);
+    EXPECT_DOUBLE_EQ(final->trainMcc, j["train"]["mcc"].get<double>());
+    EXPECT_DOUBLE_EQ(final->validationMcc, j["validation"]["mcc"].get<double>());
   }
 
   // Text output names the run, evaluations and both MCCs.
@@ -296,7 +306,9 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     ASSERT_TRUE(p.ok()) << p.message();
     const auto bests = (*p)->bests(id).value();
     ASSERT_FALSE(bests.empty());
-    auto genome = cgp::fromJson(bests.back().genomeJson);
+    std::vector<double> mccs;
+    for (const auto& b : bests) mccs.push_back(b.validationMcc);
+    auto genome = cgp::fromJson(bests[cgp::finalBestIndex(mccs, true)].genomeJson);
     ASSERT_TRUE(genome.ok()) << genome.message();
     const json ds = json::parse((*p)->run(id)->datasetJson);
     const cv::Size working(ds["workingSize"][0].get<int>(), ds["workingSize"][1].get<int>());

@@ -218,9 +218,13 @@ TEST(EvolutionLogic, ShortRunStoresStatsBestsCheckpointAndGenomeArtefact) {
   ASSERT_FALSE(bests->empty());
   for (std::size_t i = 1; i < bests->size(); ++i)
     EXPECT_LT((*bests)[i].trainFitness, (*bests)[i - 1].trainFitness);
-  EXPECT_DOUBLE_EQ(bests->back().trainMcc, out->summary.train.mcc);
-  EXPECT_DOUBLE_EQ(bests->back().trainFitness, out->summary.train.fitness);
-  EXPECT_TRUE(cgp::fromJson(bests->back().genomeJson).ok());
+  // The summary is the final filter: the stored new best that finalBestOfRun() picks.
+  auto final = evolution::finalBestOfRun(**p, run.id);
+  ASSERT_TRUE(final.ok()) << final.message();
+  EXPECT_DOUBLE_EQ(final->trainMcc, out->summary.train.mcc);
+  EXPECT_DOUBLE_EQ(final->trainFitness, out->summary.train.fitness);
+  EXPECT_DOUBLE_EQ(final->validationMcc, out->summary.validation.mcc);
+  EXPECT_EQ(cgp::fromJson(final->genomeJson).value(), out->summary.best);
   auto cp = (*p)->latestCheckpoint(run.id);
   ASSERT_TRUE(cp->has_value());
   EXPECT_EQ((*cp)->generation, out->summary.generations);

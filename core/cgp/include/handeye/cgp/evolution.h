@@ -40,8 +40,10 @@ struct EvolveParams {
   std::vector<std::string> functions;    ///< function subset by name; empty = all
   cv::Size workingSize{};                ///< empty = images' own size
   /// Budget for the islands' cached node images together, in bytes (0 = unlimited); results do
-  /// not depend on it, only speed does. Not from the paper.
-  std::size_t memoryLimit = std::size_t(1) << 30;
+  /// not depend on it, only speed does. Not from the paper. The input planes (7 float planes per
+  /// image, shared by the islands) come on top: 768 MiB keeps a run on 100 images of 640x480
+  /// (860 MB of planes) under 2 GB.
+  std::size_t memoryLimit = std::size_t(768) << 20;
   // Search settings of engine 2; the paper's choice is named with each.
   /// "auto": after each evaluation the threshold that maximises the training MCC of the output
   /// (over its own range) is written into the threshold gene; "gene" (paper): an evolved gene
@@ -61,7 +63,17 @@ struct EvolveParams {
   /// longer reach its parent's fitness (fitnessBound: the same selections, so the same run, with
   /// less work; only the mean-fitness statistics differ); "off" (paper): every image is scored.
   std::string screening = "exact";
+  /// The run's final filter. "validation": of the new bests (each better on the training images
+  /// than the one before), the one with the highest validation MCC, ties to the later one; with
+  /// no validation images that is the last new best. "train" (paper): the last new best.
+  /// Runs stored before this setting existed read as "train".
+  std::string selection = "validation";
 };
+
+/// Index of the final filter among a run's new bests, in order, given their validation MCCs
+/// (EvolveParams::selection; `byValidation` false = "train": the last one). The engine's
+/// summary and every reader of stored bests use this one rule. Empty input gives 0.
+std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byValidation);
 /// JSON round trip of the settings (stored with the run).
 std::string toJson(const EvolveParams& p);
 Result<EvolveParams> paramsFromJson(const std::string& json);
