@@ -439,8 +439,9 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
     const std::string selection = settings.is_object() ? settings.value("selection", "train") : "train";
     io.out << "  final filter:    fitness " << QString::number(f->best->trainFitness, 'f', 4)
            << " at generation " << f->best->generation
-           << (selection == "validation" ? " (the new best with the highest validation MCC)"
-                                         : " (the last new best)")
+           << (selection == "validation" && hasValidation(*run)
+                   ? " (the new best with the highest validation MCC)"
+                   : " (the last new best)")
            << '\n';
     io.out << "  training MCC     " << QString::number(f->best->trainMcc, 'f', 4) << "  IoU "
            << QString::number(f->best->trainIou, 'f', 4) << '\n';
