@@ -336,7 +336,7 @@ TEST_F(ProjectTest, ReopenKeepsData) {
   auto loaded = (*p)->loadImage((*imgs)[3].id);
   ASSERT_TRUE(loaded.ok());
   EXPECT_TRUE(sameMat(*loaded, randomImage(96, 64, CV_8UC3, 3)));
-  EXPECT_EQ((*p)->schemaVersion(), 2);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
 }
 
 TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
@@ -361,7 +361,7 @@ TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
   }
   auto p = Project::open(old);
   ASSERT_TRUE(p.ok()) << p.message();
-  EXPECT_EQ((*p)->schemaVersion(), 2);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
   auto cls = (*p)->classByName("hand");
   ASSERT_TRUE(cls.ok());
   ASSERT_TRUE(cls->has_value());

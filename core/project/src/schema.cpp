@@ -78,6 +78,11 @@ const char* migrationSql(int version) {
   switch (version) {
     case 1: return kV1;
     case 2: return runStoreMigration();
+    // 3 (runs, lead) and 4 (localization) are assigned to other branches; empty placeholders
+    // here until they are merged, so that files of this branch migrate 2 -> 5.
+    case 3: return "";
+    case 4: return "";
+    case 5: return meshStoreMigration();
     default: return nullptr;
   }
 }

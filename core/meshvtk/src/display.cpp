@@ -1,0 +1,112 @@
+#include <handeye/meshvtk/display.h>
+
+#include <X11/Xlib.h>
+
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <string>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace handeye::meshvtk {
+
+namespace {
+
+pid_t g_xvfb = -1;
+std::mutex g_lock;
+
+bool canOpen(const char* name) {
+  // XOpenDisplay prints nothing on failure and returns null; VTK would abort instead.
+  Display* d = XOpenDisplay(name);
+  if (!d) return false;
+  XCloseDisplay(d);
+  return true;
+}
+
+void stopXvfb() {
+  if (g_xvfb > 0) {
+    kill(g_xvfb, SIGTERM);
+    int status = 0;
+    waitpid(g_xvfb, &status, 0);
+    g_xvfb = -1;
+  }
+}
+
+std::string findInPath(const char* exe) {
+  const char* path = std::getenv("PATH");
+  std::string p = path ? path : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= p.size()) {
+    const std::size_t end = p.find(':', start);
+    const std::string dir = p.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    const std::string full = (dir.empty() ? "." : dir) + "/" + exe;
+    if (access(full.c_str(), X_OK) == 0) return full;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return {};
+}
+
+}  // namespace
+
+bool startedOwnDisplay() { return g_xvfb > 0; }
+
+Result<std::string> ensureDisplay() {
+  std::lock_guard<std::mutex> guard(g_lock);
+  const char* current = std::getenv("DISPLAY");
+  if (current && *current && canOpen(current)) return std::string(current);
+  const std::string why = current && *current ? "display '" + std::string(current) + "' cannot be opened"
+                                              : "$DISPLAY is not set";
+  const std::string xvfb = findInPath("Xvfb");
+  if (xvfb.empty()) return fail("no display: " + why + " and Xvfb is not installed (Debian package xvfb)");
+
+  int fds[2];
+  if (pipe(fds) != 0) return fail("no display: " + why + " and no pipe to start Xvfb: " + std::strerror(errno));
+  const pid_t pid = fork();
+  if (pid < 0) return fail("no display: " + why + " and Xvfb cannot be started: " + std::strerror(errno));
+  if (pid == 0) {
+    close(fds[0]);
+    const int devnull = open("/dev/null", O_RDWR);
+    if (devnull >= 0) dup2(devnull, 0), dup2(devnull, 1), dup2(devnull, 2);
+    const std::string fd = std::to_string(fds[1]);
+    execl(xvfb.c_str(), "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1920x1200x24", "-nolisten", "tcp",
+          "-noreset", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(fds[1]);
+  // Xvfb writes the display number and a newline once it accepts connections.
+  std::string number;
+  pollfd p{fds[0], POLLIN, 0};
+  for (int waited = 0; waited < 100 && number.find('\n') == std::string::npos; ++waited) {
+    if (poll(&p, 1, 100) > 0) {
+      char buf[32];
+      const ssize_t n = read(fds[0], buf, sizeof buf);
+      if (n <= 0) break;
+      number.append(buf, std::size_t(n));
+    }
+  }
+  close(fds[0]);
+  while (!number.empty() && (number.back() == '\n' || number.back() == '\r')) number.pop_back();
+  if (number.empty()) {
+    kill(pid, SIGTERM);
+    waitpid(pid, nullptr, 0);
+    return fail("no display: " + why + " and Xvfb did not start within 10 s");
+  }
+  g_xvfb = pid;
+  static bool registered = false;
+  if (!registered) std::atexit(stopXvfb), registered = true;
+  const std::string name = ":" + number;
+  setenv("DISPLAY", name.c_str(), 1);
+  if (!canOpen(name.c_str())) {
+    stopXvfb();
+    return fail("no display: " + why + " and the Xvfb started on " + name + " cannot be opened");
+  }
+  return name;
+}
+
+}  // namespace handeye::meshvtk

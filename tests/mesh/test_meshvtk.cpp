@@ -1,0 +1,152 @@
+// core/meshvtk: VTK writers read back by VTK readers, and the offscreen picture on a display this
+// process finds or starts itself (Xvfb).
+
+#include <handeye/mesh/fusion.h>
+#include <handeye/mesh/metrics.h>
+#include <handeye/meshvtk/display.h>
+#include <handeye/meshvtk/meshio.h>
+#include <handeye/meshvtk/render.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+using namespace handeye;
+namespace fs = std::filesystem;
+
+namespace {
+
+mesh::TriMesh sampleMesh() {
+  std::vector<mesh::Vec3> pts{{60, 0, 0}, {-55, 5, 0}, {0, 30, 0}, {3, -25, 0}, {0, 0, 40}, {5, 2, -38}, {20, 15, 18}};
+  auto h = mesh::convexHull(pts);
+  return mesh::hullMesh(pts, *h);
+}
+
+fs::path tempDir() {
+  const fs::path d = fs::temp_directory_path() / ("handeye-meshvtk-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+// Runs first (gtest keeps declaration order): no display and no Xvfb on the PATH is one line.
+TEST(Display, NoDisplayAndNoXvfbIsOneLine) {
+  const std::string path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  const char* display = std::getenv("DISPLAY");
+  const std::string saved = display ? display : "";
+  unsetenv("DISPLAY");
+  setenv("PATH", "/nonexistent", 1);
+  auto r = meshvtk::ensureDisplay();
+  setenv("PATH", path.c_str(), 1);
+  if (!saved.empty()) setenv("DISPLAY", saved.c_str(), 1);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.message(), "no display: $DISPLAY is not set and Xvfb is not installed (Debian package xvfb)");
+}
+
+TEST(Display, StartsItsOwnXvfbWithoutDisplay) {
+  unsetenv("DISPLAY");
+  auto r = meshvtk::ensureDisplay();
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_TRUE(meshvtk::startedOwnDisplay());
+  ASSERT_NE(std::getenv("DISPLAY"), nullptr);
+  EXPECT_EQ(*r, std::getenv("DISPLAY"));
+  // A second call reuses it.
+  auto again = meshvtk::ensureDisplay();
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(*again, *r);
+}
+
+TEST(MeshIo, EveryFormatReadsBackTheSameMesh) {
+  const auto m = sampleMesh();
+  const fs::path dir = tempDir();
+  for (const char* name : {"ply", "stl", "obj"}) {
+    auto format = meshvtk::parseFormat(name);
+    ASSERT_TRUE(format.ok());
+    const fs::path file = dir / (std::string("mesh.") + name);
+    auto w = meshvtk::writeMesh(m, file, *format);
+    ASSERT_TRUE(w.ok()) << w.message();
+    auto back = meshvtk::readMesh(file, *format);
+    ASSERT_TRUE(back.ok()) << name << ": " << back.message();
+    EXPECT_EQ(back->faces.size(), m.faces.size()) << name;
+    EXPECT_EQ(back->vertices.size(), m.vertices.size()) << name;
+    EXPECT_NEAR(back->volume(), m.volume(), 1e-3 * m.volume()) << name;  // STL stores float32
+    for (const auto& v : back->vertices) {
+      double nearest = 1e9;
+      for (const auto& u : m.vertices) nearest = std::min(nearest, (u - v).norm());
+      EXPECT_LT(nearest, 1e-3) << name;
+    }
+  }
+  EXPECT_EQ(meshvtk::parseFormat("3ds").message(), "unknown mesh format '3ds' (expected ply, stl or obj)");
+  auto bad = meshvtk::writeMesh(m, dir / "no" / "such" / "mesh.ply", meshvtk::Format::Ply);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.message().find("does not exist or is not writable"), std::string::npos);
+  std::ofstream(dir / "junk.ply") << "not a mesh";
+  EXPECT_FALSE(meshvtk::readMesh(dir / "junk.ply", meshvtk::Format::Ply).ok());
+  EXPECT_FALSE(meshvtk::readMesh(dir / "missing.stl", meshvtk::Format::Stl).ok());
+  fs::remove_all(dir);
+}
+
+TEST(Render, PictureShowsMeshPointsCamerasAndSphere) {
+  meshvtk::MeshScene scene;
+  scene.mesh = sampleMesh();
+  std::vector<mesh::Vec3> gt;
+  for (int i = 0; i < 400; ++i) {
+    const double t = i * 0.1;
+    gt.emplace_back(50 * std::cos(t), 25 * std::sin(t), 30 * std::sin(0.37 * t));
+  }
+  scene.groundTruth = gt;
+  for (const auto& v : scene.mesh.vertices) scene.points.push_back({v, mesh::PointKind::Surface, 1});
+  scene.points.push_back({{0, 0, 60}, mesh::PointKind::Uncertain, 1});
+  scene.cameras.push_back({{0, -300, 100}, Eigen::Quaterniond::Identity()});
+  auto e = mesh::sphereError(scene.mesh.vertices, gt, 32, 16);
+  ASSERT_TRUE(e.ok());
+  scene.sphereNPhi = 32, scene.sphereNZ = 16, scene.sphereErrors = e->e;
+  scene.caption = "test scene";
+
+  meshvtk::SceneRenderer renderer;
+  ASSERT_TRUE(renderer.setScene(scene).ok());
+  meshvtk::RenderParams p;
+  p.width = 640, p.height = 480, p.showCameras = false;
+  auto img = renderer.render(p);
+  ASSERT_TRUE(img.ok()) << img.message();
+  ASSERT_EQ(img->size(), cv::Size(640, 480));
+  int red = 0, blue = 0, hot = 0, background = 0;
+  for (int y = 0; y < img->rows; ++y)
+    for (int x = 0; x < img->cols; ++x) {
+      const auto c = img->at<cv::Vec3b>(y, x);
+      if (c[2] > 150 && c[1] < 60 && c[0] < 60) ++red;        // surface points / hot sphere
+      if (c[0] > 150 && c[2] < 80 && c[1] < 120) ++blue;      // ground truth / cold sphere
+      if (c[0] > 200 && c[1] > 200 && c[2] > 200) ++background;
+      if (c[2] > 200 && c[1] > 100 && c[1] < 200 && c[0] < 60) ++hot;
+    }
+  EXPECT_GT(red, 200);
+  EXPECT_GT(blue, 200);
+  EXPECT_GT(background, 640 * 480 / 10);
+  (void)hot;
+  // Rotating changes the picture.
+  p.azimuthDeg += 90;
+  auto turned = renderer.render(p);
+  ASSERT_TRUE(turned.ok());
+  cv::Mat diff;
+  cv::absdiff(*img, *turned, diff);
+  EXPECT_GT(cv::countNonZero(diff.reshape(1) > 30), 2000);
+  // Picking the centre of the object hits something of the scene with a finite position.
+  p.azimuthDeg -= 90;
+  ASSERT_TRUE(renderer.render(p).ok());
+  bool anyHit = false;
+  for (int x = 100; x < 540 && !anyHit; x += 10) {
+    auto pick = renderer.pick(x, 240);
+    ASSERT_TRUE(pick.ok());
+    if (pick->hit) {
+      anyHit = true;
+      EXPECT_TRUE(pick->position.allFinite());
+      EXPECT_FALSE(pick->what.empty());
+    }
+  }
+  EXPECT_TRUE(anyHit);
+  EXPECT_FALSE(renderer.render({8, 8}).ok());
+}
