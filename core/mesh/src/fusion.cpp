@@ -60,14 +60,79 @@ FusionResult finish(const std::vector<MeshPoint>& points, const std::vector<int>
 
 // ---------------------------------------------------------------- exact convex hull (qhull)
 
+// Point location on a convex hull with an interior centre c: the face a ray c + t dir leaves
+// through maximises dir . n_f / h_f (h_f = the plane's distance from c), a linear function over
+// the vertices n_f / h_f of the polar dual polytope, so walking to better adjacent faces finds it
+// (like the simplex method); successive queries start where the last ended.
+struct HullLocator {
+  const Hull& hull;
+  Vec3 centre;
+  std::vector<Vec3> dual;                 // n_f / h_f
+  std::vector<std::array<int, 3>> next;   // the face across each edge
+  int last = 0;
+
+  HullLocator(const Hull& h, const Vec3& c) : hull(h), centre(c) {
+    dual.resize(h.faces.size());
+    for (std::size_t f = 0; f < h.faces.size(); ++f) {
+      const Vec3 n = h.planes[f].head<3>();
+      const double dist = -(n.dot(c) + h.planes[f][3]);
+      dual[f] = n / std::max(dist, 1e-300);
+    }
+    std::map<std::pair<int, int>, int> edge;
+    for (std::size_t f = 0; f < h.faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) edge[{h.faces[f][k], h.faces[f][(k + 1) % 3]}] = int(f);
+    next.resize(h.faces.size());
+    for (std::size_t f = 0; f < h.faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        auto it = edge.find({h.faces[f][(k + 1) % 3], h.faces[f][k]});
+        next[f][k] = it == edge.end() ? -1 : it->second;
+      }
+  }
+  int exitFace(const Vec3& dir) {
+    int f = last;
+    double best = dir.dot(dual[f]);
+    for (std::size_t steps = 0; steps <= dual.size(); ++steps) {
+      int moveTo = -1;
+      for (int g : next[f])
+        if (g >= 0 && dir.dot(dual[g]) > best + 1e-15) best = dir.dot(dual[g]), moveTo = g;
+      if (moveTo < 0) break;
+      f = moveTo;
+    }
+    return last = f;
+  }
+  // Signed distance to the plane of the face over x (< 0 inside, valid for x != centre).
+  double distance(const Vec3& x, int* face) {
+    const int f = exitFace(x - centre);
+    if (face) *face = f;
+    return hull.planes[f].head<3>().dot(x) + hull.planes[f][3];
+  }
+};
+
+Vec3 meanOf(const std::vector<Vec3>& pts) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : pts) c += p;
+  return pts.empty() ? c : Vec3(c / double(pts.size()));
+}
+
 Result<FusionResult> fuseHull(const std::vector<MeshPoint>& points) {
   const double eps = 1e-9 * sceneScale(points);
   std::vector<bool> active(points.size(), true);
-  Vec3 surfaceCentre = Vec3::Zero();
-  int surfaces = 0;
-  for (const auto& p : points)
-    if (p.kind == PointKind::Surface) surfaceCentre += p.p, ++surfaces;
-  if (surfaces) surfaceCentre /= surfaces;
+  std::vector<int> surfaceIndex;
+  std::vector<Vec3> surfacePts;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (points[i].kind == PointKind::Surface) surfaceIndex.push_back(int(i)), surfacePts.push_back(points[i].p);
+  const Vec3 surfaceCentre = meanOf(surfacePts);
+  // A • point inside the hull of the other • points can lie on no convex surface through them:
+  // drop those first, with one hull of the • points (O(n log n)), so that the loop below only
+  // has to resolve the conflicts the ○ points make.
+  if (surfacePts.size() >= 4)
+    if (auto hu = convexHull(surfacePts); hu.ok()) {
+      HullLocator locate(*hu, surfaceCentre);
+      for (std::size_t k = 0; k < surfacePts.size(); ++k)
+        if (!hu->isVertex[k] && (surfacePts[k] - surfaceCentre).norm() > eps &&
+            locate.distance(surfacePts[k], nullptr) < -eps)
+          active[surfaceIndex[k]] = false;
+    }
 
   for (int iteration = 1;; ++iteration) {
     std::vector<int> index;
@@ -78,33 +143,26 @@ Result<FusionResult> fuseHull(const std::vector<MeshPoint>& points) {
     auto hull = convexHull(pts);
     if (!hull.ok())
       return droppedSoFar ? fail(remainMessage(droppedSoFar, hull.message())) : Error{hull.error()};
-    Vec3 centre = Vec3::Zero();
-    for (const auto& p : pts) centre += p;
-    centre /= double(pts.size());
+    const Vec3 centre = meanOf(pts);
+    HullLocator locate(*hull, centre);
 
     std::set<int> drop;  // local indices
     for (std::size_t li = 0; li < pts.size(); ++li) {
       if (points[index[li]].kind != PointKind::Surface || hull->isVertex[li]) continue;
-      if (hull->signedDistance(pts[li]) >= -eps) continue;  // on the surface: allowed
-      // The face the ray centre -> point leaves through lies over the point.
-      const Vec3 dir = pts[li] - centre;
-      int over = -1;
-      double bestT = std::numeric_limits<double>::infinity();
-      for (std::size_t f = 0; f < hull->planes.size(); ++f) {
-        const Vec3 n = hull->planes[f].head<3>();
-        const double denom = n.dot(dir);
-        if (denom <= 0) continue;
-        const double t = -(n.dot(centre) + hull->planes[f][3]) / denom;
-        if (t < bestT) bestT = t, over = int(f);
+      if ((pts[li] - centre).norm() <= eps) {
+        drop.insert(int(li));
+        continue;
       }
+      int over = -1;
+      if (locate.distance(pts[li], &over) >= -eps) continue;  // on the surface: allowed
+      // The face over the point: its ○ vertex farthest out pushed the hull over it.
       int culprit = -1;
       double far = -1;
-      if (over >= 0)
-        for (int v : hull->faces[over])
-          if (points[index[v]].kind == PointKind::Uncertain) {
-            const double d = (pts[v] - surfaceCentre).norm();
-            if (d > far) far = d, culprit = v;
-          }
+      for (int v : hull->faces[over])
+        if (points[index[v]].kind == PointKind::Uncertain) {
+          const double d = (pts[v] - surfaceCentre).norm();
+          if (d > far) far = d, culprit = v;
+        }
       drop.insert(culprit >= 0 ? culprit : int(li));
     }
     if (drop.empty()) {
@@ -156,37 +214,42 @@ struct PaperMesh {
   // One sweep over all edges; `better` decides whether a flip is taken. Returns flips made.
   template <class Better>
   int sweep(Better better) {
-    std::map<std::pair<int, int>, int> edgeFace;  // directed edge -> face
+    // Directed edge (a, b) -> face, in a dense n x n table (the heuristic is for small n).
+    const std::size_t n = pts.size();
+    edgeFace.assign(n * n, -1);
     for (std::size_t f = 0; f < faces.size(); ++f)
-      for (int k = 0; k < 3; ++k) edgeFace[{faces[f][k], faces[f][(k + 1) % 3]}] = int(f);
-    std::set<std::pair<int, int>> undirected;
-    for (const auto& [e, f] : edgeFace) undirected.insert({std::min(e.first, e.second), std::max(e.first, e.second)});
+      for (int k = 0; k < 3; ++k) edgeFace[std::size_t(faces[f][k]) * n + faces[f][(k + 1) % 3]] = int(f);
+    auto faceOf = [&](int a, int b) { return edgeFace[std::size_t(a) * n + b]; };
     std::vector<bool> touched(faces.size(), false);
     int flips = 0;
-    for (const auto& [a, b] : undirected) {
-      auto i1 = edgeFace.find({a, b}), i2 = edgeFace.find({b, a});
-      if (i1 == edgeFace.end() || i2 == edgeFace.end()) continue;
-      const int f1 = i1->second, f2 = i2->second;
-      if (touched[f1] || touched[f2]) continue;  // rebuilt next sweep
-      auto third = [&](const Face& f) {
-        for (int v : f)
-          if (v != a && v != b) return v;
-        return -1;
-      };
-      const int c = third(faces[f1]), d = third(faces[f2]);
-      if (c < 0 || d < 0 || c == d) continue;
-      if (edgeFace.count({c, d}) || edgeFace.count({d, c})) continue;
-      // faces[f1] runs a -> b, faces[f2] runs b -> a; the flipped pair keeps the orientation.
-      const Face n1{a, d, c}, n2{b, c, d};
-      if (!starOriented(n1) || !starOriented(n2)) continue;
-      if (!better(a, b, c, d, f1, f2, n1, n2)) continue;
-      faces[f1] = n1, faces[f2] = n2;
-      excl[f1] = excludedBy(n1), excl[f2] = excludedBy(n2);
-      touched[f1] = touched[f2] = true;
-      ++flips;
-    }
+    const std::size_t faceCount = faces.size();
+    for (std::size_t f0 = 0; f0 < faceCount; ++f0)
+      for (int k = 0; k < 3; ++k) {
+        const int a = faces[f0][k], b = faces[f0][(k + 1) % 3];
+        if (a > b) continue;  // each undirected edge once
+        const int f1 = faceOf(a, b), f2 = faceOf(b, a);
+        if (f1 < 0 || f2 < 0 || touched[f1] || touched[f2]) continue;  // rebuilt next sweep
+        auto third = [&](const Face& f) {
+          for (int v : f)
+            if (v != a && v != b) return v;
+          return -1;
+        };
+        const int c = third(faces[f1]), d = third(faces[f2]);
+        if (c < 0 || d < 0 || c == d) continue;
+        if (faceOf(c, d) >= 0 || faceOf(d, c) >= 0) continue;
+        // faces[f1] runs a -> b, faces[f2] runs b -> a; the flipped pair keeps the orientation.
+        const Face n1{a, d, c}, n2{b, c, d};
+        if (!starOriented(n1) || !starOriented(n2)) continue;
+        if (!better(a, b, c, d, f1, f2, n1, n2)) continue;
+        faces[f1] = n1, faces[f2] = n2;
+        excl[f1] = excludedBy(n1), excl[f2] = excludedBy(n2);
+        touched[f1] = touched[f2] = true;
+        ++flips;
+        if (std::size_t(f1) == f0 || std::size_t(f2) == f0) break;  // this face changed
+      }
     return flips;
   }
+  std::vector<int> edgeFace;
 };
 
 Result<FusionResult> fusePaper(const std::vector<MeshPoint>& input) {
