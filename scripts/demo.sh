@@ -49,6 +49,28 @@ else
   echo "== the evolution plugin is not loaded: skipping evolve run / export / graph / apply"
 fi
 
+have_mesh=0
+"$hy" plugins --json | grep -q '"id":"mesh"' && have_mesh=1
+if ((have_mesh)); then
+  # The demo project holds one simulated two-view approach per test object (banana-demo ...).
+  echo "== mesh fuse (paper heuristic and qhull convex hull, every demo recording)"
+  fuse_json=$("$hy" mesh fuse "$project" --json | tail -n 1)
+  mesh=$(grep -o '"id":[0-9]*' <<<"$fuse_json" | head -n 1 | cut -d: -f2)
+  [[ -n "$mesh" ]] || { echo "demo: could not read a mesh id from: $fuse_json" >&2; exit 1; }
+  "$hy" mesh list "$project"
+  echo "== mesh evaluate (e_mean per object, mask IoU, Table I)"
+  "$hy" mesh evaluate "$project" --plot "$out/mesh-fig8.png"
+  echo "== mesh render (VTK offscreen; starts its own Xvfb when there is no display)"
+  "$hy" mesh render "$project" "$mesh" --out "$out/mesh.png" --no-cameras
+  "$hy" mesh render "$project" "$mesh" --out "$out/mesh-cameras.png"
+  echo "== mesh export and grasp replay"
+  "$hy" mesh export "$project" "$mesh" --format ply --out "$out/mesh.ply"
+  "$hy" mesh export "$project" "$mesh" --format csv --out "$out/mesh-diameters.csv"
+  "$hy" mesh grasp "$project" "$mesh" --out "$out/mesh-grasp.csv" | tail -n 4
+else
+  echo "== the mesh plugin is not loaded: skipping mesh fuse / evaluate / render"
+fi
+
 echo "== screenshots"
 shots=()
 for page in $("$hy" screenshot --list-pages); do
@@ -65,5 +87,9 @@ if ((have_evolution)); then
   [[ -f "$out/graph.svg" ]] && echo "  graph         $out/graph.svg"
   echo "  graph (dot)   $out/graph.dot"
   echo "  applied       $out/applied/   (masks and overlays of icub_01, icub_12)"
+fi
+if ((have_mesh)); then
+  echo "  mesh          $out/mesh.png, mesh-cameras.png (mesh $mesh rendered), mesh-fig8.png (Fig. 8 box plots)"
+  echo "  mesh files    $out/mesh.ply, mesh-diameters.csv, mesh-grasp.csv"
 fi
 for s in "${shots[@]}"; do echo "  screenshot    $s"; done

@@ -12,7 +12,7 @@ handeye_add_plugin(mesh
   LOGIC ${mesh_logic_sources}
   ${mesh_widget_args}
   PLUGIN meshplugin.cpp
-  LOGIC_LIBS handeye::project handeye::mesh handeye::meshvtk nlohmann_json::nlohmann_json
+  LOGIC_LIBS handeye::project handeye::mesh handeye::meshvtk handeye::meshrecords nlohmann_json::nlohmann_json
              opencv_core opencv_imgproc opencv_imgcodecs)
 if(mesh_widget_sources)
   target_compile_definitions(mesh PRIVATE HANDEYE_MESH_HAVE_PAGE=1)

@@ -1,4 +1,6 @@
 #include <handeye/demo/demo.h>
+#include <handeye/mesh/simulator.h>
+#include <handeye/meshrecords/records.h>
 
 #include "render.h"
 
@@ -480,6 +482,18 @@ Result<void> createDemoProject(const std::filesystem::path& out, std::uint64_t s
                     "': " + saved.message());
       }
     }
+  }
+  // The mesh plugin's part: one simulated two-view grasp approach of each of the paper's six
+  // objects (the paper's usual two views), named <object>-demo.
+  for (std::size_t i = 0; i < mesh::objectNames().size(); ++i) {
+    mesh::SimParams sp;
+    sp.object = mesh::objectNames()[i];
+    sp.views = 2;
+    sp.seed = seed * 1000 + i;
+    HANDEYE_TRY(rec, mesh::simulate(sp, sp.object + "-demo"));
+    if (auto stored = meshrecords::storeRecording(p, *rec, "simulated"); !stored)
+      return fail("demo project '" + out.string() + "': cannot save recording '" + rec->name + "': " +
+                  stored.message());
   }
   return success();
 }
