@@ -94,7 +94,9 @@ TEST(View, OpeningRemovesSpecklesAndKeepsTheObject) {
 TEST(View, CentroidAxesAndMillimetres) {
   // A 120 x 40 px rectangle turned by 30 degrees, 300 mm away.
   const auto v = rectangleView(320, 240, cv::RotatedRect({150, 130}, {120, 40}, 30));
-  auto a = analyseView(v);
+  ViewParams tof;
+  tof.depthModel = DepthModel::Tof;
+  auto a = analyseView(v, tof);
   ASSERT_TRUE(a.ok()) << a.message();
   EXPECT_NEAR(a->centroid.x(), 150, 1.0);
   EXPECT_NEAR(a->centroid.y(), 130, 1.0);
@@ -105,14 +107,19 @@ TEST(View, CentroidAxesAndMillimetres) {
   int surface = 0;
   for (const auto& p : a->points) surface += p.kind == PointKind::Surface;
   EXPECT_EQ(surface, 4);
-  // Major axis in mm: 120 px at the centre depth z.
+  // Sec. V.B: lengths at the ToF distance (z of the front surface on the centroid's ray); the
+  // centre half the mean axis length (40 px) behind it.
+  const double zFront = 300.0 * 277.0 / std::hypot(277.0, std::hypot(150 - 160.0, 130 - 120.0));
   const double major = (a->points[0].p - a->points[1].p).norm();
-  EXPECT_NEAR(major, 120.0 * a->centreDepthMm / 277.0, 0.05 * major);
-  // Centre depth: front distance pushed back by the mean half axis, and larger than the front.
-  EXPECT_GT(a->centreDepthMm, 290.0);
-  const double halfPx = 40.0;  // (120 + 40) / 4
-  EXPECT_NEAR(a->centreDepthMm - 300.0 * 277.0 / std::hypot(277.0, std::hypot(150 - 160.0, 130 - 120.0)),
-              halfPx * a->centreDepthMm / 277.0, 3.0);
+  EXPECT_NEAR(major, 120.0 * zFront / 277.0, 0.03 * major);
+  EXPECT_NEAR(a->centreDepthMm, zFront + 40.0 * zFront / 277.0, 2.0);
+  // The centre model measures at the centre depth instead: Z_c = Z_front / (1 - k / f).
+  ViewParams centre;
+  centre.depthModel = DepthModel::Centre;
+  auto c = analyseView(v, centre);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c->centreDepthMm, zFront / (1.0 - 40.0 / 277.0), 2.0);
+  EXPECT_NEAR((c->points[0].p - c->points[1].p).norm(), 120.0 * c->centreDepthMm / 277.0, 0.03 * major);
   // The two ○ points lie on the view ray, the object frame is centred on the object.
   EXPECT_NEAR((a->points[4].p + a->points[5].p).norm(), 0.0, 1e-6);
   EXPECT_TRUE(a->cameraPosition.isApprox(-a->centreCamera, 1e-9));  // identity orientation
@@ -312,6 +319,8 @@ TEST(FusionScores, DentIsFoundByScoreTwo) {
   EXPECT_GT(s.score1[0], 0);
   EXPECT_EQ(parseMethod("hull").value(), Method::Hull);
   EXPECT_EQ(parseMethod("cgal").message(), "unknown fusion method 'cgal' (expected paper or hull)");
+  EXPECT_EQ(parseDepthModel("tof").value(), DepthModel::Tof);
+  EXPECT_FALSE(parseDepthModel("front").ok());
 }
 
 // ------------------------------------------------------------------ metrics

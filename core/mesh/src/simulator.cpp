@@ -297,10 +297,13 @@ Result<Recording> simulate(const SimParams& sp, const std::string& name) {
   const double turn = uni(rng) < 0.5 ? 1.0 : -1.0;
   Eigen::Matrix3d lastR = Eigen::Matrix3d::Identity();
   Vec3 lastC = Vec3::Zero(), lastTarget = Vec3::Zero();
+  Eigen::Quaterniond lastMeasured = Eigen::Quaterniond::Identity();
   for (int view = 1; view <= sp.views; ++view) {
     Eigen::Matrix3d R;
     Vec3 c, target;
-    // Each new view turns the hand by more than pi/8 (Sec. V.B's rule), as a user does.
+    Eigen::Quaterniond measured;
+    // A view is recorded when the IMU says the hand turned by more than pi/8 since the last one
+    // (Sec. V.B's rule, applied on the measured orientation like the hand's recorder does).
     for (int attempt = 0; attempt < 50; ++attempt) {
       const double elevation = deg(35 + 35 * uni(rng));
       const double a = view == 1 ? azimuth : azimuth + turn * deg(30 + 25 * uni(rng));
@@ -310,7 +313,8 @@ Result<Recording> simulate(const SimParams& sp, const std::string& name) {
       c = target + dist * Vec3(std::cos(elevation) * std::cos(a), std::cos(elevation) * std::sin(a),
                                std::sin(elevation));
       R = lookAt(c, target, deg(15) * gauss(rng));
-      if (view == 1 || rotationAngle(Eigen::Quaterniond(R), Eigen::Quaterniond(lastR)) > kPi / 8 + 0.02) {
+      measured = imuNoise(R);
+      if (view == 1 || rotationAngle(measured, lastMeasured) > kPi / 8) {
         azimuth = a;
         break;
       }
@@ -347,9 +351,9 @@ Result<Recording> simulate(const SimParams& sp, const std::string& name) {
     img16.convertTo(v.image, CV_8UC3);
     v.depth = f.depth;
     tofNoise(v.depth);
-    v.orientation = imuNoise(R);
+    v.orientation = measured;
     rec.views.push_back(std::move(v));
-    lastR = R, lastC = c, lastTarget = target;
+    lastR = R, lastC = c, lastTarget = target, lastMeasured = measured;
   }
 
   // The rest of the approach: straight at the object from the last view to 20 mm.

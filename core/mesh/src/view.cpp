@@ -28,6 +28,14 @@ bool validDepth(double d) { return std::isfinite(d) && d > 0.0; }
 
 }  // namespace
 
+const char* depthModelName(DepthModel m) { return m == DepthModel::Tof ? "tof" : "centre"; }
+
+Result<DepthModel> parseDepthModel(const std::string& name) {
+  if (name == "tof") return DepthModel::Tof;
+  if (name == "centre") return DepthModel::Centre;
+  return fail("unknown depth model '" + name + "' (expected centre or tof)");
+}
+
 cv::Mat openMask(const cv::Mat& mask, int erosions, int dilations) {
   cv::Mat bin = mask > 0;
   const cv::Mat cross = cv::getStructuringElement(cv::MORPH_CROSS, {3, 3});
@@ -176,9 +184,11 @@ Result<ViewAnalysis> analyseView(const ViewInput& view, const ViewParams& params
                   fmt(view.depth[zone[0] * kTofZones + zone[1]]) + " mm, its neighbours too)");
   }
 
-  // Pixels to millimetres. The ToF reads the distance to the front surface; the silhouette is
-  // widest near the object's centre, which the paper's ○ model puts half the mean axis length
-  // behind the front: Z_c = Z_front + k Z_c / f, so Z_c = Z_front / (1 - k / f).
+  // Pixels to millimetres. The ToF reads the distance to the front surface. Sec. V.B uses that
+  // distance for the lengths (DepthModel::Tof) and puts the centre half the mean axis length
+  // (the ○ half-length h3 = k z / f) behind the front. DepthModel::Centre instead measures the
+  // lengths at the centre itself (the silhouette of a convex object is widest near its centre):
+  // Z_c = Z_front + k Z_c / f, so Z_c = Z_front / (1 - k / f).
   const Eigen::Vector3d ray((a.centroid.x() - k.cx) / k.fx, (a.centroid.y() - k.cy) / k.fy, 1.0);
   const double zFront = a.tofMm / ray.norm();
   const double halfPx = (a.reach[0][0] + a.reach[0][1] + a.reach[1][0] + a.reach[1][1]) / 4.0;
@@ -187,27 +197,26 @@ Result<ViewAnalysis> analyseView(const ViewInput& view, const ViewParams& params
   if (ratio >= 0.8)
     return fail(name + ": object fills the view (mean half axis " + fmt(halfPx, 1) +
                 " px at focal length " + fmt(f, 1) + " px)");
-  a.centreDepthMm = zFront / (1.0 - ratio);
-  const double z = a.centreDepthMm;
-  auto backProject = [&](const Eigen::Vector2d& px) {
-    return Vec3((px.x() - k.cx) / k.fx * z, (px.y() - k.cy) / k.fy * z, z);
-  };
-  a.centreCamera = backProject(a.centroid);
+  const double lengthDepth = params.depthModel == DepthModel::Tof ? zFront : zFront / (1.0 - ratio);
+  a.centreDepthMm = zFront + halfPx * lengthDepth / f;
+  // The centre lies on the centroid's ray at depth centreDepthMm; the axis end points lie in
+  // the plane through it parallel to the image, their offsets measured at lengthDepth.
+  const double z = lengthDepth;
+  a.centreCamera = ray * a.centreDepthMm;
   a.rotation = q.normalized().toRotationMatrix();
   a.cameraPosition = -a.rotation * a.centreCamera;
-  auto toObject = [&](const Vec3& pc) { return Vec3(a.rotation * (pc - a.centreCamera)); };
-
   for (int ax = 0; ax < 2; ++ax)
     for (int side = 0; side < 2; ++side) {
       const Eigen::Vector2d dir = side == 0 ? a.axes[ax] : Eigen::Vector2d(-a.axes[ax]);
-      const Vec3 pc = backProject(a.centroid + a.reach[ax][side] * dir);
-      a.points.push_back({toObject(pc), a.cut[ax][side] ? PointKind::Uncertain : PointKind::Surface,
+      const Eigen::Vector2d offset = a.reach[ax][side] * dir;
+      const Vec3 pc(offset.x() / k.fx * z, offset.y() / k.fy * z, 0.0);
+      a.points.push_back({Vec3(a.rotation * pc), a.cut[ax][side] ? PointKind::Uncertain : PointKind::Surface,
                           view.index});
     }
   const double halfDepth = halfPx * z / f;
-  const Vec3 viewDir = a.centreCamera.normalized();
-  a.points.push_back({toObject(a.centreCamera + halfDepth * viewDir), PointKind::Uncertain, view.index});
-  a.points.push_back({toObject(a.centreCamera - halfDepth * viewDir), PointKind::Uncertain, view.index});
+  const Vec3 viewDir = a.rotation * a.centreCamera.normalized();
+  a.points.push_back({halfDepth * viewDir, PointKind::Uncertain, view.index});
+  a.points.push_back({-halfDepth * viewDir, PointKind::Uncertain, view.index});
   for (const auto& p : a.points)
     if (!p.p.allFinite()) return fail(name + ": the view gives a non-finite point");
   return a;

@@ -359,9 +359,17 @@ int fuseCommand(const QStringList& args, api::CommandIO& io) {
   inv.positional("PROJECT", "project file", "PROJECT");
   inv.parser.addOption({"method", "paper or hull (default: both)", "NAME"});
   inv.parser.addOption({"recording", "only this recording", "NAME"});
+  inv.parser.addOption({"depth-model", "lengths at the estimated object centre (centre, default) or at the ToF "
+                                       "distance as in the paper's text (tof)", "NAME"});
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   auto methods = methodsOption(inv, true);
   if (!methods) return inv.error(methods.message());
+  mesh::ViewParams viewParams;
+  if (inv.isSet("depth-model")) {
+    auto dm = mesh::parseDepthModel(s(inv.value("depth-model")));
+    if (!dm) return inv.error(dm.message());
+    viewParams.depthModel = *dm;
+  }
   auto proj = openProject(inv.pos()[0], false);
   if (!proj) return inv.error(proj.message());
   project::Project& p = **proj;
@@ -380,7 +388,7 @@ int fuseCommand(const QStringList& args, api::CommandIO& io) {
   std::string lastError;
   for (const auto& r : recs)
     for (auto m : *methods) {
-      auto f = fuseRecording(p, r.id, m);
+      auto f = fuseRecording(p, r.id, m, viewParams);
       if (!f) {
         lastError = f.message();
         failed.push_back({{"recording", r.name}, {"method", mesh::methodName(m)}, {"error", f.message()}});

@@ -92,7 +92,8 @@ Result<FuseOutcome> fuseRecording(project::Project& p, Id recording, mesh::Metho
   m.recording = recording;
   m.method = mesh::methodName(method);
   m.views = out.views, m.points = out.points, m.triangles = out.triangles, m.ms = out.ms;
-  json params_ = {{"erosions", params.erosions},
+  json params_ = {{"depth_model", mesh::depthModelName(params.depthModel)},
+                  {"erosions", params.erosions},
                   {"dilations", params.dilations},
                   {"min_view_turn_rad", kPi / 8},
                   {"rejected", out.rejected},
@@ -155,9 +156,13 @@ Result<EvaluateOutcome> evaluateMesh(project::Project& p, Id id) {
   for (const auto& v : rec->views)
     if (!v.gtMask.empty()) iouSum += mesh::maskIou(v.mask, v.gtMask), ++iouCount;
   out.maskIou = iouCount ? iouSum / iouCount : -1;
-  // Baseline: no fusion, the first usable view's six points alone.
+  // Baseline: no fusion, the first usable view's six points alone (same depth model as the mesh).
+  mesh::ViewParams vp;
+  const auto params = json::parse(m->record.paramsJson, nullptr, false);
+  if (params.is_object() && params.contains("depth_model") && params["depth_model"].is_string())
+    if (auto dm = mesh::parseDepthModel(params["depth_model"].get<std::string>()); dm.ok()) vp.depthModel = *dm;
   for (const auto& v : rec->views) {
-    auto a = mesh::analyseView(mesh::viewInput(v));
+    auto a = mesh::analyseView(mesh::viewInput(v), vp);
     if (!a.ok()) continue;
     std::vector<Vec3> pts;
     for (const auto& pt : a->points) pts.push_back(pt.p);

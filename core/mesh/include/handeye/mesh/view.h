@@ -41,8 +41,17 @@ struct ViewInput {
   DepthGrid depth{};
 };
 
-/// Parameters of the per-view step (defaults: the paper's).
+/// Which depth turns pixels into millimetres (the ToF reads the distance to the front surface).
+/// "tof" / "centre" on the command line.
+enum class DepthModel {
+  Tof,     ///< Sec. V.B literally: lengths at the ToF distance; the centre h3 behind the front
+  Centre,  ///< lengths at the estimated centre depth Z_c = Z_front / (1 - k / f), see view.cpp
+};
+
+/// Parameters of the per-view step (defaults: the paper's, except the depth model: Centre was
+/// chosen on simulated seed set A and confirmed on the held-out set B, README "Mesh plugin").
 struct ViewParams {
+  DepthModel depthModel = DepthModel::Centre;
   int erosions = 2;           ///< Sec. V.B: two erosions ...
   int dilations = 2;          ///< ... and two dilations (3 x 3 cross)
   double sampleStep = 0.5;    ///< pixels between samples along an axis
@@ -68,6 +77,10 @@ struct ViewAnalysis {
   Vec3 cameraPosition = Vec3::Zero();    ///< in the object frame (origin = object centre)
   std::vector<MeshPoint> points;         ///< object frame: 4 axis ends + 2 along the view
 };
+
+/// "tof" / "centre"; parseDepthModel lists both on an unknown name.
+const char* depthModelName(DepthModel m);
+Result<DepthModel> parseDepthModel(const std::string& name);
 
 /// The 3 x 3 cross opening (erosions then dilations) of a mask, as 0 / 255.
 cv::Mat openMask(const cv::Mat& mask, int erosions, int dilations);
