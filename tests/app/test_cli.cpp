@@ -192,8 +192,11 @@ class CliTest : public QObject {
       }
       ++checked;
     }
-    // project x8, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins.
-    QCOMPARE(checked, QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so")) ? 22 : 11);
+    // project x8, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins;
+    // mesh x8 with the mesh plugin.
+    const bool evolution = QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so"));
+    const bool meshPlugin = QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libmesh.so"));
+    QCOMPARE(checked, (evolution ? 22 : 11) + (meshPlugin ? 8 : 0));
   }
 
   void unknownCommandAndUsage() {

@@ -314,7 +314,8 @@ TEST_F(ProjectTest, OpenRefusesNewerSchemaUntouched) {
     auto r = Project::open(full, readOnly);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.message(), "project '" + full.string() +
-                               "' has schema version 7; this build reads up to 2");
+                               "' has schema version 7; this build reads up to " +
+                               std::to_string(Project::kSchemaVersion));
     EXPECT_EQ(fileBytes(full), before);
     expectNoSidecars(full);
   }
