@@ -7,7 +7,8 @@
 #include "meshlogic.h"
 
 #include <handeye/mesh/simulator.h>
-#include <handeye/meshvtk/display.h>
+#include "vtkbackend.h"
+
 #include <handeye/meshvtk/meshio.h>
 #include <handeye/meshvtk/render.h>
 #include <handeye/project/project.h>
@@ -573,7 +574,9 @@ int renderCommand(const QStringList& args, api::CommandIO& io) {
   rp.width = size->first, rp.height = size->second;
   rp.azimuthDeg = *az, rp.elevationDeg = *el, rp.zoom = *zoom;
   rp.showCameras = !inv.isSet("no-cameras");
-  auto img = meshvtk::renderScene(*scene, rp);
+  auto vtk = vtkApi();
+  if (!vtk) return inv.error(vtk.message());
+  auto img = (*vtk)->renderScene(*scene, rp);
   if (!img) return inv.error("cannot render mesh " + std::to_string(*id) + ": " + img.message());
   auto w = writeAtomically(out, [&](const fs::path& tmp) -> Result<void> {
     if (!cv::imwrite(tmp.string(), *img)) return fail("cannot write '" + out.string() + "'");
@@ -583,7 +586,7 @@ int renderCommand(const QStringList& args, api::CommandIO& io) {
   const char* display = std::getenv("DISPLAY");
   if (io.json)
     inv.printJson({{"out", out.string()}, {"width", rp.width}, {"height", rp.height}, {"mesh", *id},
-                   {"display", display ? display : ""}, {"own_display", meshvtk::startedOwnDisplay()}});
+                   {"display", display ? display : ""}, {"own_display", (*vtk)->startedOwnDisplay()}});
   else
     io.out << "wrote " << q(out.string()) << " (" << rp.width << "x" << rp.height << ", mesh " << *id << ")\n";
   return 0;
@@ -610,9 +613,11 @@ int exportCommand(const QStringList& args, api::CommandIO& io) {
   const bool table = format == "csv" || format == "json";
   std::optional<meshvtk::Format> meshFormat;
   if (!table) {
-    auto f = meshvtk::parseFormat(format);
-    if (!f) return inv.error("unknown format '" + format + "' (expected ply, stl, obj, csv or json)", 2);
-    meshFormat = *f;
+    // Parsed here: meshvtk's own parseFormat lives in the late-loaded library.
+    if (format == "ply") meshFormat = meshvtk::Format::Ply;
+    else if (format == "stl") meshFormat = meshvtk::Format::Stl;
+    else if (format == "obj") meshFormat = meshvtk::Format::Obj;
+    else return inv.error("unknown format '" + format + "' (expected ply, stl, obj, csv or json)", 2);
   }
   auto proj = openProject(inv.pos()[0], true);
   if (!proj) return inv.error(proj.message());
@@ -620,7 +625,9 @@ int exportCommand(const QStringList& args, api::CommandIO& io) {
   if (meshFormat) {
     auto m = loadMesh(**proj, *id);
     if (!m) return inv.error(m.message());
-    written = writeAtomically(out, [&](const fs::path& tmp) { return meshvtk::writeMesh(m->mesh, tmp, *meshFormat); });
+    auto vtk = vtkApi();
+    if (!vtk) return inv.error(vtk.message());
+    written = writeAtomically(out, [&](const fs::path& tmp) { return (*vtk)->writeMesh(m->mesh, tmp, *meshFormat); });
   } else {
     auto rows = diameterTable(**proj, *id);
     if (!rows) return inv.error(rows.message());

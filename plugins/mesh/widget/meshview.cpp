@@ -1,5 +1,7 @@
 #include "meshview.h"
 
+#include "vtkbackend.h"
+
 #include <QMouseEvent>
 #include <QPainter>
 #include <QWheelEvent>
@@ -16,7 +18,16 @@ MeshView::MeshView(QWidget* parent) : QWidget(parent) {
 
 QString MeshView::setScene(const meshvtk::MeshScene& scene) {
   m_hasScene = false;
-  if (auto r = m_renderer.setScene(scene); !r) {
+  if (!m_renderer) {
+    auto vtk = vtkApi();
+    if (!vtk) {
+      m_message = QString::fromStdString(vtk.message());
+      update();
+      return m_message;
+    }
+    m_renderer.reset((*vtk)->newRenderer());
+  }
+  if (auto r = m_renderer->setScene(scene); !r) {
     m_message = QString::fromStdString(r.message());
     update();
     return m_message;
@@ -34,7 +45,7 @@ void MeshView::clear() {
 
 QString MeshView::rerender() {
   if (!m_hasScene) return {};
-  auto img = m_renderer.render(m_state.params(width(), height()));
+  auto img = m_renderer->render(m_state.params(width(), height()));
   if (!img) {
     m_message = QString::fromStdString(img.message());
     m_picture = QImage();
@@ -76,7 +87,7 @@ void MeshView::mouseMoveEvent(QMouseEvent* e) {
 void MeshView::mouseReleaseEvent(QMouseEvent* e) {
   if (m_dragged || !m_hasScene) return;
   const QPoint at = e->position().toPoint();
-  auto r = m_renderer.pick(at.x(), at.y());
+  auto r = m_renderer->pick(at.x(), at.y());
   if (!r || !r->hit) {
     emit picked(tr("nothing"));
     return;

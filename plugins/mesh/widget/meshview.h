@@ -5,7 +5,9 @@
 
 #include "meshviewstate.h"
 
-#include <handeye/meshvtk/render.h>
+#include <handeye/meshvtk/backend.h>
+
+#include <memory>
 
 #include <QImage>
 #include <QWidget>
@@ -42,7 +44,7 @@ class MeshView : public QWidget {
   void wheelEvent(QWheelEvent*) override;
 
  private:
-  meshvtk::SceneRenderer m_renderer;
+  std::unique_ptr<meshvtk::RendererHandle> m_renderer;  ///< created on the first scene
   MeshViewState m_state;
   QImage m_picture;
   QString m_message;
