@@ -6,7 +6,3 @@ file(GLOB mesh_sources CONFIGURE_DEPENDS src/*.cpp)
 handeye_add_library(mesh SOURCES ${mesh_sources}
   PUBLIC_LIBS handeye::common opencv_core Eigen3::Eigen
   PRIVATE_LIBS Qhull::qhull_r opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
-if(HANDEYE_MESH_SCRATCH)
-  add_executable(mesh_scratch ${HANDEYE_MESH_SCRATCH})
-  target_link_libraries(mesh_scratch PRIVATE handeye::mesh)
-endif()
