@@ -79,6 +79,9 @@ const char* migrationSql(int version) {
     case 1: return kV1;
     case 2:
     case 3: return runStoreMigration(version);
+    // 4 (localization) is assigned to another branch: an empty placeholder until it is merged.
+    case 4: return "";
+    case 5: return meshStoreMigration();
     default: return nullptr;
   }
 }
