@@ -44,7 +44,7 @@ MeshViewRecord view(int k, bool gt) {
 TEST_F(MeshStoreTest, RecordingsMeshesEvaluationsRoundTrip) {
   auto p = Project::create(dir / "p.handeye");
   ASSERT_TRUE(p.ok()) << p.message();
-  EXPECT_EQ((*p)->schemaVersion(), 5);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
   MeshStore store = (*p)->meshStore();
   MeshRecordingRecord rec;
   rec.name = "banana-01";
@@ -142,18 +142,19 @@ TEST_F(MeshStoreTest, ReadOnlyAndOldFilesAreRefusedClearly) {
   EXPECT_NE(r.message().find("is open read-only"), std::string::npos);
 }
 
-TEST_F(MeshStoreTest, Version2FileMigratesToMeshTables) {
+TEST_F(MeshStoreTest, Version4FileMigratesToMeshTables) {
   const fs::path file = dir / "old.handeye";
   {
     auto p = Project::create(file);
     ASSERT_TRUE(p.ok());
   }
-  // Turn it back into a version-2 file: drop the mesh tables, set user_version 2.
+  // Turn it back into a version-4 file (the step before the mesh tables): drop them, set
+  // user_version 4.
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(db,
                          "BEGIN; DROP TABLE mesh_evaluations; DROP TABLE mesh_meshes; DROP TABLE mesh_views; "
-                         "DROP TABLE mesh_recordings; PRAGMA user_version = 2; COMMIT",
+                         "DROP TABLE mesh_recordings; PRAGMA user_version = 4; COMMIT",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(db);
@@ -162,11 +163,11 @@ TEST_F(MeshStoreTest, Version2FileMigratesToMeshTables) {
     ASSERT_TRUE(ro.ok()) << ro.message();
     auto list = (*ro)->meshStore().recordings();
     ASSERT_FALSE(list.ok());
-    EXPECT_NE(list.message().find("has schema version 2 without mesh tables"), std::string::npos) << list.message();
+    EXPECT_NE(list.message().find("has schema version 4 without mesh tables"), std::string::npos) << list.message();
   }
   auto p = Project::open(file);
   ASSERT_TRUE(p.ok()) << p.message();
-  EXPECT_EQ((*p)->schemaVersion(), 5);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
   auto list = (*p)->meshStore().recordings();
   ASSERT_TRUE(list.ok()) << list.message();
   EXPECT_TRUE(list->empty());
