@@ -78,6 +78,8 @@ const char* migrationSql(int version) {
   switch (version) {
     case 1: return kV1;
     case 2: return runStoreMigration();
+    case 3: return "";  // the lead's step (runs); placeholder until the merge
+    case 4: return locStoreMigration();
     default: return nullptr;
   }
 }

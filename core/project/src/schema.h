@@ -20,6 +20,9 @@ const char* migrationSql(int version);
 /// The step to schema version 2: the run tables of RunStore (defined in runstore.cpp).
 const char* runStoreMigration();
 
+/// The step to schema version 4: the localization tables of LocalizationStore (locstore.cpp).
+const char* locStoreMigration();
+
 /// Migrates db from its user_version up to `target`, one transaction per step (each step also
 /// sets application_id and user_version inside its transaction).
 Result<void> migrate(sqlite3* db, int target);

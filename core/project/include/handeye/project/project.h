@@ -4,6 +4,7 @@
 // lives behind this header (DESIGN.md). No Qt.
 
 #include <handeye/common/result.h>
+#include <handeye/project/locstore.h>
 #include <handeye/project/runstore.h>
 
 #include <opencv2/core.hpp>
@@ -75,7 +76,7 @@ struct BackupInfo {
 class Project {
  public:
   /// Schema version this build writes; files with a larger user_version are refused untouched.
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 4;
 
   /// Creates a new project file; fails if the file exists or the folder is not writable.
   static Result<std::unique_ptr<Project>> create(const std::filesystem::path& file);
@@ -183,6 +184,8 @@ class Project {
   // runStore() directly.
   /// The store of this project's evolution runs.
   RunStore runStore() { return RunStore(*this); }
+  /// The store of this project's localization datasets, models and evaluations.
+  LocalizationStore locStore() { return LocalizationStore(*this); }
   /// Inserts a run (id, created, updated are set here; an empty status means "running").
   Result<Id> createRun(const RunRecord& run);
   /// Sets status (one of RunRecord::status's values) and `updated`; an empty resultJson keeps the

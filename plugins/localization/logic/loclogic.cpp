@@ -1,0 +1,547 @@
+#include "loclogic.h"
+
+#include <handeye/localize/export.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace handeye::localization {
+
+namespace {
+
+using nlohmann::json;
+using namespace handeye::localize;
+
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+json statsJson(const ErrorStats& s) {
+  return json{{"rows", s.rows},
+              {"mean_2d_cm", num(s.mean2d)},   {"median_2d_cm", num(s.median2d)}, {"std_2d_cm", num(s.std2d)},
+              {"mean_x_cm", num(s.meanX)},     {"median_x_cm", num(s.medianX)},   {"std_x_cm", num(s.stdX)},
+              {"mean_y_cm", num(s.meanY)},     {"median_y_cm", num(s.medianY)},   {"std_y_cm", num(s.stdY)},
+              {"mean_abs_mm", {num(s.meanAbsMm[0]), num(s.meanAbsMm[1]), num(s.meanAbsMm[2])}},
+              {"mean_3d_mm", num(s.mean3d)}};
+}
+
+json simulatorJson(const SimulatorParams& p) {
+  return json{{"seed", p.seed},
+              {"robot_seed", p.robotSeed},
+              {"encoder_noise_deg", p.encoderNoiseDeg},
+              {"pixel_noise_px", p.pixelNoisePx},
+              {"mount_rotation_deg", p.mountRotationDeg},
+              {"mount_translation_mm", p.mountTranslationMm},
+              {"focal_drift", p.focalDrift},
+              {"centre_drift_px", p.centreDriftPx},
+              {"poses_per_point", p.posesPerPoint},
+              {"points_3d", p.points3d},
+              {"gaze_jitter_deg", p.gazeJitterDeg}};
+}
+
+SimulatorParams simulatorFromJson(const json& j) {
+  SimulatorParams p;
+  p.seed = j.value("seed", p.seed);
+  p.robotSeed = j.value("robot_seed", p.robotSeed);
+  p.encoderNoiseDeg = j.value("encoder_noise_deg", p.encoderNoiseDeg);
+  p.pixelNoisePx = j.value("pixel_noise_px", p.pixelNoisePx);
+  p.mountRotationDeg = j.value("mount_rotation_deg", p.mountRotationDeg);
+  p.mountTranslationMm = j.value("mount_translation_mm", p.mountTranslationMm);
+  p.focalDrift = j.value("focal_drift", p.focalDrift);
+  p.centreDriftPx = j.value("centre_drift_px", p.centreDriftPx);
+  p.posesPerPoint = j.value("poses_per_point", p.posesPerPoint);
+  p.points3d = j.value("points_3d", p.points3d);
+  p.gazeJitterDeg = j.value("gaze_jitter_deg", p.gazeJitterDeg);
+  return p;
+}
+
+project::LocRow toRow(const Sample& s, int number) {
+  project::LocRow r;
+  r.rowNumber = number;
+  r.split = splitName(s.split);
+  r.point = s.point;
+  r.pose = s.pose;
+  r.flags = s.flags;
+  r.rejection = s.rejection;
+  std::copy(s.v.begin(), s.v.end(), r.v.begin());
+  std::copy(s.p.begin(), s.p.end(), r.p.begin());
+  if (!s.trueJoints.empty()) r.truthJson = json{{"joints", s.trueJoints}}.dump();
+  return r;
+}
+
+Sample fromRow(const project::LocRow& r) {
+  Sample s;
+  std::copy(r.v.begin(), r.v.end(), s.v.begin());
+  std::copy(r.p.begin(), r.p.end(), s.p.begin());
+  s.point = r.point;
+  s.pose = r.pose;
+  s.flags = r.flags;
+  s.rejection = r.rejection;
+  auto split = parseSplit(r.split);
+  s.split = split.ok() ? *split : Split::Unassigned;
+  if (!r.truthJson.empty()) {
+    try {
+      s.trueJoints = json::parse(r.truthJson).at("joints").get<std::vector<double>>();
+    } catch (const std::exception&) {
+    }
+  }
+  return s;
+}
+
+Result<void> writeFile(const std::filesystem::path& f, const std::string& text) {
+  std::ofstream out(f, std::ios::binary | std::ios::trunc);
+  if (!out) return fail("cannot write '" + f.string() + "'");
+  out << text;
+  out.close();
+  if (!out) return fail("cannot write '" + f.string() + "'");
+  return success();
+}
+
+std::vector<std::string> splitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') cur += c;
+  }
+  out.push_back(cur);
+  for (auto& f : out) {
+    const auto b = f.find_first_not_of(" \t"), e = f.find_last_not_of(" \t");
+    f = b == std::string::npos ? std::string() : f.substr(b, e - b + 1);
+  }
+  return out;
+}
+
+const std::vector<std::string> kKinds = {"ann", "ann3", "gp"};
+
+}  // namespace
+
+Result<LoadedDataset> loadDataset(project::Project& p, const std::string& name) {
+  auto store = p.locStore();
+  HANDEYE_TRY(rec, name.empty() ? store.latestDataset() : store.dataset(name));
+  HANDEYE_TRY(rows, store.rows(rec->id));
+  LoadedDataset out;
+  out.record = *rec;
+  out.data.name = rec->name;
+  out.data.kind = rec->kind;
+  out.data.imageWidth = rec->imageWidth;
+  out.data.imageHeight = rec->imageHeight;
+  for (const auto& r : *rows) out.data.rows.push_back(fromRow(r));
+  try {
+    const json meta = json::parse(rec->metaJson);
+    if (meta.contains("simulator")) out.simulator = simulatorFromJson(meta.at("simulator"));
+  } catch (const std::exception&) {
+  }
+  return out;
+}
+
+Result<StoredDataset> storeDataset(project::Project& p, Dataset data, const std::string& source,
+                                   const json& meta, std::uint64_t seed) {
+  if (data.rows.empty()) return fail("dataset '" + data.name + "' is empty: no rows to store");
+  HANDEYE_TRY(checked, checkRows(data.rows, data.limits()));
+  assignSplit(data.rows, seed);
+  StoredDataset st;
+  st.name = data.name;
+  for (const Sample& s : data.rows) {
+    ++st.rows;
+    if (!s.rejection.empty()) ++st.rejected;
+    else if (s.split == Split::Train) ++st.train;
+    else if (s.split == Split::Test) ++st.test;
+    else if (s.split == Split::Relative) ++st.relative;
+    if (s.flags & kOutsideLimits) ++st.flagged;
+  }
+  if (st.train + st.test == 0) return fail("dataset '" + data.name + "' has no usable rows (all rejected)");
+  if (st.test < 5)
+    return fail("the test split of dataset '" + data.name + "' has " + std::to_string(st.test) +
+                " rows; at least 5 are needed to report errors");
+  if (st.train < 10)
+    return fail("the training split of dataset '" + data.name + "' has " + std::to_string(st.train) +
+                " rows; at least 10 are needed");
+  project::LocDatasetRecord rec;
+  rec.name = data.name;
+  rec.kind = data.kind;
+  rec.source = source;
+  rec.imageWidth = data.imageWidth;
+  rec.imageHeight = data.imageHeight;
+  rec.metaJson = meta.dump();
+  std::vector<project::LocRow> rows;
+  int n = 0;
+  for (const Sample& s : data.rows) {
+    rows.push_back(toRow(s, ++n));
+    rows.back().source = source;
+  }
+  HANDEYE_TRY(id, p.locStore().createDataset(rec, rows));
+  st.id = *id;
+  return st;
+}
+
+Result<StoredDataset> simulate(project::Project& p, const std::string& kind, std::uint64_t seed,
+                               const std::string& name) {
+  if (kind != "table" && kind != "3d") return fail("--dataset '" + kind + "' is not table or 3d");
+  SimulatorParams params;
+  params.seed = seed;
+  Simulator sim(params);
+  Dataset d = kind == "table" ? sim.tableDataset() : sim.dataset3d();
+  d.name = name.empty() ? kind : name;
+  json meta{{"simulator", simulatorJson(params)}, {"kind", kind}};
+  return storeDataset(p, std::move(d), "simulator", meta, seed);
+}
+
+Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path& csv,
+                                const std::string& name, const std::string& kind,
+                                std::uint64_t seed, int w, int h) {
+  const std::string file = "CSV '" + csv.string() + "'";
+  std::ifstream in(csv);
+  if (!in) return fail("cannot read " + file);
+  std::string line;
+  if (!std::getline(in, line)) return fail(file + " is empty: it needs a header row naming v0..v12, p0..p2");
+  if (line.size() >= 3 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
+  const auto header = splitCsvLine(line);
+  std::map<std::string, int> col;
+  for (int i = 0; i < int(header.size()); ++i) {
+    if (col.count(header[i])) return fail(file + ": column '" + header[i] + "' appears twice");
+    col[header[i]] = i;
+  }
+  std::vector<std::string> missing;
+  for (const char* n : featureNames()) if (!col.count(n)) missing.push_back(n);
+  for (const char* n : targetNames()) if (!col.count(n)) missing.push_back(n);
+  if (!missing.empty()) {
+    std::string m;
+    for (const auto& s : missing) m += (m.empty() ? "" : ", ") + s;
+    return fail(file + " is missing column" + (missing.size() > 1 ? "s " : " ") + m +
+                " (the header must name v0..v12 and p0..p2)");
+  }
+  Dataset d;
+  d.name = name.empty() ? csv.stem().string() : name;
+  d.imageWidth = w;
+  d.imageHeight = h;
+  int number = 0;
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    ++number;
+    const auto f = splitCsvLine(line);
+    const std::string where = file + " row " + std::to_string(number) + " (line " + std::to_string(number + 1) + ")";
+    if (f.size() != header.size())
+      return fail(where + " has " + std::to_string(f.size()) + " fields, the header " + std::to_string(header.size()));
+    auto number_ = [&](const std::string& colName, double& out) -> Result<void> {
+      const std::string& t = f[col.at(colName)];
+      char* end = nullptr;
+      out = std::strtod(t.c_str(), &end);
+      if (t.empty() || end != t.c_str() + t.size())
+        return fail(where + ": " + colName + " '" + t + "' is not a number");
+      if (!std::isfinite(out)) return fail(where + ": " + colName + " is not a finite number ('" + t + "')");
+      return success();
+    };
+    Sample s;
+    for (int k = 0; k < kFeatures; ++k) {
+      HANDEYE_TRY(ok, number_(featureNames()[k], s.v[k]));
+    }
+    for (int k = 0; k < kTargets; ++k) {
+      HANDEYE_TRY(ok, number_(targetNames()[k], s.p[k]));
+    }
+    if (col.count("split")) {
+      auto sp = parseSplit(f[col.at("split")]);
+      if (!sp.ok()) return fail(where + ": " + sp.message());
+      s.split = *sp;
+    }
+    if (col.count("point") && !f[col.at("point")].empty()) {
+      double pt = 0;
+      HANDEYE_TRY(ok, number_("point", pt));
+      if (pt != std::floor(pt) || pt < 0) return fail(where + ": point '" + f[col.at("point")] + "' is not a non-negative integer");
+      s.point = int(pt);
+    }
+    d.rows.push_back(std::move(s));
+  }
+  if (d.rows.empty()) return fail(file + " has a header but no data rows: the dataset would be empty");
+  {
+    // Duplicates and non-finite values, named by CSV row.
+    std::vector<Sample> copy = d.rows;
+    auto checked = checkRows(copy, d.limits());
+    if (!checked.ok()) return fail(file + " " + checked.message());
+  }
+  if (kind.empty()) {
+    bool flat = true;
+    for (const Sample& s : d.rows) flat = flat && s.p[2] == d.rows.front().p[2];
+    d.kind = flat ? "table" : "3d";
+  } else if (kind == "table" || kind == "3d") {
+    d.kind = kind;
+  } else {
+    return fail("--kind '" + kind + "' is not table or 3d");
+  }
+  json meta{{"csv", csv.string()}, {"kind", d.kind}};
+  return storeDataset(p, std::move(d), "csv", meta, seed);
+}
+
+Result<Estimator> estimatorOf(const project::LocModelRecord& m, int axes) {
+  if (m.kind == "ann" || m.kind == "ann3") {
+    auto model = AnnModel::fromJson(m.modelJson);
+    if (!model.ok()) return fail("model " + std::to_string(m.id) + ": " + model.message());
+    auto shared = std::make_shared<AnnModel>(std::move(*model));
+    return Estimator([shared, axes](const Sample& s) -> std::optional<Target> {
+      double y[kTargets] = {0, 0, std::numeric_limits<double>::quiet_NaN()};
+      shared->predict(s.v, y);
+      if (axes < 3) y[2] = std::numeric_limits<double>::quiet_NaN();
+      return Target{y[0], y[1], y[2]};
+    });
+  }
+  if (m.kind == "gp") {
+    auto model = GpModel::fromJson(m.modelJson);
+    if (!model.ok()) return fail("model " + std::to_string(m.id) + ": " + model.message());
+    auto shared = std::make_shared<GpModel>(std::move(*model));
+    return Estimator([shared, axes](const Sample& s) -> std::optional<Target> {
+      double y[kTargets] = {0, 0, std::numeric_limits<double>::quiet_NaN()};
+      shared->predict(s.v, y);
+      if (axes < 3) y[2] = std::numeric_limits<double>::quiet_NaN();
+      return Target{y[0], y[1], y[2]};
+    });
+  }
+  return fail("unknown model kind '" + m.kind + "'");
+}
+
+Result<json> train(project::Project& p, const TrainRequest& req, const TrainProgress& progress) {
+  if (std::find(kKinds.begin(), kKinds.end(), req.model) == kKinds.end())
+    return fail("--model '" + req.model + "' is not ann, ann3 or gp");
+  HANDEYE_TRY(ds, loadDataset(p, req.dataset));
+  const Dataset& d = ds->data;
+  const auto trainRows = rowsOf(d.rows, Split::Train), testRows = rowsOf(d.rows, Split::Test);
+  if (testRows.size() < 5)
+    return fail("the test split of dataset '" + d.name + "' has " + std::to_string(testRows.size()) +
+                " rows; at least 5 are needed");
+  const bool is3d = d.axes() == 3;
+  auto headline = [&](const ErrorStats& s) { return is3d ? s.mean3d / 10 : s.mean2d; };  // cm
+  json summary, settings;
+  project::LocModelRecord rec;
+  rec.dataset = ds->record.id;
+  rec.kind = req.model;
+  rec.seed = req.seed;
+  if (req.model == "gp") {
+    GpParams gp;
+    gp.seed = req.seed;
+    settings = {{"population", gp.population}, {"generations", gp.generations}, {"max_genes", gp.maxGenes},
+                {"max_depth", gp.maxDepth}, {"tournament", gp.tournament}, {"crossover", gp.crossover},
+                {"validation_fraction", gp.validationFraction},
+                {"functions", {"add", "sub", "mul", "div", "sin", "cos", "abs", "atan2", "min", "max"}}};
+    int lastAxis = -1;
+    HANDEYE_TRY(model, trainGp(d, trainRows, gp, [&](int axis, int gen, double err) {
+      if (!progress) return true;
+      if (axis != lastAxis || gen % 20 == 0) {
+        lastAxis = axis;
+        return progress("gp axis " + std::to_string(axis) + " generation " + std::to_string(gen) +
+                        " error " + std::to_string(err * 100) + " cm", nullptr);
+      }
+      return true;
+    }));
+    rec.modelJson = model->toJson();
+    HANDEYE_TRY(est, estimatorOf(rec, d.axes()));
+    const ErrorStats te = errorStats(d, testRows, *est), tr = errorStats(d, trainRows, *est);
+    json formulas = json::array(), fronts = json::array();
+    for (const auto& f : model->formulas) formulas.push_back(f.text());
+    for (const auto& fr : model->fronts) {
+      json a = json::array();
+      for (const auto& f : fr) a.push_back({{"size", f.size()}, {"train_error_cm", 100 * f.trainError}, {"validation_error_cm", 100 * f.validationError}});
+      fronts.push_back(a);
+    }
+    summary = {{"test_mean_cm", headline(te)}, {"train_mean_cm", headline(tr)}, {"formulas", formulas},
+               {"pareto_fronts", fronts}};
+  } else {
+    AnnParams ap = req.model == "ann3" ? AnnParams::ann3() : AnnParams::paper(req.hidden > 0 ? req.hidden : 10);
+    if (req.model == "ann3" && req.hidden > 0) ap.hidden = {req.hidden, req.hidden};
+    if (req.runs > 0) ap.runs = req.runs;
+    ap.seed = req.seed;
+    settings = {{"hidden", ap.hidden}, {"learning_rate", ap.learningRate}, {"momentum", ap.momentum},
+                {"optimizer", ap.adam ? "adam" : "sgd-momentum"}, {"batch", ap.batch},
+                {"max_epochs", ap.maxEpochs}, {"patience", ap.patience},
+                {"validation_fraction", ap.validationFraction}, {"runs", ap.runs},
+                {"activation", req.model == "ann3" ? "tanh" : "sigmoid"}};
+    HANDEYE_TRY(runs, trainAnn(d, trainRows, ap, [&](int run, const CurvePoint& cp) {
+      if (!progress) return true;
+      return progress("run " + std::to_string(run + 1) + "/" + std::to_string(ap.runs), &cp);
+    }));
+    json perRun = json::array();
+    double bestTest = 1e300, sumTest = 0;
+    for (const AnnRun& r : *runs) {
+      auto est = [&r](const Sample& s) -> std::optional<Target> {
+        double y[kTargets] = {0, 0, std::numeric_limits<double>::quiet_NaN()};
+        r.model.predict(s.v, y);
+        return Target{y[0], y[1], y[2]};
+      };
+      const ErrorStats te = errorStats(d, testRows, est), tr = errorStats(d, trainRows, est);
+      perRun.push_back({{"validation_rmse_cm", 100 * r.validationRmse}, {"test_mean_cm", headline(te)},
+                        {"train_mean_cm", headline(tr)}, {"epochs", r.model.epochs}});
+      bestTest = std::min(bestTest, headline(te));
+      sumTest += headline(te);
+    }
+    const AnnRun& chosen = bestRun(*runs);
+    const int chosenIndex = int(&chosen - runs->data());
+    json curve = json::array();
+    for (const auto& cp : chosen.curve)
+      curve.push_back({cp.axis, cp.epoch, 100 * cp.trainRmse, 100 * cp.validationRmse});
+    rec.modelJson = chosen.model.toJson();
+    summary = {{"runs", perRun},
+               {"chosen_run", chosenIndex + 1},
+               {"chosen_by", "lowest error on the held-out part of the training rows"},
+               {"test_mean_cm", perRun[chosenIndex]["test_mean_cm"]},
+               {"test_best_of_runs_cm", bestTest},
+               {"test_average_of_runs_cm", sumTest / double(runs->size())},
+               {"epochs", chosen.model.epochs},
+               {"curve", curve},
+               {"curve_columns", {"axis", "epoch", "train_rmse_cm", "validation_rmse_cm"}}};
+  }
+  summary["metric"] = is3d ? "mean 3D error (cm)" : "mean 2D error (cm)";
+  summary["train_rows"] = trainRows.size();
+  summary["test_rows"] = testRows.size();
+  rec.settingsJson = settings.dump();
+  rec.summaryJson = summary.dump();
+  HANDEYE_TRY(id, p.locStore().addModel(rec));
+  summary["model_id"] = *id;
+  summary["model"] = req.model;
+  summary["dataset"] = d.name;
+  summary["settings"] = settings;
+  return summary;
+}
+
+Result<json> evaluate(project::Project& p, const std::string& dataset, const std::filesystem::path& scatterPng) {
+  HANDEYE_TRY(ds, loadDataset(p, dataset));
+  const Dataset& d = ds->data;
+  const auto trainRows = rowsOf(d.rows, Split::Train), testRows = rowsOf(d.rows, Split::Test);
+  if (testRows.size() < 5)
+    return fail("the test split of dataset '" + d.name + "' has " + std::to_string(testRows.size()) +
+                " rows; at least 5 are needed");
+  std::vector<std::pair<std::string, Estimator>> estimators;
+  json models = json::object();
+  for (const std::string& kind : kKinds) {
+    HANDEYE_TRY(m, p.locStore().latestModel(ds->record.id, kind));
+    if (!*m) continue;
+    HANDEYE_TRY(est, estimatorOf(**m, d.axes()));
+    estimators.emplace_back(kind, *est);
+  }
+  SimulatorParams sp = ds->simulator.value_or(SimulatorParams{});
+  const Simulator sim(sp);
+  auto flat = [&](Estimator e) -> Estimator {
+    if (d.axes() == 3) return e;
+    return [e](const Sample& s) -> std::optional<Target> {
+      auto t = e(s);
+      if (t) (*t)[2] = std::numeric_limits<double>::quiet_NaN();
+      return t;
+    };
+  };
+  estimators.emplace_back("baseline", flat(triangulation(sim.nominal())));
+  if (ds->simulator) estimators.emplace_back("floor", flat(noiseFloor(sim.truth())));
+  json relative = json::array();
+  bool hasRelative = !rowsOf(d.rows, Split::Relative).empty();
+  std::map<std::string, std::vector<RelativeRow>> rel;
+  for (const auto& [name, est] : estimators) {
+    int missed = 0;
+    const ErrorStats te = errorStats(d, testRows, est, &missed), tr = errorStats(d, trainRows, est);
+    models[name] = {{"test", statsJson(te)}, {"train", statsJson(tr)}};
+    if (missed) models[name]["test"]["missed"] = missed;
+    if (hasRelative) rel[name] = relativeTable(d, est);
+  }
+  if (hasRelative && !rel.empty()) {
+    const auto& first = rel.begin()->second;
+    for (std::size_t i = 0; i < first.size(); ++i) {
+      json row{{"dx_cm", first[i].dx}, {"dy_cm", first[i].dy}};
+      for (const auto& [name, rows] : rel)
+        if (i < rows.size()) row[name] = {rows[i].estX, rows[i].estY};
+      relative.push_back(row);
+    }
+  }
+  std::vector<std::pair<std::string, Estimator>> panels;
+  for (const auto& e : estimators)
+    if (e.first != "floor") panels.push_back(e);
+  const cv::Mat plot = scatterPlot(d, testRows, panels);
+  std::vector<std::uint8_t> png;
+  if (!cv::imencode(".png", plot, png)) return fail("cannot encode the scatter plot");
+  json result{{"dataset", d.name}, {"kind", d.kind}, {"models", models},
+              {"test_rows", testRows.size()}, {"train_rows", trainRows.size()}};
+  if (hasRelative) result["relative"] = relative;
+  if (ds->simulator) result["simulator"] = simulatorJson(*ds->simulator);
+  project::LocEvaluationRecord ev;
+  ev.dataset = ds->record.id;
+  ev.resultJson = result.dump();
+  ev.scatterPng = png;
+  if (!scatterPng.empty()) {
+    std::ofstream out(scatterPng, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+    out.close();
+    if (!out) return fail("cannot write '" + scatterPng.string() + "'");
+    result["scatter"] = scatterPng.string();
+  }
+  if (!p.readOnly()) {
+    HANDEYE_TRY(id, p.locStore().addEvaluation(ev));
+    result["evaluation_id"] = *id;
+  }
+  return result;
+}
+
+Result<std::vector<std::string>> exportModel(project::Project& p, const std::string& dataset,
+                                             const std::string& kind, const std::filesystem::path& dir) {
+  if (std::find(kKinds.begin(), kKinds.end(), kind) == kKinds.end())
+    return fail("model '" + kind + "' is not ann, ann3 or gp");
+  HANDEYE_TRY(ds, loadDataset(p, dataset));
+  HANDEYE_TRY(m, p.locStore().latestModel(ds->record.id, kind));
+  if (!*m) return fail("dataset '" + ds->record.name + "' has no trained " + kind + " model; run `handeye locate train --model " + kind + "` first");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return fail("cannot create '" + dir.string() + "': " + ec.message());
+  std::vector<std::string> files;
+  const std::string ns = "handeye_localize_" + kind;
+  auto put = [&](const std::string& name, const std::string& text) -> Result<void> {
+    HANDEYE_TRY(w, writeFile(dir / name, text));
+    files.push_back((dir / name).string());
+    return success();
+  };
+  HANDEYE_TRY(j, put(kind + ".json", json::parse((*m)->modelJson).dump(2) + "\n"));
+  if (kind == "gp") {
+    HANDEYE_TRY(model, GpModel::fromJson((*m)->modelJson));
+    HANDEYE_TRY(h, put(kind + ".h", gpHeader(*model, ns)));
+    HANDEYE_TRY(t, put(kind + ".txt", gpText(*model)));
+  } else {
+    HANDEYE_TRY(model, AnnModel::fromJson((*m)->modelJson));
+    HANDEYE_TRY(header, annHeader(*model, ns));
+    HANDEYE_TRY(h, put(kind + ".h", *header));
+    HANDEYE_TRY(o, writeOnnx(*model, dir / (kind + ".onnx")));
+    files.push_back((dir / (kind + ".onnx")).string());
+  }
+  return files;
+}
+
+Result<json> sweep(project::Project& p, const std::string& dataset, int from, int to, int trials,
+                   std::uint64_t seed, const std::function<bool(int, int)>& progress) {
+  if (from < 1 || to < from || to > 256) return fail("--from / --to must satisfy 1 <= from <= to <= 256");
+  if (trials < 1) return fail("--trials must be at least 1");
+  HANDEYE_TRY(ds, loadDataset(p, dataset));
+  const Dataset& d = ds->data;
+  const auto trainRows = rowsOf(d.rows, Split::Train), testRows = rowsOf(d.rows, Split::Test);
+  json rows = json::array();
+  for (int h = from; h <= to; ++h) {
+    std::vector<double> errs;
+    for (int t = 0; t < trials; ++t) {
+      if (progress && !progress(h, t)) return fail("sweep cancelled");
+      AnnParams ap = AnnParams::paper(h);
+      ap.runs = 1;
+      ap.seed = seed * 7919 + std::uint64_t(h) * 131 + std::uint64_t(t);
+      HANDEYE_TRY(runs, trainAnn(d, trainRows, ap));
+      const AnnModel& m = runs->front().model;
+      double e = 0;
+      for (int r : testRows) e += std::abs(m.predict(d.rows[r].v)[0] - d.rows[r].p[0]);
+      errs.push_back(100 * e / double(testRows.size()));
+    }
+    double mean = 0;
+    for (double e : errs) mean += e / double(errs.size());
+    rows.push_back({{"hidden", h}, {"min_cm", *std::min_element(errs.begin(), errs.end())},
+                    {"mean_cm", mean}, {"max_cm", *std::max_element(errs.begin(), errs.end())}});
+  }
+  return json{{"dataset", d.name}, {"axis", "x"}, {"trials", trials}, {"metric", "mean |x error| on the test rows (cm)"}, {"rows", rows}};
+}
+
+}  // namespace handeye::localization
