@@ -83,6 +83,7 @@ int trainNet(Mlp& net, const std::vector<double>& X, const std::vector<double>& 
 
   const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
   std::int64_t adamStep = 0;
+  double lr = p.learningRate;
   auto apply = [&](double scale) {
     ++adamStep;
     for (int l = 0; l < L; ++l) {
@@ -96,9 +97,9 @@ int trainNet(Mlp& net, const std::vector<double>& X, const std::vector<double>& 
             m[i] = b2 * m[i] + (1 - b2) * gi * gi;
             const double vh = v[i] / (1 - std::pow(b1, double(adamStep)));
             const double mh = m[i] / (1 - std::pow(b2, double(adamStep)));
-            param[i] -= p.learningRate * vh / (std::sqrt(mh) + eps);
+            param[i] -= lr * vh / (std::sqrt(mh) + eps);
           } else {
-            v[i] = p.momentum * v[i] - p.learningRate * gi;
+            v[i] = p.momentum * v[i] - lr * gi;
             param[i] += v[i];
           }
         }
@@ -152,6 +153,10 @@ int trainNet(Mlp& net, const std::vector<double>& X, const std::vector<double>& 
       sinceBest = 0;
     } else if (++sinceBest >= p.patience) {
       break;
+    } else if (p.adam && p.patience >= 5 && sinceBest % (p.patience / 5) == 0) {
+      // Adam (ann3): halve the step on a plateau and continue from the best weights.
+      lr *= 0.5;
+      net = best;
     }
     if (progress && (epoch % 10 == 0 || epoch == 1)) {
       CurvePoint cp{axisLabel, epoch, mse(fit), h};
@@ -224,7 +229,7 @@ AnnParams AnnParams::ann3() {
   p.momentum = 0;
   p.batch = 16;
   p.maxEpochs = 1500;
-  p.patience = 150;
+  p.patience = 200;
   p.runs = 3;
   return p;
 }

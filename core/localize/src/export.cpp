@@ -111,7 +111,7 @@ Result<std::string> annHeader(const AnnModel& m, const std::string& ns) {
   for (const auto& d : *layers) width = std::max(width, d.out);
   s << "\n/// out[k] = position along axis k (metres) for the raw features v.\n"
     << "inline void predict(const double v[kInputs], double out[kAxes]) {\n"
-    << "  double a[" << width << "], b[" << width << "];\n"
+    << "  double a[" << width << "]" << (layers->size() > 2 ? ", b[" + std::to_string(width) + "]" : std::string()) << ";\n"
     << "  const double* in = v;\n";
   for (std::size_t l = 0; l < layers->size(); ++l) {
     const DenseLayer& d = (*layers)[l];
