@@ -49,6 +49,25 @@ else
   echo "== the evolution plugin is not loaded: skipping evolve run / export / graph / apply"
 fi
 
+have_localization=0
+"$hy" plugins --json | grep -q '"id":"localization"' && have_localization=1
+if ((have_localization)); then
+  # The demo project holds the simulator's table dataset (section 5.1 of paper 002).
+  echo "== locate train: the paper's ANN (one 13-10-1 network per axis, 10 runs)"
+  "$hy" locate train "$project" --model ann
+  echo "== locate train: ann3 (one 3-output network, Adam; 1 run)"
+  "$hy" locate train "$project" --model ann3 --runs 1
+  echo "== locate train: GP symbolic regression"
+  "$hy" locate train "$project" --model gp
+  echo "== locate evaluate: the localization table (Table 2, per-axis mm, Table 3)"
+  "$hy" locate evaluate "$project" --scatter "$out/localization-scatter.png"
+  echo "== locate export"
+  rm -rf "$out/localization"
+  for m in ann ann3 gp; do "$hy" locate export "$project" "$m" --out "$out/localization"; done
+else
+  echo "== the localization plugin is not loaded: skipping locate train / evaluate / export"
+fi
+
 echo "== screenshots"
 shots=()
 for page in $("$hy" screenshot --list-pages); do
@@ -65,5 +84,9 @@ if ((have_evolution)); then
   [[ -f "$out/graph.svg" ]] && echo "  graph         $out/graph.svg"
   echo "  graph (dot)   $out/graph.dot"
   echo "  applied       $out/applied/   (masks and overlays of icub_01, icub_12)"
+fi
+if ((have_localization)); then
+  echo "  localization  $out/localization/   (ann.onnx, ann.h, ann.json, ann3.*, gp.h, gp.txt)"
+  echo "  Fig. 8        $out/localization-scatter.png"
 fi
 for s in "${shots[@]}"; do echo "  screenshot    $s"; done

@@ -535,12 +535,21 @@ int runDemoCommand(const QString& sub, const QStringList& args, api::CommandIO& 
       classNames.append(fromStd(c.name));
       classList << fromStd(c.name);
     }
+  QJsonArray locNames;
+  QStringList locList;
+  if (auto sets = opened.value()->locStore().datasets())
+    for (const auto& d : sets.value()) {
+      locNames.append(fromStd(d.name));
+      locList << QStringLiteral("%1 (%2 rows)").arg(fromStd(d.name)).arg(d.rowCount);
+    }
   if (io.json)
     printJson(io, QJsonObject{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
-                              {"seed", qint64(seed)}, {"images", imageCount}, {"classes", classNames}});
+                              {"seed", qint64(seed)}, {"images", imageCount}, {"classes", classNames},
+                              {"localization_datasets", locNames}});
   else
     io.out << "created demo project " << file << ": " << imageCount << " images, classes "
-           << classList.join(", ") << " (seed " << seed << ")\n";
+           << classList.join(", ") << ", localization dataset " << locList.join(", ") << " (seed "
+           << seed << ")\n";
   return kExitOk;
 }
 

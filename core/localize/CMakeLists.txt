@@ -8,3 +8,4 @@ handeye_add_library(localize SOURCES ${localize_sources}
   PUBLIC_LIBS handeye::common opencv_core Eigen3::Eigen
   PRIVATE_LIBS opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json onnx_proto
                protobuf::libprotobuf)
+add_subdirectory(store)

@@ -13,7 +13,7 @@ handeye_add_plugin(localization
   LOGIC ${localization_logic_sources}
   ${localization_widget_args}
   PLUGIN localizationplugin.cpp
-  LOGIC_LIBS handeye::project handeye::localize handeye::cgp handeye::imaging
+  LOGIC_LIBS handeye::project handeye::localize handeye::localize_store handeye::cgp handeye::imaging
              nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 if(localization_widget_sources)
   target_compile_definitions(localization PRIVATE HANDEYE_LOCALIZATION_HAVE_PAGE=1)

@@ -2,7 +2,7 @@
 file(GLOB demo_sources CONFIGURE_DEPENDS src/*.cpp)
 handeye_add_library(demo SOURCES ${demo_sources}
   PUBLIC_LIBS handeye::common handeye::project opencv_core
-  PRIVATE_LIBS handeye::imaging opencv_imgproc)
+  PRIVATE_LIBS handeye::imaging handeye::localize_store opencv_imgproc)
 
 # demo_contact_sheet OUT.png [SEED]: both tasks with their ground truth (docs/demo-tasks.png).
 add_executable(demo_contact_sheet tools/contactsheet.cpp)

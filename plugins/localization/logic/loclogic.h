@@ -5,6 +5,7 @@
 
 #include <handeye/common/result.h>
 #include <handeye/localize/ann.h>
+#include <handeye/localize/datasetstore.h>
 #include <handeye/localize/evaluate.h>
 #include <handeye/localize/features.h>
 #include <handeye/localize/simulator.h>
@@ -21,25 +22,12 @@
 
 namespace handeye::localization {
 
-/// A stored dataset with its rows converted for core/localize.
-struct LoadedDataset {
-  project::LocDatasetRecord record;
-  localize::Dataset data;
-  std::optional<localize::SimulatorParams> simulator;  ///< set for simulated datasets
-};
+using localize::LoadedDataset;
+using localize::StoredDataset;
+using localize::loadDataset;
+using localize::storeDataset;
 
-/// The dataset `name`, or the newest when name is empty.
-Result<LoadedDataset> loadDataset(project::Project& p, const std::string& name);
-
-/// What a new dataset holds.
-struct StoredDataset {
-  project::Id id = 0;
-  std::string name;
-  int rows = 0, train = 0, test = 0, relative = 0, flagged = 0, rejected = 0;
-};
-
-/// Simulates the table (section 5.1) or 3D (section 5.2) dataset and stores it; the name
-/// defaults to the kind. Rows get an 80/20 split (seeded).
+/// Simulates and stores the table or 3D dataset (localize::simulateDataset).
 Result<StoredDataset> simulate(project::Project& p, const std::string& kind, std::uint64_t seed,
                                const std::string& name);
 
@@ -48,11 +36,6 @@ Result<StoredDataset> simulate(project::Project& p, const std::string& kind, std
 Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path& csv,
                                 const std::string& name, const std::string& kind,
                                 std::uint64_t seed, int imageWidth, int imageHeight);
-
-/// Stores `data` (checked, split assigned) as a new dataset.
-Result<StoredDataset> storeDataset(project::Project& p, localize::Dataset data,
-                                   const std::string& source, const nlohmann::json& meta,
-                                   std::uint64_t seed);
 
 struct TrainRequest {
   std::string dataset;     ///< empty: the newest

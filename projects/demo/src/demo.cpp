@@ -1,4 +1,5 @@
 #include <handeye/demo/demo.h>
+#include <handeye/localize/datasetstore.h>
 
 #include "render.h"
 
@@ -481,6 +482,9 @@ Result<void> createDemoProject(const std::filesystem::path& out, std::uint64_t s
       }
     }
   }
+  // The localization task: the simulator's table dataset (section 5.1 of paper 002), 0.5 s.
+  auto loc = localize::simulateDataset(p, "table", seed, "table");
+  if (!loc) return fail("demo project '" + out.string() + "': cannot store the localization dataset: " + loc.message());
   return success();
 }
 

@@ -56,7 +56,7 @@ struct GpModel {
 struct GpParams {
   int population = 300;
   int generations = 120;
-  int maxGenes = 4;
+  int maxGenes = 8;
   int maxDepth = 4;
   int tournament = 4;
   double crossover = 0.6;

@@ -28,7 +28,8 @@ std::vector<DemoImage> naoHandTask(std::uint64_t seed = 1, cv::Size size = {320,
 /// cases); 10 training + 4 validation images. Class "icub-fingertips".
 std::vector<DemoImage> icubFingertipTask(std::uint64_t seed = 2, cv::Size size = {320, 240});
 
-/// Creates OUT.handeye with both tasks (classes "nao-hand" and "icub-fingertips"). Fails when
+/// Creates OUT.handeye with both tasks (classes "nao-hand" and "icub-fingertips") and the
+/// simulated localization dataset "table" (1033 rows). Fails when
 /// the file exists. Deterministic: the same seed gives byte-identical images and masks.
 Result<void> createDemoProject(const std::filesystem::path& out, std::uint64_t seed = 1);
 
