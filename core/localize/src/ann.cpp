@@ -159,7 +159,7 @@ int trainNet(Mlp& net, const std::vector<double>& X, const std::vector<double>& 
       net = best;
     }
     if (progress && (epoch % 10 == 0 || epoch == 1)) {
-      CurvePoint cp{axisLabel, epoch, mse(fit), h};
+      CurvePoint cp{0, axisLabel, epoch, mse(fit), h};
       if (!progress(cp)) return -1;
     }
   }
@@ -364,7 +364,8 @@ Result<std::vector<AnnRun>> trainAnn(const Dataset& data, const std::vector<int>
     AnnRun out;
     out.model = base;
     bool cancelled = false;
-    auto cb = [&](const CurvePoint& cp) {
+    auto cb = [&](CurvePoint cp) {
+      cp.run = run;
       out.curve.push_back(cp);
       if (progress && !progress(run, cp)) cancelled = true;
       return !cancelled;

@@ -50,6 +50,7 @@ class Mlp {
 /// One point of a training curve: root-mean-square errors in metres on the rows the network
 /// learns from and on the held-out rows that decide when to stop.
 struct CurvePoint {
+  int run = 0;   ///< the training run (0-based)
   int axis = 0;  ///< the axis of a per-axis network; -1 for a network of all axes
   int epoch = 0;
   double trainRmse = 0;
