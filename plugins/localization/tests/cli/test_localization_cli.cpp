@@ -225,6 +225,30 @@ TEST(LocateCli, SimulateTrainEvaluateExport) {
   EXPECT_EQ(line.rfind("x = ", 0), 0u);
 }
 
+TEST(LocateCli, SweepAndThe3dSet) {
+  TempDir dir;
+  const fs::path f = copyTable(dir);
+  Output sw = run({"locate", "sweep", q(f), "--from", "2", "--to", "3", "--trials", "2", "--json"});
+  ASSERT_EQ(sw.exitCode, 0) << sw.err;
+  const json sj = lastJson(sw.out);
+  ASSERT_EQ(sj["rows"].size(), 2u);
+  for (const auto& r : sj["rows"]) {
+    EXPECT_LE(r["min_cm"].get<double>(), r["mean_cm"].get<double>());
+    EXPECT_LE(r["mean_cm"].get<double>(), r["max_cm"].get<double>());
+  }
+  Output s3 = run({"locate", "simulate", q(f), "--dataset", "3d", "--seed", "2", "--json"});
+  ASSERT_EQ(s3.exitCode, 0) << s3.err;
+  EXPECT_EQ(lastJson(s3.out)["rows"].get<int>(), 1036);
+  Output t = run({"locate", "train", q(f), "--model", "ann", "--runs", "1", "--hidden", "4", "--dataset", "3d"});
+  ASSERT_EQ(t.exitCode, 0) << t.err;
+  Output e = run({"locate", "evaluate", q(f), "--dataset", "3d", "--json"});
+  ASSERT_EQ(e.exitCode, 0) << e.err;
+  const json ej = lastJson(e.out);
+  EXPECT_TRUE(ej["models"]["ann"]["test"]["mean_abs_mm"][2].is_number());  // z for a 3D model
+  EXPECT_TRUE(ej["models"]["ann"]["test"]["mean_3d_mm"].is_number());
+  EXPECT_FALSE(ej.contains("relative"));
+}
+
 TEST(LocateCli, ImportChecksEverythingFirst) {
   TempDir dir;
   const fs::path f = newProject(dir);
