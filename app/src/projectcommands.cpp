@@ -81,6 +81,15 @@ int projectInfo(const QStringList& args, api::CommandIO& io) {
   if (!runs) return reportError(io, fromStd(runs.message()));
   auto artefacts = pr.artefacts();
   if (!artefacts) return reportError(io, fromStd(artefacts.message()));
+  // Localization datasets (schema 4); an older file opened read-only has none yet.
+  QJsonArray locArray;
+  QStringList locText;
+  if (auto sets = pr.locStore().datasets())
+    for (const auto& d : sets.value()) {
+      locArray.append(QJsonObject{{"name", fromStd(d.name)}, {"kind", fromStd(d.kind)}, {"rows", d.rowCount},
+                                  {"rejected", d.rejectedCount}});
+      locText << QStringLiteral("%1 (%2, %3 rows)").arg(fromStd(d.name), fromStd(d.kind)).arg(d.rowCount);
+    }
   auto journal = pr.journalMode();
   const QString journalText = journal ? fromStd(journal.value()) : QStringLiteral("unknown");
 
@@ -99,7 +108,8 @@ int projectInfo(const QStringList& args, api::CommandIO& io) {
                                                     {"unused", perRole["unused"]}}},
                               {"classes", classArray},
                               {"runs", runArray},
-                              {"artefacts", int(artefacts.value().size())}});
+                              {"artefacts", int(artefacts.value().size())},
+                              {"localization", locArray}});
     return kExitOk;
   }
   io.out << "project    " << QFileInfo(file).absoluteFilePath() << '\n'
@@ -112,6 +122,7 @@ int projectInfo(const QStringList& args, api::CommandIO& io) {
     io.out << "  run " << r.id << "  " << fromStd(r.status) << "  class " << fromStd(r.className)
            << "  seed " << r.seed << '\n';
   io.out << "artefacts  " << artefacts.value().size() << '\n';
+  io.out << "localization " << (locText.isEmpty() ? QStringLiteral("none") : locText.join(", ")) << '\n';
   io.out.flush();
   return kExitOk;
 }
