@@ -354,6 +354,42 @@ TEST(LocateCli, CaptureFromSimulatorAndReplay) {
   ASSERT_TRUE(localize::writeReplayFolder(dir / "grey", frames).ok());
   expectRefused(f, {"locate", "capture", q(f), "--replay", q(dir / "grey"), "--name", "grey"},
                 "found the object in none of the 32 frames; nothing stored");
+  // An evolved CGP filter of the project as the segmentation: node 0 = R - G (inputs grey, R,
+  // G, ...), foreground above 60, stored as the best of a run.
+  {
+    auto p = project::Project::open(f);
+    ASSERT_TRUE(p.ok());
+    project::RunRecord rr;
+    rr.status = "finished";
+    rr.className = "red-block";
+    rr.engineVersion = "test";
+    rr.datasetJson = "{}";
+    auto id = (*p)->runStore().createRun(rr);
+    ASSERT_TRUE(id.ok()) << id.message();
+    project::EpochWrite ep;
+    project::BestRecord b;
+    b.genomeJson = R"({"format":"handeye-cgp-genome","version":1,"threshold":60,"inverted":false,)"
+                   R"("nodes":[{"f":"sub","c0":2,"c1":3,"p0":0,"p1":0,"p2":0,"gf":0,"go":0}]})";
+    ep.bests.push_back(b);
+    ASSERT_TRUE((*p)->runStore().writeEpoch(*id, ep).ok());
+  }
+  Output cg = run({"locate", "capture", q(f), "--replay", q(dir / "rec"), "--filter", "1", "--name", "cgp", "--json"});
+  ASSERT_EQ(cg.exitCode, 0) << cg.err;
+  {
+    auto p = project::Project::open(f, true);
+    auto a = (*p)->locStore().rows((*p)->locStore().dataset("replayed")->id);
+    auto b = (*p)->locStore().rows((*p)->locStore().dataset("cgp")->id);
+    ASSERT_EQ(a->size(), b->size());
+    int compared = 0;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      if (!(*a)[i].rejection.empty() || !(*b)[i].rejection.empty()) continue;
+      ++compared;
+      EXPECT_NEAR((*a)[i].v[0], (*b)[i].v[0], 1.5);  // both filters find the same block
+      EXPECT_NEAR((*a)[i].v[3], (*b)[i].v[3], 1.5);
+    }
+    EXPECT_GT(compared, 20);
+  }
+  expectRefused(f, {"locate", "capture", q(f), "--replay", q(dir / "rec"), "--filter", "7"}, "run 7 does not exist");
   expectRefused(f, {"locate", "capture", q(f), "--replay", q(dir / "rec"), "--from-simulator"},
                 "give exactly one of --from-simulator and --replay DIR", 2);
 }
