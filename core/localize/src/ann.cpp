@@ -223,13 +223,13 @@ AnnParams AnnParams::paper(int hiddenNeurons) {
 AnnParams AnnParams::ann3() {
   AnnParams p;
   p.kind = "ann3";
-  p.hidden = {64, 64};
+  p.hidden = {32, 32};
   p.adam = true;
   p.learningRate = 0.003;
   p.momentum = 0;
-  p.batch = 16;
-  p.maxEpochs = 1500;
-  p.patience = 200;
+  p.batch = 8;
+  p.maxEpochs = 3000;
+  p.patience = 400;
   p.runs = 3;
   return p;
 }

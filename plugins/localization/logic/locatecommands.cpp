@@ -227,12 +227,12 @@ int trainCommand(const QStringList& args, api::CommandIO& io) {
                  "networks (one 13-H-1 sigmoid network per axis, back-propagation with learning "
                  "rate 0.35 and momentum 0.1, stopped when a held-out 25 % of the training rows "
                  "converges; 10 runs, the best by held-out error is kept). ann3: one 3-output "
-                 "network, two tanh layers of 64, Adam. gp: symbolic regression.");
+                 "network, two tanh layers of 32, Adam. gp: symbolic regression.");
   inv.positional("project", "The project file (*.handeye).", "PROJECT");
   inv.parser.addOption({"model", "ann, ann3 or gp (default ann).", "MODEL", "ann"});
   inv.parser.addOption({"dataset", "Dataset name (default: the newest).", "NAME"});
   inv.parser.addOption({"seed", "Seed (default 1).", "N"});
-  inv.parser.addOption({"hidden", "Hidden neurons (ann default 10; ann3: width of both layers, default 64).", "N"});
+  inv.parser.addOption({"hidden", "Hidden neurons (ann default 10; ann3: width of both layers, default 32).", "N"});
   inv.parser.addOption({"runs", "Independent runs (ann default 10, ann3 default 3).", "N"});
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   auto seed = seedOption(inv.parser);

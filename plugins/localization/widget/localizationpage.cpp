@@ -182,7 +182,7 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   connect(m_modelBox, &QComboBox::currentTextChanged, this, [this](const QString& m) {
     m_hiddenBox->setEnabled(m != "gp");
     m_runsBox->setEnabled(m != "gp");
-    m_hiddenBox->setValue(m == "ann3" ? 64 : 10);
+    m_hiddenBox->setValue(m == "ann3" ? 32 : 10);
     m_runsBox->setValue(m == "ann3" ? 3 : 10);
   });
   if (m_host) connect(m_host, &api::HostContext::projectChanged, this, [this] { reload(); });

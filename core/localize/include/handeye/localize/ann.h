@@ -74,7 +74,8 @@ struct AnnParams {
   std::uint64_t seed = 1;
   /// The paper's network (13-H-1 per axis, sigmoid, online back-propagation).
   static AnnParams paper(int hiddenNeurons = 10);
-  /// The beyond-the-paper network: 13-64-64-axes, tanh, Adam (lr 0.003), batches of 16.
+  /// The beyond-the-paper network: 13-32-32-axes, tanh, Adam (lr 0.003, halved on plateaus),
+  /// batches of 8, patience 400 epochs.
   static AnnParams ann3();
 };
 
