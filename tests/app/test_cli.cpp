@@ -192,8 +192,11 @@ class CliTest : public QObject {
       }
       ++checked;
     }
-    // project x8, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins.
-    QCOMPARE(checked, QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so")) ? 22 : 11);
+    // project x8, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins;
+    // locate x7 with the localization plugin.
+    const int expected = (QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so")) ? 22 : 11) +
+                         (QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/liblocalization.so")) ? 7 : 0);
+    QCOMPARE(checked, expected);
   }
 
   void unknownCommandAndUsage() {

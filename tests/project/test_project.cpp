@@ -314,7 +314,8 @@ TEST_F(ProjectTest, OpenRefusesNewerSchemaUntouched) {
     auto r = Project::open(full, readOnly);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.message(), "project '" + full.string() +
-                               "' has schema version 7; this build reads up to 2");
+                               "' has schema version 7; this build reads up to " +
+                               std::to_string(Project::kSchemaVersion));
     EXPECT_EQ(fileBytes(full), before);
     expectNoSidecars(full);
   }
@@ -336,7 +337,7 @@ TEST_F(ProjectTest, ReopenKeepsData) {
   auto loaded = (*p)->loadImage((*imgs)[3].id);
   ASSERT_TRUE(loaded.ok());
   EXPECT_TRUE(sameMat(*loaded, randomImage(96, 64, CV_8UC3, 3)));
-  EXPECT_EQ((*p)->schemaVersion(), 2);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
 }
 
 TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
@@ -361,7 +362,7 @@ TEST_F(ProjectTest, MigratesVersion1FileToVersion2) {
   }
   auto p = Project::open(old);
   ASSERT_TRUE(p.ok()) << p.message();
-  EXPECT_EQ((*p)->schemaVersion(), 2);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
   auto cls = (*p)->classByName("hand");
   ASSERT_TRUE(cls.ok());
   ASSERT_TRUE(cls->has_value());
@@ -1477,4 +1478,93 @@ int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--sigkill-writer") == 0) return sigkillWriter(argv[2]);
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
+}
+
+// ---- LocalizationStore (schema v4) ------------------------------------------------------------
+
+TEST_F(ProjectTest, LocalizationStoreKeepsDatasetsWholeAndRowsInsertOnly) {
+  const fs::path f = file("loc.handeye");
+  auto p = Project::create(f);
+  ASSERT_TRUE(p.ok()) << p.message();
+  auto store = (*p)->locStore();
+  LocDatasetRecord d;
+  d.name = "table";
+  d.source = "simulator";
+  std::vector<LocRow> rows(3);
+  for (int i = 0; i < 3; ++i) {
+    rows[i].v[0] = i;
+    rows[i].p = {0.1 * i, 0.2, 0.3};
+    rows[i].split = i == 0 ? "test" : "train";
+  }
+  rows[2].rejection = "the object is not found in the left image";
+  auto id = store.createDataset(d, rows);
+  ASSERT_TRUE(id.ok()) << id.message();
+  auto back = store.rows(*id);
+  ASSERT_TRUE(back.ok());
+  ASSERT_EQ(back->size(), 3u);
+  EXPECT_EQ((*back)[1].p[0], 0.1);
+  EXPECT_EQ((*back)[0].split, "test");
+  EXPECT_EQ((*back)[2].rejection, "the object is not found in the left image");
+  auto listed = store.dataset("table");
+  ASSERT_TRUE(listed.ok());
+  EXPECT_EQ(listed->rowCount, 3);
+  EXPECT_EQ(listed->rejectedCount, 1);
+  // A second dataset of the same name, or one with a bad row, stores nothing.
+  EXPECT_EQ(store.createDataset(d, rows).message(), "dataset 'table' already exists");
+  LocDatasetRecord bad = d;
+  bad.name = "bad";
+  std::vector<LocRow> badRows = rows;
+  badRows[1].split = "holdout";  // refused by the CHECK constraint after the first row
+  EXPECT_FALSE(store.createDataset(bad, badRows).ok());
+  EXPECT_EQ(store.datasets()->size(), 1u);
+  EXPECT_FALSE(store.dataset("bad").ok());
+  EXPECT_EQ(store.dataset("nope").message(), "no localization dataset 'nope' (have: table)");
+  // Rows are never rewritten.
+  char* err = nullptr;
+  EXPECT_NE(sqlite3_exec((*p)->handle(), "UPDATE loc_rows SET v0 = 5", nullptr, nullptr, &err), SQLITE_OK);
+  ASSERT_NE(err, nullptr);
+  EXPECT_NE(std::string(err).find("never rewritten"), std::string::npos);
+  sqlite3_free(err);
+  // Models and evaluations.
+  LocModelRecord m;
+  m.dataset = *id;
+  m.kind = "ann";
+  m.modelJson = "{\"kind\":\"ann\"}";
+  ASSERT_TRUE(store.addModel(m).ok());
+  m.modelJson = "not json";
+  EXPECT_FALSE(store.addModel(m).ok());
+  auto latest = store.latestModel(*id, "ann");
+  ASSERT_TRUE(latest.ok() && *latest);
+  EXPECT_EQ((*latest)->modelJson, "{\"kind\":\"ann\"}");
+  EXPECT_FALSE(*store.latestModel(*id, "gp"));
+  LocEvaluationRecord e;
+  e.dataset = *id;
+  e.resultJson = "{\"models\":{}}";
+  e.scatterPng = {1, 2, 3};
+  ASSERT_TRUE(store.addEvaluation(e).ok());
+  EXPECT_EQ((*store.latestEvaluation(*id))->scatterPng, e.scatterPng);
+}
+
+TEST_F(ProjectTest, Version2FileGainsLocalizationTablesWhenOpenedWritable) {
+  const fs::path old = file("v2.handeye");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
+  rawExec(db, "PRAGMA journal_mode = WAL");
+  rawExec(db, std::string("BEGIN; ") + detail::migrationSql(1) + "; " + detail::migrationSql(2) +
+                  "; PRAGMA application_id = " + std::to_string(detail::kApplicationId) +
+                  "; PRAGMA user_version = 2; COMMIT");
+  sqlite3_close(db);
+  {
+    auto ro = Project::open(old, true);
+    ASSERT_TRUE(ro.ok()) << ro.message();
+    auto sets = (*ro)->locStore().datasets();
+    ASSERT_FALSE(sets.ok());
+    EXPECT_NE(sets.message().find("without localization tables; open it writable to upgrade it"), std::string::npos);
+  }
+  auto p = Project::open(old);
+  ASSERT_TRUE(p.ok()) << p.message();
+  EXPECT_EQ((*p)->schemaVersion(), 4);
+  auto sets = (*p)->locStore().datasets();
+  ASSERT_TRUE(sets.ok()) << sets.message();
+  EXPECT_TRUE(sets->empty());
 }

@@ -176,7 +176,14 @@ Result<void> writeOnnx(const AnnModel& m, const std::filesystem::path& file) {
   std::string prev = "features";
   for (std::size_t l = 0; l < layers->size(); ++l) {
     const DenseLayer& d = (*layers)[l];
-    const std::string w = "W" + std::to_string(l), b = "B" + std::to_string(l);
+    // Names built by append: GCC 12's -Wrestrict misfires on "W" + std::to_string(l).
+    const std::string index = std::to_string(l);
+    std::string w = "W", b = "B", z = "position", dense = "dense", actName = "act", h = "h";
+    w += index;
+    b += index;
+    dense += index;
+    actName += index;
+    h += index;
     auto* tw = g->add_initializer();
     tw->set_name(w);
     tw->set_data_type(onnx::TensorProto::FLOAT);
@@ -189,10 +196,13 @@ Result<void> writeOnnx(const AnnModel& m, const std::filesystem::path& file) {
     tb->add_dims(d.out);
     for (double x : d.b) tb->add_float_data(float(x));
     const bool last = l + 1 == layers->size();
-    const std::string z = last ? "position" : "z" + std::to_string(l);
+    if (!last) {
+      z = "z";
+      z += index;
+    }
     auto* gemm = g->add_node();
     gemm->set_op_type("Gemm");
-    gemm->set_name("dense" + std::to_string(l));
+    gemm->set_name(dense);
     gemm->add_input(prev);
     gemm->add_input(w);
     gemm->add_input(b);
@@ -205,10 +215,10 @@ Result<void> writeOnnx(const AnnModel& m, const std::filesystem::path& file) {
     if (d.activated) {
       auto* act = g->add_node();
       act->set_op_type(sigmoid ? "Sigmoid" : "Tanh");
-      act->set_name("act" + std::to_string(l));
+      act->set_name(actName);
       act->add_input(z);
-      act->add_output("h" + std::to_string(l));
-      prev = "h" + std::to_string(l);
+      act->add_output(h);
+      prev = h;
     }
   }
   std::ofstream out(file, std::ios::binary | std::ios::trunc);

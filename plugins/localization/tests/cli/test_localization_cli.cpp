@@ -119,9 +119,7 @@ void expectRefused(const fs::path& project, const QStringList& args, const std::
 }
 
 std::string header() {
-  std::string h;
-  for (int k = 0; k <= 12; ++k) h += "v" + std::to_string(k) + ",";
-  return h + "p0,p1,p2";
+  return "v0,v1,v2,v3,v4,v5,v6,v7,v8,v9,v10,v11,v12,p0,p1,p2";
 }
 
 // A CSV of simulated rows in a shuffled column order.
@@ -336,7 +334,9 @@ TEST(LocateCli, CaptureFromSimulatorAndReplay) {
     EXPECT_EQ(d->rejectedCount, j["rejected"].get<int>());
     auto rows = (*p)->locStore().rows(d->id);
     for (const auto& r : *rows)
-      if (!r.rejection.empty()) EXPECT_NE(r.rejection.find("not found"), std::string::npos) << r.rejection;
+      if (!r.rejection.empty()) {
+        EXPECT_NE(r.rejection.find("not found"), std::string::npos) << r.rejection;
+      }
   }
   // A recorded folder replays; a filter that finds nothing stores nothing.
   localize::Simulator sim;
@@ -416,7 +416,9 @@ TEST(LocateCli, SigkillDuringImportAndTrainingLosesNothingAcknowledged) {
     ASSERT_TRUE(table.ok());
     EXPECT_EQ(table->rowCount, 1033);  // the acknowledged dataset is whole
     for (const auto& d : *sets)
-      if (d.name == "big") EXPECT_EQ(d.rowCount, 3000);  // all or nothing
+      if (d.name == "big") {
+        EXPECT_EQ(d.rowCount, 3000);  // all or nothing
+      }
     EXPECT_EQ((*opened)->integrityCheck().value(), "ok");
   }
 }
