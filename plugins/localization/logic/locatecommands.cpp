@@ -234,6 +234,7 @@ int trainCommand(const QStringList& args, api::CommandIO& io) {
   inv.parser.addOption({"seed", "Seed (default 1).", "N"});
   inv.parser.addOption({"hidden", "Hidden neurons (ann default 10; ann3: width of both layers, default 32).", "N"});
   inv.parser.addOption({"runs", "Independent runs (ann default 10, ann3 default 3).", "N"});
+  inv.parser.addOption({"generations", "GP generations per axis (default 120).", "N"});
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   auto seed = seedOption(inv.parser);
   if (!seed.ok()) return inv.usageError(q(seed.message()));
@@ -241,12 +242,14 @@ int trainCommand(const QStringList& args, api::CommandIO& io) {
   if (!hidden.ok()) return inv.usageError(q(hidden.message()));
   auto runs = intOption(inv.parser, "runs", 0, 1, 100);
   if (!runs.ok()) return inv.usageError(q(runs.message()));
+  auto generations = intOption(inv.parser, "generations", 0, 1, 100000);
+  if (!generations.ok()) return inv.usageError(q(generations.message()));
   const std::string model = s(inv.parser.value("model"));
   if (model != "ann" && model != "ann3" && model != "gp")
     return inv.usageError(q("--model '" + model + "' is not ann, ann3 or gp"));
   auto p = openProject(inv.pos().at(0), false);
   if (!p.ok()) return inv.error(p.message());
-  TrainRequest req{s(inv.parser.value("dataset")), model, *seed, *hidden, *runs};
+  TrainRequest req{s(inv.parser.value("dataset")), model, *seed, *hidden, *runs, *generations};
   std::string lastStage;
   auto r = train(**p, req, [&](const std::string& stage, const localize::CurvePoint*) {
     if (stage != lastStage && !io.json) {

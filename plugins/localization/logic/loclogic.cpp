@@ -202,6 +202,7 @@ Result<json> train(project::Project& p, const TrainRequest& req, const TrainProg
   if (req.model == "gp") {
     GpParams gp;
     gp.seed = req.seed;
+    if (req.generations > 0) gp.generations = req.generations;
     settings = {{"population", gp.population}, {"generations", gp.generations}, {"max_genes", gp.maxGenes},
                 {"max_depth", gp.maxDepth}, {"tournament", gp.tournament}, {"crossover", gp.crossover},
                 {"validation_fraction", gp.validationFraction},

@@ -43,6 +43,7 @@ struct TrainRequest {
   std::uint64_t seed = 1;
   int hidden = 0;          ///< 0: the model's default
   int runs = 0;            ///< 0: the model's default (10 for ann)
+  int generations = 0;     ///< gp: 0 = the default (120)
 };
 
 /// Progress of training: a text line about the state and, for networks, a curve point.

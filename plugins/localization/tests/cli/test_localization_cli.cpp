@@ -161,7 +161,7 @@ TEST(LocateCli, SimulateTrainEvaluateExport) {
   EXPECT_TRUE(tj["ok"].get<bool>());
   EXPECT_EQ(tj["runs"].size(), 2u);
   EXPECT_GT(tj["test_mean_cm"].get<double>(), 0.1);
-  Output g = run({"locate", "train", q(f), "--model", "gp", "--json"});
+  Output g = run({"locate", "train", q(f), "--model", "gp", "--generations", "15", "--json"});
   ASSERT_EQ(g.exitCode, 0) << g.err;
   EXPECT_EQ(lastJson(g.out)["formulas"].size(), 2u);
   Output e = run({"locate", "evaluate", q(f), "--json", "--scatter", q(dir / "fig8.png")});
