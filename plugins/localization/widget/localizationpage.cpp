@@ -143,6 +143,10 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   auto* evalLayout = new QVBoxLayout(evalTab);
   evalLayout->addWidget(m_evaluateButton);
   evalLayout->addWidget(m_evalTable, 1);
+  m_relativeTable = new QTableWidget(this);
+  m_relativeTable->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  m_relativeTable->setToolTip(tr("Table 3: estimated |dx|, |dy| (cm) when the block moves by 0, +-1, +-2 cm at a fixed pose"));
+  evalLayout->addWidget(m_relativeTable, 1);
   evalLayout->addWidget(m_scatter, 1);
 
   // Export.
@@ -348,6 +352,28 @@ void LocalizationPage::runEvaluation() {
     m_evalTable->setItem(row, c, new QTableWidgetItem(v.is_number() ? QString::number(v.get<double>(), 'f', 1) : "-"));
   }
   m_evalTable->setVerticalHeaderLabels(rowLabels);
+  // Table 3 (when the dataset has the relative rows): estimated |dx| |dy| per model.
+  m_relativeTable->clear();
+  m_relativeTable->setRowCount(0);
+  if (j.contains("relative") && !j["relative"].empty()) {
+    QStringList heads{"dX (cm)", "dY (cm)"};
+    for (const QString& n : names) heads << n + " X" << n + " Y";
+    m_relativeTable->setColumnCount(int(heads.size()));
+    m_relativeTable->setHorizontalHeaderLabels(heads);
+    m_relativeTable->setRowCount(int(j["relative"].size()));
+    int r = 0;
+    for (const json& rel : j["relative"]) {
+      m_relativeTable->setItem(r, 0, new QTableWidgetItem(QString::number(rel["dx_cm"].get<double>(), 'f', 0)));
+      m_relativeTable->setItem(r, 1, new QTableWidgetItem(QString::number(rel["dy_cm"].get<double>(), 'f', 0)));
+      for (int c = 0; c < names.size(); ++c) {
+        const std::string n = names[c].toStdString();
+        if (!rel.contains(n)) continue;
+        m_relativeTable->setItem(r, 2 + 2 * c, new QTableWidgetItem(QString::number(rel[n][0].get<double>(), 'f', 2)));
+        m_relativeTable->setItem(r, 3 + 2 * c, new QTableWidgetItem(QString::number(rel[n][1].get<double>(), 'f', 2)));
+      }
+      ++r;
+    }
+  }
   // The stored Fig. 8 scatter.
   auto ds = (*p)->locStore().dataset(datasetName().toStdString());
   if (ds.ok()) {

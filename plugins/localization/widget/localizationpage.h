@@ -1,7 +1,7 @@
 #pragma once
 // The Localization page: the dataset as a table with filters and rejection reasons, the
 // left/right images of a simulated row with the centroids, training with a live error curve
-// (Qt Charts), the Table 2 evaluation with the Fig. 8 scatter, and export. A thin view: the
+// (Qt Charts), the Table 2 and Table 3 evaluation with the Fig. 8 scatter, and export. A thin view: the
 // work is loclogic's (the same code as the `locate` commands), run as host jobs.
 
 #include <handeye/api/hostcontext.h>
@@ -47,6 +47,7 @@ class LocalizationPage : public QWidget {
   QPushButton* exportButton() const { return m_exportButton; }
   QLineEdit* exportDir() const { return m_exportDir; }
   QTableWidget* evaluationTable() const { return m_evalTable; }
+  QTableWidget* relativeTable() const { return m_relativeTable; }
   QLabel* scatter() const { return m_scatter; }
   QLabel* status() const { return m_status; }
   QLineSeries* validationSeries() const { return m_validation; }
@@ -84,6 +85,7 @@ class LocalizationPage : public QWidget {
   QValueAxis* m_axisY;
   QPushButton* m_evaluateButton;
   QTableWidget* m_evalTable;
+  QTableWidget* m_relativeTable;
   QLabel* m_scatter;
   QLineEdit* m_exportDir;
   QPushButton* m_exportButton;

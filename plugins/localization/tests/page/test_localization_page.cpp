@@ -112,6 +112,10 @@ class TestLocalizationPage : public QObject {
     QCOMPARE(t->horizontalHeaderItem(t->columnCount() - 1)->text(), QString("floor"));
     const double ann = t->item(0, 0)->text().toDouble(), floor = t->item(0, t->columnCount() - 1)->text().toDouble();
     QVERIFY(ann > floor);
+    QCOMPARE(page.relativeTable()->rowCount(), 9);  // Table 3
+    QCOMPARE(page.relativeTable()->item(1, 1)->text(), QString("2"));  // dY = +2 cm
+    const double movedY = page.relativeTable()->item(1, 3)->text().toDouble();  // ann's |dy|
+    QVERIFY2(movedY > 1.0 && movedY < 3.0, qPrintable(QString::number(movedY)));
     const QImage scatter = page.scatter()->pixmap().toImage();
     QVERIFY(!scatter.isNull());
     QVERIFY(countPixels(scatter, [](QColor c) { return c.blue() > 150 && c.red() < 80; }) > 50);  // estimates
