@@ -62,7 +62,9 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   top->addWidget(m_filterBox);
   top->addStretch(1);
   m_status = new QLabel(this);
-  top->addWidget(m_status);
+  m_status->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  m_status->setAlignment(Qt::AlignRight | Qt::AlignVCenter);
+  top->addWidget(m_status, 2);
 
   m_rows = new RowsModel(this);
   m_table = new QTableView(this);
@@ -70,12 +72,14 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   m_table->setSelectionBehavior(QAbstractItemView::SelectRows);
   m_table->setSelectionMode(QAbstractItemView::SingleSelection);
   m_table->verticalHeader()->hide();
-  m_table->horizontalHeader()->setDefaultSectionSize(58);
+  m_table->horizontalHeader()->setDefaultSectionSize(56);
+  m_table->setMinimumWidth(300);
 
   m_leftImage = new QLabel(this);
   m_rightImage = new QLabel(this);
   for (QLabel* l : {m_leftImage, m_rightImage}) {
-    l->setFixedSize(320, 240);
+    l->setFixedSize(256, 192);  // the 320x240 images, scaled to fit a 1280 wide window
+    l->setScaledContents(true);
     l->setAlignment(Qt::AlignCenter);
     l->setStyleSheet("background: #202020; color: #c0c0c0");
     l->setText(tr("select a simulated row"));
@@ -127,7 +131,7 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   }
   chart->setTitle(tr("Error curve"));
   m_chart = new QChartView(chart, this);
-  m_chart->setMinimumSize(360, 260);
+  m_chart->setMinimumSize(320, 240);
   auto* trainLayout = new QVBoxLayout(trainTab);
   trainLayout->addLayout(trainForm);
   trainLayout->addWidget(m_trainButton);
@@ -155,8 +159,10 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   m_exportDir->setPlaceholderText(tr("output folder"));
   m_exportButton = new QPushButton(tr("Export the selected model"), this);
   auto* exportLayout = new QVBoxLayout(exportTab);
-  exportLayout->addWidget(new QLabel(tr("JSON and a dependency-free C++ header; networks also as ONNX, "
-                                        "GP formulas as text. Inputs: raw v0..v12; output: metres."), this));
+  auto* exportHelp = new QLabel(tr("JSON and a dependency-free C++ header; networks also as ONNX, "
+                                   "GP formulas as text. Inputs: raw v0..v12; output: metres."), this);
+  exportHelp->setWordWrap(true);
+  exportLayout->addWidget(exportHelp);
   exportLayout->addWidget(m_exportDir);
   exportLayout->addWidget(m_exportButton);
   exportLayout->addStretch(1);
