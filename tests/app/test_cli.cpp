@@ -193,10 +193,11 @@ class CliTest : public QObject {
       ++checked;
     }
     // project x8, demo create, plugins, screenshot; evolve x6 and label x5 with the real plugins;
-    // mesh x8 with the mesh plugin.
+    // mesh x8 with the mesh plugin, locate x7 with the localization plugin.
     const bool evolution = QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libevolution.so"));
     const bool meshPlugin = QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/libmesh.so"));
-    QCOMPARE(checked, (evolution ? 22 : 11) + (meshPlugin ? 8 : 0));
+    const bool locPlugin = QFileInfo::exists(QStringLiteral(HANDEYE_PLUGIN_OUTPUT_DIR "/liblocalization.so"));
+    QCOMPARE(checked, (evolution ? 22 : 11) + (meshPlugin ? 8 : 0) + (locPlugin ? 7 : 0));
   }
 
   void unknownCommandAndUsage() {

@@ -24,6 +24,9 @@ const char* runStoreMigration(int version);
 /// The step to schema version 5: the mesh tables of MeshStore (defined in meshstore.cpp).
 const char* meshStoreMigration();
 
+/// The step to schema version 4: the localization tables of LocalizationStore (locstore.cpp).
+const char* locStoreMigration();
+
 /// Migrates db from its user_version up to `target`, one transaction per step (each step also
 /// sets application_id and user_version inside its transaction).
 Result<void> migrate(sqlite3* db, int target);

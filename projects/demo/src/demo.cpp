@@ -1,6 +1,7 @@
 #include <handeye/demo/demo.h>
 #include <handeye/mesh/simulator.h>
 #include <handeye/meshrecords/records.h>
+#include <handeye/localize/datasetstore.h>
 
 #include "render.h"
 
@@ -483,6 +484,9 @@ Result<void> createDemoProject(const std::filesystem::path& out, std::uint64_t s
       }
     }
   }
+  // The localization task: the simulator's table dataset (section 5.1 of paper 002), 0.5 s.
+  auto loc = localize::simulateDataset(p, "table", seed, "table");
+  if (!loc) return fail("demo project '" + out.string() + "': cannot store the localization dataset: " + loc.message());
   // The mesh plugin's part: one simulated two-view grasp approach of each of the paper's six
   // objects (the paper's usual two views), named <object>-demo.
   for (std::size_t i = 0; i < mesh::objectNames().size(); ++i) {

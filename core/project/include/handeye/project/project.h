@@ -5,6 +5,7 @@
 
 #include <handeye/common/result.h>
 #include <handeye/project/meshstore.h>
+#include <handeye/project/locstore.h>
 #include <handeye/project/runstore.h>
 
 #include <opencv2/core.hpp>
@@ -186,6 +187,8 @@ class Project {
   RunStore runStore() { return RunStore(*this); }
   /// The store of this project's mesh recordings, meshes and evaluations.
   MeshStore meshStore() { return MeshStore(*this); }
+  /// The store of this project's localization datasets, models and evaluations.
+  LocalizationStore locStore() { return LocalizationStore(*this); }
   /// Inserts a run (id, created, updated are set here; an empty status means "running").
   Result<Id> createRun(const RunRecord& run);
   /// Sets status (one of RunRecord::status's values) and `updated`; an empty resultJson keeps the
