@@ -1607,7 +1607,7 @@ TEST_F(ProjectTest, Version2FileGainsLocalizationTablesWhenOpenedWritable) {
   }
   auto p = Project::open(old);
   ASSERT_TRUE(p.ok()) << p.message();
-  EXPECT_EQ((*p)->schemaVersion(), 4);
+  EXPECT_EQ((*p)->schemaVersion(), Project::kSchemaVersion);
   auto sets = (*p)->locStore().datasets();
   ASSERT_TRUE(sets.ok()) << sets.message();
   EXPECT_TRUE(sets->empty());
