@@ -55,10 +55,10 @@ have_localization=0
 "$hy" plugins --json | grep -q '"id":"localization"' && have_localization=1
 if ((have_localization)); then
   # The demo project holds the simulator's table dataset (section 5.1 of paper 002).
-  # 18 hidden neurons: the paper picked its hidden layer from the Fig. 7 sweep (about 10 on its
-  # data); `locate sweep` on this dataset has its minimum region at 12-24 (README, Localization).
-  echo "== locate train: the paper's ANN (one 13-18-1 network per axis, 10 runs; the size from locate sweep)"
-  "$hy" locate train "$project" --model ann --hidden 18
+  # --hidden auto: the paper picked its hidden layer by the errors of various sizes (Fig. 7);
+  # auto picks it by the error on held-out training rows, never the test rows (README).
+  echo "== locate train: the paper's ANN (one 13-H-1 network per axis, H chosen on held-out training rows, 10 runs)"
+  "$hy" locate train "$project" --model ann --hidden auto
   echo "== locate train: ann3 (one 3-output network, Adam; 1 run)"
   "$hy" locate train "$project" --model ann3 --runs 1
   echo "== locate train: GP symbolic regression"

@@ -214,6 +214,29 @@ TEST(Ann, PaperNetworkBeatsTheBaselineAndStaysAboveTheFloor) {
   EXPECT_FALSE(best.curve.empty());
 }
 
+TEST(Ann, RunsOnThreadsGiveTheSameModels) {
+  const Dataset& d = tableSet();
+  AnnParams p = AnnParams::paper(6);
+  p.runs = 3;
+  p.maxEpochs = 40;
+  p.threads = 1;
+  auto one = trainAnn(d, rowsOf(d.rows, Split::Train), p);
+  p.threads = 3;
+  auto three = trainAnn(d, rowsOf(d.rows, Split::Train), p);
+  ASSERT_TRUE(one.ok() && three.ok());
+  ASSERT_EQ(one->size(), 3u);
+  ASSERT_EQ(three->size(), 3u);
+  for (std::size_t r = 0; r < 3; ++r) {
+    EXPECT_EQ((*one)[r].model.toJson(), (*three)[r].model.toJson()) << "run " << r;
+    EXPECT_EQ((*one)[r].validationRmse, (*three)[r].validationRmse);
+  }
+  EXPECT_NE((*one)[0].model.toJson(), (*one)[1].model.toJson());  // the runs differ
+  // A progress that cancels stops every thread and the call fails.
+  int calls = 0;
+  auto cancelled = trainAnn(d, rowsOf(d.rows, Split::Train), p, [&](int, const CurvePoint&) { return ++calls < 5; });
+  EXPECT_EQ(cancelled.message(), "training cancelled");
+}
+
 TEST(Ann, JsonRoundTripPredictsTheSame) {
   const Dataset& d = tableSet();
   AnnParams p = AnnParams::paper(4);

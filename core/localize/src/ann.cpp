@@ -7,9 +7,12 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <mutex>
+#include <thread>
 
 namespace handeye::localize {
 
@@ -353,22 +356,33 @@ Result<std::vector<AnnRun>> trainAnn(const Dataset& data, const std::vector<int>
     std::copy(sc.begin(), sc.end(), X.begin() + i * kFeatures);
     for (int k = 0; k < axes; ++k) Y[i * axes + k] = (s.p[k] - base.targetMin[k]) / half[k] - 1.0;
   }
-  std::vector<AnnRun> runs;
-  for (int run = 0; run < p.runs; ++run) {
+  // Runs are independent (each its own seed and held-out part), so they run on threads; the
+  // result does not depend on their number. Progress calls are serialised.
+  std::vector<AnnRun> runs(static_cast<std::size_t>(p.runs));
+  std::mutex progressMutex;
+  std::atomic<bool> stop{false};
+  std::atomic<int> nextRun{0};
+  auto oneRun = [&](int run) -> bool {
+    // Every run holds out the same rows (drawn from the seed alone), so the runs' held-out
+    // errors compare like with like when the best run, or the hidden size, is chosen by them.
     std::mt19937_64 rng(p.seed * 1000003ull + std::uint64_t(run));
     std::vector<int> idx(n);
     std::iota(idx.begin(), idx.end(), 0);
-    std::shuffle(idx.begin(), idx.end(), rng);
+    std::mt19937_64 splitRng(p.seed * 1000003ull);
+    std::shuffle(idx.begin(), idx.end(), splitRng);
     const std::size_t nHold = std::max<std::size_t>(1, std::size_t(std::lround(p.validationFraction * double(n))));
     std::vector<int> hold(idx.begin(), idx.begin() + nHold), fit(idx.begin() + nHold, idx.end());
     AnnRun out;
     out.model = base;
-    bool cancelled = false;
     auto cb = [&](CurvePoint cp) {
       cp.run = run;
       out.curve.push_back(cp);
-      if (progress && !progress(run, cp)) cancelled = true;
-      return !cancelled;
+      if (stop.load()) return false;
+      if (progress) {
+        const std::lock_guard<std::mutex> lock(progressMutex);
+        if (!progress(run, cp)) stop = true;
+      }
+      return !stop.load();
     };
     std::vector<int> sizes = {kFeatures};
     sizes.insert(sizes.end(), p.hidden.begin(), p.hidden.end());
@@ -377,7 +391,7 @@ Result<std::vector<AnnRun>> trainAnn(const Dataset& data, const std::vector<int>
       sizes.push_back(axes);
       Mlp net(sizes, a, rng());
       const int e = trainNet(net, X, Y, fit, hold, p, rng, half, -1, cb);
-      if (e < 0) return fail("training cancelled");
+      if (e < 0) return false;
       out.model.epochs = e;
       out.model.nets.push_back(std::move(net));
     } else {
@@ -387,7 +401,7 @@ Result<std::vector<AnnRun>> trainAnn(const Dataset& data, const std::vector<int>
         for (std::size_t i = 0; i < n; ++i) Yk[i] = Y[i * axes + k];
         Mlp net(sizes, a, rng());
         const int e = trainNet(net, X, Yk, fit, hold, p, rng, {half[k]}, k, cb);
-        if (e < 0) return fail("training cancelled");
+        if (e < 0) return false;
         out.model.epochs += e;
         out.model.nets.push_back(std::move(net));
       }
@@ -400,8 +414,20 @@ Result<std::vector<AnnRun>> trainAnn(const Dataset& data, const std::vector<int>
       for (int k = 0; k < axes; ++k) s += (y[k] - data.rows[train[r]].p[k]) * (y[k] - data.rows[train[r]].p[k]);
     }
     out.validationRmse = std::sqrt(s / double(hold.size()));
-    runs.push_back(std::move(out));
-  }
+    runs[static_cast<std::size_t>(run)] = std::move(out);
+    return true;
+  };
+  auto worker = [&] {
+    for (int run = nextRun++; run < p.runs && !stop.load(); run = nextRun++)
+      if (!oneRun(run)) stop = true;
+  };
+  const int hw = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = std::min(p.runs, p.threads > 0 ? p.threads : hw);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  if (stop.load()) return fail("training cancelled");
   return runs;
 }
 

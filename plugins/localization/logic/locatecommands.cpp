@@ -232,13 +232,15 @@ int trainCommand(const QStringList& args, api::CommandIO& io) {
   inv.parser.addOption({"model", "ann, ann3 or gp (default ann).", "MODEL", "ann"});
   inv.parser.addOption({"dataset", "Dataset name (default: the newest).", "NAME"});
   inv.parser.addOption({"seed", "Seed (default 1).", "N"});
-  inv.parser.addOption({"hidden", "Hidden neurons (ann default 10; ann3: width of both layers, default 32).", "N"});
+  inv.parser.addOption({"hidden", "Hidden neurons (ann default 10; 'auto': the size among 5, 10, ..., 30 with "
+                        "the lowest error on the held-out training rows, 3 runs each; ann3: width of both "
+                        "layers, default 32).", "N|auto"});
   inv.parser.addOption({"runs", "Independent runs (ann default 10, ann3 default 3).", "N"});
   inv.parser.addOption({"generations", "GP generations per axis (default 120).", "N"});
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   auto seed = seedOption(inv.parser);
   if (!seed.ok()) return inv.usageError(q(seed.message()));
-  auto hidden = intOption(inv.parser, "hidden", 0, 1, 256);
+  auto hidden = inv.parser.value("hidden") == "auto" ? Result<int>(kHiddenAuto) : intOption(inv.parser, "hidden", 0, 1, 256);
   if (!hidden.ok()) return inv.usageError(q(hidden.message()));
   auto runs = intOption(inv.parser, "runs", 0, 1, 100);
   if (!runs.ok()) return inv.usageError(q(runs.message()));
@@ -270,6 +272,12 @@ int trainCommand(const QStringList& args, api::CommandIO& io) {
   io.out << "model " << j["model_id"].get<long long>() << " (" << q(model) << ") on dataset '" << q(j["dataset"].get<std::string>())
          << "', " << j["train_rows"].get<long long>() << " training rows, " << j["test_rows"].get<long long>() << " test rows\n";
   const QString metric = q(j["metric"].get<std::string>());
+  if (j.contains("hidden_selection")) {
+    io.out << "hidden size by held-out RMSE (best of " << kSelectionRuns << " runs):";
+    for (const auto& row : j["hidden_selection"])
+      io.out << ' ' << row["hidden"].get<int>() << ": " << fixed(row["validation_rmse_cm"]) << " cm;";
+    io.out << " chosen " << j["settings"]["hidden"][0].get<int>() << '\n';
+  }
   if (j.contains("runs")) {
     int i = 0;
     for (const auto& run : j["runs"])

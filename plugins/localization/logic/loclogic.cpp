@@ -230,7 +230,31 @@ Result<json> train(project::Project& p, const TrainRequest& req, const TrainProg
     summary = {{"test_mean_cm", headline(te)}, {"train_mean_cm", headline(tr)}, {"formulas", formulas},
                {"pareto_fronts", fronts}};
   } else {
-    AnnParams ap = req.model == "ann3" ? AnnParams::ann3() : AnnParams::paper(req.hidden > 0 ? req.hidden : 10);
+    if (req.hidden == kHiddenAuto && req.model != "ann")
+      return fail("--hidden auto chooses the paper network's size; give ann3 a number");
+    json selection;
+    int hidden = req.hidden > 0 ? req.hidden : 10;
+    if (req.hidden == kHiddenAuto) {
+      // The size with the lowest error on the held-out part of the training rows (the part each
+      // run stops on); the test rows are never read. kSelectionRuns runs per size.
+      selection = json::array();
+      double bestRmse = 1e300;
+      for (int h : kHiddenCandidates) {
+        AnnParams sp = AnnParams::paper(h);
+        sp.runs = std::min(kSelectionRuns, req.runs > 0 ? req.runs : sp.runs);
+        sp.seed = req.seed;
+        if (progress && !progress("choosing the hidden size: " + std::to_string(h) + " neurons", nullptr))
+          return fail("training cancelled");
+        HANDEYE_TRY(trial, trainAnn(d, trainRows, sp));
+        const double rmse = bestRun(*trial).validationRmse;
+        selection.push_back({{"hidden", h}, {"validation_rmse_cm", 100 * rmse}});
+        if (rmse < bestRmse) {
+          bestRmse = rmse;
+          hidden = h;
+        }
+      }
+    }
+    AnnParams ap = req.model == "ann3" ? AnnParams::ann3() : AnnParams::paper(hidden);
     if (req.model == "ann3" && req.hidden > 0) ap.hidden = {req.hidden, req.hidden};
     if (req.runs > 0) ap.runs = req.runs;
     ap.seed = req.seed;
@@ -239,9 +263,11 @@ Result<json> train(project::Project& p, const TrainRequest& req, const TrainProg
                 {"max_epochs", ap.maxEpochs}, {"patience", ap.patience},
                 {"validation_fraction", ap.validationFraction}, {"runs", ap.runs},
                 {"activation", req.model == "ann3" ? "tanh" : "sigmoid"}};
+    int newest = 0;  // runs train on threads at once: the stage names the newest run started
     HANDEYE_TRY(runs, trainAnn(d, trainRows, ap, [&](int run, const CurvePoint& cp) {
       if (!progress) return true;
-      return progress("run " + std::to_string(run + 1) + "/" + std::to_string(ap.runs), &cp);
+      newest = std::max(newest, run + 1);
+      return progress("run " + std::to_string(newest) + "/" + std::to_string(ap.runs), &cp);
     }));
     json perRun = json::array();
     double bestTest = 1e300, sumTest = 0;
@@ -263,7 +289,11 @@ Result<json> train(project::Project& p, const TrainRequest& req, const TrainProg
     for (const auto& cp : chosen.curve)
       curve.push_back({cp.axis, cp.epoch, 100 * cp.trainRmse, 100 * cp.validationRmse});
     rec.modelJson = chosen.model.toJson();
-    summary = {{"runs", perRun},
+    if (!selection.is_null()) {
+      summary["hidden_selection"] = selection;
+      summary["hidden_chosen_by"] = "lowest error on the held-out part of the training rows";
+    }
+    summary.update(json{{"runs", perRun},
                {"chosen_run", chosenIndex + 1},
                {"chosen_by", "lowest error on the held-out part of the training rows"},
                {"test_mean_cm", perRun[chosenIndex]["test_mean_cm"]},
@@ -271,7 +301,7 @@ Result<json> train(project::Project& p, const TrainRequest& req, const TrainProg
                {"test_average_of_runs_cm", sumTest / double(runs->size())},
                {"epochs", chosen.model.epochs},
                {"curve", curve},
-               {"curve_columns", {"axis", "epoch", "train_rmse_cm", "validation_rmse_cm"}}};
+               {"curve_columns", {"axis", "epoch", "train_rmse_cm", "validation_rmse_cm"}}});
   }
   summary["metric"] = is3d ? "mean 3D error (cm)" : "mean 2D error (cm)";
   summary["train_rows"] = trainRows.size();

@@ -37,11 +37,18 @@ Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path
                                 const std::string& name, const std::string& kind,
                                 std::uint64_t seed, int imageWidth, int imageHeight);
 
+/// TrainRequest::hidden value: the paper network's size is chosen among kHiddenCandidates by the
+/// lowest error on the held-out part of the training rows (kSelectionRuns runs each), as the
+/// paper chose its size from Fig. 7 but without reading the test rows.
+inline constexpr int kHiddenAuto = -1;
+inline constexpr int kHiddenCandidates[] = {5, 10, 15, 20, 25, 30};
+inline constexpr int kSelectionRuns = 3;
+
 struct TrainRequest {
   std::string dataset;     ///< empty: the newest
   std::string model = "ann";
   std::uint64_t seed = 1;
-  int hidden = 0;          ///< 0: the model's default
+  int hidden = 0;          ///< 0: the model's default; kHiddenAuto: chosen on held-out rows (ann)
   int runs = 0;            ///< 0: the model's default (10 for ann)
   int generations = 0;     ///< gp: 0 = the default (120)
 };

@@ -101,7 +101,10 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   m_modelBox = new QComboBox(this);
   m_modelBox->addItems({"ann", "ann3", "gp"});
   m_hiddenBox = new QSpinBox(this);
-  m_hiddenBox->setRange(1, 256);
+  m_hiddenBox->setRange(0, 256);
+  m_hiddenBox->setSpecialValueText(tr("auto"));  // 0: chosen on the held-out training rows (ann)
+  m_hiddenBox->setToolTip(tr("Hidden neurons. auto (ann): the size among 5, 10, ..., 30 with the lowest "
+                             "error on the held-out part of the training rows."));
   m_hiddenBox->setValue(10);
   m_runsBox = new QSpinBox(this);
   m_runsBox->setRange(1, 100);
@@ -192,6 +195,7 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   connect(m_modelBox, &QComboBox::currentTextChanged, this, [this](const QString& m) {
     m_hiddenBox->setEnabled(m != "gp");
     m_runsBox->setEnabled(m != "gp");
+    m_hiddenBox->setMinimum(m == "ann" ? 0 : 1);  // auto is for the paper network only
     m_hiddenBox->setValue(m == "ann3" ? 32 : 10);
     m_runsBox->setValue(m == "ann3" ? 3 : 10);
   });
@@ -271,6 +275,9 @@ void LocalizationPage::showRow(int modelRow) {
 }
 
 void LocalizationPage::addCurvePoint(int run, int axis, int epoch, double train, double validation) {
+  // Runs train on several threads at once: the chart follows the newest run started, and
+  // points of older runs still finishing are not drawn.
+  if (run < m_curveRun) return;
   if (run != m_curveRun || axis != m_curveAxis) {
     // A new network: its curve replaces the last one.
     m_curveRun = run;
@@ -293,7 +300,7 @@ void LocalizationPage::startTraining() {
   TrainRequest req;
   req.dataset = datasetName().toStdString();
   req.model = m_modelBox->currentText().toStdString();
-  req.hidden = m_hiddenBox->value();
+  req.hidden = m_hiddenBox->value() == 0 ? kHiddenAuto : m_hiddenBox->value();
   req.runs = m_runsBox->value();
   const QString path = m_host->projectPath();
   m_trainButton->setEnabled(false);

@@ -223,6 +223,32 @@ TEST(LocateCli, SimulateTrainEvaluateExport) {
   EXPECT_EQ(line.rfind("x = ", 0), 0u);
 }
 
+TEST(LocateCli, HiddenAutoChoosesTheSizeOnHeldOutTrainingRows) {
+  TempDir dir;
+  const fs::path f = copyTable(dir);
+  Output a = run({"locate", "train", q(f), "--model", "ann", "--hidden", "auto", "--runs", "1", "--json"});
+  ASSERT_EQ(a.exitCode, 0) << a.err;
+  const json aj = lastJson(a.out);
+  ASSERT_EQ(aj["hidden_selection"].size(), 6u);
+  int chosen = 0;
+  double best = 1e300;
+  for (const auto& row : aj["hidden_selection"])
+    if (row["validation_rmse_cm"].get<double>() < best) {
+      best = row["validation_rmse_cm"].get<double>();
+      chosen = row["hidden"].get<int>();
+    }
+  EXPECT_EQ(aj["settings"]["hidden"][0].get<int>(), chosen);
+  // The chosen size trains exactly as asking for it by number does (the same seeds).
+  Output n = run({"locate", "train", q(f), "--model", "ann", "--hidden", QString::number(chosen), "--runs", "1", "--json"});
+  ASSERT_EQ(n.exitCode, 0) << n.err;
+  const json nj = lastJson(n.out);
+  EXPECT_FALSE(nj.contains("hidden_selection"));
+  EXPECT_EQ(nj["test_mean_cm"].get<double>(), aj["test_mean_cm"].get<double>());
+  EXPECT_NEAR(nj["runs"][0]["validation_rmse_cm"].get<double>(), best, 1e-12);
+  expectRefused(f, {"locate", "train", q(f), "--model", "ann3", "--hidden", "auto"}, "--hidden auto chooses the paper network's size");
+  expectRefused(f, {"locate", "train", q(f), "--model", "ann", "--hidden", "often"}, "--hidden 'often' is not an integer", 2);
+}
+
 TEST(LocateCli, SweepAndThe3dSet) {
   TempDir dir;
   const fs::path f = copyTable(dir);

@@ -72,6 +72,8 @@ struct AnnParams {
                                         ///< trainUntilConvergence default)
   int runs = 10;                        ///< independent runs; the best by held-out error is kept
   std::uint64_t seed = 1;
+  int threads = 0;                      ///< runs trained at once; 0 = hardware concurrency
+                                        ///< (the result does not depend on it)
   /// The paper's network (13-H-1 per axis, sigmoid, online back-propagation).
   static AnnParams paper(int hiddenNeurons = 10);
   /// The beyond-the-paper network: 13-32-32-axes, tanh, Adam (lr 0.003, halved on plateaus),
@@ -109,7 +111,8 @@ struct AnnRun {
 using AnnProgress = std::function<bool(int run, const CurvePoint& point)>;
 
 /// Trains params.runs independent runs on the training rows (`train` indexes `rows`); for each,
-/// a validationFraction part of them is held out to stop on. Fails on fewer than 10 training
+/// the same validationFraction part of them (drawn from the seed) is held out in every run to
+/// stop on and to compare the runs; runs train on `threads` threads. Fails on fewer than 10 training
 /// rows, on a cancelled progress and on bad parameters.
 Result<std::vector<AnnRun>> trainAnn(const Dataset& data, const std::vector<int>& train,
                                      const AnnParams& params, const AnnProgress& progress = {});
