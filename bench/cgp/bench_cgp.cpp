@@ -14,6 +14,7 @@
 
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/threshold.h>
 #include <handeye/demo/demo.h>
 
 #include <cgpruntime.h>
@@ -186,6 +187,28 @@ void BM_SkipReuse(benchmark::State& s) { runVariant(s, {true, true}, static_cast
 int allThreads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 // Each iteration replays the whole trace; one iteration is seconds of work already.
+// The automatic threshold's pass over one 320x240 output (a smooth filter response with a few
+// NaN-free outliers) and its mask: pixels per second of ThresholdSearch::add.
+void BM_ThresholdAdd(benchmark::State& state) {
+  cv::Mat out(240, 320, CV_32FC1), mask(240, 320, CV_8UC1);
+  cv::RNG rng(5);
+  for (int y = 0; y < out.rows; ++y)
+    for (int x = 0; x < out.cols; ++x) {
+      const bool fg = (x / 40 + y / 30) % 5 == 0;
+      mask.at<std::uint8_t>(y, x) = fg ? 255 : 0;
+      out.at<float>(y, x) = static_cast<float>(60.0 + 40.0 * std::sin(x * 0.05) * std::cos(y * 0.07) +
+                                               (fg ? 30.0 : 0.0) + rng.gaussian(8.0));
+    }
+  ThresholdSearch search;
+  for (auto _ : state) {
+    search.reset();
+    search.add(out, mask);
+    benchmark::DoNotOptimize(search.fitnessBound(0, 0, 1.0));
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(out.total()));
+}
+BENCHMARK(BM_ThresholdAdd);
+
 BENCHMARK(BM_Plain)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Skip)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_SkipReuse)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
@@ -193,8 +216,8 @@ BENCHMARK(BM_SkipReuse)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()
 // ---- the real workload: v1 (engine version 1's evaluator) against the engine's evaluator ----
 //
 // The genomes of a real evolution on the demo fingertip task (its 10 training images, 320x240,
-// class icub-fingertips as projects/demo makes it): the engine's run (8 islands, paper settings,
-// fixed seed) to generation kWarmGenerations at start-up, then its best genome continues as one
+// class icub-fingertips as projects/demo makes it): the engine's run (8 islands, engine 2 defaults,
+// fixed seed) to generation kWarmGenerations at start-up, then its largest island parent continues as one
 // 1+4 ES island for kRealGenerations generations, recorded (parent, offspring and which child the
 // selection took). Both evaluators replay the recorded decisions;
 // on the 10 training images they are also checked to reach them on their own (same answers).
@@ -202,14 +225,18 @@ BENCHMARK(BM_SkipReuse)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()
 // (neutral gene values) but the rate is counted on the same offspring for both. Rates are per
 // CPU second of the process (= per busy core), as the machine may be shared.
 
-constexpr int kDefaultWarmGenerations = 500;
+// Seed 2 from generation 1000: the issue asks for real genomes of at least 8 active nodes. Engine
+// 2's genomes on this task stay small: at generation 1000 the largest island parent has 9 active
+// nodes with seed 2, 7 with seed 3, 5 with seed 4 (seed 1: 5 at generation 500, 7 at 2000).
+constexpr int kDefaultWarmGenerations = 1000;
 constexpr int kRealGenerations = 250;
-constexpr std::uint64_t kRealSeed = 1;
+constexpr std::uint64_t kRealSeed = 2;
 
 // HANDEYE_BENCH_WARM overrides the warm-up generations (the trace starts there; at least 500).
+constexpr int kMinWarmGenerations = 500;
 int warmGenerations() {
   const char* v = std::getenv("HANDEYE_BENCH_WARM");
-  return v != nullptr ? std::max(kDefaultWarmGenerations, std::atoi(v)) : kDefaultWarmGenerations;
+  return v != nullptr ? std::max(kMinWarmGenerations, std::atoi(v)) : kDefaultWarmGenerations;
 }
 const int kWarmGenerations = warmGenerations();
 
@@ -317,7 +344,7 @@ const RealWorkload& realWorkload() {
       }
     }
     auto spec = mutationSpec(params);
-    Rng rng(kRealSeed, 1000);
+    Rng rng(realSeed(), 1000);
     EvaluatorOptions opt;
     opt.screen = true;  // exact: the same run as without screening, faster to generate
     Evaluator e(w.ten.train, opt);

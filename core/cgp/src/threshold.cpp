@@ -23,7 +23,9 @@ inline std::uint32_t keyOf(std::uint32_t bits) { return (bits & kSign) ? ~bits :
 inline float valueOf(std::uint32_t key) {
   return std::bit_cast<float>((key & kSign) ? (key & ~kSign) : ~key);
 }
-inline bool isNan(std::uint32_t bits) { return (bits & ~kSign) > 0x7f800000u; }
+// A bin: pixel count in the low 32 bits, foreground count in the high 32 bits.
+inline std::int64_t binAll(std::uint64_t bin) { return static_cast<std::int64_t>(bin & 0xffffffffu); }
+inline std::int64_t binFg(std::uint64_t bin) { return static_cast<std::int64_t>(bin >> 32); }
 
 double absMcc(double tp, double pred, double pos, double n) {
   const double fp = pred - tp, fn = pos - tp, tn = n - pred - fn;
@@ -37,7 +39,7 @@ ThresholdSearch::ThresholdSearch() : m_bins(kBinCount) { reset(); }
 
 void ThresholdSearch::reset() {
   if (m_minKey <= m_maxKey)
-    std::fill(m_bins.begin() + (m_minKey >> kShift), m_bins.begin() + (m_maxKey >> kShift) + 1, Bin{});
+    std::fill(m_bins.begin() + (m_minKey >> kShift), m_bins.begin() + (m_maxKey >> kShift) + 1, 0);
   m_minKey = std::numeric_limits<std::uint32_t>::max();
   m_maxKey = 0;
   m_nanAll = m_nanFg = m_all = m_fg = 0;
@@ -45,31 +47,46 @@ void ThresholdSearch::reset() {
 
 void ThresholdSearch::add(const cv::Mat& output, const cv::Mat& mask) {
   CV_Assert(output.type() == CV_32FC1 && mask.type() == CV_8UC1 && output.size() == mask.size());
+  // Two passes per row: the keys and their range (branch-free, so the compiler vectorises it),
+  // then the histogram, one 64-bit add per pixel (count in the low half, foreground in the high
+  // half). NaN keys lie outside [key(-inf), key(+inf)].
+  constexpr std::uint32_t kLowest = 0x007fffffu, kHighest = 0xff800000u;  // key(-inf), key(+inf)
   std::uint32_t lo = m_minKey, hi = m_maxKey;
-  std::int64_t fgCount = 0;
-  Bin* bins = m_bins.data();
+  std::int64_t fgCount = 0, nanAll = 0, nanFg = 0;
+  std::uint64_t* bins = m_bins.data();
+  m_keys.resize(static_cast<std::size_t>(output.cols));
+  std::uint32_t* keys = m_keys.data();
+  const int cols = output.cols;
   for (int y = 0; y < output.rows; ++y) {
     const float* o = output.ptr<float>(y);
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-    for (int x = 0; x < output.cols; ++x) {
-      const std::uint32_t bits = std::bit_cast<std::uint32_t>(o[x] + 0.0f);  // -0 -> +0
-      const std::uint32_t fg = m[x] != 0;
-      fgCount += fg;
-      if (isNan(bits)) [[unlikely]] {
-        ++m_nanAll;
-        m_nanFg += fg;
+    std::uint32_t rowLo = 0xffffffffu, rowHi = 0;
+    for (int x = 0; x < cols; ++x) {
+      const std::uint32_t key = keyOf(std::bit_cast<std::uint32_t>(o[x] + 0.0f));  // -0 -> +0
+      keys[x] = key;
+      const bool finite = key >= kLowest && key <= kHighest;
+      rowLo = std::min(rowLo, finite ? key : 0xffffffffu);
+      rowHi = std::max(rowHi, finite ? key : 0u);
+    }
+    lo = std::min(lo, rowLo);
+    hi = std::max(hi, rowHi);
+    for (int x = 0; x < cols; ++x) {
+      const std::uint64_t fg = m[x] != 0;
+      const std::uint32_t key = keys[x];
+      if (key < kLowest || key > kHighest) [[unlikely]] {
+        ++nanAll;
+        nanFg += static_cast<std::int64_t>(fg);
+        fgCount += static_cast<std::int64_t>(fg);
         continue;
       }
-      const std::uint32_t key = keyOf(bits);
-      lo = std::min(lo, key);
-      hi = std::max(hi, key);
-      Bin& b = bins[key >> kShift];
-      ++b.all;
-      b.fg += fg;
+      bins[key >> kShift] += 1u | (fg << 32);
+      fgCount += static_cast<std::int64_t>(fg);
     }
   }
   m_minKey = lo;
   m_maxKey = hi;
+  m_nanAll += nanAll;
+  m_nanFg += nanFg;
   m_all += static_cast<std::int64_t>(output.total());
   m_fg += fgCount;
 }
@@ -84,13 +101,13 @@ ThresholdSearch::Best ThresholdSearch::best() const {
   double bestMcc = 0.0;
   std::size_t high = last + 1, low = last + 1;
   for (std::size_t c = last + 1; c-- > first;) {
-    const Bin& bin = m_bins[c];
-    if (bin.all == 0) {
+    const std::uint64_t bin = m_bins[c];
+    if (bin == 0) {
       if (low == c + 1 && high <= last) low = c;  // an empty bin right below the best cut ties
       continue;
     }
-    tp += bin.fg;
-    pred += bin.all;
+    tp += binFg(bin);
+    pred += binAll(bin);
     const double m = absMcc(double(tp), double(pred), double(pos), double(n));
     if (m > bestMcc) {
       bestMcc = m;
@@ -126,12 +143,13 @@ double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t re
   c.tn = n - pos;
   double bound = cgp::fitnessBound(c, restPositives, restNegatives);
   for (std::size_t b = last + 1; b-- > first && bound > enough;) {
-    const Bin& bin = m_bins[b];
-    if (bin.all == 0) continue;
-    c.tp += bin.fg;
-    c.fn -= bin.fg;
-    c.fp += bin.all - bin.fg;
-    c.tn -= bin.all - bin.fg;
+    const std::uint64_t bin = m_bins[b];
+    if (bin == 0) continue;
+    const std::int64_t all = binAll(bin), fg = binFg(bin);
+    c.tp += fg;
+    c.fn -= fg;
+    c.fp += all - fg;
+    c.tn -= all - fg;
     bound = std::min(bound, cgp::fitnessBound(c, restPositives, restNegatives));
   }
   return bound;

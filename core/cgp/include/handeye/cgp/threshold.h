@@ -32,6 +32,7 @@ class ThresholdSearch {
   /// Forgets every output added.
   void reset();
   /// Adds one output (CV_32FC1) and its mask (CV_8UC1, non-zero = foreground, same size).
+  /// Fewer than 2^32 pixels in all.
   void add(const cv::Mat& output, const cv::Mat& mask);
   /// The best cut over the outputs added so far. A constant output gives its value (nothing
   /// foreground); no pixel at all gives 0.
@@ -45,10 +46,8 @@ class ThresholdSearch {
   double fitnessBound(std::int64_t restPositives, std::int64_t restNegatives, double enough = 0.0) const;
 
  private:
-  struct Bin {
-    std::uint32_t all = 0, fg = 0;
-  };
-  std::vector<Bin> m_bins;
+  std::vector<std::uint64_t> m_bins;  ///< per bin: pixels (low 32 bits), foreground (high 32)
+  std::vector<std::uint32_t> m_keys;  ///< one row's keys (scratch of add)
   std::uint32_t m_minKey = 0xffffffffu, m_maxKey = 0;  ///< of the non-NaN pixels added; min > max: none
   std::int64_t m_nanAll = 0, m_nanFg = 0;
   std::int64_t m_all = 0, m_fg = 0;  ///< every pixel added (NaN included)
