@@ -137,6 +137,8 @@ std::optional<project::LabelClass> LabelSession::currentClass() const {
 Result<void> LabelSession::loadCurrent() {
   m_image.release();
   m_mask.release();
+  m_stored.release();
+  m_others.clear();
   m_prediction.release();
   if (!m_project || m_index < 0) return success();
   const ImageState& s = m_images[m_index];
@@ -151,6 +153,13 @@ Result<void> LabelSession::loadCurrent() {
     } else {
       m_mask = cv::Mat::zeros(m_image.size(), CV_8UC1);
     }
+    m_stored = m_mask.clone();
+  }
+  // The other classes' latest masks of this image, for the all-classes overlay.
+  for (const auto& c : m_classes) {
+    if (c.id == m_classId) continue;
+    HANDEYE_TRY(other, m_project->loadMask(s.info.id, c.id));
+    if (other.value() && other.value()->size() == m_image.size()) m_others.push_back({c, *other.value()});
   }
   if (m_genomeJson) {
     auto r = computePrediction();
@@ -181,6 +190,15 @@ Result<void> LabelSession::selectClass(Id cls) {
   auto r = loadCurrent();
   emit currentChanged();
   return r;
+}
+
+int LabelSession::nextUnlabelled() const {
+  const int n = static_cast<int>(m_images.size());
+  for (int k = 1; k <= n; ++k) {
+    const int i = ((m_index < 0 ? -1 : m_index) + k) % n;
+    if (m_images[i].revisions == 0 && i != m_index) return i;
+  }
+  return -1;
 }
 
 void LabelSession::setEditing(bool editing) {
@@ -231,10 +249,17 @@ Result<int> LabelSession::flush() {
     return 0;
   }
   const Id image = currentImageId();
+  // Only a mask that differs from the last stored revision becomes a revision (an undo
+  // followed by a redo, or an edit painted back, stores nothing).
+  if (!m_stored.empty() && m_stored.size() == m_mask.size() && cv::countNonZero(m_stored != m_mask) == 0) {
+    setUnsaved(false);
+    return 0;
+  }
   // saveMask runs in one transaction of its own (project.h): a crash keeps the last whole save.
   auto info = m_project->saveMask(image, m_classId, m_mask, m_pendingNote.empty() ? "edit" : m_pendingNote);
   if (!info) return fail("saving the mask of '" + m_images[m_index].info.name + "' failed: " + info.message());
   setUnsaved(false);
+  m_stored = m_mask.clone();
   m_images[m_index].revisions = info->revision;
   emit saved(info->revision);
   emit listsChanged();

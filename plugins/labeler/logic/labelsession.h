@@ -86,6 +86,13 @@ class LabelSession : public QObject {
   cv::Mat& mask() { return m_mask; }
   const cv::Mat& mask() const { return m_mask; }
 
+  /// The latest masks of the other classes on the current image (class, mask), in class order;
+  /// the page shows them under the current class's mask.
+  const std::vector<std::pair<project::LabelClass, cv::Mat>>& otherMasks() const { return m_others; }
+  /// Index of the next image after the current one (wrapping) without a mask of the current
+  /// class, -1 when every image has one.
+  int nextUnlabelled() const;
+
   /// Whether an edit (a stroke) is in progress; autosave waits until it ends.
   void setEditing(bool editing);
   /// Reports a finished change of mask() inside `dirty`: marks it unsaved and (re)starts the
@@ -97,8 +104,8 @@ class LabelSession : public QObject {
 
   /// True while changes are not yet in the project.
   bool hasUnsavedChanges() const { return m_unsaved; }
-  /// Saves pending changes now as a new revision (one transaction). Returns the revision
-  /// saved, 0 when there was nothing to save.
+  /// Saves pending changes now as a new revision (one transaction) when the mask differs from
+  /// the last stored revision. Returns the revision saved, 0 when there was nothing to save.
   Result<int> flush();
   /// Debounce of the autosave after an edit ends (default 400 ms).
   void setAutosaveDelay(int ms) { m_autosave.setInterval(ms); }
@@ -179,6 +186,8 @@ class LabelSession : public QObject {
   project::Id m_classId = 0;
   cv::Mat m_image;
   cv::Mat m_mask;
+  cv::Mat m_stored;  ///< the mask as last stored (zeros when no revision exists)
+  std::vector<std::pair<project::LabelClass, cv::Mat>> m_others;
   bool m_unsaved = false;
   bool m_editing = false;
   bool m_saveAfterEdit = false;

@@ -73,27 +73,37 @@ cv::Rect fillPolygon(cv::Mat& mask, const std::vector<cv::Point>& polygon, bool 
   return cv::boundingRect(polygon) & cv::Rect(0, 0, mask.cols, mask.rows);
 }
 
-Result<cv::Rect> floodFillSimilar(cv::Mat& mask, const cv::Mat& image, cv::Point seed,
-                                  int tolerance, bool erase) {
-  if (image.empty() || mask.size() != image.size())
-    return fail("flood fill needs a mask of the image's size");
+Result<cv::Rect> floodRegion(const cv::Mat& image, cv::Point seed, int tolerance, cv::Mat& region) {
+  if (image.empty()) return fail("flood fill needs an image");
   if (!cv::Rect(0, 0, image.cols, image.rows).contains(seed))
     return fail("flood fill seed (" + std::to_string(seed.x) + ", " + std::to_string(seed.y) +
                 ") is outside the image");
   tolerance = std::clamp(tolerance, 0, 255);
   try {
-    cv::Mat region = cv::Mat::zeros(image.rows + 2, image.cols + 2, CV_8UC1);
+    cv::Mat border = cv::Mat::zeros(image.rows + 2, image.cols + 2, CV_8UC1);
     cv::Rect box;
     const cv::Scalar diff = cv::Scalar::all(tolerance);
     cv::Mat work = image;  // floodFill does not modify the image with FLOODFILL_MASK_ONLY
-    cv::floodFill(work, region, seed, cv::Scalar(), &box, diff, diff,
-                  8 | cv::FLOODFILL_MASK_ONLY | (255 << 8));
-    const cv::Mat inner = region(cv::Rect(1, 1, image.cols, image.rows));
-    mask.setTo(cv::Scalar(erase ? 0 : 255), inner);
+    // FIXED_RANGE: every pixel is compared with the clicked one, so a slow gradient cannot
+    // carry the fill across the whole image; 4-connected, so it does not leak through
+    // diagonal gaps.
+    cv::floodFill(work, border, seed, cv::Scalar(), &box, diff, diff,
+                  4 | cv::FLOODFILL_MASK_ONLY | cv::FLOODFILL_FIXED_RANGE | (255 << 8));
+    region = border(cv::Rect(1, 1, image.cols, image.rows));
     return box;
   } catch (const cv::Exception& e) {
     return fail("flood fill failed: " + e.msg);
   }
+}
+
+Result<cv::Rect> floodFillSimilar(cv::Mat& mask, const cv::Mat& image, cv::Point seed,
+                                  int tolerance, bool erase) {
+  if (image.empty() || mask.size() != image.size())
+    return fail("flood fill needs a mask of the image's size");
+  cv::Mat region;
+  HANDEYE_TRY(box, floodRegion(image, seed, tolerance, region));
+  mask.setTo(cv::Scalar(erase ? 0 : 255), region);
+  return box.value();
 }
 
 Result<cv::Rect> grabCutStrokes(cv::Mat& mask, const cv::Mat& image, const cv::Mat& strokes,

@@ -44,8 +44,16 @@ cv::Rect applyPatch(cv::Mat& mask, const MaskPatch& patch, bool undo);
 cv::Rect paintSegment(cv::Mat& mask, cv::Point a, cv::Point b, int radius, bool erase);
 /// Fills (or erases) a closed polygon. Fewer than 3 points change nothing (empty rect).
 cv::Rect fillPolygon(cv::Mat& mask, const std::vector<cv::Point>& polygon, bool erase);
-/// Adds (or erases) the region connected to `seed` whose colour differs from its neighbour by
-/// at most `tolerance` per channel (cv::floodFill, FLOODFILL_MASK_ONLY, 8-connected).
+/// Default flood fill tolerance of the labeler (per channel, against the clicked pixel): the
+/// largest value whose fill stays on the object in the demo images (test_labeler_logic
+/// FloodFill.DefaultToleranceStaysOnTheDemoObjects measures it).
+inline constexpr int kDefaultFloodTolerance = 8;
+/// The region a flood fill from `seed` selects: the 4-connected pixels whose colour differs
+/// from the seed pixel's colour by at most `tolerance` per channel (cv::floodFill with
+/// FLOODFILL_FIXED_RANGE). `region` becomes a CV_8UC1 0/255 view of the image's size; returns
+/// its bounding box. Fails when the seed lies outside the image.
+Result<cv::Rect> floodRegion(const cv::Mat& image, cv::Point seed, int tolerance, cv::Mat& region);
+/// Adds (or erases) floodRegion(image, seed, tolerance) in `mask`.
 /// Fails when the seed lies outside the image or the sizes disagree.
 Result<cv::Rect> floodFillSimilar(cv::Mat& mask, const cv::Mat& image, cv::Point seed,
                                   int tolerance, bool erase);

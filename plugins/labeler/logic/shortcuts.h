@@ -10,7 +10,7 @@ namespace handeye::labeler {
 enum class Action {
   PreviousImage, NextImage, Brush, Eraser, PolygonFill, PolygonErase, FloodFill, GrabCut,
   SmallerBrush, LargerBrush, ToggleMask, TogglePrediction, Fit, Help, Undo, Redo,
-  ClosePolygon, CancelPolygon, Zoom, BrushSizeWheel, Pan, Paint
+  ClosePolygon, CancelPolygon, NextUnlabelled, Zoom, BrushSizeWheel, Pan, Paint
 };
 
 /// One binding. `keys` are QKeySequence portable strings separated by ", " when `isKey`;
@@ -23,9 +23,10 @@ struct Binding {
 };
 
 /// Every binding of the page, in the order the help lists them.
-inline constexpr std::array<Binding, 22> kBindings{{
+inline constexpr std::array<Binding, 23> kBindings{{
     {Action::PreviousImage, "A, PgUp", "previous image", true},
     {Action::NextImage, "D, PgDown", "next image", true},
+    {Action::NextUnlabelled, "N", "next image without a mask of the class", true},
     {Action::Brush, "B", "brush tool", true},
     {Action::Eraser, "E", "eraser tool", true},
     {Action::PolygonFill, "P", "polygon fill tool (click points)", true},
@@ -47,5 +48,12 @@ inline constexpr std::array<Binding, 22> kBindings{{
     {Action::Pan, "Space+Drag, Middle drag", "pan", false},
     {Action::Paint, "Left / Right button", "paint with the tool / erase (brush)", false},
 }};
+
+/// The keys of `action` ("" when it has none), for tooltips.
+inline const char* keysOf(Action action) {
+  for (const Binding& b : kBindings)
+    if (b.action == action) return b.keys;
+  return "";
+}
 
 }  // namespace handeye::labeler

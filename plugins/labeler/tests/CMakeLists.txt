@@ -1,7 +1,7 @@
 # Labeler tests: logic (GoogleTest, no display; also the SIGKILL crash child) and the page
 # (QtTest, offscreen).
 add_executable(test_labeler_logic test_labeler_logic.cpp testproject.h)
-target_link_libraries(test_labeler_logic PRIVATE handeye::labeler_logic GTest::gtest Qt6::Core
+target_link_libraries(test_labeler_logic PRIVATE handeye::labeler_logic handeye::demo GTest::gtest Qt6::Core
                       opencv_core opencv_imgproc opencv_imgcodecs)
 handeye_warnings(test_labeler_logic)
 add_test(NAME test_labeler_logic COMMAND test_labeler_logic)

@@ -13,6 +13,8 @@
 #include "maskedit.h"
 #include "testproject.h"
 
+#include <handeye/demo/demo.h>
+
 #include <gtest/gtest.h>
 
 #include <QCoreApplication>
@@ -145,6 +147,87 @@ TEST(FloodFill, SelectsTheSimilarColourWithinTolerance) {
   ASSERT_TRUE(floodFillSimilar(full, img, {70, 5}, 10, true).ok());
   EXPECT_EQ(count(full), 40 * 60);
   EXPECT_EQ(count(full(cv::Rect(40, 0, 40, 60))), 0);
+}
+
+// The default tolerance keeps a click on the object on the object: over every demo image
+// (both tasks), seeds spread over the eroded ground truth, the filled region lies mostly
+// inside the ground truth and never floods the image. Prints the figures per tolerance so
+// the choice of kDefaultFloodTolerance can be checked.
+TEST(FloodFill, DefaultToleranceStaysOnTheDemoObjects) {
+  auto images = handeye::demo::naoHandTask();
+  for (auto& i : handeye::demo::icubFingertipTask()) images.push_back(std::move(i));
+  ASSERT_FALSE(images.empty());
+  const auto measure = [&](int tolerance, double& meanPrecision, double& worstShare, double& meanRecall) {
+    double sumP = 0, sumR = 0;
+    int n = 0;
+    worstShare = 0;
+    for (const auto& d : images) {
+      cv::Mat inner;
+      cv::erode(d.mask, inner, cv::Mat(), cv::Point(-1, -1), 2);
+      std::vector<cv::Point> on;
+      cv::findNonZero(inner, on);
+      if (on.empty()) continue;
+      for (int k = 0; k < 8; ++k) {
+        const cv::Point seed = on[(on.size() * (2 * k + 1)) / 16];
+        cv::Mat region;
+        ASSERT_TRUE(floodRegion(d.image, seed, tolerance, region).ok());
+        const double filled = cv::countNonZero(region);
+        sumP += cv::countNonZero(region & d.mask) / filled;
+        sumR += cv::countNonZero(region & d.mask) / double(cv::countNonZero(d.mask));
+        worstShare = std::max(worstShare, filled / double(region.total()));
+        ++n;
+      }
+    }
+    meanPrecision = sumP / n;
+    meanRecall = sumR / n;
+  };
+  for (int t : {4, 8, 10, 12, 16, 20, 30}) {
+    double p = 0, share = 0, r = 0;
+    measure(t, p, share, r);
+    std::printf("tolerance %2d: mean precision %.3f, mean recall %.3f, largest fill %.1f%% of the image\n", t, p,
+                r, 100 * share);
+  }
+  double p = 0, share = 0, r = 0;
+  measure(kDefaultFloodTolerance, p, share, r);
+  EXPECT_GT(p, 0.9);
+  EXPECT_LT(share, 0.2);
+  EXPECT_GT(r, 0.02);  // it does fill something beyond the clicked pixel
+}
+
+// Issue 11 item 6: a flush stores a revision only when the mask differs from the last stored one.
+TEST(Session, UnchangedMaskWritesNoRevision) {
+  QTemporaryDir dir;
+  const QString path = QString::fromStdString(labtest::makeProject(dir, 2));
+  LabelSession s;
+  ASSERT_TRUE(s.open(path).ok());
+  const auto img = s.currentImageId();
+  const auto cls = s.currentClassId();
+  // An edit painted back before the save: nothing to store (no revision exists yet).
+  EditRecorder rec;
+  rec.begin(s.mask());
+  rec.touch(paintSegment(s.mask(), {20, 20}, {40, 20}, 3, false));
+  const MaskPatch patch = rec.finish(s.mask());
+  s.maskEdited(patch.rect, "brush");
+  ASSERT_TRUE(s.applyPatch(img, cls, patch, true));
+  EXPECT_EQ(s.flush().value(), 0);
+  EXPECT_EQ(s.revisions()->size(), 0u);
+  // Redo and save: revision 1. Undo + redo (net nothing) writes nothing.
+  ASSERT_TRUE(s.applyPatch(img, cls, patch, false));
+  EXPECT_EQ(s.flush().value(), 1);
+  ASSERT_TRUE(s.applyPatch(img, cls, patch, true));
+  ASSERT_TRUE(s.applyPatch(img, cls, patch, false));
+  EXPECT_TRUE(s.hasUnsavedChanges());
+  EXPECT_EQ(s.flush().value(), 0);
+  EXPECT_FALSE(s.hasUnsavedChanges());
+  // A real change is stored.
+  ASSERT_TRUE(s.applyPatch(img, cls, patch, true));
+  EXPECT_EQ(s.flush().value(), 2);
+  EXPECT_EQ(s.revisions()->size(), 2u);
+  // After switching away and back the comparison is with the stored revision 2.
+  ASSERT_TRUE(s.selectImage(1).ok());
+  ASSERT_TRUE(s.selectImage(0).ok());
+  s.maskEdited({0, 0, 1, 1}, "touch");
+  EXPECT_EQ(s.flush().value(), 0);
 }
 
 TEST(FloodFill, RefusesASeedOutsideTheImage) {
@@ -710,6 +793,7 @@ int crashChild(const QString& path) {
       std::fprintf(stderr, "%s\n", r.message().c_str());
       return 1;
     }
+    if (r.value() == 0) continue;  // the stroke changed nothing: no revision is written
     std::printf("saved %d %d\n", r.value(), i);
     std::fflush(stdout);
   }

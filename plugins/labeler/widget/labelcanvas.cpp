@@ -2,6 +2,7 @@
 
 #include "shortcuts.h"
 
+#include <QCursor>
 #include <QKeyEvent>
 #include <QMouseEvent>
 #include <QPaintEvent>
@@ -33,6 +34,28 @@ void paintOverlay(QImage& overlay, const cv::Mat& mask, const cv::Rect& rect, QR
   }
 }
 
+// A 21x21 cursor: a round dot with a dark rim (brush) or a hollow square (eraser), so the two
+// are told apart before the first stroke.
+QCursor toolCursor(bool eraser) {
+  QPixmap pm(21, 21);
+  pm.fill(Qt::transparent);
+  QPainter p(&pm);
+  p.setRenderHint(QPainter::Antialiasing, !eraser);
+  if (eraser) {
+    p.setPen(QPen(Qt::black, 3));
+    p.drawRect(3, 3, 14, 14);
+    p.setPen(QPen(Qt::white, 1));
+    p.drawRect(3, 3, 14, 14);
+    p.drawLine(6, 14, 14, 6);
+  } else {
+    p.setPen(QPen(Qt::black, 2));
+    p.setBrush(Qt::white);
+    p.drawEllipse(QPointF(10, 10), 5, 5);
+  }
+  p.end();
+  return QCursor(pm, 10, 10);
+}
+
 }  // namespace
 
 LabelCanvas::LabelCanvas(LabelSession* session, QWidget* parent)
@@ -45,6 +68,7 @@ LabelCanvas::LabelCanvas(LabelSession* session, QWidget* parent)
     const QSize before = m_image.size();
     rebuildImage();
     cancelPolygon();
+    clearFloodPreview();
     if (m_image.size() != before) m_fitPending = true;
     if (m_fitPending) fitToWindow();
     update();
@@ -55,11 +79,100 @@ LabelCanvas::LabelCanvas(LabelSession* session, QWidget* parent)
     update();
   });
   rebuildImage();
+  updateCursorShape();
 }
 
 void LabelCanvas::setTool(Tool tool) {
   cancelPolygon();
+  clearFloodPreview();
   m_tool = tool;
+  updateCursorShape();
+  update();
+}
+
+void LabelCanvas::updateCursorShape() {
+  switch (m_tool) {
+    case Tool::Brush: setCursor(toolCursor(false)); break;
+    case Tool::Eraser: setCursor(toolCursor(true)); break;
+    case Tool::FloodFill: setCursor(Qt::PointingHandCursor); break;
+    default: setCursor(Qt::CrossCursor); break;
+  }
+}
+
+void LabelCanvas::setOtherClassesVisible(bool visible) {
+  m_othersVisible = visible;
+  update();
+}
+
+QString LabelCanvas::imageName() const {
+  const int i = m_session->currentIndex();
+  return i >= 0 && i < static_cast<int>(m_session->images().size())
+             ? QString::fromStdString(m_session->images()[i].info.name)
+             : QString();
+}
+
+QString LabelCanvas::statusText() const {
+  QString text = tr("zoom %1%").arg(std::lround(m_zoom * 100));
+  if (m_image.isNull() || m_cursor.x() < 0) return text;
+  const cv::Point p = imagePoint(m_cursor);
+  const cv::Mat& img = m_session->image();
+  if (!cv::Rect(0, 0, img.cols, img.rows).contains(p)) return text;
+  text += tr(" \u00b7 x %1, y %2").arg(p.x).arg(p.y);
+  if (img.channels() == 1) {
+    text += tr(" \u00b7 grey %1").arg(img.at<std::uint8_t>(p));
+  } else {
+    const cv::Vec3b bgr = img.at<cv::Vec3b>(p);
+    text += tr(" \u00b7 RGB %1 %2 %3").arg(bgr[2]).arg(bgr[1]).arg(bgr[0]);
+  }
+  const cv::Mat& mask = m_session->mask();
+  if (!mask.empty()) text += tr(" \u00b7 mask %1").arg(mask.at<std::uint8_t>(p));
+  return text;
+}
+
+void LabelCanvas::rebuildOthers() {
+  m_others = QImage();
+  if (m_image.isNull() || m_session->otherMasks().empty()) return;
+  m_others = QImage(m_image.size(), QImage::Format_ARGB32_Premultiplied);
+  m_others.fill(0);
+  for (const auto& [cls, mask] : m_session->otherMasks()) {
+    QColor c(QString::fromStdString(cls.color));
+    if (!c.isValid()) c = Qt::gray;
+    const QRgb on = c.rgba() | 0xff000000u;
+    for (int y = 0; y < mask.rows; ++y) {
+      const std::uint8_t* src = mask.ptr<std::uint8_t>(y);
+      auto* dst = reinterpret_cast<QRgb*>(m_others.scanLine(y));
+      for (int x = 0; x < mask.cols; ++x)
+        if (src[x]) dst[x] = on;
+    }
+  }
+}
+
+void LabelCanvas::clearFloodPreview() {
+  if (!m_floodPreview.isNull()) update();
+  m_floodPreview = QImage();
+  m_floodSeed = cv::Point(-1, -1);
+  m_floodPreviewPixels = 0;
+}
+
+void LabelCanvas::updateFloodPreview(const cv::Point& p) {
+  const cv::Mat& img = m_session->image();
+  if (img.empty() || !cv::Rect(0, 0, img.cols, img.rows).contains(p)) {
+    clearFloodPreview();
+    return;
+  }
+  if (p == m_floodSeed) return;
+  cv::Mat region;
+  auto box = floodRegion(img, p, m_tolerance, region);
+  if (!box) {
+    clearFloodPreview();
+    return;
+  }
+  m_floodSeed = p;
+  m_floodPreviewPixels = cv::countNonZero(region);
+  if (m_floodPreview.size() != m_image.size())
+    m_floodPreview = QImage(m_image.size(), QImage::Format_ARGB32_Premultiplied);
+  m_floodPreview.fill(0);
+  paintOverlay(m_floodPreview, region, box.value(), qRgba(255, 255, 255, 255));
   update();
 }
 
@@ -111,6 +224,7 @@ void LabelCanvas::rebuildImage() {
   m_overlay = QImage(img.cols, img.rows, QImage::Format_ARGB32_Premultiplied);
   m_overlay.fill(0);
   rebuildOverlay(cv::Rect(0, 0, img.cols, img.rows));
+  rebuildOthers();
   rebuildPrediction();
   m_strokes.release();
   m_strokesImg = QImage();
@@ -155,6 +269,7 @@ void LabelCanvas::fitToWindow() {
   m_offset = QPointF((width() - m_image.width() * m_zoom) / 2.0,
                      (height() - m_image.height() * m_zoom) / 2.0);
   update();
+  emit statusChanged();
 }
 
 QPointF LabelCanvas::toImage(const QPointF& widgetPos) const {
@@ -194,10 +309,16 @@ void LabelCanvas::paintEvent(QPaintEvent* event) {
       p.setClipRect(exposed);
       p.drawImage(target, m_image, src);
       p.setOpacity(m_opacity);
+      // The other classes first, the current class on top.
+      if (m_maskVisible && m_othersVisible && !m_others.isNull()) p.drawImage(target, m_others, src);
       if (m_maskVisible && !m_overlay.isNull()) p.drawImage(target, m_overlay, src);
       if (m_predictionVisible && !m_prediction.isNull()) p.drawImage(target, m_prediction, src);
       p.setOpacity(0.8);
       if (!m_strokesImg.isNull()) p.drawImage(target, m_strokesImg, src);
+      if (!m_floodPreview.isNull() && m_tool == Tool::FloodFill) {
+        p.setOpacity(0.45);
+        p.drawImage(target, m_floodPreview, src);
+      }
       p.setOpacity(1.0);
     }
   }
@@ -217,7 +338,26 @@ void LabelCanvas::paintEvent(QPaintEvent* event) {
     p.setBrush(Qt::NoBrush);
     p.drawEllipse(m_cursor, m_radius * m_zoom, m_radius * m_zoom);
   }
+  paintCaption(p);
   if (m_helpVisible) paintHelp(p);
+}
+
+void LabelCanvas::paintCaption(QPainter& p) {
+  const QString name = imageName();
+  if (name.isEmpty()) return;
+  QFont f = font();
+  f.setBold(true);
+  p.setFont(f);
+  const QFontMetrics fm(f);
+  const QRect box(6, 6, fm.horizontalAdvance(name) + 12, fm.height() + 6);
+  p.setClipping(false);
+  p.setOpacity(1.0);
+  p.setPen(Qt::NoPen);
+  p.setBrush(QColor(0, 0, 0, 170));
+  p.drawRoundedRect(box, 4, 4);
+  p.setPen(Qt::white);
+  p.drawText(box, Qt::AlignCenter, name);
+  p.setFont(font());
 }
 
 void LabelCanvas::paintHelp(QPainter& p) {
@@ -342,6 +482,8 @@ void LabelCanvas::mouseMoveEvent(QMouseEvent* event) {
   if (ring && m_cursor.x() >= 0) update(cursorRect(m_cursor));
   if (!m_polygon.empty()) update();
   m_cursor = pos;
+  emit statusChanged();
+  if (m_tool == Tool::FloodFill) updateFloodPreview(imagePoint(pos));
   if (ring) update(cursorRect(m_cursor));
   if (!m_stroking) return;
   const cv::Point p = imagePoint(pos);
@@ -452,6 +594,7 @@ void LabelCanvas::wheelEvent(QWheelEvent* event) {
     m_fitPending = false;
     m_offset = pos - anchor * m_zoom;
     update();
+    emit statusChanged();
   }
   event->accept();
 }
@@ -477,6 +620,8 @@ void LabelCanvas::keyReleaseEvent(QKeyEvent* event) {
 void LabelCanvas::leaveEvent(QEvent*) {
   if (m_cursor.x() >= 0) update(cursorRect(m_cursor));
   m_cursor = QPointF(-1, -1);
+  clearFloodPreview();
+  emit statusChanged();
 }
 
 }  // namespace handeye::labeler

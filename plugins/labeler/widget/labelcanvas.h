@@ -30,7 +30,10 @@ class LabelCanvas : public QWidget {
   void setBrushRadius(int radius);
   int brushRadius() const { return m_radius; }
   /// Flood fill tolerance per channel, [0, 255].
-  void setTolerance(int tolerance) { m_tolerance = tolerance; }
+  void setTolerance(int tolerance) {
+    m_tolerance = tolerance;
+    m_floodSeed = cv::Point(-1, -1);  // the preview is recomputed at the next move
+  }
   int tolerance() const { return m_tolerance; }
   /// Overlay opacity in [0, 1].
   void setOpacity(double opacity);
@@ -63,6 +66,17 @@ class LabelCanvas : public QWidget {
   /// Number of points of the open polygon.
   int polygonPoints() const { return static_cast<int>(m_polygon.size()); }
 
+  /// Name of the image shown (drawn in the canvas's top-left corner).
+  QString imageName() const;
+  /// Pixels the flood fill would select at the cursor (its preview), 0 when none is shown.
+  int floodPreviewPixels() const { return m_floodPreviewPixels; }
+  /// "zoom 250% · x 12, y 40 · RGB 200 180 170 · mask 255" for the pixel under the cursor
+  /// ("zoom 250%" alone when the cursor is not on the image).
+  QString statusText() const;
+  /// Whether the other classes' masks are drawn under the current one.
+  void setOtherClassesVisible(bool visible);
+  bool otherClassesVisible() const { return m_othersVisible; }
+
  signals:
   /// A finished edit of (image, class): the page puts it on the undo stack.
   void editFinished(const handeye::labeler::MaskPatch& patch, const QString& note);
@@ -70,6 +84,8 @@ class LabelCanvas : public QWidget {
   void toolError(const QString& message);
   /// The brush radius changed (Ctrl+wheel, [ and ]).
   void brushRadiusChanged(int radius);
+  /// The cursor moved or the zoom changed: statusText() has news.
+  void statusChanged();
 
  protected:
   void paintEvent(QPaintEvent* event) override;
@@ -95,11 +111,21 @@ class LabelCanvas : public QWidget {
   QRect cursorRect(const QPointF& widgetPos) const;
   cv::Point imagePoint(const QPointF& widgetPos) const;
   void paintHelp(class QPainter& painter);
+  void paintCaption(class QPainter& painter);
+  void rebuildOthers();
+  void updateFloodPreview(const cv::Point& p);
+  void clearFloodPreview();
+  void updateCursorShape();
 
   LabelSession* m_session;
   Tool m_tool = Tool::Brush;
   int m_radius = 10;
-  int m_tolerance = 20;
+  int m_tolerance = kDefaultFloodTolerance;
+  bool m_othersVisible = true;
+  QImage m_others;        ///< the other classes' masks, each in its colour
+  QImage m_floodPreview;  ///< the region a flood fill would take at the cursor
+  cv::Point m_floodSeed{-1, -1};
+  int m_floodPreviewPixels = 0;
   double m_opacity = 0.5;
   bool m_maskVisible = true;
   bool m_predictionVisible = true;

@@ -26,9 +26,14 @@
 #include <QSplitter>
 #include <QToolBar>
 #include <QToolButton>
+#include <QPainter>
+#include <QPainterPath>
 #include <QUndoGroup>
 #include <QUndoStack>
 #include <QVBoxLayout>
+#include <QAbstractSpinBox>
+#include <QKeyEvent>
+#include <QTextEdit>
 
 #include <opencv2/imgproc.hpp>
 
@@ -47,8 +52,74 @@ QIcon colorIcon(const std::string& color) {
   return QIcon(pm);
 }
 
-// Colours for new classes, in order (the user recolours freely).
-const char* const kPalette[] = {"#ff3030", "#30c030", "#3070ff", "#ffb000", "#c040ff", "#00c0c0"};
+// Hues the overlays already use for something else: the prediction (cyan), the open polygon
+// (yellow); new classes keep away from them.
+constexpr int kHighlightHues[] = {190, 60};
+
+int hueDistance(int a, int b) {
+  const int d = std::abs(a - b) % 360;
+  return std::min(d, 360 - d);
+}
+
+// A toolbar icon drawn with QPainter (no icon theme is needed, offscreen included).
+QIcon glyph(Tool tool) {
+  QPixmap pm(20, 20);
+  pm.fill(Qt::transparent);
+  QPainter p(&pm);
+  p.setRenderHint(QPainter::Antialiasing);
+  p.setPen(QPen(QColor(40, 40, 40), 1.6));
+  switch (tool) {
+    case Tool::Brush:
+      p.setBrush(QColor(220, 60, 60));
+      p.drawEllipse(QPointF(10, 10), 6, 6);
+      break;
+    case Tool::Eraser:
+      p.setBrush(Qt::white);
+      p.drawRect(4, 4, 12, 12);
+      p.drawLine(6, 14, 14, 6);
+      break;
+    case Tool::PolygonFill:
+    case Tool::PolygonErase: {
+      const QPolygonF poly{{3, 16}, {8, 3}, {17, 7}, {14, 17}};
+      p.setBrush(tool == Tool::PolygonFill ? QColor(220, 60, 60) : QColor(Qt::white));
+      p.drawPolygon(poly);
+      break;
+    }
+    case Tool::FloodFill:
+      p.setBrush(QColor(220, 60, 60));
+      p.drawPolygon(QPolygonF{{4, 9}, {10, 3}, {16, 9}, {10, 15}});
+      p.drawEllipse(QPointF(16, 16), 2, 2);
+      break;
+    case Tool::GrabCut:
+      p.setPen(QPen(QColor(0, 170, 0), 2.5));
+      p.drawLine(4, 6, 10, 12);
+      p.setPen(QPen(QColor(210, 0, 0), 2.5));
+      p.drawLine(10, 16, 17, 4);
+      break;
+  }
+  return QIcon(pm);
+}
+
+// Undo / redo arrows.
+QIcon arrow(bool redo) {
+  QPixmap pm(20, 20);
+  pm.fill(Qt::transparent);
+  QPainter p(&pm);
+  p.setRenderHint(QPainter::Antialiasing);
+  p.setPen(QPen(QColor(40, 40, 40), 2));
+  QPainterPath path;
+  path.moveTo(redo ? 4 : 16, 15);
+  path.cubicTo(redo ? 4 : 16, 5, redo ? 14 : 6, 5, redo ? 15 : 5, 9);
+  p.drawPath(path);
+  const QPointF tip(redo ? 15 : 5, 10);
+  p.setBrush(QColor(40, 40, 40));
+  p.drawPolygon(QPolygonF{tip, tip + QPointF(redo ? -5 : 5, -3), tip + QPointF(redo ? -1 : 1, -6)});
+  return QIcon(pm);
+}
+
+QString withKeys(const QString& what, Action action) {
+  return QStringLiteral("%1 (%2)").arg(what, QString::fromUtf8(keysOf(action)));
+}
 
 }  // namespace
 
@@ -99,17 +170,29 @@ LabelerPage::~LabelerPage() {
 void LabelerPage::buildUi() {
   auto* root = new QVBoxLayout(this);
   root->setContentsMargins(0, 0, 0, 0);
+  root->setSpacing(0);
 
-  // ---- tool bar ----
+  // ---- tool bar: icon-only actions of fixed width, tooltips name the keys ----
   auto* bar = new QToolBar(this);
+  m_toolBar = bar;
+  bar->setObjectName(QStringLiteral("labelerToolBar"));
+  bar->setIconSize(QSize(20, 20));
+  bar->setToolButtonStyle(Qt::ToolButtonIconOnly);
+  // The active tool is unmistakable: a filled blue button.
+  bar->setStyleSheet(QStringLiteral(
+      "QToolButton:checked { background: #4a6fa5; border: 1px solid #2c4a78; border-radius: 3px; }"));
   root->addWidget(bar);
   auto* tools = new QActionGroup(this);
-  const std::pair<Tool, QString> toolNames[] = {
-      {Tool::Brush, tr("Brush")},           {Tool::Eraser, tr("Eraser")},
-      {Tool::PolygonFill, tr("Polygon")},   {Tool::PolygonErase, tr("Polygon erase")},
-      {Tool::FloodFill, tr("Flood fill")},  {Tool::GrabCut, tr("GrabCut")}};
-  for (const auto& [tool, name] : toolNames) {
-    QAction* a = bar->addAction(name);
+  const std::tuple<Tool, QString, Action> toolNames[] = {
+      {Tool::Brush, tr("Brush"), Action::Brush},
+      {Tool::Eraser, tr("Eraser"), Action::Eraser},
+      {Tool::PolygonFill, tr("Polygon"), Action::PolygonFill},
+      {Tool::PolygonErase, tr("Polygon erase"), Action::PolygonErase},
+      {Tool::FloodFill, tr("Flood fill"), Action::FloodFill},
+      {Tool::GrabCut, tr("GrabCut"), Action::GrabCut}};
+  for (const auto& [tool, name, action] : toolNames) {
+    QAction* a = bar->addAction(glyph(tool), name);
+    a->setToolTip(withKeys(name, action));
     a->setCheckable(true);
     a->setChecked(tool == Tool::Brush);
     tools->addAction(a);
@@ -121,26 +204,46 @@ void LabelerPage::buildUi() {
   m_radius = new QSpinBox(bar);
   m_radius->setRange(1, 200);
   m_radius->setValue(10);
+  m_radius->setToolTip(tr("brush radius in image pixels ([ and ], Ctrl+wheel)"));
   bar->addWidget(m_radius);
   bar->addWidget(new QLabel(tr(" tolerance "), bar));
   m_tolerance = new QSpinBox(bar);
   m_tolerance->setRange(0, 255);
-  m_tolerance->setValue(20);
+  m_tolerance->setValue(kDefaultFloodTolerance);
+  m_tolerance->setToolTip(tr("flood fill: largest difference per channel from the clicked pixel"));
   bar->addWidget(m_tolerance);
   bar->addWidget(new QLabel(tr(" opacity "), bar));
   m_opacity = new QSlider(Qt::Horizontal, bar);
   m_opacity->setRange(0, 100);
   m_opacity->setValue(50);
-  m_opacity->setMaximumWidth(100);
+  m_opacity->setFixedWidth(90);
+  m_opacity->setToolTip(tr("overlay opacity"));
   bar->addWidget(m_opacity);
   m_maskAction = bar->addAction(tr("Mask"));
   m_maskAction->setCheckable(true);
   m_maskAction->setChecked(true);
+  m_maskAction->setToolTip(withKeys(tr("Show the masks"), Action::ToggleMask));
   bar->addSeparator();
 
+  // Undo / redo with fixed text: QUndoGroup's own actions rename themselves after each edit
+  // ("Undo brush"), which made the tool bar jump; the edit's name goes to the tooltip.
   m_undo = new QUndoGroup(this);
-  QAction* undo = m_undo->createUndoAction(this, tr("Undo"));
-  QAction* redo = m_undo->createRedoAction(this, tr("Redo"));
+  auto* undo = new QAction(arrow(false), tr("Undo"), this);
+  auto* redo = new QAction(arrow(true), tr("Redo"), this);
+  undo->setEnabled(false);
+  redo->setEnabled(false);
+  undo->setToolTip(withKeys(tr("Undo"), Action::Undo));
+  redo->setToolTip(withKeys(tr("Redo"), Action::Redo));
+  connect(undo, &QAction::triggered, m_undo, &QUndoGroup::undo);
+  connect(redo, &QAction::triggered, m_undo, &QUndoGroup::redo);
+  connect(m_undo, &QUndoGroup::canUndoChanged, undo, &QAction::setEnabled);
+  connect(m_undo, &QUndoGroup::canRedoChanged, redo, &QAction::setEnabled);
+  connect(m_undo, &QUndoGroup::undoTextChanged, undo, [undo](const QString& text) {
+    undo->setToolTip(withKeys(text.isEmpty() ? tr("Undo") : tr("Undo %1").arg(text), Action::Undo));
+  });
+  connect(m_undo, &QUndoGroup::redoTextChanged, redo, [redo](const QString& text) {
+    redo->setToolTip(withKeys(text.isEmpty() ? tr("Redo") : tr("Redo %1").arg(text), Action::Redo));
+  });
   bar->addAction(undo);
   bar->addAction(redo);
   bar->addSeparator();
@@ -167,66 +270,122 @@ void LabelerPage::buildUi() {
   ioMenu->addAction(tr("Export PNG mask folder..."), this, [this] { exportMasks(0); });
   ioMenu->addAction(tr("Export COCO JSON..."), this, [this] { exportMasks(1); });
   auto* ioButton = new QToolButton(bar);
-  ioButton->setText(tr("Import / export"));
+  ioButton->setText(tr("Masks"));
+  ioButton->setToolTip(tr("import / export masks of the current class"));
   ioButton->setMenu(ioMenu);
   ioButton->setPopupMode(QToolButton::InstantPopup);
   bar->addWidget(ioButton);
-  QAction* help = bar->addAction(tr("Help"));
-  connect(help, &QAction::triggered, this, [this] { m_canvas->setHelpVisible(!m_canvas->helpVisible()); });
+  m_helpAction = bar->addAction(tr("Help"));
+  m_helpAction->setToolTip(withKeys(tr("Keys and mouse"), Action::Help));
+  bar->widgetForAction(m_helpAction)->setObjectName(QStringLiteral("helpButton"));
+  connect(m_helpAction, &QAction::triggered, this, [this] { m_canvas->setHelpVisible(!m_canvas->helpVisible()); });
 
-  // ---- body: strip | canvas | side panel ----
+  // ---- body: images | canvas | classes and revisions (resizable, each side collapsible) ----
   auto* split = new QSplitter(Qt::Horizontal, this);
+  split->setChildrenCollapsible(true);
   root->addWidget(split, 1);
 
-  auto* left = new QWidget(split);
-  auto* leftLayout = new QVBoxLayout(left);
+  m_left = new QWidget(split);
+  auto* leftLayout = new QVBoxLayout(m_left);
   leftLayout->setContentsMargins(2, 2, 2, 2);
-  m_strip = new QListWidget(left);
-  m_strip->setIconSize(QSize(96, 72));
+  auto* filterRow = new QHBoxLayout;
+  m_filterRole = new QComboBox(m_left);
+  m_filterRole->addItems({tr("all roles"), QStringLiteral("train"), QStringLiteral("validation"),
+                          QStringLiteral("unused")});
+  m_filterState = new QComboBox(m_left);
+  m_filterState->addItems({tr("all"), tr("labelled"), tr("unlabelled")});
+  m_filterState->setToolTip(withKeys(tr("label state for the current class; next unlabelled"),
+                                     Action::NextUnlabelled));
+  filterRow->addWidget(m_filterRole);
+  filterRow->addWidget(m_filterState);
+  leftLayout->addLayout(filterRow);
+  m_filterName = new QLineEdit(m_left);
+  m_filterName->setPlaceholderText(tr("filter by name"));
+  m_filterName->setClearButtonEnabled(true);
+  leftLayout->addWidget(m_filterName);
+  m_strip = new QListWidget(m_left);
+  m_strip->setIconSize(QSize(80, 60));
   m_strip->setContextMenuPolicy(Qt::CustomContextMenu);
   m_strip->setFocusPolicy(Qt::NoFocus);
-  m_strip->setMinimumWidth(220);
+  m_strip->setMinimumWidth(120);
   m_strip->setWordWrap(true);
   leftLayout->addWidget(m_strip, 1);
-  m_role = new QComboBox(left);
+  m_role = new QComboBox(m_left);
   m_role->addItems({QStringLiteral("train"), QStringLiteral("validation"), QStringLiteral("unused")});
   m_role->setFocusPolicy(Qt::NoFocus);
+  m_role->setToolTip(tr("role of the image shown"));
   leftLayout->addWidget(m_role);
-  split->addWidget(left);
+  split->addWidget(m_left);
 
   m_canvas = new LabelCanvas(m_session, split);
   split->addWidget(m_canvas);
 
-  auto* right = new QWidget(split);
-  auto* rightLayout = new QVBoxLayout(right);
+  m_right = new QWidget(split);
+  auto* rightLayout = new QVBoxLayout(m_right);
   rightLayout->setContentsMargins(2, 2, 2, 2);
-  rightLayout->addWidget(new QLabel(tr("Classes"), right));
-  m_classes = new QListWidget(right);
+  rightLayout->addWidget(new QLabel(tr("Classes"), m_right));
+  m_classes = new QListWidget(m_right);
   m_classes->setFocusPolicy(Qt::NoFocus);
   rightLayout->addWidget(m_classes, 1);
-  auto* newName = new QLineEdit(right);
-  newName->setPlaceholderText(tr("new class name"));
-  rightLayout->addWidget(newName);
+  m_newName = new QLineEdit(m_right);
+  m_newName->setPlaceholderText(tr("new class name"));
+  rightLayout->addWidget(m_newName);
   auto* classButtons = new QHBoxLayout;
-  auto* add = new QPushButton(tr("Add"), right);
-  auto* rename = new QPushButton(tr("Rename"), right);
-  auto* recolor = new QPushButton(tr("Colour"), right);
-  auto* remove = new QPushButton(tr("Delete"), right);
-  for (auto* b : {add, rename, recolor, remove}) classButtons->addWidget(b);
+  auto* add = new QPushButton(tr("Add"), m_right);
+  auto* rename = new QPushButton(tr("Rename"), m_right);
+  auto* recolor = new QPushButton(tr("Colour"), m_right);
+  auto* remove = new QPushButton(tr("Delete"), m_right);
+  for (auto* b : {add, rename, recolor, remove}) {
+    b->setMinimumWidth(0);
+    classButtons->addWidget(b);
+  }
   rightLayout->addLayout(classButtons);
-  rightLayout->addWidget(new QLabel(tr("Revisions"), right));
-  m_revisions = new QListWidget(right);
+  auto* others = new QCheckBox(tr("show the other classes"), m_right);
+  others->setChecked(true);
+  rightLayout->addWidget(others);
+  rightLayout->addWidget(new QLabel(tr("Revisions"), m_right));
+  m_revisions = new QListWidget(m_right);
   m_revisions->setFocusPolicy(Qt::NoFocus);
   rightLayout->addWidget(m_revisions, 1);
-  auto* restore = new QPushButton(tr("Restore selected revision"), right);
+  auto* restore = new QPushButton(tr("Restore selected revision"), m_right);
   rightLayout->addWidget(restore);
-  m_predictionLabel = new QLabel(tr("no prediction"), right);
+  m_predictionLabel = new QLabel(tr("no prediction"), m_right);
   rightLayout->addWidget(m_predictionLabel);
-  m_saveState = new QLabel(tr("saved"), right);
+  m_saveState = new QLabel(tr("saved"), m_right);
   rightLayout->addWidget(m_saveState);
-  split->addWidget(right);
+  split->addWidget(m_right);
+  split->setStretchFactor(0, 0);
   split->setStretchFactor(1, 1);
-  split->setSizes({240, 700, 260});
+  split->setStretchFactor(2, 0);
+  split->setSizes({200, 700, 230});
+
+  // ---- status line: panel toggles, zoom, coordinates and the value under the cursor ----
+  auto* statusRow = new QHBoxLayout;
+  statusRow->setContentsMargins(4, 1, 4, 1);
+  m_leftToggle = new QToolButton(this);
+  m_leftToggle->setText(tr("Images"));
+  m_leftToggle->setCheckable(true);
+  m_leftToggle->setChecked(true);
+  m_leftToggle->setToolTip(tr("show / hide the image list"));
+  m_rightToggle = new QToolButton(this);
+  m_rightToggle->setText(tr("Classes"));
+  m_rightToggle->setCheckable(true);
+  m_rightToggle->setChecked(true);
+  m_rightToggle->setToolTip(tr("show / hide the classes and revisions"));
+  m_status = new QLabel(this);
+  m_status->setObjectName(QStringLiteral("labelerStatus"));
+  statusRow->addWidget(m_leftToggle);
+  statusRow->addWidget(m_status, 1);
+  statusRow->addWidget(m_rightToggle);
+  root->addLayout(statusRow);
+  connect(m_leftToggle, &QToolButton::toggled, m_left, &QWidget::setVisible);
+  connect(m_rightToggle, &QToolButton::toggled, m_right, &QWidget::setVisible);
+  connect(split, &QSplitter::splitterMoved, this, [this, split] {
+    // A panel dragged shut is a collapsed panel: its toggle follows.
+    const QList<int> sizes = split->sizes();
+    m_leftToggle->setChecked(sizes.value(0) > 0);
+    m_rightToggle->setChecked(sizes.value(2) > 0);
+  });
 
   m_errorBox = new QMessageBox(QMessageBox::Warning, tr("Labeler"), QString(), QMessageBox::Ok, this);
   m_errorBox->setWindowModality(Qt::WindowModal);
@@ -238,10 +397,16 @@ void LabelerPage::buildUi() {
   connect(m_opacity, &QSlider::valueChanged, this, [this](int v) { m_canvas->setOpacity(v / 100.0); });
   connect(m_maskAction, &QAction::toggled, m_canvas, &LabelCanvas::setMaskVisible);
   connect(m_predictionAction, &QAction::toggled, m_canvas, &LabelCanvas::setPredictionVisible);
+  connect(others, &QCheckBox::toggled, m_canvas, &LabelCanvas::setOtherClassesVisible);
+  connect(m_canvas, &LabelCanvas::statusChanged, this, [this] { m_status->setText(m_canvas->statusText()); });
+  connect(m_filterRole, qOverload<int>(&QComboBox::currentIndexChanged), this, &LabelerPage::applyFilter);
+  connect(m_filterState, qOverload<int>(&QComboBox::currentIndexChanged), this, &LabelerPage::applyFilter);
+  connect(m_filterName, &QLineEdit::textChanged, this, &LabelerPage::applyFilter);
   connect(m_strip, &QListWidget::currentRowChanged, this, [this](int row) {
     if (m_refreshing || row < 0 || row == m_session->currentIndex()) return;
     auto r = m_session->selectImage(row);
     if (!r) showError(q(r.message()));
+    syncCurrent();  // a refused switch puts the highlight back on the image shown
   });
   connect(m_strip, &QListWidget::customContextMenuRequested, this, &LabelerPage::showStripMenu);
   connect(m_role, &QComboBox::activated, this, [this](int role) {
@@ -254,10 +419,10 @@ void LabelerPage::buildUi() {
     auto r = m_session->selectClass(cls);
     if (!r) showError(q(r.message()));
   });
-  connect(add, &QPushButton::clicked, this, [this, newName] {
-    if (addClassFromUi(newName->text())) newName->clear();
+  connect(add, &QPushButton::clicked, this, [this] {
+    if (addClassFromUi(m_newName->text())) m_newName->clear();
   });
-  connect(newName, &QLineEdit::returnPressed, add, &QPushButton::click);
+  connect(m_newName, &QLineEdit::returnPressed, add, &QPushButton::click);
   connect(rename, &QPushButton::clicked, this, &LabelerPage::renameSelectedClass);
   connect(recolor, &QPushButton::clicked, this, &LabelerPage::recolorSelectedClass);
   connect(remove, &QPushButton::clicked, this, [this] {
@@ -266,17 +431,35 @@ void LabelerPage::buildUi() {
   connect(restore, &QPushButton::clicked, this, [this] {
     QListWidgetItem* item = m_revisions->currentItem();
     if (!item) return;
-    auto r = m_session->restoreRevision(item->data(Qt::UserRole).toInt());
-    if (!r) showError(q(r.message()));
+    (void)restoreFromUi(item->data(Qt::UserRole).toInt());
   });
+
+  // Text fields keep their keys (letters, Return, Ctrl+Z, ...) from the page's shortcuts.
+  for (QWidget* w : findChildren<QLineEdit*>()) w->installEventFilter(this);
+  for (QWidget* w : findChildren<QAbstractSpinBox*>()) w->installEventFilter(this);
+}
+
+bool LabelerPage::eventFilter(QObject* watched, QEvent* event) {
+  if (event->type() == QEvent::ShortcutOverride) {
+    auto* key = static_cast<QKeyEvent*>(event);
+    // Function keys (F1 help) and Esc stay page shortcuts; everything else is typing.
+    const bool functionKey = key->key() >= Qt::Key_F1 && key->key() <= Qt::Key_F35;
+    if (!functionKey && key->key() != Qt::Key_Escape) {
+      event->accept();
+      return true;
+    }
+  }
+  return QWidget::eventFilter(watched, event);
 }
 
 void LabelerPage::bindShortcuts() {
   for (const Binding& b : kBindings) {
     if (!b.isKey) continue;
     for (const QString& key : QString::fromUtf8(b.keys).split(QStringLiteral(", "))) {
+      // Window context: the keys work whenever the page is shown (a QShortcut of a hidden
+      // widget never fires), wherever the focus is - the mode bar, the image list, a button.
       auto* sc = new QShortcut(QKeySequence(key), this);
-      sc->setContext(Qt::WidgetWithChildrenShortcut);
+      sc->setContext(Qt::WindowShortcut);
       const int action = static_cast<int>(b.action);
       connect(sc, &QShortcut::activated, this, [this, action] { triggerAction(action); });
     }
@@ -288,6 +471,7 @@ void LabelerPage::triggerAction(int action) {
   switch (static_cast<Action>(action)) {
     case Action::PreviousImage: stepImage(-1); break;
     case Action::NextImage: stepImage(1); break;
+    case Action::NextUnlabelled: (void)nextUnlabelled(); break;
     case Action::Brush: tool(Tool::Brush); break;
     case Action::Eraser: tool(Tool::Eraser); break;
     case Action::PolygonFill: tool(Tool::PolygonFill); break;
@@ -381,9 +565,10 @@ void LabelerPage::refreshLists() {
     }
     if (m_thumbs.count(s.info.id)) item->setIcon(m_thumbs[s.info.id]);
   }
-  m_strip->setCurrentRow(m_session->currentIndex());
-  if (m_session->currentIndex() >= 0)
-    m_role->setCurrentIndex(static_cast<int>(images[m_session->currentIndex()].info.role));
+  m_refreshing = false;
+  syncCurrent();
+  applyFilter();
+  m_refreshing = true;
 
   const auto& classes = m_session->classes();
   m_classes->clear();
@@ -414,8 +599,44 @@ void LabelerPage::onCurrentChanged() {
   const Id image = m_session->currentImageId();
   const Id cls = m_session->currentClassId();
   m_undo->setActiveStack(image && cls ? stackFor(image, cls) : nullptr);
+  syncCurrent();
   refreshRevisions();
   refreshSaveState();
+  m_status->setText(m_canvas->statusText());
+}
+
+void LabelerPage::syncCurrent() {
+  // The list's highlight and the role box always name the image on the canvas.
+  m_refreshing = true;
+  const int index = m_session->currentIndex();
+  if (index >= 0 && index < m_strip->count()) {
+    if (m_strip->isRowHidden(index)) m_strip->setRowHidden(index, false);
+    m_strip->setCurrentRow(index);
+    m_strip->scrollToItem(m_strip->item(index));
+    m_role->setCurrentIndex(static_cast<int>(m_session->images()[index].info.role));
+  } else {
+    m_strip->setCurrentRow(-1);
+  }
+  m_refreshing = false;
+}
+
+bool LabelerPage::rowShown(int row) const {
+  const auto& images = m_session->images();
+  if (row < 0 || row >= static_cast<int>(images.size())) return false;
+  const ImageState& s = images[row];
+  const int role = m_filterRole->currentIndex();
+  if (role > 0 && static_cast<int>(s.info.role) != role - 1) return false;
+  const int state = m_filterState->currentIndex();
+  if (state == 1 && s.revisions == 0) return false;
+  if (state == 2 && s.revisions > 0) return false;
+  const QString name = m_filterName->text().trimmed();
+  return name.isEmpty() || q(s.info.name).contains(name, Qt::CaseInsensitive);
+}
+
+void LabelerPage::applyFilter() {
+  const int current = m_session->currentIndex();
+  for (int row = 0; row < m_strip->count(); ++row)
+    m_strip->setRowHidden(row, !rowShown(row) && row != current);  // the image shown stays listed
 }
 
 QUndoStack* LabelerPage::stackFor(Id image, Id cls) {
@@ -442,11 +663,75 @@ void LabelerPage::onEditFinished(const MaskPatch& patch, const QString& note) {
 
 void LabelerPage::stepImage(int delta) {
   const int n = static_cast<int>(m_session->images().size());
-  if (n == 0) return;
-  const int next = std::clamp(m_session->currentIndex() + delta, 0, n - 1);
+  if (n == 0 || delta == 0) return;
+  // Step over the images the list filter hides.
+  const int dir = delta > 0 ? 1 : -1;
+  int next = m_session->currentIndex();
+  for (int left = std::abs(delta); left > 0;) {
+    int candidate = next + dir;
+    while (candidate >= 0 && candidate < n && !rowShown(candidate)) candidate += dir;
+    if (candidate < 0 || candidate >= n) break;
+    next = candidate;
+    --left;
+  }
   if (next == m_session->currentIndex()) return;
   auto r = m_session->selectImage(next);
   if (!r) showError(q(r.message()));
+  syncCurrent();
+  applyFilter();
+}
+
+bool LabelerPage::nextUnlabelled() {
+  const int next = m_session->nextUnlabelled();
+  if (next < 0) {
+    if (m_host) m_host->showStatus(tr("every image has a mask of this class"));
+    return false;
+  }
+  auto r = m_session->selectImage(next);
+  if (!r) showError(q(r.message()));
+  syncCurrent();
+  applyFilter();
+  return r.ok();
+}
+
+Result<void> LabelerPage::restoreFromUi(int revision) {
+  const Id image = m_session->currentImageId();
+  const Id cls = m_session->currentClassId();
+  if (!image || !cls) return fail("no image and class are selected");
+  auto saved = saveNow();
+  if (!saved) return saved.error();
+  const cv::Mat before = m_session->mask().clone();
+  auto r = m_session->restoreRevision(revision);
+  if (!r) {
+    showError(q(r.message()));
+    return r.error();
+  }
+  // On the image's undo stack like any edit: Ctrl+Z brings back the mask shown before.
+  MaskPatch patch = diffPatch(before, m_session->mask());
+  if (!patch.empty())
+    stackFor(image, cls)->push(new MaskCommand(m_session, image, cls, std::move(patch),
+                                               tr("restore rev %1").arg(revision)));
+  return success();
+}
+
+QString LabelerPage::distinctColor(const std::vector<project::LabelClass>& classes) {
+  std::vector<int> used(std::begin(kHighlightHues), std::end(kHighlightHues));
+  for (const auto& c : classes) {
+    const QColor col(q(c.color));
+    if (col.isValid() && col.hsvHue() >= 0) used.push_back(col.hsvHue());
+  }
+  // The hue farthest from every hue in use (first one wins on ties).
+  int best = 0;
+  int bestDistance = -1;
+  for (int hue = 0; hue < 360; hue += 5) {
+    int nearest = 360;
+    for (int u : used) nearest = std::min(nearest, hueDistance(hue, u));
+    if (nearest > bestDistance) {
+      bestDistance = nearest;
+      best = hue;
+    }
+  }
+  return QColor::fromHsv(best, 230, 255).name();
 }
 
 void LabelerPage::showStripMenu(const QPoint& pos) {
@@ -467,9 +752,7 @@ void LabelerPage::setRoleOf(int index, Role role) {
 }
 
 Result<Id> LabelerPage::addClassFromUi(const QString& name, const QString& color) {
-  const QString c = color.isEmpty()
-                        ? QString::fromUtf8(kPalette[m_session->classes().size() % std::size(kPalette)])
-                        : color;
+  const QString c = color.isEmpty() ? distinctColor(m_session->classes()) : color;
   auto r = m_session->addClass(name.trimmed().toStdString(), c.toStdString());
   if (!r) showError(q(r.message()));
   return r;

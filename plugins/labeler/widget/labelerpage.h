@@ -21,6 +21,9 @@ class QListWidget;
 class QMessageBox;
 class QSlider;
 class QSpinBox;
+class QLineEdit;
+class QToolBar;
+class QToolButton;
 class QUndoGroup;
 class QUndoStack;
 class QAction;
@@ -49,8 +52,15 @@ class LabelerPage : public QWidget {
   /// Imports masks into the current class: kind 0 = PNG folder, 1 = COCO JSON, 2 = labelme
   /// JSON. Errors are shown in the error box and nothing is saved.
   Result<ImportSummary> importFrom(int kind, const QString& path);
-  /// Moves to the previous / next image (saving first).
+  /// Moves to the previous / next image shown by the list filter (saving first).
   void stepImage(int delta);
+  /// Moves to the next image without a mask of the current class (wrapping); false when none.
+  bool nextUnlabelled();
+  /// Restores `revision` of the current (image, class) as one undoable edit.
+  Result<void> restoreFromUi(int revision);
+  /// A colour for a new class: far in hue from the existing classes' colours and from the
+  /// highlight colours (prediction cyan, polygon yellow, flood preview white).
+  static QString distinctColor(const std::vector<project::LabelClass>& classes);
 
   /// Replaces the confirmation question (default: a QMessageBox) - for scripted use.
   void setConfirm(std::function<bool(const QString& question)> confirm) { m_confirm = std::move(confirm); }
@@ -61,6 +71,23 @@ class LabelerPage : public QWidget {
   QListWidget* strip() { return m_strip; }
   QListWidget* classList() { return m_classes; }
   QListWidget* revisionList() { return m_revisions; }
+  QComboBox* roleBox() { return m_role; }
+  QToolBar* toolBar() { return m_toolBar; }
+  QAction* toolAction(Tool tool) { return m_toolActions[static_cast<int>(tool)]; }
+  QAction* helpAction() { return m_helpAction; }
+  QLineEdit* newClassEdit() { return m_newName; }
+  QSpinBox* toleranceBox() { return m_tolerance; }
+  QSlider* opacitySlider() { return m_opacity; }
+  /// The list filter: role (0 all, 1 train, 2 validation, 3 unused), label state (0 all,
+  /// 1 labelled, 2 unlabelled) and a name substring.
+  QComboBox* filterRoleBox() { return m_filterRole; }
+  QComboBox* filterStateBox() { return m_filterState; }
+  QLineEdit* filterNameEdit() { return m_filterName; }
+  /// The page's status line (zoom, pixel coordinates, value under the cursor).
+  QLabel* statusLine() { return m_status; }
+  /// Show / hide the image panel (left) and the classes panel (right).
+  QToolButton* imagesPanelButton() { return m_leftToggle; }
+  QToolButton* classesPanelButton() { return m_rightToggle; }
   /// The text of the saved / unsaved indicator.
   QString saveStateText() const;
   /// The error box (visible after an error), for the user and for tests.
@@ -68,6 +95,7 @@ class LabelerPage : public QWidget {
 
  protected:
   void hideEvent(QHideEvent* event) override;
+  bool eventFilter(QObject* watched, QEvent* event) override;
 
  private:
   void buildUi();
@@ -89,6 +117,9 @@ class LabelerPage : public QWidget {
   void loadGenomeFile();
   void importMasks(int kind);
   void exportMasks(int kind);
+  void applyFilter();
+  void syncCurrent();
+  bool rowShown(int row) const;
 
   api::HostContext* m_host;
   LabelSession* m_session;
@@ -104,6 +135,17 @@ class LabelerPage : public QWidget {
   QSpinBox* m_radius = nullptr;
   QSpinBox* m_tolerance = nullptr;
   QSlider* m_opacity = nullptr;
+  QToolBar* m_toolBar = nullptr;
+  QAction* m_helpAction = nullptr;
+  QLineEdit* m_newName = nullptr;
+  QComboBox* m_filterRole = nullptr;
+  QComboBox* m_filterState = nullptr;
+  QLineEdit* m_filterName = nullptr;
+  QLabel* m_status = nullptr;
+  QWidget* m_left = nullptr;
+  QWidget* m_right = nullptr;
+  QToolButton* m_leftToggle = nullptr;
+  QToolButton* m_rightToggle = nullptr;
   QAction* m_maskAction = nullptr;
   QAction* m_predictionAction = nullptr;
   std::map<int, QAction*> m_toolActions;
