@@ -9,10 +9,21 @@
 #include <cgpruntime.h>
 
 #include <QApplication>
+#include <QComboBox>
+#include <QLabel>
+#include <QLineEdit>
 #include <QListWidget>
+#include <QPushButton>
+#include <QSlider>
+#include <QSpinBox>
+#include <QStackedWidget>
+#include <QToolBar>
+#include <QToolButton>
 #include <QWheelEvent>
 #include <QMessageBox>
 #include <QTemporaryDir>
+#include <QCheckBox>
+#include <QHBoxLayout>
 #include <QUndoGroup>
 #include <QUndoStack>
 #include <QtTest>
@@ -79,6 +90,33 @@ class TestLabelerPage : public QObject {
 
   QPoint at(int x, int y) {
     return m_page->canvas()->toWidgetPoint(QPointF(x + 0.5, y + 0.5)).toPoint();
+  }
+  // Takes the page back from a test's own window at scope exit (the fixture deletes it).
+  struct GiveBack {
+    LabelerPage* page;
+    ~GiveBack() { page->setParent(nullptr); }
+  };
+  // A mouse move without buttons, as the window system delivers it (QTest::mouseMove without a
+  // button only moves QCursor, which the offscreen platform does not turn into events).
+  void hover(QPoint pos) {
+    LabelCanvas* c = m_page->canvas();
+    QMouseEvent move(QEvent::MouseMove, QPointF(pos), QPointF(c->mapToGlobal(pos)), Qt::NoButton, Qt::NoButton,
+                     Qt::NoModifier);
+    QApplication::sendEvent(c, &move);
+  }
+  void clickRow(int row) {
+    QListWidget* strip = m_page->strip();
+    const QRect r = strip->visualItemRect(strip->item(row));
+    QTest::mouseClick(strip->viewport(), Qt::LeftButton, {}, r.center());
+  }
+  // Presses a key where the keyboard focus is (as a user's key press goes).
+  void key(int k, Qt::KeyboardModifiers mods = {}) {
+    QWidget* target = QApplication::focusWidget() ? QApplication::focusWidget() : m_page->window();
+    QTest::keyClick(target, static_cast<Qt::Key>(k), mods);
+  }
+  void activate() {
+    m_page->window()->activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(m_page->window()));
   }
   void stroke(const std::vector<QPoint>& imagePoints) {
     LabelCanvas* c = m_page->canvas();
@@ -369,6 +407,321 @@ class TestLabelerPage : public QObject {
              qPrintable(m_page->errorBox()->text()));
     QCOMPARE(s->maskCountOfClass(s->currentClassId()).value(), 0);
     QCOMPARE(cv::countNonZero(s->mask()), 0);
+  }
+
+
+  // ---- issue 11 ----
+
+  void listRoleBoxAndCanvasShowTheSameImage() {
+    LabelSession* s = m_page->session();
+    QVERIFY(s->setRole(2, project::Role::Validation).ok());
+    activate();
+    clickRow(0);
+    QCOMPARE(s->currentIndex(), 0);
+    // A click on the canvas margin (beside the image), then D twice.
+    LabelCanvas* c = m_page->canvas();
+    const QPointF topLeft = c->toWidgetPoint(QPointF(0, 0));
+    const QPoint margin = topLeft.x() > 20 ? QPoint(int(topLeft.x()) / 2, c->height() / 2)
+                                           : QPoint(c->width() / 2, int(topLeft.y()) / 2);
+    QVERIFY(topLeft.x() > 20 || topLeft.y() > 20);
+    c->setBrushRadius(1);
+    QTest::mouseClick(c, Qt::LeftButton, {}, margin);
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    key(Qt::Key_D);
+    key(Qt::Key_D);
+    QCOMPARE(s->currentIndex(), 2);
+    QCOMPARE(m_page->strip()->currentRow(), 2);
+    QCOMPARE(m_page->roleBox()->currentText(), QStringLiteral("validation"));
+    QCOMPARE(m_page->canvas()->imageName(), QStringLiteral("img_2"));
+    // The name is drawn on the canvas: white text on a dark box in the top-left corner.
+    const QImage shot = m_page->canvas()->grab().toImage();
+    int white = 0;
+    for (int y = 6; y < 30; ++y)
+      for (int x = 6; x < 60; ++x)
+        if (qGray(shot.pixel(x, y)) > 200) ++white;
+    QVERIFY2(white > 15, qPrintable(QString::number(white)));
+    // Clicking img_0 now goes to img_0, and the next stroke lands there.
+    clickRow(0);
+    QCOMPARE(s->currentIndex(), 0);
+    QCOMPARE(m_page->roleBox()->currentText(), QStringLiteral("train"));
+    const project::Id img0 = s->currentImageId();
+    stroke({{20, 20}, {30, 20}});
+    QVERIFY(m_page->saveNow().ok());
+    QCOMPARE(storedRevisions(m_path, img0, s->currentClassId()), 1);
+    QCOMPARE(storedRevisions(m_path, s->images()[2].info.id, s->currentClassId()), 0);
+  }
+
+  void shortcutsWorkWhereverTheFocusIs() {
+    // The host's layout: a mode bar and a stack with another page before the labeler.
+    QWidget window;
+    auto* layout = new QHBoxLayout(&window);
+    auto* modes = new QListWidget(&window);
+    modes->addItems({QStringLiteral("Evolution"), QStringLiteral("Labeler")});
+    auto* stack = new QStackedWidget(&window);
+    auto* other = new QLineEdit(stack);
+    stack->addWidget(other);
+    stack->addWidget(m_page);
+    GiveBack giveBack{m_page};
+    layout->addWidget(modes);
+    layout->addWidget(stack, 1);
+    window.resize(1200, 700);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    window.activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(&window));
+    other->setFocus();
+    QTest::mouseClick(modes->viewport(), Qt::LeftButton, {}, modes->visualItemRect(modes->item(1)).center());
+    stack->setCurrentIndex(1);
+    clickRow(1);
+    QCOMPARE(m_page->session()->currentIndex(), 1);
+    key(Qt::Key_G);
+    QCOMPARE(m_page->canvas()->tool(), Tool::FloodFill);
+    key(Qt::Key_F1);
+    QVERIFY(m_page->canvas()->helpVisible());
+    key(Qt::Key_F1);
+    key(Qt::Key_B);
+    stroke({{20, 20}, {40, 20}});
+    QVERIFY(cv::countNonZero(m_page->session()->mask()) > 0);
+    modes->setFocus();
+    key(Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(cv::countNonZero(m_page->session()->mask()), 0);
+    // A hidden page's shortcuts do nothing.
+    stack->setCurrentIndex(0);
+    key(Qt::Key_E);
+    QCOMPARE(m_page->canvas()->tool(), Tool::Brush);
+  }
+
+  void textFieldsKeepTheirKeysAndReturnAddsTheClass() {
+    LabelSession* s = m_page->session();
+    activate();
+    stroke({{20, 20}, {40, 20}});
+    QLineEdit* edit = m_page->newClassEdit();
+    edit->setFocus();
+    QTest::keyClicks(edit, QStringLiteral("cup"));
+    QCOMPARE(edit->text(), QStringLiteral("cup"));
+    QCOMPARE(m_page->canvas()->tool(), Tool::Brush);  // C (GrabCut) and P (polygon) were typed
+    const int painted = cv::countNonZero(s->mask());
+    QVERIFY(painted > 0);
+    QTest::keyClick(edit, Qt::Key_Z, Qt::ControlModifier);  // the field's own undo, not the mask's
+    QCOMPARE(cv::countNonZero(s->mask()), painted);
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 1);
+    edit->setText(QStringLiteral("cup"));
+    QTest::keyClick(edit, Qt::Key_Return);
+    QCOMPARE(s->classes().size(), std::size_t(2));
+    QCOMPARE(s->currentClass()->name, std::string("cup"));
+    QVERIFY(edit->text().isEmpty());
+  }
+
+  void floodFillStaysOnTheClickedColourAndPreviews() {
+    LabelSession* s = m_page->session();
+    QCOMPARE(m_page->toleranceBox()->value(), kDefaultFloodTolerance);
+    activate();
+    key(Qt::Key_G);
+    QCOMPARE(m_page->canvas()->tool(), Tool::FloodFill);
+    LabelCanvas* c = m_page->canvas();
+    // Hovering shows the region before any click; the mask is untouched.
+    hover(at(60, 45));
+    QCOMPARE(c->floodPreviewPixels(), 53 * 40);
+    QCOMPARE(cv::countNonZero(s->mask()), 0);
+    // On the noisy background (values 10..40) the default fill stays small.
+    hover(at(10, 100));
+    QVERIFY(c->floodPreviewPixels() > 0);
+    QVERIFY2(c->floodPreviewPixels() < 160 * 120 / 10, qPrintable(QString::number(c->floodPreviewPixels())));
+    QTest::mouseClick(c, Qt::LeftButton, {}, at(10, 100));
+    QVERIFY(cv::countNonZero(s->mask()) < 160 * 120 / 10);
+    QCOMPARE(cv::countNonZero(s->mask()(cv::Rect(40, 30, 53, 40))), 0);
+    m_page->undoGroup()->undo();
+    QTest::mouseClick(c, Qt::LeftButton, {}, at(60, 45));
+    QCOMPARE(cv::countNonZero(s->mask()), 53 * 40);
+  }
+
+  void restoreIsUndoable() {
+    LabelSession* s = m_page->session();
+    const project::Id img = s->currentImageId();
+    const project::Id cls = s->currentClassId();
+    stroke({{30, 30}, {40, 40}});
+    QVERIFY(m_page->saveNow().ok());
+    const cv::Mat first = s->mask().clone();
+    stroke({{100, 80}, {120, 90}});
+    QVERIFY(m_page->saveNow().ok());
+    const cv::Mat second = s->mask().clone();
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 2);
+    m_page->revisionList()->setCurrentRow(1);  // rev 1 (newest first)
+    QPushButton* restore = nullptr;
+    for (QPushButton* b : m_page->findChildren<QPushButton*>())
+      if (b->text() == QStringLiteral("Restore selected revision")) restore = b;
+    QVERIFY(restore);
+    QTest::mouseClick(restore, Qt::LeftButton);
+    QVERIFY(equal(s->mask(), first));
+    QCOMPARE(storedRevisions(m_path, img, cls), 3);
+    QCOMPARE(m_page->undoGroup()->activeStack()->count(), 3);
+    activate();
+    key(Qt::Key_Z, Qt::ControlModifier);
+    QVERIFY(equal(s->mask(), second));  // the step before the restore is still there
+    QVERIFY(m_page->saveNow().ok());
+    QCOMPARE(storedRevisions(m_path, img, cls), 4);
+    QVERIFY(equal(storedMask(m_path, img, cls), second));
+    key(Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+    QVERIFY(equal(s->mask(), first));
+  }
+
+  void undoRedoWithoutANetChangeWritesNoRevision() {
+    LabelSession* s = m_page->session();
+    const project::Id img = s->currentImageId();
+    const project::Id cls = s->currentClassId();
+    s->setAutosaveDelay(100);
+    activate();
+    stroke({{30, 30}, {60, 40}});
+    QTRY_COMPARE_WITH_TIMEOUT(storedRevisions(m_path, img, cls), 1, 2000);
+    for (int i = 0; i < 4; ++i) {
+      key(Qt::Key_Z, Qt::ControlModifier);
+      key(Qt::Key_Y, Qt::ControlModifier);
+    }
+    QTest::qWait(300);  // past the autosave delay
+    QVERIFY(m_page->saveNow().ok());
+    QCOMPARE(storedRevisions(m_path, img, cls), 1);
+    key(Qt::Key_Z, Qt::ControlModifier);
+    QTRY_COMPARE_WITH_TIMEOUT(storedRevisions(m_path, img, cls), 2, 2000);
+  }
+
+  void toolbarKeepsItsPlaceAndMarksTheTool() {
+    QWidget window;
+    auto* layout = new QHBoxLayout(&window);
+    layout->setContentsMargins(120, 0, 0, 0);  // the host's mode bar
+    layout->addWidget(m_page);
+    GiveBack giveBack{m_page};
+    window.resize(1280, 800);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    QToolBar* bar = m_page->toolBar();
+    QWidget* help = bar->widgetForAction(m_page->helpAction());
+    QVERIFY(help && help->isVisible());  // not in the overflow menu
+    QVERIFY(help->geometry().right() < bar->width());
+    const QRect slider = m_page->opacitySlider()->geometry();
+    QCOMPARE(slider.width(), 90);
+    QVERIFY(m_page->toolAction(Tool::Brush)->toolTip().contains(QStringLiteral("(B)")));
+    QVERIFY(m_page->toolAction(Tool::FloodFill)->toolTip().contains(QStringLiteral("(G)")));
+    stroke({{20, 20}, {40, 20}});
+    m_page->toolAction(Tool::Eraser)->trigger();
+    stroke({{20, 20}, {30, 20}});
+    QApplication::processEvents();
+    QCOMPARE(m_page->opacitySlider()->geometry(), slider);
+    QVERIFY(help->isVisible());
+    // The active tool's button is filled; another one is not.
+    QWidget* eraser = bar->widgetForAction(m_page->toolAction(Tool::Eraser));
+    QWidget* brush = bar->widgetForAction(m_page->toolAction(Tool::Brush));
+    const QImage on = eraser->grab().toImage();
+    const QImage off = brush->grab().toImage();
+    const QColor onCorner = on.pixelColor(3, on.height() / 2);
+    const QColor offCorner = off.pixelColor(3, off.height() / 2);
+    QVERIFY2(onCorner.blue() > onCorner.red() + 40, qPrintable(onCorner.name()));
+    QVERIFY2(!(offCorner.blue() > offCorner.red() + 40), qPrintable(offCorner.name()));
+    // Brush and eraser have different cursors.
+    const QImage eraserCursor = m_page->canvas()->cursor().pixmap().toImage();
+    m_page->toolAction(Tool::Brush)->trigger();
+    const QImage brushCursor = m_page->canvas()->cursor().pixmap().toImage();
+    QVERIFY(!eraserCursor.isNull() && !brushCursor.isNull());
+    QVERIFY(eraserCursor != brushCursor);
+  }
+
+  void filterAndNextUnlabelled() {
+    LabelSession* s = m_page->session();
+    activate();
+    stroke({{20, 20}, {30, 20}});  // img_0 labelled
+    QVERIFY(m_page->saveNow().ok());
+    key(Qt::Key_D);
+    QCOMPARE(s->currentIndex(), 1);
+    m_page->filterStateBox()->setCurrentIndex(1);  // labelled only: img_0 and the image shown
+    QVERIFY(!m_page->strip()->isRowHidden(0));
+    QVERIFY(!m_page->strip()->isRowHidden(1));
+    QVERIFY(m_page->strip()->isRowHidden(2));
+    m_page->filterStateBox()->setCurrentIndex(2);  // unlabelled
+    QVERIFY(m_page->strip()->isRowHidden(0));
+    QVERIFY(!m_page->strip()->isRowHidden(2));
+    m_page->filterStateBox()->setCurrentIndex(0);
+    QTest::keyClicks(m_page->filterNameEdit(), QStringLiteral("img_2"));
+    QVERIFY(m_page->strip()->isRowHidden(0));
+    QVERIFY(!m_page->strip()->isRowHidden(2));
+    m_page->filterNameEdit()->clear();
+    m_page->filterRoleBox()->setCurrentIndex(2);  // validation: none but the one shown
+    QVERIFY(m_page->strip()->isRowHidden(0));
+    QVERIFY(m_page->strip()->isRowHidden(2));
+    m_page->filterRoleBox()->setCurrentIndex(0);
+    // N: the next image without a mask, wrapping past img_0 (labelled).
+    m_page->canvas()->setFocus();
+    key(Qt::Key_N);
+    QCOMPARE(s->currentIndex(), 2);
+    QCOMPARE(m_page->strip()->currentRow(), 2);
+    key(Qt::Key_N);
+    QCOMPARE(s->currentIndex(), 1);
+  }
+
+  void allClassesShownInDistinctColours() {
+    LabelSession* s = m_page->session();
+    m_page->opacitySlider()->setValue(100);
+    QVERIFY(m_page->addClassFromUi(QStringLiteral("cup")).ok());
+    QVERIFY(m_page->addClassFromUi(QStringLiteral("ball")).ok());
+    std::vector<int> hues;
+    for (const auto& c : s->classes()) hues.push_back(QColor(QString::fromStdString(c.color)).hsvHue());
+    QCOMPARE(hues.size(), std::size_t(3));
+    for (std::size_t i = 0; i < hues.size(); ++i) {
+      for (std::size_t j = i + 1; j < hues.size(); ++j) {
+        const int d = std::min(std::abs(hues[i] - hues[j]), 360 - std::abs(hues[i] - hues[j]));
+        QVERIFY2(d >= 60, qPrintable(QStringLiteral("%1 %2").arg(hues[i]).arg(hues[j])));
+      }
+      const int cyan = std::min(std::abs(hues[i] - 190), 360 - std::abs(hues[i] - 190));
+      QVERIFY(i == 0 || cyan >= 40);  // the first class is the project's own red
+    }
+    // Paint "ball" at the left, then switch to "hand" and paint at the right.
+    m_page->canvas()->setBrushRadius(8);
+    stroke({{15, 100}, {35, 100}});
+    QVERIFY(m_page->saveNow().ok());
+    const QColor ball(QString::fromStdString(s->currentClass()->color));
+    QVERIFY(s->selectClass(s->classes()[0].id).ok());
+    stroke({{120, 100}, {140, 100}});
+    QApplication::processEvents();
+    const QImage shot = m_page->canvas()->grab().toImage();
+    const QColor left = shot.pixelColor(at(25, 100));
+    const QColor right = shot.pixelColor(at(130, 100));
+    QVERIFY2(std::abs(left.hsvHue() - ball.hsvHue()) < 20, qPrintable(left.name() + " " + ball.name()));
+    QVERIFY2(right.red() > 200 && right.green() < 80, qPrintable(right.name()));
+    // Hidden on request.
+    for (QCheckBox* box : m_page->findChildren<QCheckBox*>()) box->setChecked(false);
+    const QColor hidden = m_page->canvas()->grab().toImage().pixelColor(at(25, 100));
+    QVERIFY(hidden != left);
+  }
+
+  void statusLineShowsZoomCoordinatesAndValue() {
+    activate();
+    hover(at(60, 45));
+    const QString text = m_page->statusLine()->text();
+    QVERIFY2(text.contains(QStringLiteral("x 60, y 45")), qPrintable(text));
+    QVERIFY2(text.contains(QStringLiteral("RGB 240 230 220")), qPrintable(text));
+    QVERIFY2(text.contains(QStringLiteral("mask 0")), qPrintable(text));
+    QVERIFY2(text.contains(QStringLiteral("zoom %1%").arg(std::lround(m_page->canvas()->zoom() * 100))),
+             qPrintable(text));
+  }
+
+  void panelsCollapseAndTheCanvasKeepsRoom() {
+    QWidget window;
+    auto* layout = new QHBoxLayout(&window);
+    layout->setContentsMargins(120, 0, 0, 0);
+    layout->addWidget(m_page);
+    GiveBack giveBack{m_page};
+    window.resize(1024, 700);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    QApplication::processEvents();
+    const int width = m_page->canvas()->width();
+    QVERIFY2(width >= 450, qPrintable(QString::number(width)));
+    QTest::mouseClick(m_page->imagesPanelButton(), Qt::LeftButton);
+    QTest::mouseClick(m_page->classesPanelButton(), Qt::LeftButton);
+    QApplication::processEvents();
+    QVERIFY2(m_page->canvas()->width() > width + 250, qPrintable(QString::number(m_page->canvas()->width())));
+    QVERIFY(!m_page->strip()->isVisible());
+    QTest::mouseClick(m_page->imagesPanelButton(), Qt::LeftButton);
+    QApplication::processEvents();
+    QVERIFY(m_page->strip()->isVisible());
   }
 
   void badProjectShowsAnError() {

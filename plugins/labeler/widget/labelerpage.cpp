@@ -11,6 +11,7 @@
 #include <QFile>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QGridLayout>
 #include <QHBoxLayout>
 #include <QHideEvent>
 #include <QInputDialog>
@@ -330,15 +331,15 @@ void LabelerPage::buildUi() {
   m_newName = new QLineEdit(m_right);
   m_newName->setPlaceholderText(tr("new class name"));
   rightLayout->addWidget(m_newName);
-  auto* classButtons = new QHBoxLayout;
+  auto* classButtons = new QGridLayout;
   auto* add = new QPushButton(tr("Add"), m_right);
   auto* rename = new QPushButton(tr("Rename"), m_right);
   auto* recolor = new QPushButton(tr("Colour"), m_right);
   auto* remove = new QPushButton(tr("Delete"), m_right);
-  for (auto* b : {add, rename, recolor, remove}) {
-    b->setMinimumWidth(0);
-    classButtons->addWidget(b);
-  }
+  classButtons->addWidget(add, 0, 0);
+  classButtons->addWidget(rename, 0, 1);
+  classButtons->addWidget(recolor, 1, 0);
+  classButtons->addWidget(remove, 1, 1);
   rightLayout->addLayout(classButtons);
   auto* others = new QCheckBox(tr("show the other classes"), m_right);
   others->setChecked(true);
@@ -348,6 +349,7 @@ void LabelerPage::buildUi() {
   m_revisions->setFocusPolicy(Qt::NoFocus);
   rightLayout->addWidget(m_revisions, 1);
   auto* restore = new QPushButton(tr("Restore selected revision"), m_right);
+  restore->setToolTip(tr("appends the selected revision as the newest (undoable)"));
   rightLayout->addWidget(restore);
   m_predictionLabel = new QLabel(tr("no prediction"), m_right);
   rightLayout->addWidget(m_predictionLabel);
@@ -357,7 +359,8 @@ void LabelerPage::buildUi() {
   split->setStretchFactor(0, 0);
   split->setStretchFactor(1, 1);
   split->setStretchFactor(2, 0);
-  split->setSizes({200, 700, 230});
+  m_right->setMaximumWidth(320);
+  split->setSizes({170, 700, 190});
 
   // ---- status line: panel toggles, zoom, coordinates and the value under the cursor ----
   auto* statusRow = new QHBoxLayout;
@@ -437,6 +440,10 @@ void LabelerPage::buildUi() {
   // Text fields keep their keys (letters, Return, Ctrl+Z, ...) from the page's shortcuts.
   for (QWidget* w : findChildren<QLineEdit*>()) w->installEventFilter(this);
   for (QWidget* w : findChildren<QAbstractSpinBox*>()) w->installEventFilter(this);
+  // Only a click puts the keyboard into a field: the page opens with the canvas taking keys.
+  for (QWidget* w : findChildren<QLineEdit*>()) w->setFocusPolicy(Qt::ClickFocus);
+  for (QWidget* w : findChildren<QAbstractSpinBox*>()) w->setFocusPolicy(Qt::ClickFocus);
+  setFocusProxy(m_canvas);
 }
 
 bool LabelerPage::eventFilter(QObject* watched, QEvent* event) {
