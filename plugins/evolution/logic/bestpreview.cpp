@@ -146,4 +146,37 @@ Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, st
   return preview;
 }
 
+Result<std::vector<PreviewRow>> applyPreview(const std::filesystem::path& projectFile, std::int64_t runId,
+                                             const std::string& genomeJson,
+                                             const std::vector<project::Id>& images) {
+  HANDEYE_TRY(genome, cgp::fromJson(genomeJson));
+  HANDEYE_TRY(project, project::Project::open(projectFile, true));
+  HANDEYE_TRY(run, findRun(**project, runId));
+  HANDEYE_TRY(data, datasetOfRun(**project, *run));
+  const cv::Size working = data->workingSize == data->imageSize ? cv::Size() : data->workingSize;
+  std::vector<PreviewRow> rows;
+  for (const project::Id id : images) {
+    HANDEYE_TRY(info, (*project)->image(id));
+    HANDEYE_TRY(image, (*project)->loadImage(id));
+    HANDEYE_TRY(mask, (*project)->loadMask(id, data->classId));
+    const bool hasTruth = mask->has_value() && (**mask).size() == image->size();
+    const cv::Mat truth = hasTruth ? **mask : cv::Mat::zeros(image->size(), CV_8UC1);
+    HANDEYE_TRY(applied, cgp::applyFilter(*genome, *image, working, hasTruth ? truth : cv::Mat()));
+    PreviewRow row;
+    row.name = info->name;
+    row.validation = info->role == project::Role::Validation;
+    row.hasTruth = hasTruth;
+    const cv::Mat grey = greyOf(*image);
+    row.input = toBgr(grey);
+    row.truth = toBgr(truth);
+    row.output = scaledOutput(applied->output, image->size());
+    row.thresholded = toBgr(applied->mask);
+    row.overlay = imaging::maskOverlay(grey, applied->mask, cv::Scalar(0, 220, 255), 0.55);
+    row.confusion = applied->overlay;
+    row.mcc = hasTruth ? imaging::mcc(applied->confusion) : 0.0;
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
 }  // namespace handeye::evolution

@@ -26,6 +26,7 @@ struct PreviewRow {
   cv::Mat overlay;      ///< Fig. 2 overlay: prediction tinted over the grey input
   cv::Mat confusion;    ///< Fig. 5 overlay: green TP, red FN, blue FP
   double mcc = 0.0;     ///< of this image
+  bool hasTruth = true; ///< false for a project image without a mask of the class (truth black)
 };
 
 /// Everything the page shows of one best genome.
@@ -59,5 +60,13 @@ bool runHasValidation(const std::string& datasetJson);
 /// Graphviz (slower). Fails when the run, its dataset or the genome cannot be read.
 Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, std::int64_t runId,
                                     const std::string& genomeJson, bool withGraph = true);
+
+/// The Fig. 2 rows of `genomeJson` applied to project images `images` (any role, labelled or
+/// not), at the working size of run `runId`: the ground truth is the latest mask of the run's
+/// class when the image has one (hasTruth, mcc), black otherwise. Opens its own read-only
+/// connection (safe on a worker thread). Fails for an unknown run or image.
+Result<std::vector<PreviewRow>> applyPreview(const std::filesystem::path& projectFile, std::int64_t runId,
+                                             const std::string& genomeJson,
+                                             const std::vector<project::Id>& images);
 
 }  // namespace handeye::evolution

@@ -304,9 +304,10 @@ Result<RunOutcome> RunController::resume(Id runId, const ProgressFn& onProgress)
   if (run->engineVersion != cgp::kEngineVersion)
     return fail(name + " was written by engine version " + run->engineVersion +
                 "; this build is " + cgp::kEngineVersion);
-  if (run->status != "running" && run->status != "paused")
+  // A stopped run keeps the checkpoint of its last epoch like a paused one: it continues too.
+  if (run->status != "running" && run->status != "paused" && run->status != "stopped")
     return fail(name + " is " + run->status +
-                "; only paused or interrupted (running) runs can be resumed");
+                "; only paused, stopped or interrupted (running) runs can be resumed");
   HANDEYE_TRY(data, datasetOfRun(**project, *run));
   HANDEYE_TRY(checkpoint, (*project)->latestCheckpoint(runId));
   std::unique_ptr<cgp::Evolution> evo;

@@ -11,6 +11,7 @@
 
 #include <cgpruntime.h>
 
+#include <QApplication>
 #include <QCheckBox>
 #include <QCloseEvent>
 #include <QComboBox>
@@ -41,6 +42,7 @@
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrent>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 #include <string_view>
@@ -183,17 +185,23 @@ void EvolutionPage::buildUi() {
   m_resume = new QPushButton(tr("Resume"), left);
   m_resume->setToolTip(tr("Resume the selected paused run from its last checkpoint"));
   m_stop = new QPushButton(tr("Stop"), left);
-  m_stop->setToolTip(tr("Stop the run at the next checkpoint (final)"));
+  m_stop->setToolTip(tr("Stop the run at the next checkpoint and store its best filter (Resume can still continue it)"));
   m_export = new QPushButton(tr("Export…"), left);
   m_export->setToolTip(tr("Export the watched run's best filter as a C++ folder (as `evolve export`)"));
-  m_apply = new QPushButton(tr("Apply to images…"), left);
-  m_apply->setToolTip(tr("Apply the watched run's best filter to image files and save masks"));
+  m_apply = new QPushButton(tr("Apply"), left);
+  m_apply->setToolTip(tr("Apply the watched run's best filter to the images chosen beside: project "
+                         "images are shown in the 'Applied' tab, image files are saved as masks"));
+  m_applyTarget = new QComboBox(left);
+  m_applyTarget->addItems({tr("to unused project images"), tr("to validation images"),
+                           tr("to all project images"), tr("to image files…")});
+  m_applyTarget->setObjectName(QStringLiteral("applyTarget"));
   buttons->addWidget(m_start, 0, 0);
   buttons->addWidget(m_pause, 0, 1);
   buttons->addWidget(m_resume, 1, 0);
   buttons->addWidget(m_stop, 1, 1);
   buttons->addWidget(m_export, 2, 0);
-  buttons->addWidget(m_apply, 2, 1);
+  buttons->addWidget(m_apply, 3, 0);
+  buttons->addWidget(m_applyTarget, 3, 1);
   ll->addLayout(buttons);
   connect(m_start, &QPushButton::clicked, this, &EvolutionPage::startRun);
   connect(m_pause, &QPushButton::clicked, this, &EvolutionPage::pauseRun);
@@ -232,10 +240,17 @@ void EvolutionPage::buildUi() {
   gridScroll->setWidget(m_grid);
   gridScroll->setWidgetResizable(true);
   m_tabs->addTab(gridScroll, tr("Best on images (Fig. 2)"));
+  auto* appliedScroll = new QScrollArea(m_tabs);
+  m_appliedGrid = new ResultGrid(appliedScroll);
+  appliedScroll->setWidget(m_appliedGrid);
+  appliedScroll->setWidgetResizable(true);
+  m_appliedTab = appliedScroll;
+  m_tabs->addTab(appliedScroll, tr("Applied"));
 
   auto* program = new QSplitter(Qt::Horizontal, m_tabs);
   m_code = new QPlainTextEdit(program);
   m_code->setReadOnly(true);
+  m_code->setLineWrapMode(QPlainTextEdit::NoWrap);  // code keeps its lines; scroll sideways
   m_code->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
   m_code->setPlaceholderText(tr("the readable C++ of the current best appears here"));
   auto* graphBox = new QWidget(program);
@@ -265,6 +280,7 @@ void EvolutionPage::buildUi() {
   runButtons->addStretch();
   runsLayout->addLayout(runButtons);
   m_tabs->addTab(runsBox, tr("Runs"));
+  open->setObjectName(QStringLiteral("openRun"));
   connect(open, &QPushButton::clicked, this, [this] {
     if (const Id r = selectedRun()) watchRun(r);
   });
@@ -279,6 +295,7 @@ void EvolutionPage::buildUi() {
   connect(m_xAxis, &QComboBox::currentIndexChanged, this,
           [this](int i) { m_chart->setOverEvaluations(i == 1); });
   connect(m_confusionMode, &QCheckBox::toggled, m_grid, &ResultGrid::setConfusionMode);
+  connect(m_confusionMode, &QCheckBox::toggled, m_appliedGrid, &ResultGrid::setConfusionMode);
   connect(m_grid, &ResultGrid::rowActivated, this, &EvolutionPage::showRowLarge);
   updateButtons();
 }
@@ -303,6 +320,7 @@ void EvolutionPage::onProjectChanged(const QString& path) {
   m_code->clear();
   m_svg.clear();
   m_runs->setRowCount(0);
+  m_live.clear();
   m_runNote.clear();
   if (path.isEmpty()) {
     m_problem = tr("Open or create a project first (File menu).");
@@ -410,7 +428,35 @@ void EvolutionPage::refreshRuns() {
   // Newest first.
   for (auto it = runs->rbegin(); it != runs->rend(); ++it, ++row) {
     const auto& r = *it;
-    const RunFigures fig = runFigures(r.resultJson);
+    RunFigures fig = runFigures(r.resultJson);
+    if (r.status == "running") {
+      // A run that is going has no result yet (or the one of its last pause): show what it
+      // has stored so far - the latest generation's evaluations and the newest best.
+      if (r.id == m_watchRun && m_lastEvaluations > 0) {
+        fig.evaluations = static_cast<double>(m_lastEvaluations);
+        if (m_lastBestRow > 0) {
+          fig.trainMcc = m_latestBest.trainMcc;
+          fig.validationMcc = m_latestBest.validationMcc;
+        }
+      } else {
+        // Another run (another process): read its new rows since the last refresh.
+        LiveFigures& live = m_live[r.id];
+        if (auto stats = m_project->generationStats(r.id, live.statRow); stats && !stats->empty()) {
+          live.statRow = stats->back().rowId;
+          live.evaluations = static_cast<double>(stats->back().evaluations);
+        }
+        if (auto best = m_project->bests(r.id, live.bestRow); best && !best->empty()) {
+          live.bestRow = best->back().rowId;
+          live.trainMcc = best->back().trainMcc;
+          live.validationMcc = best->back().validationMcc;
+        }
+        if (live.statRow > 0) fig.evaluations = live.evaluations;
+        if (live.bestRow > 0) {
+          fig.trainMcc = live.trainMcc;
+          fig.validationMcc = live.validationMcc;
+        }
+      }
+    }
     const double trainMcc = fig.trainMcc, valMcc = fig.validationMcc, evals = fig.evaluations;
     if (r.id == m_watchRun) {
       m_watchSkipped = fig.skipped > 0 ? static_cast<std::int64_t>(fig.skipped) : 0;
@@ -473,7 +519,38 @@ void EvolutionPage::refreshRuns() {
   updateButtons();
 }
 
+bool EvolutionPage::showRunSettings(Id run) {
+  if (!m_project || isRunning()) return false;
+  auto r = m_project->run(run);
+  if (!r) return false;
+  if (m_class->findText(qs(r->className)) >= 0) m_class->setCurrentText(qs(r->className));
+  auto params = cgp::paramsFromJson(r->settingsJson);
+  if (!params) return true;  // an older run's settings: the class is what matters
+  for (const auto& [st, field] : m_settingFields) {
+    const QString value = qs(cgp::settingText(*params, *st));
+    if (auto* box = qobject_cast<QComboBox*>(field))
+      box->setCurrentText(value);
+    else if (auto* sp = qobject_cast<QSpinBox*>(field))
+      sp->setValue(value.toInt());
+    else if (auto* dsp = qobject_cast<QDoubleSpinBox*>(field))
+      dsp->setValue(value.toDouble());
+  }
+  const cv::Size w = params->workingSize;
+  m_workingSize->setText(w.width > 0 && w.height > 0 ? QStringLiteral("%1x%2").arg(w.width).arg(w.height)
+                                                     : QString());
+  const bool all = params->functions.empty();
+  for (int i = 0; i < m_functions->count(); ++i) {
+    const std::string name = m_functions->item(i)->text().toStdString();
+    const bool on = all || std::find(params->functions.begin(), params->functions.end(), name) !=
+                               params->functions.end();
+    m_functions->item(i)->setCheckState(on ? Qt::Checked : Qt::Unchecked);
+  }
+  checkDataset();
+  return true;
+}
+
 void EvolutionPage::watchRun(Id run) {
+  (void)showRunSettings(run);
   m_followNewest = false;
   m_watchRun = run;
   m_lastStatRow = m_lastBestRow = 0;
@@ -612,7 +689,9 @@ void EvolutionPage::updateButtons() {
   bool resumable = false;
   if (haveProject && !running && candidate) {
     auto r = m_project->run(candidate);
-    resumable = r && (r->status == "paused") && r->engineVersion == cgp::kEngineVersion;
+    // A stopped run keeps its last checkpoint too: it can be continued like a paused one.
+    resumable = r && (r->status == "paused" || r->status == "stopped") &&
+                r->engineVersion == cgp::kEngineVersion;
   }
   m_resume->setEnabled(resumable);
   m_export->setEnabled(haveProject && m_lastBestRow > 0);
@@ -631,6 +710,16 @@ void EvolutionPage::launchJob(const QString& title, std::function<QString(api::J
     refreshRuns();
     poll();
     updateButtons();
+    // The host says "<job> finished" for every job that returns; a run that returns may as
+    // well be paused or stopped: say which (this message follows the host's).
+    if (ok && m_host && m_project && m_watchRun) {
+      if (auto r = m_project->run(m_watchRun)) {
+        const QString status = qs(r->status);
+        m_host->showStatus(status == "paused"    ? tr("run %1 paused (Resume continues it)").arg(m_watchRun)
+                           : status == "stopped" ? tr("run %1 stopped (Resume continues it)").arg(m_watchRun)
+                                                 : tr("run %1 %2").arg(m_watchRun).arg(status));
+      }
+    }
   });
   m_followNewest = true;
   QTimer::singleShot(50, this, [this] { refreshRuns(); updateButtons(); });
@@ -730,8 +819,49 @@ void EvolutionPage::exportRun() {
     m_host->showStatus(tr("exported run %1 to %2").arg(m_watchRun).arg(qs(out.string())));
 }
 
+Result<int> EvolutionPage::applyToProjectImages(const std::vector<Id>& images) {
+  if (!m_watchRun || m_projectPath.isEmpty() || m_lastBestRow == 0)
+    return fail("no run with a best filter is shown");
+  if (images.empty()) return fail("there are no such images in the project");
+  QApplication::setOverrideCursor(Qt::WaitCursor);
+  auto rows = applyPreview(m_projectPath.toStdString(), m_watchRun, m_latestBest.genomeJson, images);
+  QApplication::restoreOverrideCursor();
+  if (!rows) return rows.error();
+  m_appliedGrid->setRows(*rows);
+  m_tabs->setCurrentWidget(m_appliedTab);
+  int withTruth = 0;
+  double sum = 0;
+  for (const auto& r : *rows)
+    if (r.hasTruth) {
+      ++withTruth;
+      sum += r.mcc;
+    }
+  if (m_host)
+    m_host->showStatus(withTruth > 0 ? tr("applied run %1's best to %2 images (mean MCC %3 on the %4 with a mask)")
+                                           .arg(m_watchRun)
+                                           .arg(rows->size())
+                                           .arg(sum / withTruth, 0, 'f', 3)
+                                           .arg(withTruth)
+                                     : tr("applied run %1's best to %2 images").arg(m_watchRun).arg(rows->size()));
+  return static_cast<int>(rows->size());
+}
+
 void EvolutionPage::applyToImages() {
   if (!m_watchRun || m_projectPath.isEmpty()) return;
+  if (m_applyTarget->currentIndex() < 3 && m_project) {
+    auto all = m_project->images();
+    if (!all) return setMessage(qs(all.error().message), true);
+    std::vector<Id> ids;
+    for (const auto& info : *all) {
+      const int target = m_applyTarget->currentIndex();
+      if (target == 2 || (target == 0 && info.role == project::Role::Unused) ||
+          (target == 1 && info.role == project::Role::Validation))
+        ids.push_back(info.id);
+    }
+    auto r = applyToProjectImages(ids);
+    if (!r) setMessage(tr("Apply: %1").arg(qs(r.error().message)), true);
+    return;
+  }
   const QStringList files = QFileDialog::getOpenFileNames(
       this, tr("Images to apply the filter to"), {}, tr("Images (*.png *.jpg *.jpeg *.bmp *.tif *.tiff)"));
   if (files.isEmpty()) return;

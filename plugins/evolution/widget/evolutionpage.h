@@ -14,6 +14,7 @@
 #include <QPointer>
 #include <QWidget>
 
+#include <map>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -52,6 +53,9 @@ class EvolutionPage : public QWidget {
   project::Id watchedRun() const { return m_watchRun; }
   /// Watches (replays) a stored run.
   void watchRun(project::Id run);
+  /// Puts the class and the settings of a stored run into the settings panel (not while a
+  /// run of this page is going); false when the run is unknown.
+  bool showRunSettings(project::Id run);
   /// The message telling the user what is missing ("label at least one training image ..."),
   /// empty when the project is ready to evolve.
   QString problem() const;
@@ -84,6 +88,17 @@ class EvolutionPage : public QWidget {
   QPlainTextEdit* codeView() const { return m_code; }
   /// The runsTable widget (tests drive the page through it).
   QTableWidget* runsTable() const { return m_runs; }
+  /// What "Apply" applies to: 0 unused project images, 1 validation images, 2 all project
+  /// images, 3 image files (asks for files and a folder).
+  QComboBox* applyTargetBox() const { return m_applyTarget; }
+  /// The applyButton widget.
+  QPushButton* applyButton() const { return m_apply; }
+  /// The grid of the last "Apply" to project images (its own tab).
+  ResultGrid* appliedGrid() const { return m_appliedGrid; }
+  /// The result tabs (grid, applied, program, runs).
+  QTabWidget* tabs() const { return m_tabs; }
+  /// Applies the watched run's best to project images and shows them in the applied grid.
+  Result<int> applyToProjectImages(const std::vector<project::Id>& images);
   /// Number of previews (grid + code + graph) computed so far.
   int previewCount() const { return m_previewCount; }
   /// The SVG of the last graph shown (empty when none).
@@ -174,6 +189,15 @@ class EvolutionPage : public QWidget {
   QSvgWidget* m_graph = nullptr;
   QLabel* m_graphNote = nullptr;
   QTableWidget* m_runs = nullptr;
+  QComboBox* m_applyTarget = nullptr;
+  /// Figures of running runs not watched here, read incrementally for the runs table.
+  struct LiveFigures {
+    std::int64_t statRow = 0, bestRow = 0;
+    double evaluations = -1, trainMcc = -1, validationMcc = -1;
+  };
+  std::map<project::Id, LiveFigures> m_live;
+  ResultGrid* m_appliedGrid = nullptr;
+  QWidget* m_appliedTab = nullptr;
   bool m_closeFilterInstalled = false;
 };
 

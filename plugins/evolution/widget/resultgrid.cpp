@@ -1,12 +1,16 @@
 #include "resultgrid.h"
 
 #include <QEvent>
+
+#include <algorithm>
+#include <cstdlib>
 #include <QFrame>
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QMouseEvent>
 #include <QPixmap>
+#include <QResizeEvent>
 #include <QVBoxLayout>
 
 namespace handeye::evolution {
@@ -39,6 +43,32 @@ void ResultGrid::setConfusionMode(bool on) {
   rebuild();
 }
 
+int ResultGrid::cellWidthFor(int width) const {
+  // Five cells and the name column (90 px) share the width; margins and spacing take ~60 px.
+  const int w = (width - 90 - 60) / 5;
+  return std::clamp(w, kCellWidth, kMaxCellWidth);
+}
+
+void ResultGrid::resizeEvent(QResizeEvent* event) {
+  QWidget::resizeEvent(event);
+  // In a scroll area the grid is never narrower than its cells: the viewport's width rules.
+  fitWidth(parentWidget() ? parentWidget()->width() : event->size().width());
+}
+
+void ResultGrid::fitWidth(int width) {
+  const int w = cellWidthFor(width);
+  // Rebuild only for a real change (a few pixels of jitter would flicker).
+  if (std::abs(w - m_cellWidth) >= 8 || (w != m_cellWidth && (w == kCellWidth || w == kMaxCellWidth))) {
+    m_cellWidth = w;
+    rebuild();
+  }
+}
+
+bool ResultGrid::event(QEvent* event) {
+  if (event->type() == QEvent::ParentChange && parentWidget()) parentWidget()->installEventFilter(this);
+  return QWidget::event(event);
+}
+
 void ResultGrid::rebuild() {
   for (QWidget* w : m_rowWidgets) w->deleteLater();
   m_rowWidgets.clear();
@@ -54,7 +84,7 @@ void ResultGrid::rebuild() {
   hl->addSpacing(90);
   for (const QString& h : headers) {
     auto* l = new QLabel(h, header);
-    l->setFixedWidth(kCellWidth);
+    l->setFixedWidth(m_cellWidth);
     l->setAlignment(Qt::AlignCenter);
     hl->addWidget(l);
   }
@@ -70,16 +100,15 @@ void ResultGrid::rebuild() {
     frame->setStyleSheet(r.validation ? QStringLiteral("QFrame#gridRow%1 { border: 3px solid #d4a017; }").arg(i)
                                       : QStringLiteral("QFrame#gridRow%1 { border: 3px solid transparent; }").arg(i));
     frame->setCursor(Qt::PointingHandCursor);
-    frame->setToolTip(tr("%1 (%2) — MCC %3. Click to enlarge.")
+    const QString score = r.hasTruth ? tr("MCC %1").arg(r.mcc, 0, 'f', 3) : tr("no mask");
+    frame->setToolTip(tr("%1 (%2) — %3. Click to enlarge.")
                           .arg(QString::fromStdString(r.name),
-                               r.validation ? tr("validation") : tr("training"))
-                          .arg(r.mcc, 0, 'f', 3));
+                               r.validation ? tr("validation") : tr("training"), score));
     auto* rl = new QHBoxLayout(frame);
     rl->setContentsMargins(3, 3, 3, 3);
-    auto* name = new QLabel(QStringLiteral("%1\n%2\nMCC %3")
+    auto* name = new QLabel(QStringLiteral("%1\n%2\n%3")
                                 .arg(QString::fromStdString(r.name),
-                                     r.validation ? tr("validation") : tr("training"))
-                                .arg(r.mcc, 0, 'f', 3),
+                                     r.validation ? tr("validation") : tr("training"), score),
                             frame);
     name->setFixedWidth(84);
     rl->addWidget(name);
@@ -89,8 +118,8 @@ void ResultGrid::rebuild() {
       auto* l = new QLabel(frame);
       QImage img = toQImage(*m);
       if (!img.isNull())
-        l->setPixmap(QPixmap::fromImage(img.scaledToWidth(kCellWidth, Qt::SmoothTransformation)));
-      l->setFixedWidth(kCellWidth);
+        l->setPixmap(QPixmap::fromImage(img.scaledToWidth(m_cellWidth, Qt::SmoothTransformation)));
+      l->setFixedWidth(m_cellWidth);
       rl->addWidget(l);
     }
     rl->addStretch();
@@ -102,6 +131,10 @@ void ResultGrid::rebuild() {
 }
 
 bool ResultGrid::eventFilter(QObject* watched, QEvent* event) {
+  if (watched == parentWidget() && event->type() == QEvent::Resize) {
+    fitWidth(parentWidget()->width());
+    return false;
+  }
   if (event->type() == QEvent::MouseButtonRelease) {
     const int i = m_rowWidgets.indexOf(qobject_cast<QWidget*>(watched));
     if (i >= 0) {

@@ -29,8 +29,13 @@ class ResultGrid : public QWidget {
   const std::vector<PreviewRow>& rows() const { return m_rows; }
   /// The frame widget of row `i` (tests click it).
   QWidget* rowWidget(int i) const;
-  /// Thumbnail width in pixels.
+  /// Smallest thumbnail width in pixels; cells grow with the grid's width up to kMaxCellWidth.
   static constexpr int kCellWidth = 128;
+  static constexpr int kMaxCellWidth = 480;
+  /// The thumbnail width in use (follows the grid's width).
+  int cellWidth() const { return m_cellWidth; }
+  /// Sizes the cells for `width` pixels of room (the scroll area's viewport).
+  void fitWidth(int width);
 
  signals:
   /// A row was clicked.
@@ -38,6 +43,8 @@ class ResultGrid : public QWidget {
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override;
+  void resizeEvent(QResizeEvent* event) override;
+  bool event(QEvent* event) override;
 
  private:
   void rebuild();
@@ -45,6 +52,8 @@ class ResultGrid : public QWidget {
   QList<QWidget*> m_rowWidgets;
   QGridLayout* m_layout = nullptr;
   bool m_confusion = false;
+  int m_cellWidth = kCellWidth;
+  int cellWidthFor(int width) const;
 };
 
 /// A QPixmap-ready QImage of an 8-bit BGR cv::Mat (deep copy).

@@ -278,7 +278,7 @@ TEST(EvolutionLogic, PauseThenResumeEqualsUninterruptedRun) {
   auto again = controller.resume(paused->runId);
   ASSERT_FALSE(again.ok());
   EXPECT_EQ(again.message(), "run " + std::to_string(paused->runId) +
-                                 " is finished; only paused or interrupted (running) runs can "
+                                 " is finished; only paused, stopped or interrupted (running) runs can "
                                  "be resumed");
   EXPECT_EQ(countRows(b), before);
 }

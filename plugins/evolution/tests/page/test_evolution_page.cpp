@@ -9,7 +9,9 @@
 #include "resultgrid.h"
 #include "runcontroller.h"
 
+#include <handeye/cgp/apply.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/genome.h>
 #include <handeye/demo/demo.h>
 #include <handeye/project/project.h>
 
@@ -37,11 +39,12 @@ class TestHost : public api::HostContext {
  public:
   QString path;
   QStringList lines;
+  QStringList statuses;
   api::JobRunner runner;
   QString projectPath() const override { return path; }
   api::JobRunner* jobs() override { return &runner; }
   void log(const QString& line) override { lines << line; }
-  void showStatus(const QString&) override {}
+  void showStatus(const QString& message) override { statuses << message; }
 };
 
 std::string storedStatus(const std::string& path, project::Id run) {
@@ -138,11 +141,28 @@ class TestEvolutionPage : public QObject {
     QVERIFY(page.codeView()->toPlainText().contains(QStringLiteral("#include")));
     QVERIFY(page.graphSvg().contains("<svg"));
 
-    // Pause -> stored "paused", Resume enabled.
+    // The Runs tab shows the live figures of the run, not "…" until it ends.
+    QTableWidget* runs = page.runsTable();
+    const auto column = [runs](const char* name) {
+      for (int c = 0; c < runs->columnCount(); ++c)
+        if (runs->horizontalHeaderItem(c)->text() == QLatin1String(name)) return c;
+      return -1;
+    };
+    QTRY_VERIFY_WITH_TIMEOUT(runs->rowCount() == 1 && runs->item(0, column("evaluations"))->text() != "…", 5000);
+    bool number = false;
+    const qint64 liveEvaluations = runs->item(0, column("evaluations"))->text().toLongLong(&number);
+    QVERIFY2(number && liveEvaluations > 0, qPrintable(runs->item(0, column("evaluations"))->text()));
+    runs->item(0, column("train MCC"))->text().toDouble(&number);
+    QVERIFY2(number, qPrintable(runs->item(0, column("train MCC"))->text()));
+    QTRY_VERIFY_WITH_TIMEOUT(runs->item(0, column("evaluations"))->text().toLongLong() > liveEvaluations, 10000);
+
+    // Pause -> stored "paused", Resume enabled, and the status says paused (not "finished").
     QTest::mouseClick(page.pauseButton(), Qt::LeftButton);
     QTRY_VERIFY_WITH_TIMEOUT(!page.isRunning(), 15000);
     QCOMPARE(storedStatus(host.path.toStdString(), run), std::string("paused"));
     QTRY_VERIFY_WITH_TIMEOUT(page.resumeButton()->isEnabled(), 3000);
+    QTRY_VERIFY_WITH_TIMEOUT(!host.statuses.isEmpty(), 3000);
+    QVERIFY2(host.statuses.last().contains(QStringLiteral("paused")), qPrintable(host.statuses.last()));
     const int pausedPoints = page.chart()->overallPointCount();
 
     // Resume -> running again and the curve continues.
@@ -153,14 +173,101 @@ class TestEvolutionPage : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() > pausedPoints, 15000);
     QCOMPARE(page.watchedRun(), run);
 
-    // Stop -> stored "stopped", not resumable.
+    // Stop -> stored "stopped", and it can still be continued from the GUI.
     QTest::mouseClick(page.stopButton(), Qt::LeftButton);
     QTRY_VERIFY_WITH_TIMEOUT(!page.isRunning(), 15000);
     QCOMPARE(storedStatus(host.path.toStdString(), run), std::string("stopped"));
-    QTRY_VERIFY_WITH_TIMEOUT(!page.resumeButton()->isEnabled(), 3000);
+    QTRY_VERIFY2_WITH_TIMEOUT(host.statuses.last().contains(QStringLiteral("stopped")),
+                              qPrintable(host.statuses.last()), 3000);
     // The buttons follow the job's end on the next poll (4 Hz), not synchronously.
     QTRY_VERIFY_WITH_TIMEOUT(page.startButton()->isEnabled(), 3000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.resumeButton()->isEnabled(), 3000);
+    const int stoppedPoints = page.chart()->overallPointCount();
+    QTest::mouseClick(page.resumeButton(), Qt::LeftButton);
+    QTRY_COMPARE_WITH_TIMEOUT(storedStatus(host.path.toStdString(), run), std::string("running"), 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() > stoppedPoints, 15000);
+    QTest::mouseClick(page.stopButton(), Qt::LeftButton);
+    QTRY_VERIFY_WITH_TIMEOUT(!page.isRunning(), 15000);
+    QCOMPARE(storedStatus(host.path.toStdString(), run), std::string("stopped"));
     host.runner.waitForAll();
+
+    // Opening the run from the Runs tab puts its class and settings back.
+    page.classBox()->setCurrentText(QStringLiteral("nao-hand"));
+    page.islandsBox()->setValue(5);
+    page.workingSizeEdit()->clear();
+    page.tabs()->setCurrentIndex(page.tabs()->count() - 1);
+    runs->selectRow(0);
+    auto* open = page.findChild<QPushButton*>(QStringLiteral("openRun"));
+    QVERIFY(open);
+    QTest::mouseClick(open, Qt::LeftButton);
+    QCOMPARE(page.classBox()->currentText(), QString::fromLatin1(kClass));
+    QCOMPARE(page.islandsBox()->value(), 2);
+    QCOMPARE(page.maxEvaluationsBox()->value(), 400000);
+    QCOMPARE(page.workingSizeEdit()->text(), QStringLiteral("80x60"));
+
+    // The code view keeps its lines (no word wrap): long lines scroll sideways.
+    QCOMPARE(page.codeView()->lineWrapMode(), QPlainTextEdit::NoWrap);
+
+    // Apply to all project images: one row per image in the Applied tab, the ground truth
+    // where the image has a mask of the class, the thresholded output equal to applying the
+    // stored best genome directly.
+    QTRY_VERIFY_WITH_TIMEOUT(page.applyButton()->isEnabled(), 5000);
+    page.applyTargetBox()->setCurrentIndex(2);
+    QTest::mouseClick(page.applyButton(), Qt::LeftButton);
+    auto images = (*p)->images();
+    QVERIFY(images);
+    QCOMPARE(page.appliedGrid()->rowCount(), static_cast<int>(images->size()));
+    QCOMPARE(page.tabs()->currentIndex(), 1);
+    int withTruth = 0;
+    for (const PreviewRow& row : page.appliedGrid()->rows()) withTruth += row.hasTruth ? 1 : 0;
+    QCOMPARE(withTruth, static_cast<int>(masks->size()));
+    auto bests = (*p)->bests(run);
+    QVERIFY(bests && !bests->empty());
+    auto genome = cgp::fromJson(bests->back().genomeJson);
+    QVERIFY(genome);
+    const PreviewRow& first = page.appliedGrid()->rows().front();
+    auto firstInfo = (*p)->imageByName(first.name);
+    QVERIFY(firstInfo && firstInfo->has_value());
+    auto firstImage = (*p)->loadImage((*firstInfo)->id);
+    QVERIFY(firstImage);
+    auto direct = cgp::applyFilter(*genome, *firstImage, cv::Size(80, 60));
+    QVERIFY(direct);
+    std::vector<cv::Mat> channels;
+    cv::split(first.thresholded, channels);
+    QCOMPARE(cv::countNonZero(channels[0] != direct->mask), 0);
+    QVERIFY(!host.statuses.isEmpty() && host.statuses.last().contains(QStringLiteral("applied")));
+  }
+
+  void gridThumbnailsGrowWithTheWindow() {
+    TestHost host;
+    host.path = QString::fromStdString(demoCopy());
+    RunRequest req;
+    req.className = kClass;
+    req.params.islands = 1;
+    req.params.seed = 3;
+    req.params.maxEvaluations = 60;
+    req.params.workingSize = {80, 60};
+    {
+      RunController controller(host.path.toStdString());
+      QVERIFY(controller.start(req));
+    }
+    EvolutionPage page(&host);
+    page.resize(1024, 700);
+    page.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&page));
+    QTRY_VERIFY_WITH_TIMEOUT(page.grid()->rowCount() > 0, 10000);
+    QApplication::processEvents();
+    const int small = page.grid()->cellWidth();
+    page.resize(1900, 1000);
+    QTRY_VERIFY_WITH_TIMEOUT(page.grid()->cellWidth() > small + 40, 3000);
+    // The thumbnails themselves are that wide.
+    auto labels = page.grid()->rowWidget(0)->findChildren<QLabel*>();
+    int widest = 0;
+    for (QLabel* l : labels)
+      if (!l->pixmap().isNull()) widest = std::max(widest, l->pixmap().width());
+    QCOMPARE(widest, page.grid()->cellWidth());
+    page.resize(1024, 700);
+    QTRY_COMPARE_WITH_TIMEOUT(page.grid()->cellWidth(), small, 3000);
   }
 
   void followsRunOfAnotherProcess() {
