@@ -283,7 +283,7 @@ TEST(EvolutionLogic, PauseThenResumeEqualsUninterruptedRun) {
   EXPECT_EQ(countRows(b), before);
 }
 
-TEST(EvolutionLogic, StopIsFinalAndStoresTheBest) {
+TEST(EvolutionLogic, StopStoresTheBestAndCanBeContinued) {
   TempDir dir;
   fs::path file = copyDemo(dir);
   RunController controller(file);
@@ -294,9 +294,17 @@ TEST(EvolutionLogic, StopIsFinalAndStoresTheBest) {
   EXPECT_EQ(out->status, "stopped");
   EXPECT_LT(out->summary.evaluations, 100000);
   EXPECT_GT(out->genomeArtefact, 0);
-  auto resumed = controller.resume(out->runId);
-  ASSERT_FALSE(resumed.ok());
-  EXPECT_NE(resumed.message().find("is stopped"), std::string::npos);
+  // A stopped run continues from the checkpoint of its last epoch (issue 11: the GUI's
+  // Resume works for it), counting on from the evaluations it had.
+  const auto stoppedAt = out->summary.evaluations;
+  auto resumed = controller.resume(out->runId, [&](const evolution::RunProgress& p) {
+    if (p.evaluations > stoppedAt) controller.requestStop();
+  });
+  ASSERT_TRUE(resumed.ok()) << resumed.message();
+  EXPECT_EQ(resumed->runId, out->runId);
+  EXPECT_EQ(resumed->status, "stopped");
+  EXPECT_GT(resumed->summary.evaluations, stoppedAt);
+  EXPECT_GT(resumed->genomeArtefact, out->genomeArtefact);
 }
 
 TEST(EvolutionLogic, ResumeRefusesOtherEngineVersionAndMissingRun) {
