@@ -4,6 +4,9 @@
 #include "pluginmanager.h"
 
 #include <handeye/project/project.h>
+#ifdef HANDEYE_HAVE_INTERCHANGE
+#include <handeye/interchange/interchange.h>
+#endif
 
 #include <QAction>
 #include <QApplication>
@@ -11,7 +14,15 @@
 #include <QDialogButtonBox>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QDragEnterEvent>
+#include <QDropEvent>
+#include <QFile>
 #include <QHBoxLayout>
+#include <QInputDialog>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QMimeData>
+#include <QTemporaryDir>
 #include <QHeaderView>
 #include <QLabel>
 #include <QListWidget>
@@ -27,6 +38,8 @@
 #include <QVBoxLayout>
 
 #include <exception>
+#include <filesystem>
+#include <memory>
 
 namespace handeye::app {
 
@@ -73,6 +86,7 @@ MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* p
           [this](const QString& m) { statusBar()->showMessage(m, 5000); });
 
   buildMenus();
+  setAcceptDrops(true);
   m_modes->setCurrentRow(0);
   resize(1280, 800);
   updateTitle();
@@ -93,7 +107,9 @@ void MainWindow::buildWelcome() {
   auto* text = new QLabel(
       tr("Label masks by hand, evolve CGP-IP image filters that find a robot's hands, and export "
          "them as small C++ artefacts a robot runs. Every action here is also a headless command "
-         "(<tt>handeye --help</tt>)."),
+         "(<tt>handeye --help</tt>).<br><br>A new project starts empty: bring images in with "
+         "<b>File &gt; Import</b> (images, masks, COCO, labelme) or drop folders and files on this "
+         "window."),
       m_welcome);
   text->setWordWrap(true);
   auto* buttons = new QHBoxLayout;
@@ -140,6 +156,18 @@ void MainWindow::buildMenus() {
   QAction* openAction = file->addAction(tr("&Open Project..."), this, &MainWindow::openProjectDialog);
   openAction->setShortcut(QKeySequence::Open);
   m_recentMenu = file->addMenu(tr("Open &Recent"));
+  file->addSeparator();
+  QMenu* import = file->addMenu(tr("&Import"));
+  m_importActions << import->addAction(tr("&Images (folder)..."), this, [this] { importDialog(ImportKind::Images); });
+  m_importActions << import->addAction(tr("&Masks (folder of PNGs)..."), this, [this] { importDialog(ImportKind::Masks); });
+  m_importActions << import->addAction(tr("&COCO JSON..."), this, [this] { importDialog(ImportKind::Coco); });
+  m_importActions << import->addAction(tr("&labelme JSON..."), this, [this] { importDialog(ImportKind::Labelme); });
+  for (QAction* a : m_importActions) a->setEnabled(!m_host.projectPath().isEmpty());
+  connect(&m_host, &api::HostContext::projectChanged, this, [this](const QString& path) {
+    for (QAction* a : m_importActions) a->setEnabled(!path.isEmpty());
+  });
+  import->setToolTipsVisible(true);
+  import->setToolTip(tr("or drop folders and files on the window"));
   file->addSeparator();
   QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
   quit->setShortcut(QKeySequence::Quit);
@@ -312,6 +340,185 @@ void MainWindow::onJobStarted(api::Job* job) {
     statusBar()->showMessage(ok ? tr("%1 finished").arg(title) : message, 6000);
     box->deleteLater();
   });
+}
+
+void MainWindow::importDialog(ImportKind kind) {
+  if (m_host.projectPath().isEmpty()) return;
+  QString path;
+  QString className;
+  switch (kind) {
+    case ImportKind::Images:
+      path = QFileDialog::getExistingDirectory(this, tr("Import the images of a folder"));
+      break;
+    case ImportKind::Masks: {
+      path = QFileDialog::getExistingDirectory(this, tr("Import a folder of masks named like their images"));
+      if (path.isEmpty()) return;
+      QStringList classes;
+      if (auto p = project::Project::open(m_host.projectPath().toStdString(), true))
+        if (auto list = (*p)->classes())
+          for (const auto& c : *list) classes << QString::fromStdString(c.name);
+      if (classes.isEmpty()) classes << QStringLiteral("hand");
+      bool ok = false;
+      className = QInputDialog::getItem(this, tr("Import masks"), tr("Class (a new name creates it)"), classes, 0,
+                                        true, &ok);
+      if (!ok || className.trimmed().isEmpty()) return;
+      break;
+    }
+    case ImportKind::Coco:
+      path = QFileDialog::getOpenFileName(this, tr("Import COCO JSON"), {}, tr("JSON (*.json)"));
+      break;
+    case ImportKind::Labelme:
+      path = QFileDialog::getOpenFileName(this, tr("Import labelme JSON"), {}, tr("JSON (*.json)"));
+      break;
+  }
+  if (path.isEmpty()) return;
+  QString error;
+  if (!startImport(kind, path, className.trimmed(), &error)) QMessageBox::warning(this, tr("Import"), error);
+}
+
+api::Job* MainWindow::startImport(ImportKind kind, const QString& path, const QString& className, QString* error) {
+  const QString project = m_host.projectPath();
+  if (project.isEmpty()) {
+    if (error) *error = tr("open or create a project first (File menu), then import into it");
+    statusBar()->showMessage(tr("open or create a project first, then import"), 8000);
+    return nullptr;
+  }
+#ifdef HANDEYE_HAVE_INTERCHANGE
+  const QString titles[] = {tr("Import images"), tr("Import masks"), tr("Import COCO"), tr("Import labelme")};
+  const QString title = titles[static_cast<int>(kind)];
+  auto summary = std::make_shared<QString>();
+  auto warnings = std::make_shared<QStringList>();  // logged on the GUI thread afterwards
+  const std::filesystem::path source = path.toStdString();
+  const std::string cls = className.toStdString();
+  api::Job* job = m_host.jobs()->start(title, [kind, project, source, cls, summary, warnings](api::Job& job) -> QString {
+    auto opened = project::Project::open(project.toStdString());
+    if (!opened) return QString::fromStdString(opened.error().message);
+    project::Project& p = **opened;
+    const interchange::Progress progress = [&job](const std::string&, int done, int total) {
+      job.setProgress(done, total);
+    };
+    if (kind == ImportKind::Images) {
+      std::vector<interchange::SamePixels> same;
+      auto n = interchange::importImages(p, source, project::Role::Train, progress, &same);
+      if (!n) return QString::fromStdString(n.error().message);
+      *summary = tr("imported %n image(s) as train", nullptr, n.value());
+      if (!same.empty()) *summary += tr("; %n not imported (same pixels as an image already in the project)", nullptr,
+                                        int(same.size()));
+      return {};
+    }
+    Result<interchange::MaskImport> done = kind == ImportKind::Masks ? interchange::importMasks(p, source, cls, progress)
+                                           : kind == ImportKind::Coco ? interchange::importCoco(p, source, cls, progress)
+                                                                      : interchange::importLabelme(p, source, cls, progress);
+    if (!done) return QString::fromStdString(done.error().message);
+    *summary = tr("imported %n mask(s)", nullptr, done->imported);
+    if (!done->skipped.empty()) *summary += tr(", %n skipped (no image of that name)", nullptr, int(done->skipped.size()));
+    if (!done->warnings.empty()) *summary += tr(", %n warning(s) (see the log)", nullptr, int(done->warnings.size()));
+    for (const auto& w : done->warnings) *warnings << QString::fromStdString(w);
+    return {};
+  });
+  connect(job, &api::Job::finished, this, [this, summary, warnings, title](bool ok, const QString& message) {
+    for (const QString& w : *warnings) m_host.log(QStringLiteral("import: ") + w);
+    // After the host's "<job> finished": the figures, and every page re-reads the project.
+    statusBar()->showMessage(ok ? *summary : tr("%1: %2").arg(title, message), 10000);
+    if (ok) emit m_host.projectContentChanged();
+  });
+  return job;
+#else
+  (void)kind;
+  (void)path;
+  (void)className;
+  if (error) *error = tr("this build has no import (core/interchange was not built)");
+  return nullptr;
+#endif
+}
+
+QString MainWindow::dropPaths(const QStringList& paths) {
+  QStringList images, folders, jsons, projects, other;
+  for (const QString& path : paths) {
+    const QFileInfo info(path);
+    const QString suffix = info.suffix().toLower();
+    if (info.isDir()) folders << info.absoluteFilePath();
+    else if (suffix == QLatin1String("handeye")) projects << info.absoluteFilePath();
+    else if (suffix == QLatin1String("json")) jsons << info.absoluteFilePath();
+    else if (QStringList{"png", "jpg", "jpeg", "bmp", "tif", "tiff"}.contains(suffix)) images << info.absoluteFilePath();
+    else other << info.fileName();
+  }
+  QString message;
+  const auto say = [&message, this](const QString& m) {
+    message = m;
+    statusBar()->showMessage(m, 10000);
+  };
+  if (!other.isEmpty()) {
+    say(tr("cannot import '%1': not a folder, an image, a JSON file or a project").arg(other.join("', '")));
+    return message;
+  }
+  if (!projects.isEmpty()) {
+    QString error;
+    if (!openProject(projects.first(), &error)) say(error);
+    else message = tr("opened %1").arg(projects.first());
+    return message;
+  }
+  if (m_host.projectPath().isEmpty()) {
+    say(tr("open or create a project first, then drop images on it"));
+    return message;
+  }
+  int started = 0;
+  for (const QString& dir : folders)
+    if (startImport(ImportKind::Images, dir)) ++started;
+  if (!images.isEmpty()) {
+    // Loose image files: imported as the folder of links to them (names kept).
+    auto staging = std::make_shared<QTemporaryDir>();
+    if (!staging->isValid()) {
+      say(tr("cannot stage the dropped images: %1").arg(staging->errorString()));
+      return message;
+    }
+    for (const QString& f : images) {
+      std::error_code ec;
+      std::filesystem::create_symlink(f.toStdString(),
+                                      (staging->path() + '/' + QFileInfo(f).fileName()).toStdString(), ec);
+      if (ec) {
+        say(tr("cannot stage '%1': %2").arg(f, QString::fromStdString(ec.message())));
+        return message;
+      }
+    }
+    if (api::Job* job = startImport(ImportKind::Images, staging->path())) {
+      ++started;
+      connect(job, &api::Job::finished, this, [staging] {});  // keeps the links until the job ends
+    }
+  }
+  for (const QString& file : jsons) {
+    QFile f(file);
+    QJsonParseError parseError{};
+    const QJsonDocument doc = f.open(QIODevice::ReadOnly) ? QJsonDocument::fromJson(f.readAll(), &parseError)
+                                                           : QJsonDocument();
+    const QJsonObject o = doc.object();
+    if (o.contains(QStringLiteral("annotations")) && o.contains(QStringLiteral("images"))) {
+      if (startImport(ImportKind::Coco, file)) ++started;
+    } else if (o.contains(QStringLiteral("shapes"))) {
+      if (startImport(ImportKind::Labelme, file)) ++started;
+    } else {
+      say(tr("'%1' is neither COCO (images, annotations) nor labelme (shapes) JSON").arg(QFileInfo(file).fileName()));
+      return message;
+    }
+  }
+  if (message.isEmpty()) message = tr("importing %n item(s)...", nullptr, started);
+  return message;
+}
+
+void MainWindow::dragEnterEvent(QDragEnterEvent* event) {
+  if (!event->mimeData()->hasUrls()) return;
+  for (const QUrl& url : event->mimeData()->urls())
+    if (!url.isLocalFile()) return;
+  event->acceptProposedAction();
+}
+
+void MainWindow::dropEvent(QDropEvent* event) {
+  QStringList paths;
+  for (const QUrl& url : event->mimeData()->urls())
+    if (url.isLocalFile()) paths << url.toLocalFile();
+  if (paths.isEmpty()) return;
+  event->acceptProposedAction();
+  dropPaths(paths);
 }
 
 void MainWindow::showPluginsDialog() {

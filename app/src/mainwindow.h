@@ -12,6 +12,8 @@ class QMenu;
 class QHBoxLayout;
 class QLabel;
 class QDialog;
+class QDragEnterEvent;
+class QDropEvent;
 
 namespace handeye::api {
 class Job;
@@ -46,6 +48,18 @@ class MainWindow : public QMainWindow {
   QStringList recentProjects() const;
   /// Whether opening a project adds it to the recent list in QSettings (off for screenshots).
   void setRememberRecent(bool on) { m_rememberRecent = on; }
+  /// What File > Import (or a drop) brings into the open project.
+  enum class ImportKind { Images, Masks, Coco, Labelme };
+  /// Imports `path` (a folder of images or masks, a COCO or labelme JSON file or folder) into
+  /// the open project as a job (progress in the status bar) through core/interchange, as the
+  /// CLI's `project import-*` does. `className`: masks' class (Masks), only this category /
+  /// label (Coco, Labelme; empty = all). Returns the job, nullptr with `error` set when
+  /// nothing was started (no project open).
+  api::Job* startImport(ImportKind kind, const QString& path, const QString& className = {},
+                        QString* error = nullptr);
+  /// What a drop of these local paths does: a .handeye file opens, a folder or image files
+  /// import as images, a COCO or labelme JSON imports masks. Returns the status line shown.
+  QString dropPaths(const QStringList& paths);
   /// Opens the Plugins dialog (modal).
   void showPluginsDialog();
   /// Builds the Plugins dialog: a table of loaded plugins and refused ones with the reason
@@ -62,6 +76,9 @@ class MainWindow : public QMainWindow {
   void onModeChanged(int row);
   void newProjectDialog();
   void openProjectDialog();
+  void importDialog(ImportKind kind);
+  void dragEnterEvent(QDragEnterEvent* event) override;
+  void dropEvent(QDropEvent* event) override;
 
   PluginManager& m_plugins;
   HostContextImpl& m_host;
@@ -74,6 +91,7 @@ class MainWindow : public QMainWindow {
   bool m_rememberRecent = true;
   QStringList m_ids;                 // page ids by mode-bar row
   QMap<QString, QWidget*> m_pages;   // created pages (placeholder until then)
+  QList<QAction*> m_importActions;   // enabled while a project is open
 };
 
 }  // namespace handeye::app

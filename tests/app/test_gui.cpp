@@ -6,10 +6,15 @@
 #include "mainwindow.h"
 #include "pluginmanager.h"
 
+#include <handeye/api/hostcontext.h>
 #include <handeye/project/project.h>
 
 #include <QApplication>
+#include <QDir>
+#include <QDragEnterEvent>
+#include <QDropEvent>
 #include <QImage>
+#include <QMimeData>
 #include <QLabel>
 #include <QProgressBar>
 #include <QStandardPaths>
@@ -134,6 +139,103 @@ class GuiTest : public QObject {
     QVERIFY(!window.createProject(file, &error));
     QVERIFY(window.createProject(m_tmp.filePath("second.handeye"), &error));
     QVERIFY(window.windowTitle().contains("second.handeye"));
+  }
+
+  void importByDropAndMenu() {
+    const QString file = m_tmp.filePath("import.handeye");
+    {
+      auto created = handeye::project::Project::create(file.toStdString());
+      QVERIFY2(created.ok(), created.message().c_str());
+    }
+    // Three images in a folder, one loose image, a mask folder for two of them.
+    QDir tmp(m_tmp.path());
+    QVERIFY(tmp.mkpath("drop/images") && tmp.mkpath("drop/masks") && tmp.mkpath("drop/loose"));
+    for (int i = 0; i < 4; ++i) {
+      QImage img(64, 48, QImage::Format_RGB32);
+      img.fill(QColor(40 * i, 200 - 30 * i, 90));
+      for (int x = 0; x < 10 + i; ++x) img.setPixelColor(x, i, Qt::white);
+      const QString dir = i < 3 ? "drop/images" : "drop/loose";
+      QVERIFY(img.save(tmp.filePath(QStringLiteral("%1/img_%2.png").arg(dir).arg(i))));
+    }
+    for (int i = 0; i < 2; ++i) {
+      QImage mask(64, 48, QImage::Format_Grayscale8);
+      mask.fill(0);
+      for (int y = 10; y < 20; ++y)
+        for (int x = 5; x < 25 + i; ++x) mask.setPixel(x, y, 255);
+      QVERIFY(mask.save(tmp.filePath(QStringLiteral("drop/masks/img_%1.png").arg(i))));
+    }
+    QVERIFY(handeye::test::writeBytes(tmp.filePath("drop/other.json"), "{\"hello\": 1}"));
+
+    m_host->setProjectPath(QString());  // an earlier case left a project open
+    MainWindow window(*m_plugins, *m_host);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    const auto drop = [&window](const QStringList& paths) {
+      QMimeData mime;
+      QList<QUrl> urls;
+      for (const QString& p : paths) urls << QUrl::fromLocalFile(p);
+      mime.setUrls(urls);
+      const QPointF at(window.width() / 2.0, window.height() / 2.0);
+      QDragEnterEvent enter(at.toPoint(), Qt::CopyAction, &mime, Qt::LeftButton, Qt::NoModifier);
+      QApplication::sendEvent(&window, &enter);
+      if (!enter.isAccepted()) return false;
+      QDropEvent dropped(at, Qt::CopyAction, &mime, Qt::LeftButton, Qt::NoModifier);
+      QApplication::sendEvent(&window, &dropped);
+      return dropped.isAccepted();
+    };
+    QAction* importImages = nullptr;
+    for (QAction* a : window.findChildren<QAction*>())
+      if (a->text() == QStringLiteral("&Images (folder)...")) importImages = a;
+    QVERIFY(importImages);
+    QVERIFY(!importImages->isEnabled());
+    // Without a project a drop says what to do and changes nothing.
+    QVERIFY(drop({tmp.filePath("drop/images")}));
+    QVERIFY2(window.statusBar()->currentMessage().contains("open or create a project first"),
+             qPrintable(window.statusBar()->currentMessage()));
+    QString error;
+    QVERIFY2(window.openProject(file, &error), qPrintable(error));
+    QVERIFY(importImages->isEnabled());
+
+    QSignalSpy started(m_host->jobs(), &handeye::api::JobRunner::jobStarted);
+    QSignalSpy changed(m_host, &handeye::api::HostContext::projectContentChanged);
+    QVERIFY(drop({tmp.filePath("drop/images")}));
+    QTRY_COMPARE(changed.size(), 1);
+    QCOMPARE(started.size(), 1);
+    QCOMPARE(started[0][0].value<handeye::api::Job*>() ? QString("job") : QString(), QString("job"));
+    QVERIFY2(window.statusBar()->currentMessage().contains("imported 3 image(s)"),
+             qPrintable(window.statusBar()->currentMessage()));
+    const auto imageCount = [&file] {
+      auto p = handeye::project::Project::open(file.toStdString(), true);
+      return p ? int((*p)->images()->size()) : -1;
+    };
+    QCOMPARE(imageCount(), 3);
+    // A loose image file.
+    QVERIFY(drop({tmp.filePath("drop/loose/img_3.png")}));
+    QTRY_COMPARE(changed.size(), 2);
+    QCOMPARE(imageCount(), 4);
+    // JSON that is neither COCO nor labelme: one clear line, nothing imported.
+    QVERIFY(drop({tmp.filePath("drop/other.json")}));
+    QVERIFY2(window.statusBar()->currentMessage().contains("neither COCO"), qPrintable(window.statusBar()->currentMessage()));
+    QCOMPARE(changed.size(), 2);
+    // Masks of class "hand" (created), as File > Import > Masks does after its dialogs.
+    QVERIFY(window.startImport(MainWindow::ImportKind::Masks, tmp.filePath("drop/masks"), "hand"));
+    QTRY_COMPARE(changed.size(), 3);
+    QVERIFY2(window.statusBar()->currentMessage().contains("imported 2 mask(s)"),
+             qPrintable(window.statusBar()->currentMessage()));
+    auto p = handeye::project::Project::open(file.toStdString(), true);
+    QVERIFY(p);
+    auto hand = (*p)->classByName("hand");
+    QVERIFY(hand && hand->has_value());
+    QCOMPARE(int((*p)->latestMasks((*hand)->id)->size()), 2);
+    // A bad mask folder (a mask of another size) fails with the importer's message.
+    QImage wrong(10, 10, QImage::Format_Grayscale8);
+    wrong.fill(255);
+    QVERIFY(tmp.mkpath("drop/badmasks"));
+    QVERIFY(wrong.save(tmp.filePath("drop/badmasks/img_2.png")));
+    QVERIFY(window.startImport(MainWindow::ImportKind::Masks, tmp.filePath("drop/badmasks"), "hand"));
+    m_host->jobs()->waitForAll();
+    QTRY_VERIFY(window.statusBar()->currentMessage().contains("10x10"));
+    QCOMPARE(int((*p)->latestMasks((*hand)->id)->size()), 2);
   }
 
   void runningJobsShowInStatusBar() {

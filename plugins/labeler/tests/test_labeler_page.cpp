@@ -724,6 +724,25 @@ class TestLabelerPage : public QObject {
     QVERIFY(m_page->strip()->isVisible());
   }
 
+  void hostImportIsShownWithoutReopening() {
+    LabelSession* s = m_page->session();
+    const project::Id img0 = s->currentImageId();
+    stroke({{20, 20}, {30, 20}});  // pending, not yet saved
+    {
+      auto p = project::Project::open(m_path);
+      QVERIFY(p);
+      cv::Mat img(120, 160, CV_8UC3, cv::Scalar(90, 100, 110));
+      QVERIFY((*p)->addImage("added", img));
+    }
+    emit m_host->projectContentChanged();
+    QCOMPARE(s->images().size(), std::size_t(4));
+    QCOMPARE(m_page->strip()->count(), 4);
+    QVERIFY(m_page->strip()->item(3)->text().startsWith(QStringLiteral("added")));
+    QCOMPARE(s->currentImageId(), img0);  // still on the image being edited, edit saved
+    QCOMPARE(storedRevisions(m_path, img0, s->currentClassId()), 1);
+    QCOMPARE(m_page->strip()->currentRow(), 0);
+  }
+
   void badProjectShowsAnError() {
     QVERIFY(!m_page->openProject(m_dir.filePath(QStringLiteral("nope.handeye"))).ok());
     QTRY_VERIFY(m_page->errorBox()->isVisible());

@@ -156,6 +156,7 @@ LabelerPage::LabelerPage(api::HostContext* host, QWidget* parent)
         (void)openProject(path);
       }
     });
+    connect(m_host, &api::HostContext::projectContentChanged, this, [this] { (void)reloadProject(); });
     if (!m_host->projectPath().isEmpty()) (void)openProject(m_host->projectPath());
   }
 }
@@ -517,6 +518,22 @@ Result<void> LabelerPage::openProject(const QString& path) {
     return r;
   }
   m_canvas->fitToWindow();
+  return success();
+}
+
+Result<void> LabelerPage::reloadProject() {
+  if (!m_session->isOpen()) return success();
+  auto saved = saveNow();
+  if (!saved) return saved.error();
+  auto r = m_session->reload();
+  if (r && !m_session->images().empty())
+    r = m_session->selectImage(std::max(0, m_session->currentIndex()));  // re-reads its mask
+  if (!r) {
+    showError(q(r.message()));
+    return r;
+  }
+  syncCurrent();
+  applyFilter();
   return success();
 }
 

@@ -40,6 +40,9 @@ class LabelerPage : public QWidget {
 
   /// Saves pending changes and opens another project; errors are shown and returned.
   Result<void> openProject(const QString& path);
+  /// Saves pending changes and re-reads the open project's images, classes and masks (after
+  /// the host imported into it); errors are shown and returned.
+  Result<void> reloadProject();
   /// Saves pending changes now; errors are shown and returned.
   Result<int> saveNow();
 

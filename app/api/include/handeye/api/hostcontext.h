@@ -76,6 +76,9 @@ class HostContext : public QObject {
  signals:
   /// Emitted after a project was opened, created or closed (empty path).
   void projectChanged(const QString& path);
+  /// Emitted after the host changed the open project's content (File > Import, a drop of
+  /// files): pages re-read images, classes and masks (additive to API version 1).
+  void projectContentChanged();
 };
 
 }  // namespace handeye::api
