@@ -16,6 +16,7 @@
 #include <QImage>
 #include <QMimeData>
 #include <QLabel>
+#include <QListWidget>
 #include <QProgressBar>
 #include <QStandardPaths>
 #include <QStatusBar>
@@ -236,6 +237,59 @@ class GuiTest : public QObject {
     m_host->jobs()->waitForAll();
     QTRY_VERIFY(window.statusBar()->currentMessage().contains("10x10"));
     QCOMPARE(int((*p)->latestMasks((*hand)->id)->size()), 2);
+  }
+
+  // Issue 11: Evolution -> Labeler -> click an image -> G must pick the flood fill, with the
+  // real plugins in the real window (the page's shortcuts work wherever the focus is).
+  void labelerShortcutsAfterSwitchingPages() {
+    if (!m_plugins->find("labeler") || !m_plugins->find("evolution")) QSKIP("labeler or evolution plugin not built");
+    const QString file = m_tmp.filePath("keys.handeye");
+    {
+      auto created = handeye::project::Project::create(file.toStdString());
+      QVERIFY2(created.ok(), created.message().c_str());
+    }
+    QDir tmp(m_tmp.path());
+    QVERIFY(tmp.mkpath("keys"));
+    for (int i = 0; i < 3; ++i) {
+      QImage img(64, 48, QImage::Format_RGB32);
+      img.fill(QColor(30 + 60 * i, 90, 200 - 50 * i));
+      QVERIFY(img.save(tmp.filePath(QStringLiteral("keys/k_%1.png").arg(i))));
+    }
+    m_host->setProjectPath(QString());
+    MainWindow window(*m_plugins, *m_host);
+    window.setRememberRecent(false);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    window.activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(&window));
+    QString error;
+    QVERIFY2(window.openProject(file, &error), qPrintable(error));
+    QVERIFY(window.startImport(MainWindow::ImportKind::Images, tmp.filePath("keys")));
+    m_host->jobs()->waitForAll();
+    QTRY_VERIFY(window.statusBar()->currentMessage().contains("imported 3"));
+    QVERIFY(window.showPage("evolution"));
+    if (auto* spin = window.page("evolution")->findChild<QWidget*>("islands")) {
+      spin->setFocus();
+      QTRY_COMPARE(QApplication::focusWidget(), spin);
+    }
+    QVERIFY(window.showPage("labeler"));
+    QWidget* page = window.page("labeler");
+    auto* strip = page->findChild<QListWidget*>("imageStrip");
+    QVERIFY(strip);
+    QTRY_COMPARE(strip->count(), 3);
+    QTest::mouseClick(strip->viewport(), Qt::LeftButton, {}, strip->visualItemRect(strip->item(1)).center());
+    QCOMPARE(strip->currentRow(), 1);
+    QAction* flood = nullptr;
+    for (QAction* a : page->findChildren<QAction*>())
+      if (a->text() == QStringLiteral("Flood fill")) flood = a;
+    QVERIFY(flood);
+    QVERIFY(!flood->isChecked());
+    QWidget* focus = QApplication::focusWidget() ? QApplication::focusWidget() : &window;
+    QTest::keyClick(focus, Qt::Key_G);
+    QVERIFY(flood->isChecked());
+    focus = QApplication::focusWidget() ? QApplication::focusWidget() : &window;
+    QTest::keyClick(focus, Qt::Key_D);
+    QCOMPARE(strip->currentRow(), 2);
   }
 
   void runningJobsShowInStatusBar() {

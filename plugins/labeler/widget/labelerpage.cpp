@@ -306,6 +306,7 @@ void LabelerPage::buildUi() {
   m_filterName->setClearButtonEnabled(true);
   leftLayout->addWidget(m_filterName);
   m_strip = new QListWidget(m_left);
+  m_strip->setObjectName(QStringLiteral("imageStrip"));
   m_strip->setIconSize(QSize(80, 60));
   m_strip->setContextMenuPolicy(Qt::CustomContextMenu);
   m_strip->setFocusPolicy(Qt::NoFocus);
