@@ -121,7 +121,18 @@ void EvolutionPage::buildUi() {
   root->addWidget(splitter, 1);
 
   // ---- settings (left) ----
-  auto* left = new QWidget(splitter);
+  // The settings scroll when the window is low (1024x700): they never make the window taller.
+  // The run buttons stay below the scrolling part, always in view.
+  auto* leftPane = new QWidget(splitter);
+  auto* paneLayout = new QVBoxLayout(leftPane);
+  paneLayout->setContentsMargins(0, 0, 0, 0);
+  auto* leftScroll = new QScrollArea(leftPane);
+  paneLayout->addWidget(leftScroll, 1);
+  leftScroll->setObjectName(QStringLiteral("settingsScroll"));
+  leftScroll->setWidgetResizable(true);
+  leftScroll->setFrameShape(QFrame::NoFrame);
+  leftScroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  auto* left = new QWidget(leftScroll);
   auto* ll = new QVBoxLayout(left);
   auto* settings = new QGroupBox(tr("Run settings"), left);
   auto* form = new QFormLayout(settings);
@@ -202,7 +213,7 @@ void EvolutionPage::buildUi() {
   buttons->addWidget(m_export, 2, 0);
   buttons->addWidget(m_apply, 3, 0);
   buttons->addWidget(m_applyTarget, 3, 1);
-  ll->addLayout(buttons);
+  paneLayout->addLayout(buttons);
   connect(m_start, &QPushButton::clicked, this, &EvolutionPage::startRun);
   connect(m_pause, &QPushButton::clicked, this, &EvolutionPage::pauseRun);
   connect(m_resume, &QPushButton::clicked, this, [this] { resumeRun(selectedRun() ? selectedRun() : m_watchRun); });
@@ -212,6 +223,8 @@ void EvolutionPage::buildUi() {
   connect(m_class, &QComboBox::currentTextChanged, this, [this] { checkDataset(); });
   connect(m_allowNoValidation, &QCheckBox::toggled, this, [this] { checkDataset(); });
   left->setMinimumWidth(260);
+  leftScroll->setWidget(left);
+  leftScroll->setMinimumWidth(300);
 
   // ---- results (right) ----
   auto* right = new QWidget(splitter);

@@ -11,6 +11,7 @@
 #include <QMouseEvent>
 #include <QPixmap>
 #include <QResizeEvent>
+#include <QStyle>
 #include <QVBoxLayout>
 
 namespace handeye::evolution {
@@ -44,8 +45,11 @@ void ResultGrid::setConfusionMode(bool on) {
 }
 
 int ResultGrid::cellWidthFor(int width) const {
-  // Five cells and the name column (90 px) share the width; margins and spacing take ~60 px.
-  const int w = (width - 90 - 60) / 5;
+  // Five cells share the width with the name column (84 px), the frames, margins and layout
+  // spacing (~70 px) and a vertical scroll bar (counted always, so that its coming and going
+  // never changes the cells).
+  const int w = (width - 84 - 70 - style()->pixelMetric(QStyle::PM_ScrollBarExtent)) / 5 -
+                std::max(6, style()->layoutSpacing(QSizePolicy::Label, QSizePolicy::Label, Qt::Horizontal));
   return std::clamp(w, kCellWidth, kMaxCellWidth);
 }
 

@@ -257,6 +257,14 @@ class TestEvolutionPage : public QObject {
     QVERIFY(QTest::qWaitForWindowExposed(&page));
     QTRY_VERIFY_WITH_TIMEOUT(page.grid()->rowCount() > 0, 10000);
     QApplication::processEvents();
+    // The page fits 1024x700: the settings scroll, the run buttons stay in view, and the grid
+    // needs no sideways scrolling.
+    QVERIFY2(page.minimumSizeHint().height() <= 700, qPrintable(QString::number(page.minimumSizeHint().height())));
+    QCOMPARE(page.height(), 700);
+    QVERIFY(page.startButton()->isVisible());
+    QVERIFY(page.startButton()->mapTo(&page, QPoint(0, page.startButton()->height())).y() <= 700);
+    QVERIFY2(page.grid()->width() <= page.grid()->parentWidget()->width(),
+             qPrintable(QStringLiteral("%1 > %2").arg(page.grid()->width()).arg(page.grid()->parentWidget()->width())));
     const int small = page.grid()->cellWidth();
     page.resize(1900, 1000);
     QTRY_VERIFY_WITH_TIMEOUT(page.grid()->cellWidth() > small + 40, 3000);
@@ -266,6 +274,7 @@ class TestEvolutionPage : public QObject {
     for (QLabel* l : labels)
       if (!l->pixmap().isNull()) widest = std::max(widest, l->pixmap().width());
     QCOMPARE(widest, page.grid()->cellWidth());
+    QVERIFY(page.grid()->width() <= page.grid()->parentWidget()->width());
     page.resize(1024, 700);
     QTRY_COMPARE_WITH_TIMEOUT(page.grid()->cellWidth(), small, 3000);
   }
