@@ -34,6 +34,7 @@
 #include <QScrollArea>
 #include <QSpinBox>
 #include <QSplitter>
+#include <QStyle>
 #include <QSvgWidget>
 #include <QTabWidget>
 #include <QTableWidget>
@@ -224,7 +225,9 @@ void EvolutionPage::buildUi() {
   connect(m_allowNoValidation, &QCheckBox::toggled, this, [this] { checkDataset(); });
   left->setMinimumWidth(260);
   leftScroll->setWidget(left);
-  leftScroll->setMinimumWidth(300);
+  // As wide as the settings need: the panel scrolls up and down, never sideways.
+  leftScroll->setMinimumWidth(left->minimumSizeHint().width() +
+                              leftScroll->style()->pixelMetric(QStyle::PM_ScrollBarExtent) + 4);
 
   // ---- results (right) ----
   auto* right = new QWidget(splitter);
@@ -507,10 +510,8 @@ void EvolutionPage::refreshRuns() {
       m_watchRun = pick;
       m_lastStatRow = m_lastBestRow = 0;
       m_chart->clear();
-      // Show the watched run's class in the settings (the next Start evolves the same task).
-      for (const auto& r : *runs)
-        if (r.id == pick && !isRunning() && m_class->findText(qs(r.className)) >= 0)
-          m_class->setCurrentText(qs(r.className));
+      // Show the watched run's class and settings (the next Start evolves the same task).
+      (void)showRunSettings(pick);
     }
   }
   QString note;

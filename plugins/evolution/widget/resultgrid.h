@@ -30,7 +30,7 @@ class ResultGrid : public QWidget {
   /// The frame widget of row `i` (tests click it).
   QWidget* rowWidget(int i) const;
   /// Smallest thumbnail width in pixels; cells grow with the grid's width up to kMaxCellWidth.
-  static constexpr int kCellWidth = 96;
+  static constexpr int kCellWidth = 72;
   static constexpr int kMaxCellWidth = 480;
   /// The thumbnail width in use (follows the grid's width).
   int cellWidth() const { return m_cellWidth; }
