@@ -523,9 +523,13 @@ class TestLabelerPage : public QObject {
     hover(at(60, 45));
     QCOMPARE(c->floodPreviewPixels(), 53 * 40);
     QCOMPARE(cv::countNonZero(s->mask()), 0);
-    // On the noisy background (values 10..40) the default fill stays small.
+    // On the noisy background (values 10..40) the default fill stays small; the region is
+    // lightened on screen before any click.
+    const int darkBefore = qGray(c->grab().toImage().pixel(at(10, 100)));
     hover(at(10, 100));
     QVERIFY(c->floodPreviewPixels() > 0);
+    const int lit = qGray(c->grab().toImage().pixel(at(10, 100)));
+    QVERIFY2(lit > darkBefore + 60, qPrintable(QStringLiteral("%1 -> %2").arg(darkBefore).arg(lit)));
     QVERIFY2(c->floodPreviewPixels() < 160 * 120 / 10, qPrintable(QString::number(c->floodPreviewPixels())));
     QTest::mouseClick(c, Qt::LeftButton, {}, at(10, 100));
     QVERIFY(cv::countNonZero(s->mask()) < 160 * 120 / 10);
@@ -669,8 +673,10 @@ class TestLabelerPage : public QObject {
         const int d = std::min(std::abs(hues[i] - hues[j]), 360 - std::abs(hues[i] - hues[j]));
         QVERIFY2(d >= 60, qPrintable(QStringLiteral("%1 %2").arg(hues[i]).arg(hues[j])));
       }
-      const int cyan = std::min(std::abs(hues[i] - 190), 360 - std::abs(hues[i] - 190));
-      QVERIFY(i == 0 || cyan >= 40);  // the first class is the project's own red
+      for (int highlight : {190, 60, 215}) {  // prediction, polygon, selection
+        const int d = std::min(std::abs(hues[i] - highlight), 360 - std::abs(hues[i] - highlight));
+        QVERIFY2(i == 0 || d >= 25, qPrintable(QStringLiteral("%1 near %2").arg(hues[i]).arg(highlight)));
+      }  // the first class is the project's own red
     }
     // Paint "ball" at the left, then switch to "hand" and paint at the right.
     m_page->canvas()->setBrushRadius(8);

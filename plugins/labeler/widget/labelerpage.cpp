@@ -53,9 +53,9 @@ QIcon colorIcon(const std::string& color) {
   return QIcon(pm);
 }
 
-// Hues the overlays already use for something else: the prediction (cyan), the open polygon
-// (yellow); new classes keep away from them.
-constexpr int kHighlightHues[] = {190, 60};
+// Hues the page already uses for something else: the prediction overlay (cyan), the open
+// polygon (yellow), the selection and active-tool highlight (blue); new classes keep away.
+constexpr int kHighlightHues[] = {190, 60, 215};
 
 int hueDistance(int a, int b) {
   const int d = std::abs(a - b) % 360;

@@ -62,7 +62,7 @@ class LabelerPage : public QWidget {
   /// Restores `revision` of the current (image, class) as one undoable edit.
   Result<void> restoreFromUi(int revision);
   /// A colour for a new class: far in hue from the existing classes' colours and from the
-  /// highlight colours (prediction cyan, polygon yellow, flood preview white).
+  /// highlight colours (prediction cyan, polygon yellow, selection blue; the flood preview is white).
   static QString distinctColor(const std::vector<project::LabelClass>& classes);
 
   /// Replaces the confirmation question (default: a QMessageBox) - for scripted use.
