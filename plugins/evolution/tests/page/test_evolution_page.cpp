@@ -301,6 +301,17 @@ class TestEvolutionPage : public QObject {
     const int second = page.chart()->overallPointCount();
     QTRY_VERIFY_WITH_TIMEOUT(page.chart()->overallPointCount() > second, 10000);
     QVERIFY(!page.isRunning());  // not this page's run: it only watches
+    // Watching something else, the Runs tab still shows the other process's run going on.
+    const project::Id other = page.watchedRun();
+    page.watchRun(other + 100);
+    QTableWidget* runs = page.runsTable();
+    int evalColumn = -1;
+    for (int c = 0; c < runs->columnCount(); ++c)
+      if (runs->horizontalHeaderItem(c)->text() == QLatin1String("evaluations")) evalColumn = c;
+    QVERIFY(evalColumn >= 0);
+    QTRY_VERIFY_WITH_TIMEOUT(runs->rowCount() == 1 && runs->item(0, evalColumn)->text().toLongLong() > 0, 5000);
+    const qint64 seen = runs->item(0, evalColumn)->text().toLongLong();
+    QTRY_VERIFY_WITH_TIMEOUT(runs->item(0, evalColumn)->text().toLongLong() > seen, 10000);
     cli.kill();
     cli.waitForFinished(10000);
   }
