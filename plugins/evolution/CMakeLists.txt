@@ -15,6 +15,12 @@ handeye_add_plugin(evolution
   PLUGIN evolutionplugin.cpp
   LOGIC_LIBS handeye::project handeye::cgp handeye::imaging nlohmann_json::nlohmann_json
              opencv_core opencv_imgproc)
+# evolve run --mpi (issue #12) when core/cgpmpi was built (MPI found); logic/mpirun.cpp says
+# otherwise that MPI support is not built in.
+if(TARGET handeye_cgpmpi)
+  target_link_libraries(handeye_evolution_logic PUBLIC handeye::cgpmpi)
+endif()
+target_link_libraries(handeye_evolution_logic PUBLIC ${CMAKE_DL_LIBS})
 if(evolution_widget_sources)
   target_compile_definitions(evolution PRIVATE HANDEYE_EVOLUTION_HAVE_PAGE=1)
 endif()

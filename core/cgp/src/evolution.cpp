@@ -39,6 +39,7 @@ struct Island {
   std::int64_t skipped = 0;  ///< skipped offspring of the current epoch
   std::vector<IslandStat> rows;
   std::string error;
+  bool local = true;  ///< evolved by this process (false: another process's, see IslandTransport)
 };
 
 struct SharedBest {
@@ -79,14 +80,44 @@ Result<void> checkDataset(const Dataset& d) {
   return success();
 }
 
+nlohmann::json scoreToObject(const Score& s) {
+  return {{"fitness", s.fitness},   {"mcc", s.mcc},           {"iou", s.iou},
+          {"precision", s.precision}, {"recall", s.recall},     {"inverted", s.inverted},
+          {"threshold", s.threshold}, {"tp", s.confusion.tp},   {"fp", s.confusion.fp},
+          {"tn", s.confusion.tn},     {"fn", s.confusion.fn}};
+}
+
+Score scoreFromObject(const nlohmann::json& j) {
+  Score s;
+  s.fitness = j.at("fitness").get<double>();
+  s.mcc = j.at("mcc").get<double>();
+  s.iou = j.at("iou").get<double>();
+  s.precision = j.at("precision").get<double>();
+  s.recall = j.at("recall").get<double>();
+  s.inverted = j.at("inverted").get<bool>();
+  s.threshold = j.at("threshold").get<double>();
+  s.confusion.tp = j.at("tp").get<std::int64_t>();
+  s.confusion.fp = j.at("fp").get<std::int64_t>();
+  s.confusion.tn = j.at("tn").get<std::int64_t>();
+  s.confusion.fn = j.at("fn").get<std::int64_t>();
+  return s;
+}
+
 class EvolutionImpl final : public Evolution {
  public:
-  EvolutionImpl(EvolveParams params, MutationSpec spec, Dataset dataset)
-      : m_params(std::move(params)), m_spec(std::move(spec)), m_data(std::move(dataset)) {
+  EvolutionImpl(EvolveParams params, MutationSpec spec, Dataset dataset,
+                IslandTransport* transport = nullptr)
+      : m_params(std::move(params)), m_spec(std::move(spec)), m_data(std::move(dataset)),
+        m_transport(transport) {
     m_islands.resize(static_cast<size_t>(m_params.islands));
+    const auto [first, last] = m_transport ? islandsOf(m_transport->rank(), m_transport->size(),
+                                                       m_params.islands)
+                                           : std::pair<int, int>(0, m_params.islands);
     for (size_t i = 0; i < m_islands.size(); ++i) {
       m_islands[i].rng = Rng(m_params.seed, i);
-      m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train, islandOptions());
+      m_islands[i].local = int(i) >= first && int(i) < last;
+      if (m_islands[i].local)
+        m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train, islandOptions());
     }
     // Validation only scores new bests: it keeps no node images (a budget of one byte).
     if (!m_data.validation.empty())
@@ -107,6 +138,7 @@ class EvolutionImpl final : public Evolution {
   /// Random initial parents (their scoring is not counted as evaluations).
   void initialise() {
     for (Island& is : m_islands) {
+      if (!is.local) continue;  // its state arrives with the first exchange
       is.parent = randomGenome(m_spec, is.rng);
       is.score = is.evaluator->setParent(is.parent);
       is.parent.inverted = is.score.inverted;
@@ -135,11 +167,15 @@ class EvolutionImpl final : public Evolution {
         if (!is.rng.setState(islands[i].at("rng").get<std::string>()))
           return fail(what + " has a malformed random state");
         is.parent = g.value();
+        const double stored = islands[i].at("fitness").get<double>();
+        if (!is.local) {  // another process's island: its owner checks it, its state follows
+          is.score.fitness = stored;
+          continue;
+        }
         // Rebuilding the parent cache is not an evaluation.
         is.score = is.evaluator->setParent(is.parent);
         is.parent.inverted = is.score.inverted;
         is.parent.threshold = is.score.threshold;
-        const double stored = islands[i].at("fitness").get<double>();
         if (stored != is.score.fitness)
           return fail(what + "'s parent scores " + std::to_string(is.score.fitness) +
                       " on this dataset but " + std::to_string(stored) +
@@ -207,9 +243,11 @@ class EvolutionImpl final : public Evolution {
         is.rows.clear();
       }
       epoch.bests = std::move(bests);
-      epoch.checkpointJson = checkpoint(now);
+      // With a transport only rank 0 stores: the other processes skip the checkpoint.
+      const bool root = !m_transport || m_transport->rank() == 0;
+      if (root) epoch.checkpointJson = checkpoint(now);
       bool keepGoing = true;
-      if (onEpoch) keepGoing = onEpoch(epoch);
+      if (onEpoch && root) keepGoing = onEpoch(epoch);
       std::string reason;
       if (!keepGoing || (cancel != nullptr && cancel->load()))
         reason = "cancelled";
@@ -219,6 +257,15 @@ class EvolutionImpl final : public Evolution {
         reason = "max evaluations";
       else if (m_params.maxSeconds > 0 && seconds() >= m_params.maxSeconds)
         reason = "max seconds";
+      if (m_transport) {  // rank 0's rule for every process (time and cancel are its own)
+        Result<std::string> d = m_transport->decide(reason, m_generation);
+        if (!d.ok()) {
+          cv::setNumThreads(cvThreads);
+          m_secondsBefore = seconds();
+          return d.error();
+        }
+        reason = d.value();
+      }
       if (!reason.empty()) {
         summary.stopReason = reason;
         break;
@@ -296,11 +343,14 @@ class EvolutionImpl final : public Evolution {
   }
 
   Result<void> runEpoch() {
+    std::vector<Island*> local;
+    for (Island& is : m_islands)
+      if (is.local) local.push_back(&is);
     const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     const int threads = std::min<int>(m_params.threads > 0 ? m_params.threads : static_cast<int>(hw),
-                                      static_cast<int>(m_islands.size()));
+                                      static_cast<int>(local.size()));
     if (threads <= 1) {
-      for (Island& is : m_islands) runIslandEpoch(is);
+      for (Island* is : local) runIslandEpoch(*is);
     } else {
       std::atomic<size_t> next{0};
       std::vector<std::thread> pool;
@@ -309,9 +359,12 @@ class EvolutionImpl final : public Evolution {
         // task arena, and doing so while another worker runs an OpenCV kernel crashes. run()
         // sets it once, before the workers start.
         pool.emplace_back([&] {
-          for (size_t i = next++; i < m_islands.size(); i = next++) runIslandEpoch(m_islands[i]);
+          for (size_t i = next++; i < local.size(); i = next++) runIslandEpoch(*local[i]);
         });
       for (std::thread& t : pool) t.join();
+    }
+    if (m_transport) {
+      HANDEYE_TRY(r, exchangeIslands());
     }
     for (size_t i = 0; i < m_islands.size(); ++i)
       if (!m_islands[i].error.empty()) return fail("island " + std::to_string(i) + ": " + m_islands[i].error);
@@ -327,6 +380,77 @@ class EvolutionImpl final : public Evolution {
       m_skipped += is.skipped;
       is.skipped = 0;
     }
+    return success();
+  }
+
+  /// This process's islands after an epoch: what another process needs to synchronise (and
+  /// rank 0 to checkpoint) exactly as if it had evolved them; the checkpoint's JSON forms.
+  std::string localState() const {
+    nlohmann::json all = nlohmann::json::array();
+    for (size_t i = 0; i < m_islands.size(); ++i) {
+      const Island& is = m_islands[i];
+      if (!is.local) continue;
+      nlohmann::json rows = nlohmann::json::array();
+      for (const IslandStat& r : is.rows)
+        rows.push_back({r.generation, r.evaluations, r.bestFitness, r.meanFitness, r.skipped});
+      all.push_back({{"island", i},
+                     {"parent", detail::genomeToObject(is.parent)},
+                     {"score", scoreToObject(is.score)},
+                     {"rng", is.rng.state()},
+                     {"skipped", is.skipped},
+                     {"rows", rows},
+                     {"error", is.error}});
+    }
+    return all.dump();
+  }
+
+  /// Hands this process's islands to the others and takes theirs (IslandTransport).
+  Result<void> exchangeIslands() {
+    HANDEYE_TRY(parts, m_transport->exchange(localState(), m_generation + m_params.syncInterval));
+    std::vector<bool> seen(m_islands.size(), false);
+    for (size_t rank = 0; rank < parts->size(); ++rank) {
+      if (static_cast<int>(rank) == m_transport->rank()) {
+        for (size_t i = 0; i < m_islands.size(); ++i) seen[i] = seen[i] || m_islands[i].local;
+        continue;
+      }
+      const std::string what = "the islands of rank " + std::to_string(rank);
+      const nlohmann::json j = nlohmann::json::parse((*parts)[rank], nullptr, false);
+      if (j.is_discarded() || !j.is_array()) return fail(what + " do not parse");
+      try {
+        for (const auto& o : j) {
+          const size_t i = o.at("island").get<size_t>();
+          if (i >= m_islands.size() || m_islands[i].local || seen[i])
+            return fail(what + " include island " + std::to_string(i) + ", not theirs");
+          seen[i] = true;
+          Island& is = m_islands[i];
+          HANDEYE_TRY(g, detail::genomeFromObject(o.at("parent"), what));
+          is.parent = g.value();
+          is.score = scoreFromObject(o.at("score"));
+          if (!is.rng.setState(o.at("rng").get<std::string>()))
+            return fail(what + " carry a malformed random state");
+          is.skipped = o.at("skipped").get<std::int64_t>();
+          is.error = o.at("error").get<std::string>();
+          is.rows.clear();
+          for (const auto& r : o.at("rows")) {
+            IslandStat row;
+            row.island = static_cast<int>(i);
+            row.generation = r.at(0).get<std::int64_t>();
+            row.evaluations = r.at(1).get<std::int64_t>();
+            row.bestFitness = r.at(2).get<double>();
+            row.meanFitness = r.at(3).get<double>();
+            row.skipped = r.at(4).get<int>();
+            is.rows.push_back(row);
+          }
+          if (is.error.empty() && is.rows.size() != static_cast<size_t>(m_params.syncInterval))
+            return fail(what + " carry " + std::to_string(is.rows.size()) + " generations, not " +
+                        std::to_string(m_params.syncInterval));
+        }
+      } catch (const nlohmann::json::exception& e) {
+        return fail(what + " are malformed (" + std::string(e.what()) + ")");
+      }
+    }
+    for (size_t i = 0; i < m_islands.size(); ++i)
+      if (!seen[i]) return fail("no process sent island " + std::to_string(i));
     return success();
   }
 
@@ -365,31 +489,34 @@ class EvolutionImpl final : public Evolution {
     auto worse = [&](const Island& is, double fitness) { return is.score.fitness > fitness + margin; };
     if (m_params.migration == "best-to-all") {
       for (Island& is : m_islands)
-        if (worse(is, m_best.train.fitness)) adoptInto(is, m_best.genome);
+        if (worse(is, m_best.train.fitness)) adoptInto(is, m_best.genome, m_best.train);
     } else if (m_params.migration == "best-to-worst") {
       size_t worst = 0;
       for (size_t i = 1; i < m_islands.size(); ++i)
         if (m_islands[i].score.fitness > m_islands[worst].score.fitness) worst = i;
-      if (worse(m_islands[worst], m_best.train.fitness)) adoptInto(m_islands[worst], m_best.genome);
+      if (worse(m_islands[worst], m_best.train.fitness))
+        adoptInto(m_islands[worst], m_best.genome, m_best.train);
     } else {  // ring, from the parents as they were before anyone migrated
       const size_t n = m_islands.size();
       std::vector<Genome> parents;
-      std::vector<double> fitness;
+      std::vector<Score> scores;
       for (const Island& is : m_islands) {
         parents.push_back(is.parent);
-        fitness.push_back(is.score.fitness);
+        scores.push_back(is.score);
       }
       for (size_t i = 0; i < n; ++i) {
         const size_t donor = (i + n - 1) % n;
-        if (donor != i && worse(m_islands[i], fitness[donor])) adoptInto(m_islands[i], parents[donor]);
+        if (donor != i && worse(m_islands[i], scores[donor].fitness))
+          adoptInto(m_islands[i], parents[donor], scores[donor]);
       }
     }
     m_distinctParents = distinctParents();
   }
 
-  /// Adopting rebuilds the island's parent cache; not an evaluation.
-  void adoptInto(Island& is, const Genome& g) {
-    is.score = is.evaluator->adopt(g);
+  /// Adopting rebuilds the island's parent cache; not an evaluation. Another process's island
+  /// takes `known`, the score `g` has on the training set (its owner rebuilds the cache).
+  void adoptInto(Island& is, const Genome& g, const Score& known) {
+    is.score = is.local ? is.evaluator->adopt(g) : known;
     is.parent = g;
     is.parent.inverted = is.score.inverted;
     is.parent.threshold = is.score.threshold;
@@ -440,6 +567,7 @@ class EvolutionImpl final : public Evolution {
   EvolveParams m_params;
   MutationSpec m_spec;
   Dataset m_data;
+  IslandTransport* m_transport = nullptr;
   std::vector<Island> m_islands;
   std::unique_ptr<Evaluator> m_validation;
   SharedBest m_best;
@@ -462,12 +590,35 @@ std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byVal
   return chosen;
 }
 
-Result<std::unique_ptr<Evolution>> Evolution::create(const EvolveParams& params, Dataset dataset) {
+std::pair<int, int> islandsOf(int rank, int size, int islands) {
+  if (size <= 0 || rank < 0 || rank >= size) return {0, 0};
+  const int base = islands / size, extra = islands % size;
+  const int first = rank * base + std::min(rank, extra);
+  return {first, first + base + (rank < extra ? 1 : 0)};
+}
+
+namespace {
+Result<void> checkTransport(const IslandTransport* t, const EvolveParams& p) {
+  if (t == nullptr) return success();
+  if (t->size() < 1 || t->rank() < 0 || t->rank() >= t->size())
+    return fail("transport rank " + std::to_string(t->rank()) + " of " + std::to_string(t->size()) +
+                " is not a process of the run");
+  if (t->size() > p.islands)
+    return fail(std::to_string(t->size()) + " processes but only " + std::to_string(p.islands) +
+                " islands; start at most " + std::to_string(p.islands) +
+                " ranks or raise --islands");
+  return success();
+}
+}  // namespace
+
+Result<std::unique_ptr<Evolution>> Evolution::create(const EvolveParams& params, Dataset dataset,
+                                                     IslandTransport* transport) {
   HANDEYE_TRY(p, checkParams(params));
+  HANDEYE_TRY(t, checkTransport(transport, params));
   HANDEYE_TRY(d, checkDataset(dataset));
   HANDEYE_TRY(spec, mutationSpec(params));
   try {
-    auto e = std::make_unique<EvolutionImpl>(params, spec.value(), std::move(dataset));
+    auto e = std::make_unique<EvolutionImpl>(params, spec.value(), std::move(dataset), transport);
     e->initialise();
     return std::unique_ptr<Evolution>(std::move(e));
   } catch (const cv::Exception& e) {
@@ -476,7 +627,7 @@ Result<std::unique_ptr<Evolution>> Evolution::create(const EvolveParams& params,
 }
 
 Result<std::unique_ptr<Evolution>> Evolution::resume(const std::string& checkpointJson,
-                                                     Dataset dataset) {
+                                                     Dataset dataset, IslandTransport* transport) {
   const nlohmann::json j = nlohmann::json::parse(checkpointJson, nullptr, false);
   if (j.is_discarded() || !j.is_object()) return fail("checkpoint JSON does not parse");
   if (j.value("format", std::string()) != "handeye-cgp-checkpoint")
@@ -487,6 +638,7 @@ Result<std::unique_ptr<Evolution>> Evolution::resume(const std::string& checkpoi
   if (!j.contains("params")) return fail("checkpoint has no params");
   HANDEYE_TRY(params, detail::paramsFromObject(j.at("params")));
   HANDEYE_TRY(p, checkParams(params.value()));
+  HANDEYE_TRY(t, checkTransport(transport, params.value()));
   HANDEYE_TRY(d, checkDataset(dataset));
   HANDEYE_TRY(spec, mutationSpec(params.value()));
   try {
@@ -497,7 +649,8 @@ Result<std::unique_ptr<Evolution>> Evolution::resume(const std::string& checkpoi
       return fail("checkpoint was taken on " + std::to_string(ds.at("train").get<size_t>()) +
                   " training images of " + std::to_string(ds.at("width").get<int>()) + "x" +
                   std::to_string(ds.at("height").get<int>()) + ", not on this dataset");
-    auto e = std::make_unique<EvolutionImpl>(params.value(), spec.value(), std::move(dataset));
+    auto e = std::make_unique<EvolutionImpl>(params.value(), spec.value(), std::move(dataset),
+                                             transport);
     HANDEYE_TRY(r, e->restore(j));
     return std::unique_ptr<Evolution>(std::move(e));
   } catch (const nlohmann::json::exception& e) {

@@ -1,5 +1,6 @@
 #include "evolvecommands.h"
 
+#include "mpirun.h"
 #include "runartefacts.h"
 #include "runcontroller.h"
 
@@ -12,6 +13,7 @@
 #include <QCommandLineParser>
 #include <QFileInfo>
 #include <QRegularExpression>
+#include <QTextStream>
 
 #include <algorithm>
 #include <cctype>
@@ -200,9 +202,67 @@ RunController::ProgressFn progressPrinter(api::CommandIO& io,
   };
 }
 
+// ---- --mpi -------------------------------------------------------------------------------------
+
+void addMpiOptions(Invocation& inv) {
+  inv.parser.addOptions({
+      {"mpi", "Spread the islands over the ranks of an MPI job (start with mpirun -np N or srun; "
+              "rank 0 opens the project and prints, the others print nothing)."},
+      {"mpi-timeout", "With --mpi: a rank silent this many seconds beyond the own epoch's duration "
+                      "is lost and the run stops, resumable (default 30).", "S"},
+  });
+}
+
+// Runs the job on this rank; rank 0 prints the outcome as a local run does. `loud` is the real
+// output of a rank other than 0 (whose `inv` is silenced): only a lost rank 0 is reported there.
+int mpiCommand(Invocation& inv, MpiJob job, api::CommandIO* loud) {
+  if (inv.parser.isSet("mpi-timeout")) {
+    bool ok = false;
+    const double t = inv.parser.value("mpi-timeout").toDouble(&ok);
+    if (!ok || !std::isfinite(t) || t <= 0)
+      return inv.error("--mpi-timeout '" + s(inv.parser.value("mpi-timeout")) +
+                       "' is not a positive number of seconds");
+    job.timeoutSeconds = t;
+  }
+  std::unique_ptr<api::ProgressPrinter> printer;
+  MpiOutcome o = runOverMpi(job, progressPrinter(inv.io, printer));
+  if (printer) printer->finish();
+  int rc = 0;
+  if (!o.outcome.ok()) {
+    rc = 1;
+    if (o.rank == 0)
+      inv.error(o.outcome.message());
+    else if (loud != nullptr && !o.outcome.message().empty()) {
+      loud->err << "error: " << q(o.outcome.message()) << '\n';
+      loud->err.flush();
+    }
+  } else if (o.rank == 0) {
+    rc = printOutcome(inv, *o.outcome, o.outcome->validationImages > 0);
+  }
+  endMpi(o.lost, rc);
+  return rc;
+}
+
+// A rank other than 0 of an MPI job prints nothing on stdout: its command works on a silenced
+// CommandIO (the real one is kept for a lost rank 0).
+struct QuietIO {
+  QString out, err;
+  QTextStream outStream{&out}, errStream{&err};
+  api::CommandIO io;
+  explicit QuietIO(const api::CommandIO& real) : io{outStream, errStream, real.json, false} {}
+};
+bool quietRank(const QStringList& args) { return args.contains("--mpi") && mpiLauncherRank() > 0; }
+
 // ---- evolve run ------------------------------------------------------------------------------
 
+int runCommandOn(const QStringList& args, api::CommandIO& io, api::CommandIO* loud);
 int runCommand(const QStringList& args, api::CommandIO& io) {
+  if (!quietRank(args)) return runCommandOn(args, io, nullptr);
+  QuietIO quiet(io);
+  return runCommandOn(args, quiet.io, &io);
+}
+
+int runCommandOn(const QStringList& args, api::CommandIO& io, api::CommandIO* loud) {
   Invocation inv(io, "run", "Evolves a CGP-IP filter for one class of a project, storing every "
                             "epoch (statistics, new bests, checkpoint) as it happens.");
   inv.positional("project", "The project file (*.handeye).", "PROJECT");
@@ -229,6 +289,7 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
       {"memory-limit", "Budget for cached node images of all islands, e.g. 512M, 1G (default 768M, "
                        "0 = no limit); results do not depend on it.", "SIZE"},
   });
+  addMpiOptions(inv);
   if (auto rc = inv.parse(args, 1, 1)) return *rc;
   const QString projectPath = inv.pos().at(0);
 
@@ -256,6 +317,13 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
   }
   req.className = s(inv.parser.value("class"));
   req.allowNoValidation = inv.parser.isSet("allow-no-validation");
+  if (inv.parser.isSet("mpi")) {
+    MpiJob job;
+    job.project = s(projectPath);
+    job.request = req;
+    return mpiCommand(inv, job, loud);
+  }
+  if (inv.parser.isSet("mpi-timeout")) return inv.error("--mpi-timeout needs --mpi");
 
   // Checked here so a missing file is never created by the open below.
   {
@@ -273,14 +341,30 @@ int runCommand(const QStringList& args, api::CommandIO& io) {
 
 // ---- evolve resume ---------------------------------------------------------------------------
 
+int resumeCommandOn(const QStringList& args, api::CommandIO& io, api::CommandIO* loud);
 int resumeCommand(const QStringList& args, api::CommandIO& io) {
+  if (!quietRank(args)) return resumeCommandOn(args, io, nullptr);
+  QuietIO quiet(io);
+  return resumeCommandOn(args, quiet.io, &io);
+}
+
+int resumeCommandOn(const QStringList& args, api::CommandIO& io, api::CommandIO* loud) {
   Invocation inv(io, "resume", "Continues a paused or interrupted run from its latest "
-                               "checkpoint; the result equals an uninterrupted run.");
+                               "checkpoint; the result equals an uninterrupted run (also on "
+                               "another number of MPI ranks).");
   inv.positional("project", "The project file (*.handeye).", "PROJECT");
   inv.positional("run", "The run id (see evolve status).", "RUN");
+  addMpiOptions(inv);
   if (auto rc = inv.parse(args, 2, 2)) return *rc;
   auto id = runIdArgument(inv.pos().at(1));
   if (!id.ok()) return inv.error(id.message());
+  if (inv.parser.isSet("mpi")) {
+    MpiJob job;
+    job.project = s(inv.pos().at(0));
+    job.resumeRun = *id;
+    return mpiCommand(inv, job, loud);
+  }
+  if (inv.parser.isSet("mpi-timeout")) return inv.error("--mpi-timeout needs --mpi");
   {
     auto opened = openProject(inv.pos().at(0), true);
     if (!opened.ok()) return inv.error(opened.message());

@@ -273,8 +273,11 @@ Result<RunOutcome> RunController::start(const RunRequest& request, const Progres
   }
   HANDEYE_TRY(data, buildDataset(**project, className, request.params.workingSize,
                                  !request.allowNoValidation));
+  if (m_distribution.share) {
+    HANDEYE_TRY(shared, m_distribution.share(request.params, data->dataset, ""));
+  }
   // Everything is validated (params by create) before the run record is written.
-  HANDEYE_TRY(evo, cgp::Evolution::create(request.params, data->dataset));
+  HANDEYE_TRY(evo, cgp::Evolution::create(request.params, data->dataset, m_distribution.transport));
 
   project::RunRecord record;
   record.status = "running";
@@ -310,14 +313,19 @@ Result<RunOutcome> RunController::resume(Id runId, const ProgressFn& onProgress)
   HANDEYE_TRY(data, datasetOfRun(**project, *run));
   HANDEYE_TRY(checkpoint, (*project)->latestCheckpoint(runId));
   std::unique_ptr<cgp::Evolution> evo;
+  if (m_distribution.share) {
+    HANDEYE_TRY(params, cgp::paramsFromJson(run->settingsJson));
+    HANDEYE_TRY(shared, m_distribution.share(*params, data->dataset,
+                                             checkpoint->has_value() ? (*checkpoint)->stateJson : ""));
+  }
   if (checkpoint->has_value()) {
-    auto r = cgp::Evolution::resume((*checkpoint)->stateJson, data->dataset);
+    auto r = cgp::Evolution::resume((*checkpoint)->stateJson, data->dataset, m_distribution.transport);
     if (!r.ok()) return fail("cannot resume " + name + ": " + r.message());
     evo = std::move(*r);
   } else {
     // Killed before its first checkpoint: nothing but the record was stored, start it afresh.
     HANDEYE_TRY(params, cgp::paramsFromJson(run->settingsJson));
-    HANDEYE_TRY(r, cgp::Evolution::create(*params, data->dataset));
+    HANDEYE_TRY(r, cgp::Evolution::create(*params, data->dataset, m_distribution.transport));
     evo = std::move(*r);
   }
   HANDEYE_TRY(st, (*project)->setRunStatus(runId, "running"));
@@ -414,6 +422,20 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
     const std::string msg = !writeError.empty()
                                 ? "storing an epoch of " + name + " failed: " + writeError
                                 : name + " failed: " + summary.message();
+    if (writeError.empty() && m_distribution.lost && m_distribution.lost()) {
+      // A process of the run was lost: every completed epoch is stored, so the run stays
+      // resumable from its latest checkpoint (on any number of processes).
+      std::string where = "no checkpoint yet";
+      if (auto cp = project.latestCheckpoint(runId); cp.ok() && cp->has_value())
+        where = "its checkpoint of generation " + std::to_string((*cp)->generation) + " is stored";
+      const std::string stopped = name + " stopped: " + summary.message() + "; " + where +
+                                  "; continue with: handeye evolve resume " +
+                                  project.path().string() + " " + std::to_string(runId);
+      (void)project.setRunStatus(runId, "paused",
+                                 json{{"status", "paused"}, {"stopReason", "process lost"},
+                                      {"error", stopped}}.dump());
+      return fail(stopped);
+    }
     (void)project.setRunStatus(runId, "failed", json{{"error", msg}}.dump());
     return fail(msg);
   }

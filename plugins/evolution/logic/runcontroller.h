@@ -114,6 +114,21 @@ class RunController {
   /// engine version ("run 3 was written by engine version 0; this build is 1") and changed data.
   Result<RunOutcome> resume(project::Id runId, const ProgressFn& onProgress = {});
 
+  /// Spreads the next start() / resume() over processes (`evolve run --mpi`, this process being
+  /// rank 0): the engine exchanges islands through `transport`; `share` is called with the
+  /// params, the dataset and the checkpoint to resume from ("" for a new run) once they are
+  /// known, before the engine is created (its error ends the call with nothing stored); when
+  /// the run fails and `lost` says a process was lost, the run is left "paused" (resumable from
+  /// its last stored checkpoint) instead of "failed".
+  struct Distribution {
+    cgp::IslandTransport* transport = nullptr;
+    std::function<Result<void>(const cgp::EvolveParams&, const cgp::Dataset&,
+                               const std::string& checkpointJson)>
+        share;
+    std::function<bool()> lost;
+  };
+  void distribute(Distribution distribution) { m_distribution = std::move(distribution); }
+
   /// Asks the active run to stop after the current epoch with status "paused" (resumable).
   void requestPause();
   /// Asks the active run to stop after the current epoch with status "stopped" (final).
@@ -138,6 +153,7 @@ class RunController {
   std::atomic<project::Id> m_activeRun{0};
   std::atomic<bool> m_running{false};
   std::atomic<std::int64_t> m_skipped{0};
+  Distribution m_distribution;
 };
 
 /// "run 7 does not exist in 'demo.handeye'" when absent, else the record.

@@ -15,6 +15,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace handeye::cgp {
@@ -201,6 +202,28 @@ Genome randomGenome(const MutationSpec& spec, Rng& rng);
 /// changed (the function, a connection the function reads, a parameter it reads).
 Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 
+/// Carries the islands' state between the processes of one run (core/cgpmpi implements it over
+/// Open MPI). Process `rank()` of `size()` evolves the islands islandsOf(rank) of the run; after
+/// every epoch each process hands its islands' state to exchange() and receives every
+/// process's, so that every process performs the same sequential synchronisation over all
+/// islands in island order: the result equals the single-process run's.
+class IslandTransport {
+ public:
+  virtual ~IslandTransport() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  /// After an epoch: `mine` is this process's part; returns every process's part in rank order.
+  /// `generation` (completed per island) names the epoch in messages. An error ends the run.
+  virtual Result<std::vector<std::string>> exchange(const std::string& mine,
+                                                    std::int64_t generation) = 0;
+  /// After the synchronisation: returns rank 0's `decision` (its stop reason, "" = go on) on
+  /// every process.
+  virtual Result<std::string> decide(const std::string& decision, std::int64_t generation) = 0;
+};
+/// The islands [first, last) that process `rank` of `size` evolves: contiguous blocks, the
+/// first (islands mod size) ranks one island more.
+std::pair<int, int> islandsOf(int rank, int size, int islands);
+
 /// The island model. Rules where paper 000 leaves a choice:
 /// - initial parents are random (randomGenome); their scoring is not counted as evaluations;
 /// - a generation: `offspring` mutants of the parent; the best of them (ties: the later one)
@@ -219,11 +242,17 @@ Genome mutate(const Genome& parent, const MutationSpec& spec, Rng& rng);
 ///   seconds (in that order of precedence).
 class Evolution {
  public:
-  /// Checks params (ranges, known function names) and dataset.
-  static Result<std::unique_ptr<Evolution>> create(const EvolveParams& params, Dataset dataset);
-  /// Continues exactly from a checkpoint written by an earlier Epoch (same dataset).
+  /// Checks params (ranges, known function names) and dataset. With a transport (not owned,
+  /// it must outlive the run) this process evolves only its islands (islandsOf()); every
+  /// process of the run must be created with the same params and dataset. Only rank 0's Epochs
+  /// carry a checkpoint and only rank 0 calls onEpoch; the stop rule is rank 0's.
+  static Result<std::unique_ptr<Evolution>> create(const EvolveParams& params, Dataset dataset,
+                                                   IslandTransport* transport = nullptr);
+  /// Continues exactly from a checkpoint written by an earlier Epoch (same dataset), on any
+  /// number of processes.
   static Result<std::unique_ptr<Evolution>> resume(const std::string& checkpointJson,
-                                                   Dataset dataset);
+                                                   Dataset dataset,
+                                                   IslandTransport* transport = nullptr);
   virtual ~Evolution() = default;
   /// Runs until a stop rule. After every synchronisation calls onEpoch on the calling thread;
   /// when it returns false, or *cancel becomes true, the run stops after that epoch
