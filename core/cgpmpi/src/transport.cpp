@@ -6,6 +6,8 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <thread>
@@ -176,8 +178,8 @@ Result<std::string> Transport::receive(int source, int tag, Clock::time_point de
   std::string error;
   auto late = [&] {
     return "rank " + std::to_string(source) + " of " + std::to_string(m_size) + " sent nothing for " +
-           secondsText(std::chrono::duration<double>(Clock::now() - start).count()) + " s while " +
-           what + " was due (its process died or hangs)";
+           secondsText(std::chrono::duration<double>(Clock::now() - start).count()) +
+           " s (waiting for " + what + "); its process died or hangs";
   };
   int rc = waitAll(req, deadline, error);
   if (rc == 1) return lost(late()).error();
@@ -202,7 +204,14 @@ Result<std::vector<std::string>> Transport::gatherAll(const std::string& mine, i
   if (m_size == 1) return std::vector<std::string>{mine};
   if (m_rank != 0) {
     HANDEYE_TRY(s, send(0, tag, mine, deadline, what));
-    HANDEYE_TRY(all, receive(0, tag + 1, deadline, what + " of every rank"));
+    // Longer than rank 0's own deadline: when a third rank is lost, rank 0 says so first.
+    HANDEYE_TRY(all, receive(0, tag + 1, deadline + (deadline - Clock::now()), what + " of every rank"));
+    std::uint64_t n = 1;
+    if (all->size() >= sizeof n) std::memcpy(&n, all->data(), sizeof n);
+    if (n == 0) {  // rank 0 lost another rank: its notice
+      m_notified = true;
+      return lost("rank 0 ended the run: " + all->substr(sizeof n)).error();
+    }
     return unpackParts(*all, static_cast<std::size_t>(m_size));
   }
   // Rank 0: the headers of every rank at once, so that every rank missing at the deadline is
@@ -247,10 +256,17 @@ Result<std::vector<std::string>> Transport::gatherAll(const std::string& mine, i
       std::vector<int> absent;
       for (int r = 1; r < m_size; ++r)
         if (!have[size_t(r)]) absent.push_back(r);
-      return lost(rankList(absent) + " of " + std::to_string(m_size) + " sent nothing for " +
-                  secondsText(std::chrono::duration<double>(Clock::now() - start).count()) +
-                  " s while " + what + " was due (" + (absent.size() == 1 ? "its process" : "their processes") +
-                  " died or hang)").error();
+      const std::string message =
+          rankList(absent) + " of " + std::to_string(m_size) + " sent nothing for " +
+          secondsText(std::chrono::duration<double>(Clock::now() - start).count()) +
+          " s (waiting for " + what + "); " +
+          (absent.size() == 1 ? "its process died or hangs" : "their processes died or hang");
+      // The ranks that answered learn that the run ends (rank 0 reports it), instead of
+      // running into their own deadline.
+      const std::string notice = packParts({}) + message;
+      for (int r = 1; r < m_size; ++r)
+        if (have[size_t(r)]) (void)send(r, tag + 1, notice, Clock::now() + std::chrono::seconds(1), what);
+      return lost(message).error();
     }
     if (polls > 200) std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
@@ -266,8 +282,24 @@ Transport::Clock::time_point Transport::deadlineAfterWork() const {
                             std::chrono::duration<double>(m_timeout + m_workSeconds));
 }
 
+namespace {
+// Test hook for the lost-rank tests: HANDEYE_TEST_MPI_LOSE="RANK@GENERATION:kill|hang" makes
+// that rank die (SIGKILL) or stop answering (SIGSTOP, a frozen host) when it reaches the
+// exchange of that generation.
+void testHookLose(int rank, std::int64_t generation) {
+  const char* v = std::getenv("HANDEYE_TEST_MPI_LOSE");
+  if (v == nullptr) return;
+  int r = -1;
+  long long g = -1;
+  char how[8] = {};
+  if (std::sscanf(v, "%d@%lld:%7s", &r, &g, how) != 3 || r != rank || generation < g) return;
+  std::raise(std::strcmp(how, "hang") == 0 ? SIGSTOP : SIGKILL);
+}
+}  // namespace
+
 Result<std::vector<std::string>> Transport::exchange(const std::string& mine,
                                                      std::int64_t generation) {
+  testHookLose(m_rank, generation);
   m_syncStart = Clock::now();
   m_workSeconds = std::chrono::duration<double>(m_syncStart - m_workStart).count();
   auto r = gatherAll(mine, kTagState, deadlineAfterWork(),

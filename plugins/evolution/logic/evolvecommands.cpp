@@ -239,7 +239,7 @@ int mpiCommand(Invocation& inv, MpiJob job, api::CommandIO* loud) {
   } else if (o.rank == 0) {
     rc = printOutcome(inv, *o.outcome, o.outcome->validationImages > 0);
   }
-  endMpi(o.lost, rc);
+  endMpi(o.lost, o.notified, rc);
   return rc;
 }
 

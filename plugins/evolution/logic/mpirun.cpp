@@ -14,8 +14,10 @@
 #include <atomic>
 #include <csignal>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace handeye::evolution {
 
@@ -29,7 +31,7 @@ MpiOutcome runOverMpi(const MpiJob&, const RunController::ProgressFn&) {
                    "rebuild; see the README's MPI section)");
   return o;
 }
-void endMpi(bool, int) {}
+void endMpi(bool, bool, int) {}
 
 #else
 
@@ -101,6 +103,9 @@ extern "C" void onTerminate(int) {
   if (i >= 0) {
     const ssize_t w = ::write(2, g_lines[i], std::strlen(g_lines[i]));
     (void)w;
+    // The launcher forwards the rank's stderr; leave it a moment to read the line.
+    const timespec pause{0, 100 * 1000 * 1000};
+    nanosleep(&pause, nullptr);
   }
   _exit(1);
 }
@@ -209,9 +214,10 @@ MpiOutcome otherPart(const MpiJob& job, cgpmpi::Transport& t, int rank) {
   if (!evo.ok()) return o;  // the same params and data fail the same way on rank 0
   auto summary = (*evo)->run(nullptr, nullptr);
   o.lost = t.broken();
+  o.notified = t.notified();
   if (!summary.ok()) {
     // A lost rank 0 only this rank can report; an engine error rank 0 reports itself.
-    if (o.lost) o.outcome = fail(self + summary.message());
+    if (o.lost && !t.notified()) o.outcome = fail(self + summary.message());
     return o;
   }
   o.outcome = RunOutcome{};
@@ -268,8 +274,10 @@ MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProg
   return rank == 0 ? rootPart(job, t, onProgress) : otherPart(job, t, rank);
 }
 
-void endMpi(bool lost, int code) {
+void endMpi(bool lost, bool notified, int code) {
   if (!g_session) return;
+  // Rank 0 stores the run's state, prints and aborts the job; until then this rank waits.
+  if (lost && notified) std::this_thread::sleep_for(std::chrono::seconds(60));
   if (lost) g_session->abort(code == 0 ? 1 : code);
   g_session.reset();
 }

@@ -33,11 +33,14 @@ struct MpiOutcome {
   Result<RunOutcome> outcome = fail("");
   /// A rank was lost: end with endMpi(true, ...) (MPI_Finalize would wait for it).
   bool lost = false;
+  /// Rank 0 told this rank that it lost another one: rank 0 reports and ends the job.
+  bool notified = false;
 };
 
 /// This process's part of the job: the whole run (with its result) on rank 0.
 MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProgress);
-/// Ends the MPI session: MPI_Finalize, or MPI_Abort(code) of the whole job when a rank was lost.
-void endMpi(bool lost, int code);
+/// Ends the MPI session: MPI_Finalize, or MPI_Abort(code) of the whole job when a rank was lost
+/// (after waiting for rank 0 to end it when `notified`, so that rank 0's report gets out).
+void endMpi(bool lost, bool notified, int code);
 
 }  // namespace handeye::evolution

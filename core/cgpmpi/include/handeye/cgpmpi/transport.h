@@ -65,6 +65,8 @@ class Transport final : public cgp::IslandTransport {
   /// True once a rank did not answer in time or MPI reported an error: the job cannot go on
   /// (the run is left resumable from its last stored checkpoint).
   bool broken() const { return m_broken; }
+  /// True when rank 0 told this rank that it lost another one (rank 0 reports that loss).
+  bool notified() const { return m_notified; }
   /// Wall time from the start of every exchange() to the end of the following decide(): the
   /// synchronisation of the run (waiting for the other ranks, the messages, the sequential
   /// synchronise and rank 0's storing), seconds.
@@ -88,6 +90,7 @@ class Transport final : public cgp::IslandTransport {
   int m_size = 1;
   double m_timeout = 30.0;
   bool m_broken = false;
+  bool m_notified = false;
   Clock::time_point m_workStart = Clock::now();  ///< end of the previous decide()
   Clock::time_point m_syncStart{};
   double m_workSeconds = 0.0;  ///< the latest epoch's own work
