@@ -9,3 +9,11 @@ handeye_warnings(bench_cgp)
 add_executable(handeye_bench_scenes scenes.cpp)
 target_link_libraries(handeye_bench_scenes PRIVATE handeye::demo opencv_core opencv_imgcodecs)
 handeye_warnings(handeye_bench_scenes)
+
+# The same island model over Open MPI ranks (issue #12), run by mpi.sh through mpirun.
+if(TARGET handeye_cgpmpi)
+  add_executable(bench_cgp_mpi bench_cgp_mpi.cpp)
+  target_link_libraries(bench_cgp_mpi PRIVATE handeye::cgp handeye::cgpmpi handeye::demo
+                        benchmark::benchmark opencv_core Threads::Threads)
+  handeye_warnings(bench_cgp_mpi)
+endif()

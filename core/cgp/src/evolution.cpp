@@ -40,6 +40,7 @@ struct Island {
   std::vector<IslandStat> rows;
   std::string error;
   bool local = true;  ///< evolved by this process (false: another process's, see IslandTransport)
+  bool adoptPending = false;  ///< adopted a migrant whose cache is rebuilt at the next epoch
 };
 
 struct SharedBest {
@@ -334,6 +335,10 @@ class EvolutionImpl final : public Evolution {
 
   void runIslandEpoch(Island& is) {
     try {
+      if (is.adoptPending) {  // the migrant's cache, on this island's thread (see adoptInto)
+        is.adoptPending = false;
+        adoptNow(is, Genome(is.parent));
+      }
       for (int g = 1; g <= m_params.syncInterval; ++g) generation(is, m_generation + g);
     } catch (const cv::Exception& e) {
       is.error = std::string("an OpenCV function failed: ") + e.what();
@@ -513,10 +518,20 @@ class EvolutionImpl final : public Evolution {
     m_distinctParents = distinctParents();
   }
 
-  /// Adopting rebuilds the island's parent cache; not an evaluation. Another process's island
-  /// takes `known`, the score `g` has on the training set (its owner rebuilds the cache).
+  /// Adopting rebuilds the island's parent cache; not an evaluation. The island takes `known`,
+  /// the score `g` has on the training set, now; the cache is rebuilt when its next epoch
+  /// starts, on its own thread, so that the sequential synchronisation stays short (another
+  /// process's island: by its owner).
   void adoptInto(Island& is, const Genome& g, const Score& known) {
-    is.score = is.local ? is.evaluator->adopt(g) : known;
+    is.score = known;
+    is.adoptPending = is.local;
+    is.parent = g;
+    is.parent.inverted = is.score.inverted;
+    is.parent.threshold = is.score.threshold;
+  }
+
+  void adoptNow(Island& is, const Genome& g) {
+    is.score = is.evaluator->adopt(g);
     is.parent = g;
     is.parent.inverted = is.score.inverted;
     is.parent.threshold = is.score.threshold;
