@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(build-essential cmake ninja-build pkg-config qt6-base-dev qt6-charts-dev qt6-svg-dev
   libqt6svg6-dev libqt6opengl6-dev libgl1-mesa-dev libopencv-dev libeigen3-dev libsqlite3-dev sqlite3 libgtest-dev
   libbenchmark-dev nlohmann-json3-dev graphviz xvfb xauth libonnx-dev libprotobuf-dev protobuf-compiler
-  libvtk9-dev libqhull-dev libopenmpi-dev libx11-dev libgl1-mesa-dri)
+  libvtk9-dev libqhull-dev libopenmpi-dev openmpi-bin libx11-dev libgl1-mesa-dri)
 
 # Names some packages only provide (libqt6svg6-dev is provided by qt6-svg-dev).
 provided=$(dpkg-query -W -f='${db:Status-Abbrev} ${Provides}\n' 2>/dev/null | awk '$1 == "ii" {$1=""; print}' |

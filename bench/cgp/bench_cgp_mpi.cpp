@@ -2,13 +2,16 @@
 // bench_cgp workload (the demo's 10 iCub fingertip training images at 320x240, the paper's
 // settings: 8 islands, 50 nodes, 1+4 ES, synchronisation every K = 10 generations), with the
 // same 8 islands over however many ranks mpirun started, and the share of the run spent in
-// synchronisation (from the end of a rank's epoch to the end of the stop decision: waiting for
-// the other ranks, the messages, the sequential synchronise, rank 0's checkpoint).
+// synchronisation.
 // Run it through bench/cgp/mpi.sh (mpirun -np 1 and -np 2). Every rank runs the same fixed
 // iteration (Iterations(1)); only rank 0 reports.
-// Counters: evals_per_s (computed offspring per wall second), sync_share_pct, message_share_pct
-// (the transport's calls alone), ranks, threads (per rank), epochs, kB_per_epoch (sent and
-// received by rank 0 per epoch).
+// Counters: evals_per_s (computed offspring per wall second), evals_per_cpu_s (per CPU second of
+// all ranks: the machine may be shared), sync_share_pct (from the moment every rank's islands
+// are at rank 0 to the start of the next epoch: messages, the sequential synchronise, rank 0's
+// checkpoint, the stop decision), wait_share_pct (rank 0 waiting for the slowest rank's epoch:
+// load imbalance, which a threaded run has at the end of its epochs too), sync_step_pct (the
+// synchronise step and checkpoint alone), ranks, threads (per rank), epochs, kB_per_epoch (sent
+// and received by rank 0 per epoch).
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgpmpi/transport.h>
 #include <handeye/demo/demo.h>
@@ -68,7 +71,8 @@ void BM_IslandsOverRanks(benchmark::State& state) {
       state.SkipWithError(e.message().c_str());
       return;
     }
-    const double syncBefore = transport.syncSeconds(), messagesBefore = transport.messageSeconds();
+    const double syncBefore = transport.syncSeconds(), messagesBefore = transport.messageSeconds(),
+                 waitBefore = transport.waitSeconds();
     const std::int64_t bytesBefore = transport.bytes();
     const auto start = std::chrono::steady_clock::now();
     const double cpuBefore = cpuSeconds();
@@ -91,12 +95,15 @@ void BM_IslandsOverRanks(benchmark::State& state) {
     state.counters["evals_per_cpu_s"] = cpu > 0 ? double(s->evaluations) / cpu : 0.0;
     state.counters["evals_per_s"] = double(s->evaluations) / seconds;
     state.counters["evaluations"] = double(s->evaluations);
-    state.counters["sync_share_pct"] = 100.0 * (transport.syncSeconds() - syncBefore) / seconds;
-    state.counters["message_share_pct"] = 100.0 * (transport.messageSeconds() - messagesBefore) / seconds;
-    // Of the synchronisation, what is not waiting for the others nor messages: the sequential
-    // synchronise and rank 0's checkpoint.
-    state.counters["sync_step_pct"] = 100.0 *
-        ((transport.syncSeconds() - syncBefore) - (transport.messageSeconds() - messagesBefore)) / seconds;
+    const double sync = transport.syncSeconds() - syncBefore, wait = transport.waitSeconds() - waitBefore,
+                 messages = transport.messageSeconds() - messagesBefore;
+    // From the moment every rank's islands are there to the start of the next epoch: the
+    // messages, the sequential synchronise, rank 0's checkpoint, the stop decision.
+    state.counters["sync_share_pct"] = 100.0 * (sync - wait) / seconds;
+    // Rank 0 waiting for the slowest rank's epoch (load imbalance between the ranks).
+    state.counters["wait_share_pct"] = 100.0 * wait / seconds;
+    // Of sync_share_pct: the synchronise step and checkpoint alone (no messages).
+    state.counters["sync_step_pct"] = 100.0 * (sync - messages) / seconds;
     state.counters["ranks"] = transport.size();
     state.counters["threads"] = double(p.threads);
     state.counters["epochs"] = double(s->generations / p.syncInterval);

@@ -270,6 +270,7 @@ Result<std::vector<std::string>> Transport::gatherAll(const std::string& mine, i
     }
     if (polls > 200) std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
+  m_waitSeconds += std::chrono::duration<double>(Clock::now() - start).count();
   const std::string all = packParts(parts);
   for (int r = 1; r < m_size; ++r) {
     HANDEYE_TRY(s, send(r, tag + 1, all, deadline, what + " of every rank"));

@@ -137,8 +137,9 @@ Stored stored(const fs::path& file) {
   return s;
 }
 
-#define REQUIRE_MPI()                                                                        \
-  if (!HANDEYE_TEST_MPI_BUILT) GTEST_SKIP() << "this build has no MPI support (no MPI C bindings or mpirun found)"
+#define REQUIRE_MPI()                                                                          \
+  if (!HANDEYE_TEST_MPI_BUILT) GTEST_SKIP() << "this build has no MPI support (no MPI C bindings found)"; \
+  if (std::string(HANDEYE_TEST_MPIEXEC).empty()) GTEST_SKIP() << "mpirun / mpiexec was not found"
 
 void expectSameRun(const json& a, const json& b, const std::string& what) {
   for (const char* k : {"status", "stopReason", "evaluations", "skipped", "generations",

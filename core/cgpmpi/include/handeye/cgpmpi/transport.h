@@ -73,6 +73,9 @@ class Transport final : public cgp::IslandTransport {
   double syncSeconds() const { return m_syncSeconds; }
   /// Of syncSeconds(): the time inside the transport's own calls (messages and waiting).
   double messageSeconds() const { return m_messageSeconds; }
+  /// Of syncSeconds(), on rank 0: waiting for the last rank's islands to arrive, i.e. for the
+  /// slowest rank's epoch (the load imbalance a threaded run has at its epoch's end, too).
+  double waitSeconds() const { return m_waitSeconds; }
   /// Bytes this rank sent and received in exchange() and decide().
   std::int64_t bytes() const { return m_bytes; }
 
@@ -96,6 +99,7 @@ class Transport final : public cgp::IslandTransport {
   double m_workSeconds = 0.0;  ///< the latest epoch's own work
   double m_syncSeconds = 0.0;
   double m_messageSeconds = 0.0;
+  double m_waitSeconds = 0.0;
   std::int64_t m_bytes = 0;
 };
 
