@@ -21,7 +21,8 @@ LabelledImage scene(int seed, bool validation) {
   cv::RNG rng(static_cast<std::uint64_t>(seed) * 7919u + 13u);
   const cv::Size size(32, 24);
   LabelledImage li;
-  li.name = "s" + std::to_string(seed);
+  li.name = "s";
+  li.name.append(std::to_string(seed));  // (not "s" + ...: GCC 12 warns falsely, -Wrestrict)
   li.validation = validation;
   li.image = cv::Mat(size, CV_8UC3);
   rng.fill(li.image, cv::RNG::UNIFORM, cv::Scalar::all(20), cv::Scalar::all(90));

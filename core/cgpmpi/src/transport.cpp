@@ -339,8 +339,12 @@ Result<std::string> Transport::broadcast(const std::string& payload, double seco
     m_workStart = Clock::now();
     return r;
   }
+  // One rank after the other, each with the whole wait (a large dataset to many ranks).
   for (int r = 1; r < m_size; ++r) {
-    HANDEYE_TRY(s, send(r, kTagBroadcast, payload, deadline, what));
+    const Clock::time_point own = r == 1 ? deadline
+                                         : Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                              std::chrono::duration<double>(seconds));
+    HANDEYE_TRY(s, send(r, kTagBroadcast, payload, own, what));
   }
   m_workStart = Clock::now();
   return payload;

@@ -55,7 +55,8 @@ class Transport final : public cgp::IslandTransport {
                                             std::int64_t generation) override;
   Result<std::string> decide(const std::string& decision, std::int64_t generation) override;
 
-  /// Rank 0's `payload` on every rank (the others pass anything); waits at most `seconds`.
+  /// Rank 0's `payload` on every rank (the others pass anything); waits at most `seconds` (rank
+  /// 0: for each rank in turn).
   /// `what` names the message in errors ("the run's dataset").
   Result<std::string> broadcast(const std::string& payload, double seconds, const std::string& what);
   /// Every rank's `mine` on every rank, in rank order; waits at most `seconds`.
