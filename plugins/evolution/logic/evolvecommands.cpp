@@ -225,7 +225,10 @@ int mpiCommand(Invocation& inv, MpiJob job, api::CommandIO* loud) {
     job.timeoutSeconds = t;
   }
   std::unique_ptr<api::ProgressPrinter> printer;
-  MpiOutcome o = runOverMpi(job, progressPrinter(inv.io, printer));
+  MpiOutcome o = runOverMpi(job, progressPrinter(inv.io, printer), [&](const std::string& line) {
+    inv.io.err << q(line) << '\n';
+    inv.io.err.flush();
+  });
   if (printer) printer->finish();
   int rc = 0;
   if (!o.outcome.ok()) {

@@ -9,12 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include <dlfcn.h>
-#include <unistd.h>
 
-#include <atomic>
-#include <csignal>
 #include <cstring>
-#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -25,7 +21,8 @@ namespace handeye::evolution {
 
 bool mpiBuiltIn() { return false; }
 int mpiLauncherRank() { return -1; }
-MpiOutcome runOverMpi(const MpiJob&, const RunController::ProgressFn&) {
+MpiOutcome runOverMpi(const MpiJob&, const RunController::ProgressFn&,
+                      const std::function<void(const std::string&)>&) {
   MpiOutcome o;
   o.outcome = fail("--mpi: this handeye was built without MPI support (install libopenmpi-dev and "
                    "rebuild; see the README's MPI section)");
@@ -90,56 +87,22 @@ Result<std::pair<json, std::string>> readStart(const std::string& bytes) {
   return std::make_pair(std::move(h), bytes.substr(sizeof len + len));
 }
 
-// ---- rank 0 ends with a line of its own when the launcher tears the job down -------------------
-// When a rank dies, mpirun (and srun) name it and terminate the others with SIGTERM. Every
-// completed epoch is already stored, so rank 0 only says where the run stands: the line is
-// written by the handler with write(2), prepared after every stored epoch.
-
-char g_lines[2][1024];
-std::atomic<int> g_line{-1};
-
-extern "C" void onTerminate(int) {
-  const int i = g_line.load();
-  if (i >= 0) {
-    const ssize_t w = ::write(2, g_lines[i], std::strlen(g_lines[i]));
-    (void)w;
-    // The launcher forwards the rank's stderr; leave it a moment to read the line.
-    const timespec pause{0, 100 * 1000 * 1000};
-    nanosleep(&pause, nullptr);
+/// "islands 0-2 on rank 0, 3-5 on rank 1, 6-7 on rank 2".
+std::string islandMap(int ranks, int islands) {
+  std::string out = "islands ";
+  // (appended piece by piece: GCC 12 warns falsely on "-" + std::to_string(), -Wrestrict)
+  for (int r = 0; r < ranks; ++r) {
+    const auto [first, last] = cgp::islandsOf(r, ranks, islands);
+    if (r > 0) out.append(", ");
+    out.append(std::to_string(first));
+    if (last - first > 1) out.append("-").append(std::to_string(last - 1));
+    out.append(" on rank ").append(std::to_string(r));
   }
-  _exit(1);
+  return out;
 }
 
-void prepareLine(const std::string& text) {
-  const int next = g_line.load() == 0 ? 1 : 0;
-  std::snprintf(g_lines[next], sizeof g_lines[next], "%s\n", text.c_str());
-  g_line.store(next);
-}
-
-struct TerminateScope {
-  struct sigaction previous {};
-  TerminateScope() {
-    struct sigaction sa {};
-    sa.sa_handler = onTerminate;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGTERM, &sa, &previous);
-  }
-  ~TerminateScope() {
-    sigaction(SIGTERM, &previous, nullptr);
-    g_line.store(-1);
-  }
-};
-
-std::string terminatedLine(const std::string& project, project::Id run, std::int64_t generation,
-                           bool checkpointed) {
-  return "error: the MPI launcher terminated the job (a rank ended or the job was cancelled; the "
-         "launcher names it above); run " + std::to_string(run) +
-         (checkpointed ? " keeps its checkpoint of generation " + std::to_string(generation)
-                       : " has no checkpoint yet") +
-         "; continue with: handeye evolve resume " + project + " " + std::to_string(run);
-}
-
-MpiOutcome rootPart(const MpiJob& job, cgpmpi::Transport& t, const RunController::ProgressFn& onProgress) {
+MpiOutcome rootPart(const MpiJob& job, cgpmpi::Transport& t, const RunController::ProgressFn& onProgress,
+                    const std::function<void(const std::string&)>& note) {
   MpiOutcome o;
   const double startWait = std::max(600.0, job.timeoutSeconds);
   bool shared = false;
@@ -157,9 +120,11 @@ MpiOutcome rootPart(const MpiJob& job, cgpmpi::Transport& t, const RunController
   RunController controller(job.project);
   RunController::Distribution d;
   d.transport = &t;
+  int islands = job.request.params.islands;  // a resumed run's come with its settings
   d.share = [&](const cgp::EvolveParams& params, const cgp::Dataset& dataset,
                 const std::string& checkpoint) -> Result<void> {
     shared = true;
+    islands = params.islands;
     const json header{{"go", true}, {"params", json::parse(cgp::toJson(params))}, {"checkpoint", checkpoint}};
     HANDEYE_TRY(sent, t.broadcast(startMessage(header, cgpmpi::packDataset(dataset)), startWait,
                                   "the run's dataset"));
@@ -167,10 +132,16 @@ MpiOutcome rootPart(const MpiJob& job, cgpmpi::Transport& t, const RunController
   };
   d.lost = [&] { return t.broken(); };
   controller.distribute(d);
-  TerminateScope terminate;
+  // When a rank dies the launcher names it and ends the job at once (rank 0 included): the
+  // line that tells how to continue is printed first. Every completed epoch is stored.
+  bool noted = false;
   auto progress = [&](const RunProgress& p) {
-    prepareLine(terminatedLine(job.project.string(), p.runId, p.generation,
-                               p.checkpoints > 0 || p.generation > 0));
+    if (!noted && note) {
+      noted = true;
+      note("run " + std::to_string(p.runId) + " over " + std::to_string(t.size()) + " ranks (" +
+           islandMap(t.size(), islands) + "); if the job ends early, continue with: handeye evolve resume " +
+           job.project.string() + " " + std::to_string(p.runId));
+    }
     if (onProgress) onProgress(p);
   };
   o.outcome = job.resumeRun > 0 ? controller.resume(job.resumeRun, progress)
@@ -229,7 +200,8 @@ MpiOutcome otherPart(const MpiJob& job, cgpmpi::Transport& t, int rank) {
 bool mpiBuiltIn() { return true; }
 int mpiLauncherRank() { return cgpmpi::launcherRank(); }
 
-MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProgress) {
+MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProgress,
+                      const std::function<void(const std::string&)>& note) {
   MpiOutcome o;
   auto session = cgpmpi::Session::start();
   if (!session.ok()) {
@@ -271,7 +243,7 @@ MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProg
                                      " ranks or raise --islands (every rank evolves at least one island)");
     return o;
   }
-  return rank == 0 ? rootPart(job, t, onProgress) : otherPart(job, t, rank);
+  return rank == 0 ? rootPart(job, t, onProgress, note) : otherPart(job, t, rank);
 }
 
 void endMpi(bool lost, bool notified, int code) {

@@ -37,8 +37,11 @@ struct MpiOutcome {
   bool notified = false;
 };
 
-/// This process's part of the job: the whole run (with its result) on rank 0.
-MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProgress);
+/// This process's part of the job: the whole run (with its result) on rank 0. Rank 0 calls
+/// `note` once the run record exists, with a line naming the ranks' islands and the resume
+/// command (printed before anything can cut the job short).
+MpiOutcome runOverMpi(const MpiJob& job, const RunController::ProgressFn& onProgress,
+                      const std::function<void(const std::string&)>& note = {});
 /// Ends the MPI session: MPI_Finalize, or MPI_Abort(code) of the whole job when a rank was lost
 /// (after waiting for rank 0 to end it when `notified`, so that rank 0's report gets out).
 void endMpi(bool lost, bool notified, int code);

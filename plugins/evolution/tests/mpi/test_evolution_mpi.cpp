@@ -260,8 +260,12 @@ TEST(EvolveMpi, AKilledRankEndsTheJobWithItsCheckpointStoredAndResumeFinishesIt)
   Output o = mpirun(3, runArgs(file) << "--mpi", env);
   EXPECT_NE(o.exitCode, 0);
   EXPECT_NE(o.exitCode, -3) << "hung";
-  // The launcher ends the job at once and names the rank.
+  // The launcher ends the job at once and names the rank; rank 0 said at the start how to
+  // continue.
   EXPECT_NE(o.err.find("process rank 2"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("run 1 over 3 ranks (islands 0 on rank 0, 1 on rank 1, 2 on rank 2); if the job "
+                       "ends early, continue with: handeye evolve resume " + file.string() + " 1"),
+            std::string::npos) << o.err;
   EXPECT_EQ(o.out, "");
   const Stored s = stored(file);
   EXPECT_EQ(s.status, "running");  // interrupted: resumable
