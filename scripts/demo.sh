@@ -47,6 +47,28 @@ if ((have_evolution)); then
   "$hy" evolve graph "$project" "$run" --out "$out/graph.dot"
   echo "== evolve apply"
   "$hy" evolve apply "$project" "$run" icub_01 icub_12 --out "$out/applied"
+  # The island model over Open MPI (when built with it and mpirun is there): a small run,
+  # threaded and over 2 ranks, on a copy of the project; both must end with the same genome.
+  mpi_project="$out/mpi.handeye"
+  rm -f "$mpi_project" "$mpi_project-wal" "$mpi_project-shm"
+  mpi_check=$("$hy" evolve run "$project" --mpi 2>&1 || true)  # without mpirun: says if MPI is built in
+  if command -v mpirun >/dev/null && grep -q "needs an MPI launcher" <<<"$mpi_check"; then
+    echo "== evolve run --mpi (a small run threaded and over 2 MPI ranks: the same genome)"
+    [[ $(id -u) -eq 0 ]] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+    "$hy" project backup "$project" "$mpi_project" --force >/dev/null
+    small=(--class icub-fingertips --islands 4 --nodes 30 --max-evaluations 800
+      --working-size 160x120 --seed 5 --threads 1 --json)
+    threaded=$("$hy" evolve run "$mpi_project" "${small[@]}" 2>/dev/null | tail -n 1)
+    spread=$(mpirun --oversubscribe -np 2 "$hy" evolve run "$mpi_project" "${small[@]}" --mpi 2>/dev/null |
+      tail -n 1)
+    genome() { sed -n 's/.*"genome":\({.*}\),"genomeArtefact".*/\1/p' <<<"$1"; }
+    [[ -n "$(genome "$threaded")" && "$(genome "$threaded")" == "$(genome "$spread")" ]] ||
+      { echo "demo: the run over 2 MPI ranks differs from the threaded run" >&2; exit 1; }
+    "$hy" evolve status "$mpi_project"
+    echo "same best genome threaded and over 2 ranks"
+  else
+    echo "== evolve run --mpi: skipped (this build has no MPI support or mpirun is missing)"
+  fi
 else
   echo "== the evolution plugin is not loaded: skipping evolve run / export / graph / apply"
 fi
@@ -110,6 +132,7 @@ if ((have_evolution)); then
   [[ -f "$out/graph.svg" ]] && echo "  graph         $out/graph.svg"
   echo "  graph (dot)   $out/graph.dot"
   echo "  applied       $out/applied/   (masks and overlays of icub_01, icub_12)"
+  [[ -f "$mpi_project" ]] && echo "  MPI runs      $mpi_project   (the same small run threaded and over 2 ranks)"
 fi
 if ((have_localization)); then
   echo "  localization  $out/localization/   (ann.onnx, ann.h, ann.json, ann3.*, gp.h, gp.txt)"
