@@ -148,6 +148,9 @@ MpiOutcome rootPart(const MpiJob& job, cgpmpi::Transport& t, const RunController
                                 : controller.start(job.request, progress);
   abortOthers();
   o.lost = t.broken();
+  // Failed after the others got the dataset but before the run started (e.g. the run record
+  // could not be written): they wait for the first epoch's islands, so the job is ended.
+  if (!o.outcome.ok() && shared && !noted) o.lost = true;
   return o;
 }
 

@@ -215,6 +215,9 @@ TEST(EvolveMpi, BadInputGetsOneClearLineAndANonZeroExit) {
                 "project '" + (dir.path() / "elsewhere.handeye").string() +
                     "' does not exist on rank 0 (rank 0 opens the project; the other ranks need not see it)",
                 "project not on rank 0");
+  // Refused by the engine on every rank after rank 0 sent the dataset: the job still ends.
+  expectRefused(mpirun(2, runArgs(file) << "--mpi" << "--functions" << "frobnicate"),
+                "unknown function 'frobnicate'", "unknown function");
   expectRefused(mpirun(2, runArgs(file) << "--mpi" << "--mpi-timeout" << "-1"),
                 "--mpi-timeout '-1' is not a positive number of seconds", "bad timeout");
 }
