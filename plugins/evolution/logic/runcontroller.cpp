@@ -273,11 +273,11 @@ Result<RunOutcome> RunController::start(const RunRequest& request, const Progres
   }
   HANDEYE_TRY(data, buildDataset(**project, className, request.params.workingSize,
                                  !request.allowNoValidation));
+  // Everything is validated (params by create) before the run record is written.
+  HANDEYE_TRY(evo, cgp::Evolution::create(request.params, data->dataset, m_distribution.transport));
   if (m_distribution.share) {
     HANDEYE_TRY(shared, m_distribution.share(request.params, data->dataset, ""));
   }
-  // Everything is validated (params by create) before the run record is written.
-  HANDEYE_TRY(evo, cgp::Evolution::create(request.params, data->dataset, m_distribution.transport));
 
   project::RunRecord record;
   record.status = "running";
@@ -313,11 +313,6 @@ Result<RunOutcome> RunController::resume(Id runId, const ProgressFn& onProgress)
   HANDEYE_TRY(data, datasetOfRun(**project, *run));
   HANDEYE_TRY(checkpoint, (*project)->latestCheckpoint(runId));
   std::unique_ptr<cgp::Evolution> evo;
-  if (m_distribution.share) {
-    HANDEYE_TRY(params, cgp::paramsFromJson(run->settingsJson));
-    HANDEYE_TRY(shared, m_distribution.share(*params, data->dataset,
-                                             checkpoint->has_value() ? (*checkpoint)->stateJson : ""));
-  }
   if (checkpoint->has_value()) {
     auto r = cgp::Evolution::resume((*checkpoint)->stateJson, data->dataset, m_distribution.transport);
     if (!r.ok()) return fail("cannot resume " + name + ": " + r.message());
@@ -327,6 +322,10 @@ Result<RunOutcome> RunController::resume(Id runId, const ProgressFn& onProgress)
     HANDEYE_TRY(params, cgp::paramsFromJson(run->settingsJson));
     HANDEYE_TRY(r, cgp::Evolution::create(*params, data->dataset, m_distribution.transport));
     evo = std::move(*r);
+  }
+  if (m_distribution.share) {
+    HANDEYE_TRY(shared, m_distribution.share(evo->params(), data->dataset,
+                                             checkpoint->has_value() ? (*checkpoint)->stateJson : ""));
   }
   HANDEYE_TRY(st, (*project)->setRunStatus(runId, "running"));
   (void)st;

@@ -116,8 +116,8 @@ class RunController {
 
   /// Spreads the next start() / resume() over processes (`evolve run --mpi`, this process being
   /// rank 0): the engine exchanges islands through `transport`; `share` is called with the
-  /// params, the dataset and the checkpoint to resume from ("" for a new run) once they are
-  /// known, before the engine is created (its error ends the call with nothing stored); when
+  /// params, the dataset and the checkpoint to resume from ("" for a new run) once the engine
+  /// accepted them, before anything is stored (its error ends the call with nothing stored); when
   /// the run fails and `lost` says a process was lost, the run is left "paused" (resumable from
   /// its last stored checkpoint) instead of "failed".
   struct Distribution {

@@ -215,7 +215,7 @@ TEST(EvolveMpi, BadInputGetsOneClearLineAndANonZeroExit) {
                 "project '" + (dir.path() / "elsewhere.handeye").string() +
                     "' does not exist on rank 0 (rank 0 opens the project; the other ranks need not see it)",
                 "project not on rank 0");
-  // Refused by the engine on every rank after rank 0 sent the dataset: the job still ends.
+  // Refused by the engine on rank 0 before the dataset goes out.
   expectRefused(mpirun(2, runArgs(file) << "--mpi" << "--functions" << "frobnicate"),
                 "unknown function 'frobnicate'", "unknown function");
   expectRefused(mpirun(2, runArgs(file) << "--mpi" << "--mpi-timeout" << "-1"),
