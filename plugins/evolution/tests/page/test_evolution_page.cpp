@@ -274,9 +274,10 @@ class TestEvolutionPage : public QObject {
     for (QLabel* l : labels)
       if (!l->pixmap().isNull()) widest = std::max(widest, l->pixmap().width());
     QCOMPARE(widest, page.grid()->cellWidth());
-    QVERIFY(page.grid()->width() <= page.grid()->parentWidget()->width());
+    QTRY_VERIFY_WITH_TIMEOUT(page.grid()->width() <= page.grid()->parentWidget()->width(), 3000);  // once the layout settled
     page.resize(1024, 700);
-    QTRY_COMPARE_WITH_TIMEOUT(page.grid()->cellWidth(), small, 3000);
+    // Back to the small size, within the grid's 8 px step (a vertical scroll bar may come and go).
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(page.grid()->cellWidth() - small) < 8, 3000);
   }
 
   void followsRunOfAnotherProcess() {
