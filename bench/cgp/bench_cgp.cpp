@@ -219,8 +219,9 @@ BENCHMARK(BM_SkipReuse)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()
 // class icub-fingertips as projects/demo makes it): the engine's run (8 islands, engine 2 defaults,
 // fixed seed) to generation kWarmGenerations at start-up, then its largest island parent continues as one
 // 1+4 ES island for kRealGenerations generations, recorded (parent, offspring and which child the
-// selection took). Both evaluators replay the recorded decisions;
-// on the 10 training images they are also checked to reach them on their own (same answers).
+// selection took) once on those 10 images and once on 100 (the task from ten demo seeds), from
+// the same parent and mutation seed. Each evaluator replays the trace of its image set and is
+// checked to reach the recorded decisions on its own (same answers).
 // "computed" offspring are those v1 evaluates (a changed active gene); v2 skips more of them
 // (neutral gene values) but the rate is counted on the same offspring for both. Rates are per
 // CPU second of the process (= per busy core), as the machine may be shared.
@@ -258,7 +259,7 @@ struct RealTrace {
 
 struct RealWorkload {
   Dataset ten, hundred;  ///< the demo's 10 training images; 100 images from ten demo seeds
-  RealTrace trace;
+  RealTrace trace, trace100;  ///< recorded on ten / on hundred, from the same parent and seed
   std::string error;
 };
 
@@ -277,6 +278,60 @@ Result<Dataset> demoDataset(int seeds) {
     for (const demo::DemoImage& d : demo::icubFingertipTask(2 + static_cast<std::uint64_t>(k)))
       if (d.role == project::Role::Train) images.push_back(LabelledImage{d.name, d.image, d.mask, false});
   return makeDataset(images, {}, false);
+}
+
+// kRealGenerations generations of one 1+4 ES island from `initial` on `d`'s training images,
+// recorded. The engine's evaluator with exact screening decides (the same run as without
+// screening, faster to generate); which offspring v1 computes depends on the genomes only, so a
+// v1 evaluator on one image counts them.
+RealTrace recordTrace(const Dataset& d, const Genome& initial, const EvolveParams& params) {
+  RealTrace t;
+  auto spec = mutationSpec(params);
+  Rng rng(realSeed(), 1000);
+  EvaluatorOptions opt;
+  opt.screen = true;
+  Evaluator e(d.train, opt);
+  const std::vector<Sample> first(d.train.begin(), d.train.begin() + 1);
+  v1::Evaluator counter(first);
+  Genome parent = initial;
+  t.initial = parent;
+  e.setParent(parent);
+  counter.setParent(parent);
+  std::vector<int> active, activeKernels;
+  for (int g = 0; g < kRealGenerations; ++g) {
+    std::array<Genome, kOffspring> kids;
+    for (Genome& k : kids) k = mutate(parent, *spec, rng);
+    double best = 2.0;
+    int chosen = -1;
+    for (int k = 0; k < kOffspring; ++k) {
+      const Score s = e.evaluate(kids[static_cast<size_t>(k)]);
+      if (s.fitness <= best) {
+        best = s.fitness;
+        chosen = k;
+        e.keepLast();
+      }
+      bool skipped = false;
+      counter.evaluate(kids[static_cast<size_t>(k)], &skipped);
+      t.computed += skipped ? 0 : 1;
+      const auto [all, kernels] = countActive(kids[static_cast<size_t>(k)]);
+      active.push_back(all);
+      activeKernels.push_back(kernels);
+    }
+    const bool accept = chosen >= 0 && best <= e.parentScore().fitness;
+    if (accept) {
+      e.acceptKept();
+      parent = kids[static_cast<size_t>(chosen)];
+      counter.setParent(parent);
+    }
+    t.offspring.push_back(kids);
+    t.accepted.push_back(accept ? chosen : -1);
+  }
+  std::sort(active.begin(), active.end());
+  t.medianActive = active.empty() ? 0 : active[active.size() / 2];
+  std::sort(activeKernels.begin(), activeKernels.end());
+  t.medianKernels = activeKernels.empty() ? 0 : activeKernels[activeKernels.size() / 2];
+  t.finalFitness = e.parentScore().fitness;
+  return t;
 }
 
 const RealWorkload& realWorkload() {
@@ -343,57 +398,8 @@ const RealWorkload& realWorkload() {
         bestGenome = g;
       }
     }
-    auto spec = mutationSpec(params);
-    Rng rng(realSeed(), 1000);
-    EvaluatorOptions opt;
-    opt.screen = true;  // exact: the same run as without screening, faster to generate
-    Evaluator e(w.ten.train, opt);
-    v1::Evaluator counter(w.ten.train);
-    Genome parent = bestGenome;
-    e.setParent(parent);
-    std::vector<int> active, activeKernels;
-    for (int g = kWarmGenerations; g < kWarmGenerations + kRealGenerations; ++g) {
-      const bool record = true;
-      if (g == kWarmGenerations) {
-        w.trace.initial = parent;
-        counter.setParent(parent);
-      }
-      std::array<Genome, kOffspring> kids;
-      for (Genome& k : kids) k = mutate(parent, *spec, rng);
-      double best = 2.0;
-      int chosen = -1;
-      for (int k = 0; k < kOffspring; ++k) {
-        const Score s = e.evaluate(kids[static_cast<size_t>(k)]);
-        if (s.fitness <= best) {
-          best = s.fitness;
-          chosen = k;
-          e.keepLast();
-        }
-        if (record) {
-          bool skipped = false;
-          counter.evaluate(kids[static_cast<size_t>(k)], &skipped);
-          w.trace.computed += skipped ? 0 : 1;
-          const auto [all, kernels] = countActive(kids[static_cast<size_t>(k)]);
-          active.push_back(all);
-          activeKernels.push_back(kernels);
-        }
-      }
-      const bool accept = chosen >= 0 && best <= e.parentScore().fitness;
-      if (accept) {
-        e.acceptKept();
-        parent = kids[static_cast<size_t>(chosen)];
-        if (record) counter.setParent(parent);
-      }
-      if (record) {
-        w.trace.offspring.push_back(kids);
-        w.trace.accepted.push_back(accept ? chosen : -1);
-      }
-    }
-    std::sort(active.begin(), active.end());
-    w.trace.medianActive = active.empty() ? 0 : active[active.size() / 2];
-    std::sort(activeKernels.begin(), activeKernels.end());
-    w.trace.medianKernels = activeKernels.empty() ? 0 : activeKernels[activeKernels.size() / 2];
-    w.trace.finalFitness = e.parentScore().fitness;
+    w.trace = recordTrace(w.ten, bestGenome, params);
+    w.trace100 = recordTrace(w.hundred, bestGenome, params);
     return w;
   }();
   return w;
@@ -456,8 +462,10 @@ void BM_Real(benchmark::State& state) {
   const int engine = static_cast<int>(state.range(0));
   const int images = static_cast<int>(state.range(1));
   const Dataset& d = images == 10 ? w.ten : w.hundred;
-  // Screening needs the evaluator's own decisions; on 100 images the recorded ones are forced.
-  const bool natural = images == 10 && engine != 4;
+  const RealTrace& trace = images == 10 ? w.trace : w.trace100;
+  // Each evaluator also checks that its own selection reaches the recorded decisions (same
+  // answers), except with the automatic threshold, whose answers differ by design.
+  const bool natural = engine != 4;
   EvaluatorOptions opt;
   opt.screen = natural;
   opt.autoThreshold = engine == 4;
@@ -469,11 +477,11 @@ void BM_Real(benchmark::State& state) {
     const double c0 = processCpuSeconds();
     if (engine == 1) {
       v1::Evaluator e(d.train);
-      nodes += replayReal(e, w.trace, natural, mismatch);
+      nodes += replayReal(e, trace, natural, mismatch);
       memory = v1MemoryMB(e, d);
     } else {
       Evaluator e(d.train, opt);
-      nodes += replayReal(e, w.trace, natural, mismatch);
+      nodes += replayReal(e, trace, natural, mismatch);
       memory = v2MemoryMB(e);
     }
     cpu += processCpuSeconds() - c0;
@@ -482,12 +490,12 @@ void BM_Real(benchmark::State& state) {
     state.SkipWithError(mismatch.c_str());
     return;
   }
-  const double evals = double(w.trace.computed) * double(state.iterations());
+  const double evals = double(trace.computed) * double(state.iterations());
   RealResult r{evals / cpu, double(nodes) / cpu, memory};
   state.counters["evals_per_cpu_s"] = r.evalsPerCore;
   state.counters["node_evals_per_cpu_s"] = r.nodeEvalsPerCore;
   state.counters["memory_per_island_MB"] = memory;
-  state.counters["median_active_nodes"] = w.trace.medianActive;
+  state.counters["median_active_nodes"] = trace.medianActive;
   realResults()[std::to_string(engine) + "/" + std::to_string(images)] = r;
 }
 BENCHMARK(BM_Real)
@@ -507,13 +515,14 @@ void printRealTable() {
   const RealWorkload& w = realWorkload();
   auto& r = realResults();
   if (!w.error.empty() || r.empty()) return;
-  std::printf("\nreal workload: demo icub-fingertips, 320x240, generations %d-%d of seed %llu, "
-              "%zu offspring, %lld computed by v1, median active nodes %.0f (%.0f of them kernels), "
-              "parent fitness %.4f\n",
-              kWarmGenerations, kWarmGenerations + kRealGenerations - 1,
-              static_cast<unsigned long long>(realSeed()), w.trace.offspring.size() * kOffspring,
-              static_cast<long long>(w.trace.computed), w.trace.medianActive, w.trace.medianKernels,
-              w.trace.finalFitness);
+  std::printf("\nreal workload: demo icub-fingertips, 320x240, seed %llu, the largest island parent at "
+              "generation %d, then %d generations of one 1+4 island recorded on each image set\n",
+              static_cast<unsigned long long>(realSeed()), kWarmGenerations, kRealGenerations);
+  for (const RealTrace* t : {&w.trace, &w.trace100})
+    std::printf("  %3d images: %zu offspring, %lld computed by v1, median active nodes %.0f (%.0f of "
+                "them kernels), final parent fitness %.4f\n",
+                t == &w.trace ? 10 : 100, t->offspring.size() * kOffspring,
+                static_cast<long long>(t->computed), t->medianActive, t->medianKernels, t->finalFitness);
   std::printf("%-31s %8s %16s %20s %14s %8s\n", "engine", "images", "evals/s per core",
               "node-evals/s per core", "MB per island", "vs v1");
   const char* names[] = {"", "v1", "v2 (engine, 768 MB / 8)", "v2 (unlimited memory)",
@@ -527,7 +536,6 @@ void printRealTable() {
       std::printf("%-31s %8d %16.1f %20.1f %14.1f %7.2fx\n", names[engine], images,
                   it->second.evalsPerCore, it->second.nodeEvalsPerCore, it->second.memoryMB, ratio);
     }
-  std::printf("(100 images: the recorded decisions are replayed, screening off)\n");
 }
 
 }  // namespace

@@ -505,6 +505,9 @@ TEST(Evaluator, ScreeningDecidesAsFullEvaluation) {
     EvaluatorOptions on, off;
     on.screen = true;
     on.autoThreshold = off.autoThreshold = automatic;
+    // Odd traces screen within a budget of 10 node images for 6 samples: the samples screened
+    // first take the buffers of the last ones as the order follows the parent.
+    if (trace % 2 == 1) on.memoryLimitBytes = 10 * 32 * 24 * sizeof(float);
     Evaluator fast(d.train, on);
     Evaluator full(d.train, off);
     Genome parent = randomGenome(*spec, rng);
@@ -551,6 +554,40 @@ TEST(Evaluator, ScreeningDecidesAsFullEvaluation) {
   EXPECT_GT(screenedSeen, 0) << automatic;
   EXPECT_GT(accepted, 0) << automatic;
   }
+}
+
+// Screening visits the samples where the parent errs most first (an offspring mostly errs where
+// its parent does, so the bound tightens soonest); the order follows every new parent.
+TEST(Evaluator, ScreeningOrderFollowsTheParentsErrors) {
+  const Dataset d = dataset(7, 0, 91, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  EvaluatorOptions on;
+  on.screen = true;
+  Evaluator e(d.train, on);
+  Rng rng(17);
+  int orders = 0, distinctOrders = 0;
+  std::vector<size_t> previous;
+  for (int k = 0; k < 40; ++k) {
+    const Genome g = randomGenome(*spec, rng);
+    const Score s = e.setParent(g);
+    std::vector<std::int64_t> errors;
+    Genome plain = g;
+    plain.inverted = false;
+    for (const Sample& sample : d.train) {
+      const imaging::Confusion c = imaging::confusion(thresholdOutput(plain, runFilter(plain, sample.inputs)), sample.mask);
+      errors.push_back(s.inverted ? c.tp + c.tn : c.fp + c.fn);
+    }
+    const std::vector<size_t>& order = e.screeningOrder();
+    ASSERT_EQ(order.size(), d.train.size());
+    for (size_t i = 1; i < order.size(); ++i) ASSERT_GE(errors[order[i - 1]], errors[order[i]]) << k;
+    ++orders;
+    distinctOrders += order != previous;
+    previous = order;
+  }
+  EXPECT_GT(distinctOrders, orders / 4);
 }
 
 // fitnessBound() is a bound: no prediction on the remaining pixels does better. Brute force over

@@ -284,22 +284,11 @@ Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions option
   m_parent.out.resize(n);
   m_kept.out.resize(n);
   m_child.out.resize(n);
-  // Images with the most foreground first: they move the MCC most, so screening's bound
-  // tightens soonest (confusions are integer sums: the order changes no score).
-  std::vector<std::int64_t> positives(n);
-  for (size_t k = 0; k < n; ++k) positives[k] = cv::countNonZero(samples[k].mask);
+  m_positives.resize(n);
+  for (size_t k = 0; k < n; ++k) m_positives[k] = cv::countNonZero(samples[k].mask);
   m_order.resize(n);
   for (size_t k = 0; k < n; ++k) m_order[k] = k;
-  std::stable_sort(m_order.begin(), m_order.end(),
-                   [&](size_t a, size_t b) { return positives[a] > positives[b]; });
-  m_restPositives.assign(n + 1, 0);
-  m_restNegatives.assign(n + 1, 0);
-  for (size_t k = n; k-- > 0;) {
-    const size_t s = m_order[k];
-    m_restPositives[k] = m_restPositives[k + 1] + positives[s];
-    m_restNegatives[k] =
-        m_restNegatives[k + 1] + static_cast<std::int64_t>(samples[s].mask.total()) - positives[s];
-  }
+  reorder();
   if (n > 0) {
     const cv::Size size = samples.front().mask.size();
     m_imageBytes = static_cast<size_t>(size.area()) * sizeof(float);
@@ -309,12 +298,55 @@ Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions option
                          : options.memoryLimitBytes / m_imageBytes;
 }
 
+void Evaluator::reorder() {
+  // Screening stops an offspring once its errors so far exceed what the parent's score allows
+  // on every image: offspring mostly err where their parent errs, so the parent's worst images
+  // come first. Before any parent (and for images whose errors are not known), the images with
+  // the most foreground first: they move the MCC most. Confusions are integer sums: the order
+  // changes no score, only how soon the bound tightens.
+  const size_t n = m_samples.size();
+  std::vector<std::int64_t>& errors = m_errors;
+  errors.assign(n, -1);
+  if (m_parent.valid && m_parent.confusions.size() == n) {
+    for (size_t s = 0; s < n; ++s) {
+      imaging::Confusion& c = m_parent.confusions[s];
+      const std::vector<cv::Mat>& out = m_parent.out[s];
+      if (c.tp < 0 && !out.empty() && !out.back().empty())
+        c = confusionAbove(out.back(), m_parent.genome.threshold, m_samples[s].mask);
+      if (c.tp < 0) continue;
+      // An inverted parent predicts the complement: its errors are then tp + tn.
+      errors[s] = m_parent.score.inverted ? c.tp + c.tn : c.fp + c.fn;
+    }
+  }
+  std::stable_sort(m_order.begin(), m_order.end(), [&](size_t a, size_t b) {
+    if (errors[a] != errors[b]) return errors[a] > errors[b];
+    if (m_positives[a] != m_positives[b]) return m_positives[a] > m_positives[b];
+    return a < b;
+  });
+  m_rank.resize(n);
+  for (size_t k = 0; k < n; ++k) m_rank[m_order[k]] = k;
+  m_restPositives.assign(n + 1, 0);
+  m_restNegatives.assign(n + 1, 0);
+  for (size_t k = n; k-- > 0;) {
+    const size_t s = m_order[k];
+    m_restPositives[k] = m_restPositives[k + 1] + m_positives[s];
+    m_restNegatives[k] = m_restNegatives[k + 1] +
+                         static_cast<std::int64_t>(m_samples[s].mask.total()) - m_positives[s];
+  }
+}
+
 cv::Mat& Evaluator::freeBuffer(int sample, bool& transient) {
   std::vector<cv::Mat>& pool = m_pool[static_cast<size_t>(sample)];
   transient = false;
   for (cv::Mat& m : pool)
     if (m.u != nullptr && m.u->refcount == 1) return m;
   const cv::Size size = m_samples[static_cast<size_t>(sample)].mask.size();
+  if (m_spare.empty() && m_poolBuffers >= m_maxPoolBuffers) evictAfter(m_rank[static_cast<size_t>(sample)]);
+  if (!m_spare.empty()) {
+    pool.push_back(std::move(m_spare.back()));
+    m_spare.pop_back();
+    return pool.back();
+  }
   if (m_poolBuffers < m_maxPoolBuffers) {
     pool.emplace_back(size, CV_32FC1);
     ++m_poolBuffers;
@@ -326,6 +358,26 @@ cv::Mat& Evaluator::freeBuffer(int sample, bool& transient) {
     if (m.u != nullptr && m.u->refcount == 1 && m.size() == size) return m;
   m_transient.emplace_back(size, CV_32FC1);
   return m_transient.back();
+}
+
+void Evaluator::evictAfter(size_t rank) {
+  // The cached images of the last sample in screening order that still has any: screening
+  // reaches it least often. Its images are forgotten by every state (they are recomputed when
+  // needed) and its buffers become spares for the samples screened earlier.
+  for (size_t k = m_order.size(); k-- > rank + 1;) {
+    const size_t s = m_order[k];
+    std::vector<cv::Mat>& pool = m_pool[s];
+    if (pool.empty()) continue;
+    for (State* state : {&m_parent, &m_kept, &m_child})
+      if (s < state->out.size())
+        for (cv::Mat& m : state->out[s]) m.release();
+    for (size_t i = pool.size(); i-- > 0;) {
+      if (pool[i].u == nullptr || pool[i].u->refcount != 1) continue;  // held by a caller
+      m_spare.push_back(std::move(pool[i]));
+      pool.erase(pool.begin() + static_cast<std::ptrdiff_t>(i));
+    }
+    if (!m_spare.empty()) return;
+  }
 }
 
 const cv::Mat& Evaluator::lastOutput(int i) const {
@@ -344,6 +396,9 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   dst.genome = g;
   dst.genome.inverted = false;
   dst.screened = false;
+  imaging::Confusion unknown;
+  unknown.tp = -1;
+  dst.confusions.assign(m_samples.size(), unknown);
   decode(g, dst.plan);
   const Plan& plan = dst.plan;
 
@@ -378,6 +433,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     for (size_t s = 0; s < m_samples.size(); ++s)
       for (int i : plan.active) dst.out[s][static_cast<size_t>(i)] = ref->out[s][static_cast<size_t>(i)];
     dst.genome.threshold = ref->genome.threshold;
+    dst.confusions = ref->confusions;
     dst.score = ref->score;
     dst.valid = true;
     m_lastSkipped = true;
@@ -421,8 +477,11 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     }
     if (autoThreshold)
       m_thresholds.add(out[outNode], sample.mask);
-    else
-      total += confusionAbove(out[outNode], g.threshold, sample.mask);
+    else {
+      const imaging::Confusion c = confusionAbove(out[outNode], g.threshold, sample.mask);
+      dst.confusions[s] = c;
+      total += c;
+    }
     // Transient buffers serve the next sample: this sample's images of those nodes are gone.
     for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
     if (screen && step + 1 < m_samples.size()) {
@@ -460,18 +519,22 @@ Score Evaluator::setParent(const Genome& g) {
   std::swap(m_parent, m_child);
   m_parent.genome.inverted = m_parent.score.inverted;
   m_lastSkipped = false;
+  reorder();
   return m_parent.score;
 }
 
 Score Evaluator::adopt(const Genome& g) {
-  // Reuse is harmless here and cheap when the adopted genome is close to the parent.
-  const bool skip = m_options.skipUnchanged;
+  // Reuse is harmless here and cheap when the adopted genome is close to the parent; screening
+  // is off: the adopted genome is the new parent whatever its score, so it needs its full one.
+  const EvaluatorOptions options = m_options;
   m_options.skipUnchanged = false;
+  m_options.screen = false;
   run(g, m_child, &m_parent);
-  m_options.skipUnchanged = skip;
+  m_options = options;
   std::swap(m_parent, m_child);
   m_parent.genome.inverted = m_parent.score.inverted;
   m_lastSkipped = false;
+  reorder();
   return m_parent.score;
 }
 
@@ -496,6 +559,7 @@ void Evaluator::acceptKept() {
     for (cv::Mat& m : row) m.release();
   m_kept.valid = false;
   m_lastSkipped = false;
+  reorder();
 }
 
 }  // namespace handeye::cgp

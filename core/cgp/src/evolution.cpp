@@ -22,6 +22,42 @@
 namespace handeye::cgp {
 namespace {
 
+// OpenCV's own threads would only oversubscribe the islands' workers (results are the same), so
+// runs switch them off. cv::setNumThreads is process-wide, and with Debian's TBB backend it
+// re-creates the task arena, which crashes a kernel running on another thread at that moment:
+// runs in one process (MPI-style ranks as threads, a GUI and a CLI job) share one switch,
+// counted, so it is only flipped while no run is going.
+class SingleThreadedOpenCv {
+ public:
+  SingleThreadedOpenCv() {
+    const std::lock_guard<std::mutex> lock(mutex());
+    if (running()++ == 0) {
+      saved() = cv::getNumThreads();
+      cv::setNumThreads(1);
+    }
+  }
+  ~SingleThreadedOpenCv() {
+    const std::lock_guard<std::mutex> lock(mutex());
+    if (--running() == 0) cv::setNumThreads(saved());
+  }
+  SingleThreadedOpenCv(const SingleThreadedOpenCv&) = delete;
+  SingleThreadedOpenCv& operator=(const SingleThreadedOpenCv&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static int& running() {
+    static int n = 0;
+    return n;
+  }
+  static int& saved() {
+    static int n = 0;
+    return n;
+  }
+};
+
 using Clock = std::chrono::steady_clock;
 
 /// Peak resident set size of the process (getrusage: kilobytes on Linux).
@@ -215,9 +251,7 @@ class EvolutionImpl final : public Evolution {
 
   Result<Summary> run(const std::function<bool(const Epoch&)>& onEpoch,
                       const std::atomic<bool>* cancel) override {
-    // OpenCV's own threads would only oversubscribe the islands' workers; results are the same.
-    const int cvThreads = cv::getNumThreads();
-    cv::setNumThreads(1);
+    const SingleThreadedOpenCv cvThreadsOff;
     const Clock::time_point start = Clock::now();
     auto seconds = [&] {
       return m_secondsBefore + std::chrono::duration<double>(Clock::now() - start).count();
@@ -227,7 +261,6 @@ class EvolutionImpl final : public Evolution {
       std::vector<NewBest> bests;
       Result<void> r = runEpoch();
       if (!r.ok()) {
-        cv::setNumThreads(cvThreads);
         m_secondsBefore = seconds();
         return r.error();
       }
@@ -261,7 +294,6 @@ class EvolutionImpl final : public Evolution {
       if (m_transport) {  // rank 0's rule for every process (time and cancel are its own)
         Result<std::string> d = m_transport->decide(reason, m_generation);
         if (!d.ok()) {
-          cv::setNumThreads(cvThreads);
           m_secondsBefore = seconds();
           return d.error();
         }
@@ -272,7 +304,6 @@ class EvolutionImpl final : public Evolution {
         break;
       }
     }
-    cv::setNumThreads(cvThreads);
     m_secondsBefore = seconds();
     summary.evaluations = m_evaluations;
     summary.skipped = m_skipped;

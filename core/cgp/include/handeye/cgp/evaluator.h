@@ -34,9 +34,10 @@ struct EvaluatorOptions {
   /// all images (bit-identical to scoreGenome).
   bool screen = false;
   /// Budget for the cached node images of this evaluator in bytes; 0 = unlimited. Within the
-  /// budget node images are kept per image in image order; beyond it an image's node outputs
-  /// live in a few transient buffers and are recomputed when needed (results are the same,
-  /// reuse degrades for the later images only).
+  /// budget node images are kept for the images screening reaches first (the parent's worst);
+  /// when an earlier image needs a buffer, the images of the last image that has any are
+  /// forgotten; beyond the budget an image's node outputs live in a few transient buffers and
+  /// are recomputed when needed (results are the same, reuse degrades for the later images).
   std::size_t memoryLimitBytes = 0;
   /// Choose each genome's threshold from its output (ThresholdSearch) and write it into the
   /// genome's threshold gene instead of using the gene (engine 2's "auto" threshold).
@@ -102,6 +103,9 @@ class Evaluator {
   /// the child was skipped); valid until the next call. Empty for a sample the child was not
   /// run on (screened) or whose images did not fit the memory budget.
   const cv::Mat& lastOutput(int i) const;
+  /// The order in which screening visits the samples (indices into the samples): the parent's
+  /// worst images first, then the images with the most foreground.
+  const std::vector<size_t>& screeningOrder() const { return m_order; }
   /// Node kernels run since construction (for the benchmark's node_evals_per_s).
   std::int64_t nodeEvaluations() const { return m_nodeEvals; }
   const EvaluatorOptions& options() const { return m_options; }
@@ -118,21 +122,33 @@ class Evaluator {
     bool valid = false;
     bool screened = false;
     std::vector<std::vector<cv::Mat>> out;  ///< [sample][node] header into the pool / an input
+    /// [sample] the output's confusion at the genome's threshold; tp = -1: not known
+    std::vector<imaging::Confusion> confusions;
   };
   void run(const Genome& g, State& dst, const State* ref);
+  /// Orders the samples for screening after the parent changed: the parent's worst images
+  /// first (see the constructor).
+  void reorder();
   cv::Mat& freeBuffer(int sample, bool& transient);
+  /// Frees the cached images of the last sample after screening rank `rank` that has any into
+  /// m_spare (nothing when there is none).
+  void evictAfter(size_t rank);
 
   const std::vector<Sample>& m_samples;
   EvaluatorOptions m_options;
   State m_parent, m_kept, m_child;
   std::vector<std::vector<cv::Mat>> m_pool;  ///< [sample] owned node buffers
   std::vector<cv::Mat> m_transient;          ///< buffers beyond the budget, reused per sample
+  std::vector<cv::Mat> m_spare;              ///< owned buffers of no sample (taken by eviction)
   std::size_t m_poolBuffers = 0, m_maxPoolBuffers = 0, m_imageBytes = 0;
   std::vector<std::uint8_t> m_same;          ///< per node: equals the reference's output
   ThresholdSearch m_thresholds;              ///< the automatic threshold, fed image by image
   std::vector<int> m_transientNodes;         ///< nodes of the current sample in m_transient
   std::vector<size_t> m_order;               ///< evaluation order of the samples
+  std::vector<size_t> m_rank;                ///< [sample] its position in m_order
   std::vector<std::int64_t> m_restPositives, m_restNegatives;  ///< over samples after step k
+  std::vector<std::int64_t> m_positives;     ///< [sample] foreground pixels
+  std::vector<std::int64_t> m_errors;        ///< [sample] the parent's errors (reorder's scratch)
   cgprt::Scratch m_scratch;
   std::int64_t m_nodeEvals = 0;
   bool m_lastSkipped = false;
