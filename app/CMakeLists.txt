@@ -5,11 +5,13 @@
 add_library(handeye_api_core SHARED
   api/include/handeye/api/command.h
   api/include/handeye/api/hostcontext.h
+  api/include/handeye/api/invocation.h
+  api/src/invocation.cpp
   api/src/job.cpp
   api/src/progressprinter.cpp)
 add_library(handeye::api_core ALIAS handeye_api_core)
 target_include_directories(handeye_api_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/api/include)
-target_link_libraries(handeye_api_core PUBLIC Qt6::Core)
+target_link_libraries(handeye_api_core PUBLIC Qt6::Core PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(handeye_api_core PROPERTIES AUTOMOC ON VERSION ${PROJECT_VERSION} SOVERSION 1
   INSTALL_RPATH "$ORIGIN")
 handeye_warnings(handeye_api_core)

@@ -8,6 +8,8 @@
 #include <handeye/cgp/settings.h>
 #include <handeye/project/project.h>
 
+#include <handeye/api/invocation.h>
+
 #include <nlohmann/json.hpp>
 
 #include <QCommandLineParser>
@@ -33,64 +35,10 @@ using project::Id;
 QString q(const std::string& s) { return QString::fromStdString(s); }
 std::string s(const QString& t) { return t.toStdString(); }
 
-// One command invocation: parser with --help / --json and the one-line error path.
-struct Invocation {
-  api::CommandIO& io;
-  QCommandLineParser parser;
-  QString usage;
-
-  Invocation(api::CommandIO& io_, const QString& name, const QString& description) : io(io_) {
-    usage = "handeye evolve " + name;
-    parser.setApplicationDescription(description);
-    parser.setSingleDashWordOptionMode(QCommandLineParser::ParseAsLongOptions);
-    parser.addOption({{"h", "help"}, "Show this help."});
-    parser.addOption({"json", "Print one JSON object at the end."});
-  }
-
-  /// Parses; returns an exit code when the command must end now (help or a usage error).
-  std::optional<int> parse(const QStringList& args, int minPositional, int maxPositional) {
-    QStringList full = args;
-    full.prepend(usage);
-    const bool ok = parser.parse(full);
-    io.json = io.json || parser.isSet("json");
-    if (ok && parser.isSet("help")) {
-      QString text = parser.helpText();
-      text.replace(QRegularExpression("^Usage: \\S+"), "Usage: " + usage);
-      io.out << text;
-      io.out.flush();
-      return 0;
-    }
-    if (!ok) return error(parser.errorText().toLower());
-    const int n = int(parser.positionalArguments().size());
-    if (n < minPositional) return error("missing arguments; usage: " + usage + " " + positionalSyntax);
-    if (maxPositional >= 0 && n > maxPositional)
-      return error("unexpected argument '" + parser.positionalArguments().at(maxPositional) +
-                   "'; usage: " + usage + " " + positionalSyntax);
-    return std::nullopt;
-  }
-
-  void positional(const QString& name, const QString& help, const QString& syntax) {
-    parser.addPositionalArgument(name, help, syntax);
-    positionalSyntax += (positionalSyntax.isEmpty() ? "" : " ") + syntax;
-  }
-
-  QStringList pos() const { return parser.positionalArguments(); }
-
-  /// Prints a one-line "error: ..." (and the JSON object when --json) and returns 1.
-  int error(const QString& message) {
-    QString line = message.simplified();
-    io.err << "error: " << line << '\n';
-    io.err.flush();
-    if (io.json) {
-      io.out << q(json{{"ok", false}, {"error", s(line)}}.dump()) << '\n';
-      io.out.flush();
-    }
-    return 1;
-  }
-  int error(const std::string& message) { return error(q(message)); }
-  int error(const char* message) { return error(QString::fromUtf8(message)); }
-
-  QString positionalSyntax;
+// An evolve command's run: api::Invocation; usage errors exit 1, as evolve's always have.
+struct Invocation : api::Invocation {
+  Invocation(api::CommandIO& io_, const QString& name, const QString& description)
+      : api::Invocation(io_, "handeye evolve " + name, description, 1) {}
 };
 
 // ---- option parsing --------------------------------------------------------------------------

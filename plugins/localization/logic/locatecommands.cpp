@@ -3,6 +3,8 @@
 #include "capturelogic.h"
 #include "loclogic.h"
 
+#include <handeye/api/invocation.h>
+
 #include <nlohmann/json.hpp>
 
 #include <QCommandLineParser>
@@ -21,56 +23,10 @@ using nlohmann::json;
 QString q(const std::string& s) { return QString::fromStdString(s); }
 std::string s(const QString& t) { return t.toStdString(); }
 
-struct Invocation {
-  api::CommandIO& io;
-  QCommandLineParser parser;
-  QString usage;
-  QString positionalSyntax;
-
-  Invocation(api::CommandIO& io_, const QString& name, const QString& description) : io(io_) {
-    usage = "handeye locate " + name;
-    parser.setApplicationDescription(description);
-    parser.setSingleDashWordOptionMode(QCommandLineParser::ParseAsLongOptions);
-    parser.addOption({{"h", "help"}, "Show this help."});
-    parser.addOption({"json", "Print one JSON object at the end."});
-  }
-  void positional(const QString& name, const QString& help, const QString& syntax) {
-    parser.addPositionalArgument(name, help, syntax);
-    positionalSyntax += (positionalSyntax.isEmpty() ? "" : " ") + syntax;
-  }
-  std::optional<int> parse(const QStringList& args, int minPos, int maxPos) {
-    QStringList full = args;
-    full.prepend(usage);
-    const bool ok = parser.parse(full);
-    io.json = io.json || parser.isSet("json");
-    if (ok && parser.isSet("help")) {
-      QString text = parser.helpText();
-      text.replace(QRegularExpression("^Usage: \\S+"), "Usage: " + usage);
-      io.out << text;
-      io.out.flush();
-      return 0;
-    }
-    if (!ok) return usageError(parser.errorText().toLower());
-    const int n = int(parser.positionalArguments().size());
-    if (n < minPos) return usageError("missing arguments; usage: " + usage + " " + positionalSyntax);
-    if (maxPos >= 0 && n > maxPos)
-      return usageError("unexpected argument '" + parser.positionalArguments().at(maxPos) + "'; usage: " +
-                        usage + " " + positionalSyntax);
-    return std::nullopt;
-  }
-  QStringList pos() const { return parser.positionalArguments(); }
-  int error(const QString& message, int code = 1) {
-    const QString line = message.simplified();
-    io.err << "error: " << line << '\n';
-    io.err.flush();
-    if (io.json) {
-      io.out << q(json{{"ok", false}, {"error", s(line)}}.dump()) << '\n';
-      io.out.flush();
-    }
-    return code;
-  }
-  int error(const std::string& m) { return error(q(m)); }
-  int usageError(const QString& m) { return error(m, 2); }
+// A locate command's run: api::Invocation (usage errors exit 2) and its JSON result line.
+struct Invocation : api::Invocation {
+  Invocation(api::CommandIO& io_, const QString& name, const QString& description)
+      : api::Invocation(io_, "handeye locate " + name, description, 2) {}
   void printJson(json j) {
     j["ok"] = true;
     io.out << q(j.dump()) << '\n';

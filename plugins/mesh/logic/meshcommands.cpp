@@ -13,6 +13,8 @@
 #include <handeye/meshvtk/render.h>
 #include <handeye/project/project.h>
 
+#include <handeye/api/invocation.h>
+
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -44,64 +46,11 @@ std::string fmt(double v, int digits = 1) {
   return b;
 }
 
-// One command invocation: parser with --help / --json and the one-line error path.
-struct Invocation {
-  api::CommandIO& io;
-  QCommandLineParser parser;
-  QString usage;
-  QString positionalSyntax;
-
-  Invocation(api::CommandIO& io_, const QString& name, const QString& description) : io(io_) {
-    usage = "handeye mesh " + name;
-    parser.setApplicationDescription(description);
-    parser.setSingleDashWordOptionMode(QCommandLineParser::ParseAsLongOptions);
-    parser.addOption({{"h", "help"}, "Show this help."});
-    parser.addOption({"json", "Print one JSON object at the end."});
-  }
-
-  std::optional<int> parse(const QStringList& args, int minPositional, int maxPositional) {
-    QStringList full = args;
-    full.prepend(usage);
-    const bool ok = parser.parse(full);
-    io.json = io.json || parser.isSet("json");
-    if (ok && parser.isSet("help")) {
-      QString text = parser.helpText();
-      text.replace(QRegularExpression("^Usage: \\S+"), "Usage: " + usage);
-      io.out << text;
-      io.out.flush();
-      return 0;
-    }
-    if (!ok) return usageError(parser.errorText().toLower());
-    const int n = int(parser.positionalArguments().size());
-    if (n < minPositional) return usageError("missing arguments; usage: " + usage + " " + positionalSyntax);
-    if (maxPositional >= 0 && n > maxPositional)
-      return usageError("unexpected argument '" + parser.positionalArguments().at(maxPositional) + "'; usage: " +
-                        usage + " " + positionalSyntax);
-    return std::nullopt;
-  }
-  void positional(const QString& name, const QString& help, const QString& syntax) {
-    parser.addPositionalArgument(name, help, syntax);
-    positionalSyntax += (positionalSyntax.isEmpty() ? "" : " ") + syntax;
-  }
-  QStringList pos() const { return parser.positionalArguments(); }
-  QString value(const char* name) const { return parser.value(name); }
-  bool isSet(const char* name) const { return parser.isSet(name); }
-
-  int error(const std::string& message, int code = 1) {
-    const QString line = q(message).simplified();
-    io.err << "error: " << line << '\n';
-    io.err.flush();
-    if (io.json) {
-      io.out << q(json{{"ok", false}, {"error", s(line)}}.dump()) << '\n';
-      io.out.flush();
-    }
-    return code;
-  }
-  int usageError(const QString& message) { return error(s(message), 2); }
-  void warn(const std::string& message) {
-    io.err << "warning: " << q(message) << '\n';
-    io.err.flush();
-  }
+// A mesh command's run: api::Invocation (usage errors exit 2) and its JSON result line.
+struct Invocation : api::Invocation {
+  Invocation(api::CommandIO& io_, const QString& name, const QString& description)
+      : api::Invocation(io_, "handeye mesh " + name, description, 2) {}
+  void warn(const std::string& message) { api::Invocation::warn(q(message)); }
   void printJson(const json& j) {
     io.out << q(j.dump()) << '\n';
     io.out.flush();
