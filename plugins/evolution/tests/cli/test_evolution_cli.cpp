@@ -5,6 +5,10 @@
 #include <handeye/demo/demo.h>
 #include <handeye/project/project.h>
 
+#include <handeye/testsupport/demoproject.h>
+#include <handeye/testsupport/process.h>
+#include <handeye/testsupport/tempdir.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -31,65 +35,19 @@ using nlohmann::json;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    m_path = fs::temp_directory_path() / ("handeye_evo_cli_" + std::to_string(rd()));
-    fs::create_directories(m_path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  const fs::path& path() const { return m_path; }
-  std::string str(const std::string& name) const { return (m_path / name).string(); }
-
- private:
-  fs::path m_path;
-};
-
-struct Output {
-  int exitCode = -1;
-  std::string out, err;
-};
+using testsupport::copyDemo;
+using testsupport::Output;
+using testsupport::q;
+using testsupport::TempDir;
 
 Output runHandeye(const QStringList& args, int timeoutMs = 240000) {
-  QProcess p;
-  p.start(QStringLiteral(HANDEYE_BIN), args);
-  Output o;
-  if (!p.waitForStarted(10000)) {
-    o.err = "cannot start " HANDEYE_BIN;
-    return o;
-  }
-  p.waitForFinished(timeoutMs);
-  o.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
-  o.out = p.readAllStandardOutput().toStdString();
-  o.err = p.readAllStandardError().toStdString();
-  return o;
+  return testsupport::runProcess(QStringLiteral(HANDEYE_BIN), args, timeoutMs);
 }
 
 QStringList evolve(std::initializer_list<QString> args) {
   QStringList l{"evolve"};
   for (const auto& a : args) l << a;
   return l;
-}
-QString q(const fs::path& p) { return QString::fromStdString(p.string()); }
-
-fs::path demoTemplate() {
-  static TempDir dir;
-  static fs::path file = [] {
-    fs::path f = dir.path() / "demo.handeye";
-    auto r = demo::createDemoProject(f, 1);
-    EXPECT_TRUE(r.ok()) << r.message();
-    return f;
-  }();
-  return file;
-}
-fs::path copyDemo(const TempDir& dir, const std::string& name = "demo.handeye") {
-  fs::path out = dir.path() / name;
-  fs::copy_file(demoTemplate(), out);
-  return out;
 }
 
 // Everything a command could change, counted through the Project API.

@@ -8,6 +8,9 @@
 #include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
 
+#include <handeye/testsupport/demoproject.h>
+#include <handeye/testsupport/tempdir.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -27,40 +30,8 @@ using project::Role;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    m_path = fs::temp_directory_path() / ("handeye_evo_logic_" + std::to_string(rd()));
-    fs::create_directories(m_path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  const fs::path& path() const { return m_path; }
-
- private:
-  fs::path m_path;
-};
-
-// A demo project, created once and copied per test (creation renders every scene).
-fs::path demoTemplate() {
-  static TempDir dir;
-  static fs::path file = [] {
-    fs::path f = dir.path() / "demo.handeye";
-    auto r = demo::createDemoProject(f, 1);
-    EXPECT_TRUE(r.ok()) << r.message();
-    return f;
-  }();
-  return file;
-}
-
-fs::path copyDemo(const TempDir& dir, const std::string& name = "demo.handeye") {
-  fs::path out = dir.path() / name;
-  fs::copy_file(demoTemplate(), out);
-  return out;
-}
+using testsupport::copyDemo;
+using testsupport::TempDir;
 
 // Sizes of the demo fingertip task, from the task itself.
 std::size_t icubImages() { return demo::icubFingertipTask().size(); }

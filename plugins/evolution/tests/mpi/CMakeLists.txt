@@ -4,7 +4,7 @@
 if(TARGET handeye)
   find_package(MPI COMPONENTS C QUIET)
   add_executable(test_evolution_mpi test_evolution_mpi.cpp)
-  target_link_libraries(test_evolution_mpi PRIVATE handeye::project handeye::demo handeye::cgp
+  target_link_libraries(test_evolution_mpi PRIVATE handeye::test_support handeye::project handeye::demo handeye::cgp
     nlohmann_json::nlohmann_json GTest::gtest Qt6::Core)
   set(mpi_built 0)
   if(TARGET handeye_cgpmpi)

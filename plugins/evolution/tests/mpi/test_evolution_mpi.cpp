@@ -7,6 +7,10 @@
 #include <handeye/demo/demo.h>
 #include <handeye/project/project.h>
 
+#include <handeye/testsupport/demoproject.h>
+#include <handeye/testsupport/process.h>
+#include <handeye/testsupport/tempdir.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -23,51 +27,13 @@ using nlohmann::json;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    m_path = fs::temp_directory_path() / ("handeye_evo_mpi_" + std::to_string(rd()));
-    fs::create_directories(m_path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  const fs::path& path() const { return m_path; }
-
- private:
-  fs::path m_path;
-};
-
-struct Output {
-  int exitCode = -1;
-  std::string out, err;
-};
-
-QString q(const fs::path& p) { return QString::fromStdString(p.string()); }
+using testsupport::copyDemo;
+using testsupport::Output;
+using testsupport::q;
+using testsupport::TempDir;
 
 Output start(const QString& program, const QStringList& args, const QProcessEnvironment& env = {}) {
-  QProcess p;
-  QProcessEnvironment e = QProcessEnvironment::systemEnvironment();
-  for (const QString& k : env.keys()) e.insert(k, env.value(k));
-  p.setProcessEnvironment(e);
-  p.start(program, args);
-  Output o;
-  if (!p.waitForStarted(10000)) {
-    o.err = "cannot start " + program.toStdString();
-    return o;
-  }
-  if (!p.waitForFinished(120000)) {
-    p.kill();
-    p.waitForFinished(5000);
-    o.exitCode = -3;  // hung
-  } else {
-    o.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
-  }
-  o.out = p.readAllStandardOutput().toStdString();
-  o.err = p.readAllStandardError().toStdString();
-  return o;
+  return testsupport::runProcess(program, args, 120000, env);
 }
 
 Output runHandeye(const QStringList& args) { return start(QStringLiteral(HANDEYE_BIN), args); }
@@ -80,22 +46,6 @@ Output mpirun(int ranks, const QStringList& args, const QProcessEnvironment& env
   a << "-np" << QString::number(ranks) << QStringLiteral(HANDEYE_BIN) << args;
   if (!args2.isEmpty()) a << ":" << "-np" << "1" << QStringLiteral(HANDEYE_BIN) << args2;
   return start(QStringLiteral(HANDEYE_TEST_MPIEXEC), a, env);
-}
-
-fs::path demoTemplate() {
-  static TempDir dir;
-  static fs::path file = [] {
-    fs::path f = dir.path() / "demo.handeye";
-    auto r = demo::createDemoProject(f, 1);
-    EXPECT_TRUE(r.ok()) << r.message();
-    return f;
-  }();
-  return file;
-}
-fs::path copyDemo(const TempDir& dir, const std::string& name) {
-  fs::path out = dir.path() / name;
-  fs::copy_file(demoTemplate(), out);
-  return out;
 }
 
 QStringList runArgs(const fs::path& project, const QString& islands = "3") {

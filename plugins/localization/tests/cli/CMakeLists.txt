@@ -1,7 +1,7 @@
 # End-to-end tests of `handeye locate ...`: the real binary with the real plugin, temp projects.
 if(TARGET handeye)
   add_executable(test_localization_cli test_localization_cli.cpp)
-  target_link_libraries(test_localization_cli PRIVATE handeye::project handeye::localize
+  target_link_libraries(test_localization_cli PRIVATE handeye::test_support handeye::project handeye::localize
     handeye::localize_store nlohmann_json::nlohmann_json GTest::gtest Qt6::Core opencv_core
     opencv_imgcodecs)
   find_package(OpenCV 4 REQUIRED COMPONENTS dnn)

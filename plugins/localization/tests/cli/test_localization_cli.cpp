@@ -6,6 +6,9 @@
 #include <handeye/localize/simulator.h>
 #include <handeye/project/project.h>
 
+#include <handeye/testsupport/process.h>
+#include <handeye/testsupport/tempdir.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -31,41 +34,12 @@ using nlohmann::json;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    m_path = fs::temp_directory_path() / ("handeye_loc_cli_" + std::to_string(rd()));
-    fs::create_directories(m_path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  const fs::path& path() const { return m_path; }
-  fs::path operator/(const std::string& n) const { return m_path / n; }
+using testsupport::Output;
+using testsupport::q;
+using testsupport::TempDir;
 
- private:
-  fs::path m_path;
-};
-
-struct Output {
-  int exitCode = -1;
-  std::string out, err;
-};
-
-QString q(const fs::path& p) { return QString::fromStdString(p.string()); }
-
-Output run(QStringList args, int timeoutMs = 240000) {
-  QProcess p;
-  p.start(QStringLiteral(HANDEYE_BIN), args);
-  Output o;
-  if (!p.waitForStarted(10000)) return o;
-  p.waitForFinished(timeoutMs);
-  o.exitCode = p.exitStatus() == QProcess::NormalExit ? p.exitCode() : -2;
-  o.out = p.readAllStandardOutput().toStdString();
-  o.err = p.readAllStandardError().toStdString();
-  return o;
+Output run(const QStringList& args, int timeoutMs = 240000) {
+  return testsupport::runProcess(QStringLiteral(HANDEYE_BIN), args, timeoutMs);
 }
 
 json lastJson(const std::string& out) {
