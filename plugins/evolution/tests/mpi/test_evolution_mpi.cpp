@@ -172,16 +172,30 @@ TEST(EvolveMpi, BadInputGetsOneClearLineAndANonZeroExit) {
                 "--mpi-timeout '-1' is not a positive number of seconds", "bad timeout");
 }
 
-TEST(EvolveMpi, AStalledRankStopsTheRunAtItsCheckpointAndResumeFinishesIt) {
-  REQUIRE_MPI();
+// The threaded run of runArgs() as the reference, then the same run over 3 ranks on another
+// copy of the demo project, one of which HANDEYE_TEST_MPI_LOSE makes stop answering.
+class LostRank : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    REQUIRE_MPI();
+    local = copyDemo(dir, "local.handeye");
+    threaded = runHandeye(runArgs(local));
+    ASSERT_EQ(threaded.exitCode, 0) << threaded.err;
+  }
+  Output runLosing(const std::string& name, const QString& lose, const QStringList& extra = {}) {
+    file = copyDemo(dir, name);
+    QProcessEnvironment env;
+    env.insert("HANDEYE_TEST_MPI_LOSE", lose);
+    return mpirun(3, runArgs(file) << "--mpi" << extra, env);
+  }
   TempDir dir;
-  const fs::path local = copyDemo(dir, "local.handeye");
-  Output threaded = runHandeye(runArgs(local));
-  ASSERT_EQ(threaded.exitCode, 0) << threaded.err;
-  const fs::path file = copyDemo(dir, "stalled.handeye");
-  QProcessEnvironment env;
-  env.insert("HANDEYE_TEST_MPI_LOSE", "1@30:hang");  // rank 1 freezes before generation 30's exchange
-  Output o = mpirun(3, runArgs(file) << "--mpi" << "--mpi-timeout" << "1", env);
+  fs::path local, file;
+  Output threaded;
+};
+
+TEST_F(LostRank, AStalledRankStopsTheRunAtItsCheckpointAndResumeFinishesIt) {
+  // Rank 1 freezes before generation 30's exchange.
+  Output o = runLosing("stalled.handeye", "1@30:hang", {"--mpi-timeout", "1"});
   EXPECT_NE(o.exitCode, 0);
   EXPECT_NE(o.exitCode, -3) << "hung";
   EXPECT_NE(o.err.find("error: run 1 stopped: rank 1 of 3 sent nothing for "), std::string::npos) << o.err;
@@ -201,16 +215,8 @@ TEST(EvolveMpi, AStalledRankStopsTheRunAtItsCheckpointAndResumeFinishesIt) {
   EXPECT_EQ(stored(file).bests, stored(local).bests);
 }
 
-TEST(EvolveMpi, AKilledRankEndsTheJobWithItsCheckpointStoredAndResumeFinishesIt) {
-  REQUIRE_MPI();
-  TempDir dir;
-  const fs::path local = copyDemo(dir, "local.handeye");
-  Output threaded = runHandeye(runArgs(local));
-  ASSERT_EQ(threaded.exitCode, 0) << threaded.err;
-  const fs::path file = copyDemo(dir, "killed.handeye");
-  QProcessEnvironment env;
-  env.insert("HANDEYE_TEST_MPI_LOSE", "2@30:kill");  // SIGKILL before generation 30's exchange
-  Output o = mpirun(3, runArgs(file) << "--mpi", env);
+TEST_F(LostRank, AKilledRankEndsTheJobWithItsCheckpointStoredAndResumeFinishesIt) {
+  Output o = runLosing("killed.handeye", "2@30:kill");  // SIGKILL before generation 30's exchange
   EXPECT_NE(o.exitCode, 0);
   EXPECT_NE(o.exitCode, -3) << "hung";
   // The launcher ends the job at once and names the rank; rank 0 said at the start how to
