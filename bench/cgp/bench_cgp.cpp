@@ -260,6 +260,7 @@ struct RealTrace {
 struct RealWorkload {
   Dataset ten, hundred;  ///< the demo's 10 training images; 100 images from ten demo seeds
   RealTrace trace, trace100;  ///< recorded on ten / on hundred, from the same parent and seed
+  RealTrace traceAuto;        ///< on ten with the automatic threshold (engine 2's default)
   std::string error;
 };
 
@@ -281,15 +282,17 @@ Result<Dataset> demoDataset(int seeds) {
 }
 
 // kRealGenerations generations of one 1+4 ES island from `initial` on `d`'s training images,
-// recorded. The engine's evaluator with exact screening decides (the same run as without
+// recorded, with the gene threshold (v1's answers) or the automatic one (engine 2's default). The engine's evaluator with exact screening decides (the same run as without
 // screening, faster to generate); which offspring v1 computes depends on the genomes only, so a
 // v1 evaluator on one image counts them.
-RealTrace recordTrace(const Dataset& d, const Genome& initial, const EvolveParams& params) {
+RealTrace recordTrace(const Dataset& d, const Genome& initial, const EvolveParams& params,
+                      bool autoThreshold) {
   RealTrace t;
   auto spec = mutationSpec(params);
   Rng rng(realSeed(), 1000);
   EvaluatorOptions opt;
   opt.screen = true;
+  opt.autoThreshold = autoThreshold;
   Evaluator e(d.train, opt);
   const std::vector<Sample> first(d.train.begin(), d.train.begin() + 1);
   v1::Evaluator counter(first);
@@ -398,8 +401,9 @@ const RealWorkload& realWorkload() {
         bestGenome = g;
       }
     }
-    w.trace = recordTrace(w.ten, bestGenome, params);
-    w.trace100 = recordTrace(w.hundred, bestGenome, params);
+    w.trace = recordTrace(w.ten, bestGenome, params, false);
+    w.trace100 = recordTrace(w.hundred, bestGenome, params, false);
+    w.traceAuto = recordTrace(w.ten, bestGenome, params, true);
     return w;
   }();
   return w;
@@ -448,10 +452,11 @@ double v1MemoryMB(const v1::Evaluator& e, const Dataset& d) {
   return double(e.bufferCount()) * s.area() * sizeof(float) / (1024.0 * 1024.0);
 }
 
-// engine: 1 = v1, 2 = v2 (engine options), 3 = v2 with an unlimited budget, 4 = v2 with the
-// automatic threshold (engine 2's default; its answers differ from v1's by design, so the
-// recorded decisions are replayed, and without screening, which would refuse to accept a
-// recorded child that the automatic threshold scores worse); images 10 / 100.
+// engine: 1 = v1, 2 = v2 (screening, the default budget), 3 = v2 with an unlimited budget, 4 = v2
+// without screening; images 10 / 100; threshold 0 = the gene (v1's answers), 1 = automatic (engine
+// 2's default, on the 10 images' trace recorded with it). v1 cannot give the automatic
+// threshold's answers: on that trace it replays the recorded decisions (the same parents and
+// offspring, its own scores), which measures its cost on the same genomes.
 void BM_Real(benchmark::State& state) {
   const RealWorkload& w = realWorkload();
   if (!w.error.empty()) {
@@ -461,14 +466,15 @@ void BM_Real(benchmark::State& state) {
   cv::setNumThreads(1);
   const int engine = static_cast<int>(state.range(0));
   const int images = static_cast<int>(state.range(1));
+  const bool automatic = state.range(2) != 0;
   const Dataset& d = images == 10 ? w.ten : w.hundred;
-  const RealTrace& trace = images == 10 ? w.trace : w.trace100;
+  const RealTrace& trace = automatic ? w.traceAuto : images == 10 ? w.trace : w.trace100;
   // Each evaluator also checks that its own selection reaches the recorded decisions (same
-  // answers), except with the automatic threshold, whose answers differ by design.
-  const bool natural = engine != 4;
+  // answers), except v1 on the automatic threshold's trace.
+  const bool natural = !(engine == 1 && automatic);
   EvaluatorOptions opt;
-  opt.screen = natural;
-  opt.autoThreshold = engine == 4;
+  opt.screen = engine != 4;
+  opt.autoThreshold = automatic;
   opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
   std::int64_t nodes = 0;
   double cpu = 0, memory = 0;
@@ -496,17 +502,19 @@ void BM_Real(benchmark::State& state) {
   state.counters["node_evals_per_cpu_s"] = r.nodeEvalsPerCore;
   state.counters["memory_per_island_MB"] = memory;
   state.counters["median_active_nodes"] = trace.medianActive;
-  realResults()[std::to_string(engine) + "/" + std::to_string(images)] = r;
+  realResults()[std::to_string(engine) + "/" + std::to_string(images) + "/" + std::to_string(automatic)] = r;
 }
 BENCHMARK(BM_Real)
-    ->ArgNames({"engine", "images"})
-    ->Args({1, 10})
-    ->Args({2, 10})
-    ->Args({3, 10})
-    ->Args({4, 10})
-    ->Args({1, 100})
-    ->Args({2, 100})
-    ->Args({3, 100})
+    ->ArgNames({"engine", "images", "auto"})
+    ->Args({1, 10, 0})
+    ->Args({2, 10, 0})
+    ->Args({3, 10, 0})
+    ->Args({1, 100, 0})
+    ->Args({2, 100, 0})
+    ->Args({3, 100, 0})
+    ->Args({1, 10, 1})
+    ->Args({4, 10, 1})
+    ->Args({2, 10, 1})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kSecond);
@@ -518,24 +526,42 @@ void printRealTable() {
   std::printf("\nreal workload: demo icub-fingertips, 320x240, seed %llu, the largest island parent at "
               "generation %d, then %d generations of one 1+4 island recorded on each image set\n",
               static_cast<unsigned long long>(realSeed()), kWarmGenerations, kRealGenerations);
-  for (const RealTrace* t : {&w.trace, &w.trace100})
-    std::printf("  %3d images: %zu offspring, %lld computed by v1, median active nodes %.0f (%.0f of "
-                "them kernels), final parent fitness %.4f\n",
-                t == &w.trace ? 10 : 100, t->offspring.size() * kOffspring,
-                static_cast<long long>(t->computed), t->medianActive, t->medianKernels, t->finalFitness);
-  std::printf("%-31s %8s %16s %20s %14s %8s\n", "engine", "images", "evals/s per core",
+  auto describe = [](const char* what, const RealTrace& t) {
+    std::printf("  %-26s %zu offspring, %lld computed by v1, median active nodes %.0f (%.0f of them "
+                "kernels), final parent fitness %.4f\n",
+                what, t.offspring.size() * kOffspring, static_cast<long long>(t.computed),
+                t.medianActive, t.medianKernels, t.finalFitness);
+  };
+  describe("10 images, gene threshold:", w.trace);
+  describe("100 images, gene threshold:", w.trace100);
+  describe("10 images, auto threshold:", w.traceAuto);
+  std::printf("%-44s %7s %16s %20s %14s %8s\n", "evaluator", "images", "evals/s per core",
               "node-evals/s per core", "MB per island", "vs v1");
-  const char* names[] = {"", "v1", "v2 (engine, 768 MB / 8)", "v2 (unlimited memory)",
-                         "v2 (auto threshold, no screen)"};
-  for (int images : {10, 100})
-    for (int engine = 1; engine <= 4; ++engine) {
-      auto it = r.find(std::to_string(engine) + "/" + std::to_string(images));
-      if (it == r.end()) continue;
-      auto base = r.find("1/" + std::to_string(images));
-      const double ratio = base == r.end() ? 0.0 : it->second.evalsPerCore / base->second.evalsPerCore;
-      std::printf("%-31s %8d %16.1f %20.1f %14.1f %7.2fx\n", names[engine], images,
-                  it->second.evalsPerCore, it->second.nodeEvalsPerCore, it->second.memoryMB, ratio);
-    }
+  struct Row {
+    int engine, images, automatic;
+    const char* name;
+  };
+  const Row rows[] = {
+      {1, 10, 0, "v1"},
+      {2, 10, 0, "v2 (768 MB / 8 islands)"},
+      {3, 10, 0, "v2 (unlimited memory)"},
+      {1, 100, 0, "v1"},
+      {2, 100, 0, "v2 (768 MB / 8 islands)"},
+      {3, 100, 0, "v2 (unlimited memory)"},
+      {1, 10, 1, "v1 (its own scores, recorded decisions)"},
+      {4, 10, 1, "v2 auto threshold, no screening"},
+      {2, 10, 1, "v2 auto threshold, screening (the defaults)"},
+  };
+  for (const Row& row : rows) {
+    const std::string tail = "/" + std::to_string(row.images) + "/" + std::to_string(row.automatic);
+    auto it = r.find(std::to_string(row.engine) + tail);
+    if (it == r.end()) continue;
+    if (row.engine == 1 && row.automatic) std::printf("the automatic threshold's trace:\n");
+    auto base = r.find("1" + tail);
+    const double ratio = base == r.end() ? 0.0 : it->second.evalsPerCore / base->second.evalsPerCore;
+    std::printf("%-44s %7d %16.1f %20.1f %14.1f %7.2fx\n", row.name, row.images, it->second.evalsPerCore,
+                it->second.nodeEvalsPerCore, it->second.memoryMB, ratio);
+  }
 }
 
 }  // namespace
