@@ -520,9 +520,10 @@ BENCHMARK(BM_Real)
     ->Unit(benchmark::kSecond);
 
 void printRealTable() {
-  const RealWorkload& w = realWorkload();
   auto& r = realResults();
-  if (!w.error.empty() || r.empty()) return;
+  if (r.empty()) return;  // BM_Real was filtered out: do not record the workload only to print it
+  const RealWorkload& w = realWorkload();
+  if (!w.error.empty()) return;
   std::printf("\nreal workload: demo icub-fingertips, 320x240, seed %llu, the largest island parent at "
               "generation %d, then %d generations of one 1+4 island recorded on each image set\n",
               static_cast<unsigned long long>(realSeed()), kWarmGenerations, kRealGenerations);

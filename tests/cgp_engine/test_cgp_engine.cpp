@@ -9,6 +9,8 @@
 #include <cgpruntime.h>
 
 #include <gtest/gtest.h>
+
+#include <bit>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -1022,6 +1024,42 @@ TEST(Threshold, SearchCountsItsCutExactly) {
   search.add(flat, none);
   EXPECT_EQ(search.best().threshold, -3.5);
   EXPECT_EQ(search.best().confusion.tn, 30);
+}
+
+// Classes separated by a wide gap of empty bins (many empty pages, on both sides of zero): the cut
+// is the middle of the gap in key order (the widest margin), as the search documents.
+TEST(Threshold, AWideGapIsCutInItsMiddle) {
+  auto key = [](float v) {
+    const std::uint32_t b = std::bit_cast<std::uint32_t>(v + 0.0f);
+    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+  };
+  auto value = [](std::uint32_t k) {
+    return std::bit_cast<float>((k & 0x80000000u) ? (k & ~0x80000000u) : ~k);
+  };
+  for (const auto& [bgHigh, fgLow] : std::vector<std::pair<float, float>>{{-500.0f, 3e-3f}, {1.0f, 1000.0f},
+                                                                          {-2e4f, -1.5f}}) {
+    cv::Mat out(20, 20, CV_32FC1), mask = cv::Mat::zeros(20, 20, CV_8UC1);
+    for (int i = 0; i < 400; ++i) {
+      const bool fg = i % 3 == 0;
+      mask.data[i] = fg ? 255 : 0;
+      out.at<float>(i) = fg ? fgLow * (fgLow > 0 ? 1.0f + 0.001f * float(i % 7) : 1.0f - 0.001f * float(i % 7))
+                            : bgHigh * (bgHigh > 0 ? 1.0f - 0.001f * float(i % 5) : 1.0f + 0.001f * float(i % 5));
+    }
+    ThresholdSearch search;
+    search.add(out, mask);
+    const ThresholdSearch::Best best = search.best();
+    const double t = best.threshold;
+    EXPECT_GT(t, bgHigh);
+    EXPECT_LT(t, fgLow);
+    EXPECT_EQ(scoreConfusion(best.confusion).mcc, 1.0);
+    // Bins are 2^14 keys: the gap runs from the bin after the background's top to the
+    // foreground's bottom bin; the cut is at the middle key of those bins' starts.
+    const std::uint64_t low = (std::uint64_t{key(bgHigh) >> 14} + 1) << 14;
+    const std::uint64_t high = std::uint64_t{key(fgLow) >> 14} << 14;
+    const float expected = std::nextafter(value(static_cast<std::uint32_t>(low + (high - low) / 2)),
+                                          -std::numeric_limits<float>::infinity());
+    EXPECT_EQ(t, static_cast<double>(expected)) << bgHigh << " " << fgLow;
+  }
 }
 
 // With the automatic threshold the evaluator writes the chosen threshold into the genome, and

@@ -12,12 +12,19 @@
 #include <cstdint>
 #include <limits>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 namespace handeye::cgp {
 namespace {
 
 constexpr int kShift = 14;
 constexpr std::size_t kBinCount = std::size_t{1} << (32 - kShift);
 constexpr std::uint32_t kSign = 0x80000000u;
+// Bins are grouped in pages of 64 with a flag each, so that clearing and scanning skip the empty
+// stretches: an output that crosses zero spans every exponent below its magnitude on both sides
+// (about 136,000 bins), of which it fills a few thousand.
+constexpr int kPageShift = 6;
+constexpr std::size_t kPageSize = std::size_t{1} << kPageShift;
 
 inline std::uint32_t keyOf(std::uint32_t bits) { return (bits & kSign) ? ~bits : (bits | kSign); }
 inline float valueOf(std::uint32_t key) {
@@ -35,11 +42,16 @@ double absMcc(double tp, double pred, double pos, double n) {
 
 }  // namespace
 
-ThresholdSearch::ThresholdSearch() : m_bins(kBinCount) { reset(); }
+// + the NaN bin (and its page)
+ThresholdSearch::ThresholdSearch() : m_bins(kBinCount + 1), m_pages((kBinCount >> kPageShift) + 1) { reset(); }
 
 void ThresholdSearch::reset() {
   if (m_minKey <= m_maxKey)
-    std::fill(m_bins.begin() + (m_minKey >> kShift), m_bins.begin() + (m_maxKey >> kShift) + 1, 0);
+    for (std::size_t p = (m_minKey >> kShift) >> kPageShift; p <= (m_maxKey >> kShift) >> kPageShift; ++p) {
+      if (!m_pages[p]) continue;
+      std::fill_n(m_bins.begin() + static_cast<std::ptrdiff_t>(p << kPageShift), kPageSize, 0);
+      m_pages[p] = 0;
+    }
   m_minKey = std::numeric_limits<std::uint32_t>::max();
   m_maxKey = 0;
   m_nanAll = m_nanFg = m_all = m_fg = 0;
@@ -47,48 +59,73 @@ void ThresholdSearch::reset() {
 
 void ThresholdSearch::add(const cv::Mat& output, const cv::Mat& mask) {
   CV_Assert(output.type() == CV_32FC1 && mask.type() == CV_8UC1 && output.size() == mask.size());
-  // Two passes per row: the keys and their range (branch-free, so the compiler vectorises it),
-  // then the histogram, one 64-bit add per pixel (count in the low half, foreground in the high
-  // half). NaN keys lie outside [key(-inf), key(+inf)].
+  // Two passes per row. First the bins and the key range, four pixels at a time (OpenCV's
+  // universal intrinsics; NaN keys lie outside [key(-inf), key(+inf)] and go to the extra bin
+  // kBinCount). Then the histogram, branch-free, one 64-bit add per pixel: count in the low
+  // half, foreground in the high half.
   constexpr std::uint32_t kLowest = 0x007fffffu, kHighest = 0xff800000u;  // key(-inf), key(+inf)
+  constexpr auto kNanBin = static_cast<std::uint32_t>(kBinCount);
   std::uint32_t lo = m_minKey, hi = m_maxKey;
-  std::int64_t fgCount = 0, nanAll = 0, nanFg = 0;
   std::uint64_t* bins = m_bins.data();
   m_keys.resize(static_cast<std::size_t>(output.cols));
-  std::uint32_t* keys = m_keys.data();
+  std::uint32_t* index = m_keys.data();
   const int cols = output.cols;
+  auto scalarBin = [&](float v, std::uint32_t& rowLo, std::uint32_t& rowHi) {
+    const std::uint32_t key = keyOf(std::bit_cast<std::uint32_t>(v + 0.0f));  // -0 -> +0
+    const bool finite = key >= kLowest && key <= kHighest;
+    rowLo = std::min(rowLo, finite ? key : 0xffffffffu);
+    rowHi = std::max(rowHi, finite ? key : 0u);
+    return finite ? key >> kShift : kNanBin;
+  };
   for (int y = 0; y < output.rows; ++y) {
     const float* o = output.ptr<float>(y);
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
     std::uint32_t rowLo = 0xffffffffu, rowHi = 0;
-    for (int x = 0; x < cols; ++x) {
-      const std::uint32_t key = keyOf(std::bit_cast<std::uint32_t>(o[x] + 0.0f));  // -0 -> +0
-      keys[x] = key;
-      const bool finite = key >= kLowest && key <= kHighest;
-      rowLo = std::min(rowLo, finite ? key : 0xffffffffu);
-      rowHi = std::max(rowHi, finite ? key : 0u);
+    int x = 0;
+#if CV_SIMD128
+    {
+      const cv::v_float32x4 zero = cv::v_setzero_f32();
+      const cv::v_uint32x4 sign = cv::v_setall_u32(kSign), lowest = cv::v_setall_u32(kLowest),
+                           highest = cv::v_setall_u32(kHighest), nanBin = cv::v_setall_u32(kNanBin),
+                           none = cv::v_setall_u32(0xffffffffu), nothing = cv::v_setzero_u32();
+      cv::v_uint32x4 vLo = none, vHi = nothing;
+      const cv::v_int32x4 lowestS = cv::v_reinterpret_as_s32(lowest ^ sign);
+      const cv::v_int32x4 highestS = cv::v_reinterpret_as_s32(highest ^ sign);
+      for (; x + 4 <= cols; x += 4) {
+        const cv::v_float32x4 v = cv::v_load(o + x) + zero;  // -0 -> +0
+        const cv::v_int32x4 bits = cv::v_reinterpret_as_s32(v);
+        // keyOf: negative values have every bit inverted, the others the sign bit set.
+        const cv::v_uint32x4 flip = cv::v_reinterpret_as_u32(bits >> 31) | sign;
+        const cv::v_uint32x4 key = cv::v_reinterpret_as_u32(bits) ^ flip;
+        // Unsigned range check by flipping the sign bit, then signed compares.
+        const cv::v_int32x4 k = cv::v_reinterpret_as_s32(key ^ sign);
+        const cv::v_uint32x4 finite = cv::v_reinterpret_as_u32((k >= lowestS) & (k <= highestS));
+        vLo = cv::v_min(vLo, cv::v_select(finite, key, none));
+        vHi = cv::v_max(vHi, cv::v_select(finite, key, nothing));
+        cv::v_store(index + x, cv::v_select(finite, key >> kShift, nanBin));
+      }
+      rowLo = cv::v_reduce_min(vLo);
+      rowHi = cv::v_reduce_max(vHi);
     }
+#endif
+    for (; x < cols; ++x) index[x] = scalarBin(o[x], rowLo, rowHi);
     lo = std::min(lo, rowLo);
     hi = std::max(hi, rowHi);
-    for (int x = 0; x < cols; ++x) {
-      const std::uint64_t fg = m[x] != 0;
-      const std::uint32_t key = keys[x];
-      if (key < kLowest || key > kHighest) [[unlikely]] {
-        ++nanAll;
-        nanFg += static_cast<std::int64_t>(fg);
-        fgCount += static_cast<std::int64_t>(fg);
-        continue;
-      }
-      bins[key >> kShift] += 1u | (fg << 32);
-      fgCount += static_cast<std::int64_t>(fg);
+    std::uint8_t* pages = m_pages.data();
+    for (int i = 0; i < cols; ++i) {
+      bins[index[i]] += 1u | (std::uint64_t{m[i] != 0} << 32);
+      pages[index[i] >> kPageShift] = 1;
     }
   }
+  const std::uint64_t nan = bins[kNanBin];
+  bins[kNanBin] = 0;
+  m_pages[kNanBin >> kPageShift] = 0;
   m_minKey = lo;
   m_maxKey = hi;
-  m_nanAll += nanAll;
-  m_nanFg += nanFg;
+  m_nanAll += binAll(nan);
+  m_nanFg += binFg(nan);
   m_all += static_cast<std::int64_t>(output.total());
-  m_fg += fgCount;
+  m_fg += cv::countNonZero(mask);
 }
 
 ThresholdSearch::Best ThresholdSearch::best() const {
@@ -101,6 +138,13 @@ ThresholdSearch::Best ThresholdSearch::best() const {
   double bestMcc = 0.0;
   std::size_t high = last + 1, low = last + 1;
   for (std::size_t c = last + 1; c-- > first;) {
+    if (!m_pages[c >> kPageShift]) {
+      // A whole empty page (within [first, last]): as many empty bins.
+      const std::size_t start = std::max(first, (c >> kPageShift) << kPageShift);
+      if (low == c + 1 && high <= last) low = start;  // empty bins right below the best cut tie
+      c = start;
+      continue;
+    }
     const std::uint64_t bin = m_bins[c];
     if (bin == 0) {
       if (low == c + 1 && high <= last) low = c;  // an empty bin right below the best cut ties
@@ -143,6 +187,10 @@ double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t re
   c.tn = n - pos;
   double bound = cgp::fitnessBound(c, restPositives, restNegatives);
   for (std::size_t b = last + 1; b-- > first && bound > enough;) {
+    if (!m_pages[b >> kPageShift]) {  // skip the empty page
+      b = std::max(first, (b >> kPageShift) << kPageShift);
+      continue;
+    }
     const std::uint64_t bin = m_bins[b];
     if (bin == 0) continue;
     const std::int64_t all = binAll(bin), fg = binFg(bin);

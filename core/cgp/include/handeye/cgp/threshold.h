@@ -47,7 +47,8 @@ class ThresholdSearch {
 
  private:
   std::vector<std::uint64_t> m_bins;  ///< per bin: pixels (low 32 bits), foreground (high 32)
-  std::vector<std::uint32_t> m_keys;  ///< one row's keys (scratch of add)
+  std::vector<std::uint8_t> m_pages;  ///< per 64 bins: 1 when any of them may be non-zero
+  std::vector<std::uint32_t> m_keys;  ///< one row's bin indices (scratch of add)
   std::uint32_t m_minKey = 0xffffffffu, m_maxKey = 0;  ///< of the non-NaN pixels added; min > max: none
   std::int64_t m_nanAll = 0, m_nanFg = 0;
   std::int64_t m_all = 0, m_fg = 0;  ///< every pixel added (NaN included)
