@@ -51,8 +51,9 @@ struct Workload {
   std::string error;
 };
 
-// One generation of the 1+4 ES on `e` (selection exactly as the engine's).
-void step(Evaluator& e, const std::array<Genome, kOffspring>& kids, Genome& parent) {
+// One generation of the 1+4 ES on `e` (selection exactly as the engine's); returns the child
+// that became the parent, -1 when none did.
+int step(Evaluator& e, const std::array<Genome, kOffspring>& kids, Genome& parent) {
   double best = 2.0;
   int chosen = -1;
   for (int k = 0; k < kOffspring; ++k) {
@@ -63,10 +64,10 @@ void step(Evaluator& e, const std::array<Genome, kOffspring>& kids, Genome& pare
       e.keepLast();
     }
   }
-  if (chosen >= 0 && best <= e.parentScore().fitness) {
-    e.acceptKept();
-    parent = kids[static_cast<size_t>(chosen)];
-  }
+  if (chosen < 0 || best > e.parentScore().fitness) return -1;
+  e.acceptKept();
+  parent = kids[static_cast<size_t>(chosen)];
+  return chosen;
 }
 
 const Workload& workload() {
@@ -304,30 +305,18 @@ RealTrace recordTrace(const Dataset& d, const Genome& initial, const EvolveParam
   for (int g = 0; g < kRealGenerations; ++g) {
     std::array<Genome, kOffspring> kids;
     for (Genome& k : kids) k = mutate(parent, *spec, rng);
-    double best = 2.0;
-    int chosen = -1;
-    for (int k = 0; k < kOffspring; ++k) {
-      const Score s = e.evaluate(kids[static_cast<size_t>(k)]);
-      if (s.fitness <= best) {
-        best = s.fitness;
-        chosen = k;
-        e.keepLast();
-      }
+    for (const Genome& kid : kids) {  // v1's view, against the same parent
       bool skipped = false;
-      counter.evaluate(kids[static_cast<size_t>(k)], &skipped);
+      counter.evaluate(kid, &skipped);
       t.computed += skipped ? 0 : 1;
-      const auto [all, kernels] = countActive(kids[static_cast<size_t>(k)]);
+      const auto [all, kernels] = countActive(kid);
       active.push_back(all);
       activeKernels.push_back(kernels);
     }
-    const bool accept = chosen >= 0 && best <= e.parentScore().fitness;
-    if (accept) {
-      e.acceptKept();
-      parent = kids[static_cast<size_t>(chosen)];
-      counter.setParent(parent);
-    }
+    const int accepted = step(e, kids, parent);
+    if (accepted >= 0) counter.setParent(parent);
     t.offspring.push_back(kids);
-    t.accepted.push_back(accept ? chosen : -1);
+    t.accepted.push_back(accepted);
   }
   std::sort(active.begin(), active.end());
   t.medianActive = active.empty() ? 0 : active[active.size() / 2];
