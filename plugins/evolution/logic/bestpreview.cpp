@@ -52,6 +52,25 @@ cv::Mat scaledOutput(const cv::Mat& output, cv::Size size) {
   return toBgr(u8);
 }
 
+// One preview row: the image, its truth (black without one), the filter's output, thresholded
+// mask, overlay and confusion view, and the MCC when the image has a truth mask.
+PreviewRow previewRow(const std::string& name, bool validation, bool hasTruth, const cv::Mat& image,
+                      const cv::Mat& truth, const cgp::ApplyResult& applied) {
+  PreviewRow row;
+  row.name = name;
+  row.validation = validation;
+  row.hasTruth = hasTruth;
+  const cv::Mat grey = greyOf(image);
+  row.input = toBgr(grey);
+  row.truth = toBgr(truth);
+  row.output = scaledOutput(applied.output, image.size());
+  row.thresholded = toBgr(applied.mask);
+  row.overlay = imaging::maskOverlay(grey, applied.mask, cv::Scalar(0, 220, 255), 0.55);
+  row.confusion = applied.overlay;
+  row.mcc = hasTruth ? imaging::mcc(applied.confusion) : 0.0;
+  return row;
+}
+
 Result<std::string> renderSvg(const cgp::Genome& g, const std::array<cv::Mat, cgp::kInputCount>& in) {
   static std::atomic<int> counter{0};
   const auto dir = std::filesystem::temp_directory_path() /
@@ -114,18 +133,8 @@ Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, st
     if (!mask->has_value()) return fail("image '" + e.name + "' lost its mask revision");
     const cv::Mat truth = **mask;
     HANDEYE_TRY(applied, cgp::applyFilter(*genome, *image, working, truth));
-    PreviewRow row;
-    row.name = e.name;
-    row.validation = e.role == project::Role::Validation;
-    const cv::Mat grey = greyOf(*image);
-    row.input = toBgr(grey);
-    row.truth = toBgr(truth);
-    row.output = scaledOutput(applied->output, image->size());
-    row.thresholded = toBgr(applied->mask);
-    row.overlay = imaging::maskOverlay(grey, applied->mask, cv::Scalar(0, 220, 255), 0.55);
-    row.confusion = applied->overlay;
-    row.mcc = imaging::mcc(applied->confusion);
-    preview.rows.push_back(std::move(row));
+    preview.rows.push_back(
+        previewRow(e.name, e.role == project::Role::Validation, true, *image, truth, *applied));
   }
 
   cgp::ExportOptions options;
@@ -162,19 +171,8 @@ Result<std::vector<PreviewRow>> applyPreview(const std::filesystem::path& projec
     const bool hasTruth = mask->has_value() && (**mask).size() == image->size();
     const cv::Mat truth = hasTruth ? **mask : cv::Mat::zeros(image->size(), CV_8UC1);
     HANDEYE_TRY(applied, cgp::applyFilter(*genome, *image, working, hasTruth ? truth : cv::Mat()));
-    PreviewRow row;
-    row.name = info->name;
-    row.validation = info->role == project::Role::Validation;
-    row.hasTruth = hasTruth;
-    const cv::Mat grey = greyOf(*image);
-    row.input = toBgr(grey);
-    row.truth = toBgr(truth);
-    row.output = scaledOutput(applied->output, image->size());
-    row.thresholded = toBgr(applied->mask);
-    row.overlay = imaging::maskOverlay(grey, applied->mask, cv::Scalar(0, 220, 255), 0.55);
-    row.confusion = applied->overlay;
-    row.mcc = hasTruth ? imaging::mcc(applied->confusion) : 0.0;
-    rows.push_back(std::move(row));
+    rows.push_back(
+        previewRow(info->name, info->role == project::Role::Validation, hasTruth, *image, truth, *applied));
   }
   return rows;
 }
