@@ -190,6 +190,9 @@ int allThreads() { return static_cast<int>(std::max(1u, std::thread::hardware_co
 // Each iteration replays the whole trace; one iteration is seconds of work already.
 // The automatic threshold's pass over one 320x240 output (a smooth filter response with a few
 // NaN-free outliers) and its mask: pixels per second of ThresholdSearch::add.
+// Arg 0: a smooth output with noise (every pixel in another bin than its neighbour); arg 1:
+// a binary output (threshold, morphology of one, canny: 0 and 255 only), where runs of pixels
+// fall in one bin.
 void BM_ThresholdAdd(benchmark::State& state) {
   cv::Mat out(240, 320, CV_32FC1), mask(240, 320, CV_8UC1);
   cv::RNG rng(5);
@@ -197,8 +200,9 @@ void BM_ThresholdAdd(benchmark::State& state) {
     for (int x = 0; x < out.cols; ++x) {
       const bool fg = (x / 40 + y / 30) % 5 == 0;
       mask.at<std::uint8_t>(y, x) = fg ? 255 : 0;
-      out.at<float>(y, x) = static_cast<float>(60.0 + 40.0 * std::sin(x * 0.05) * std::cos(y * 0.07) +
-                                               (fg ? 30.0 : 0.0) + rng.gaussian(8.0));
+      const double v = 60.0 + 40.0 * std::sin(x * 0.05) * std::cos(y * 0.07) + (fg ? 30.0 : 0.0) +
+                       rng.gaussian(8.0);
+      out.at<float>(y, x) = static_cast<float>(state.range(0) == 0 ? v : (v > 90.0 ? 255.0 : 0.0));
     }
   ThresholdSearch search;
   for (auto _ : state) {
@@ -208,7 +212,7 @@ void BM_ThresholdAdd(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(out.total()));
 }
-BENCHMARK(BM_ThresholdAdd);
+BENCHMARK(BM_ThresholdAdd)->ArgName("binary")->Arg(0)->Arg(1);
 
 BENCHMARK(BM_Plain)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Skip)->Arg(1)->Arg(allThreads())->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);

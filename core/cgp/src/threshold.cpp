@@ -25,6 +25,11 @@ constexpr std::uint32_t kSign = 0x80000000u;
 // (about 136,000 bins), of which it fills a few thousand.
 constexpr int kPageShift = 6;
 constexpr std::size_t kPageSize = std::size_t{1} << kPageShift;
+// Every bin has four lanes, side by side; pixel x of a row adds to lane x % 4. Runs of pixels in
+// one bin (flat regions, saturated or binary outputs) would otherwise chain each add on the
+// previous store to the same word; four lanes let four adds be in flight. A bin is the sum of
+// its lanes.
+constexpr std::size_t kLanes = 4;
 
 inline std::uint32_t keyOf(std::uint32_t bits) { return (bits & kSign) ? ~bits : (bits | kSign); }
 inline float valueOf(std::uint32_t key) {
@@ -33,6 +38,10 @@ inline float valueOf(std::uint32_t key) {
 // A bin: pixel count in the low 32 bits, foreground count in the high 32 bits.
 inline std::int64_t binAll(std::uint64_t bin) { return static_cast<std::int64_t>(bin & 0xffffffffu); }
 inline std::int64_t binFg(std::uint64_t bin) { return static_cast<std::int64_t>(bin >> 32); }
+inline std::uint64_t binAt(const std::uint64_t* bins, std::size_t bin) {
+  const std::uint64_t* l = bins + bin * kLanes;
+  return (l[0] + l[1]) + (l[2] + l[3]);
+}
 
 double absMcc(double tp, double pred, double pos, double n) {
   const double fp = pred - tp, fn = pos - tp, tn = n - pred - fn;
@@ -43,13 +52,13 @@ double absMcc(double tp, double pred, double pos, double n) {
 }  // namespace
 
 // + the NaN bin (and its page)
-ThresholdSearch::ThresholdSearch() : m_bins(kBinCount + 1), m_pages((kBinCount >> kPageShift) + 1) { reset(); }
+ThresholdSearch::ThresholdSearch() : m_bins((kBinCount + 1) * kLanes), m_pages((kBinCount >> kPageShift) + 1) { reset(); }
 
 void ThresholdSearch::reset() {
   if (m_minKey <= m_maxKey)
     for (std::size_t p = (m_minKey >> kShift) >> kPageShift; p <= (m_maxKey >> kShift) >> kPageShift; ++p) {
       if (!m_pages[p]) continue;
-      std::fill_n(m_bins.begin() + static_cast<std::ptrdiff_t>(p << kPageShift), kPageSize, 0);
+      std::fill_n(m_bins.begin() + static_cast<std::ptrdiff_t>((p << kPageShift) * kLanes), kPageSize * kLanes, 0);
       m_pages[p] = 0;
     }
   m_minKey = std::numeric_limits<std::uint32_t>::max();
@@ -112,13 +121,21 @@ void ThresholdSearch::add(const cv::Mat& output, const cv::Mat& mask) {
     lo = std::min(lo, rowLo);
     hi = std::max(hi, rowHi);
     std::uint8_t* pages = m_pages.data();
-    for (int i = 0; i < cols; ++i) {
-      bins[index[i]] += 1u | (std::uint64_t{m[i] != 0} << 32);
+    auto count = [&](int i, std::size_t lane) {
+      bins[std::size_t{index[i]} * kLanes + lane] += 1u | (std::uint64_t{m[i] != 0} << 32);
       pages[index[i] >> kPageShift] = 1;
+    };
+    int i = 0;
+    for (; i + 4 <= cols; i += 4) {
+      count(i, 0);
+      count(i + 1, 1);
+      count(i + 2, 2);
+      count(i + 3, 3);
     }
+    for (; i < cols; ++i) count(i, static_cast<std::size_t>(i) % kLanes);
   }
-  const std::uint64_t nan = bins[kNanBin];
-  bins[kNanBin] = 0;
+  const std::uint64_t nan = binAt(bins, kNanBin);
+  std::fill_n(bins + std::size_t{kNanBin} * kLanes, kLanes, 0);
   m_pages[kNanBin >> kPageShift] = 0;
   m_minKey = lo;
   m_maxKey = hi;
@@ -145,7 +162,7 @@ ThresholdSearch::Best ThresholdSearch::best() const {
       c = start;
       continue;
     }
-    const std::uint64_t bin = m_bins[c];
+    const std::uint64_t bin = binAt(m_bins.data(), c);
     if (bin == 0) {
       if (low == c + 1 && high <= last) low = c;  // an empty bin right below the best cut ties
       continue;
@@ -191,7 +208,7 @@ double ThresholdSearch::fitnessBound(std::int64_t restPositives, std::int64_t re
       b = std::max(first, (b >> kPageShift) << kPageShift);
       continue;
     }
-    const std::uint64_t bin = m_bins[b];
+    const std::uint64_t bin = binAt(m_bins.data(), b);
     if (bin == 0) continue;
     const std::int64_t all = binAll(bin), fg = binFg(bin);
     c.tp += fg;
