@@ -1026,6 +1026,35 @@ TEST(Threshold, SearchCountsItsCutExactly) {
   EXPECT_EQ(search.best().confusion.tn, 30);
 }
 
+// A binary output (threshold, canny, morphology of one: two values in long runs) lands whole
+// rows in one bin: every pixel counts once whatever its lane, in rows whose width is no multiple
+// of the lanes, and reset forgets every lane.
+TEST(Threshold, BinaryOutputsCountEveryPixelOnce) {
+  ThresholdSearch search;
+  for (int cols : {1, 2, 3, 5, 13, 64}) {
+    search.reset();
+    cv::Mat out(11, cols, CV_32FC1), mask(11, cols, CV_8UC1);
+    std::int64_t fgHigh = 0, high = 0, fg = 0;
+    for (int i = 0; i < int(out.total()); ++i) {
+      const bool on = (i * 7) % 5 < 3;       // runs of 255 and of 0
+      const bool isFg = on != (i % 6 == 0);  // the mask, with every sixth pixel wrong
+      out.at<float>(i) = on ? 255.0f : 0.0f;
+      mask.data[i] = isFg ? 255 : 0;
+      high += on;
+      fg += isFg;
+      fgHigh += on && isFg;
+    }
+    search.add(out, mask);
+    const ThresholdSearch::Best best = search.best();
+    EXPECT_GE(best.threshold, 0.0) << cols;
+    EXPECT_LT(best.threshold, 255.0) << cols;
+    EXPECT_EQ(best.confusion.tp, fgHigh) << cols;
+    EXPECT_EQ(best.confusion.fp, high - fgHigh) << cols;
+    EXPECT_EQ(best.confusion.fn, fg - fgHigh) << cols;
+    EXPECT_EQ(best.confusion.tn, std::int64_t(out.total()) - high - (fg - fgHigh)) << cols;
+  }
+}
+
 // Classes separated by a wide gap of empty bins (many empty pages, on both sides of zero): the cut
 // is the middle of the gap in key order (the widest margin), as the search documents.
 TEST(Threshold, AWideGapIsCutInItsMiddle) {
