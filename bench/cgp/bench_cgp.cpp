@@ -341,9 +341,11 @@ const RealWorkload& realWorkload() {
     }
     w.ten = std::move(ten.value());
     w.hundred = std::move(hundred.value());
-    // The engine's own run (8 islands, the paper's settings) to generation kWarmGenerations;
-    // its shared best then continues as one island.
+    // The engine's own run (8 islands synchronised every 10 generations, as the trace was first
+    // recorded) to generation kWarmGenerations; its shared best then continues as one island.
     EvolveParams params;
+    params.islands = 8;
+    params.syncInterval = 10;
     params.seed = realSeed();
     params.maxEvaluations = 0;
     params.targetFitness = -1.0;

@@ -60,6 +60,7 @@ void BM_IslandsOverRanks(benchmark::State& state) {
   const Dataset& data = workload();
   EvolveParams p;
   p.islands = 8;
+  p.syncInterval = 10;  // the paper's K, as the figures in the README were measured
   p.seed = 2026;
   p.threads = static_cast<int>(state.range(0));
   p.maxEvaluations = budget();

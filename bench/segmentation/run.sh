@@ -8,6 +8,9 @@
 #   SECONDS_PER_RUN=120 THREADS=2 TASKS="dark-caps thin-parts" EVOLVE_ARGS="--islands 4"
 #   EVALUATIONS=N: an evaluation budget instead of the time limit (reproducible, and comparable
 #   across machines and loads; for choosing settings, not for the table the issue asks for)
+#   SEEDS="1 2 3" (default): one evolve run per seed and task. Test MCC varies a lot from seed to
+#   seed (0.42 to 0.58 mean test MCC over the tasks at 20,000 evaluations), so the summary is
+#   the mean over the seeds; SEEDS=1 for a quick look.
 #   The baseline's threshold on the forest's votes is the one with the best training MCC.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -20,6 +23,7 @@ seconds=${SECONDS_PER_RUN:-120}
 threads=${THREADS:-2}
 tasks=${TASKS:-"dark-caps bright-hand thin-parts colour-part"}
 extra=${EVOLVE_ARGS:-}
+seeds=${SEEDS:-"1 2 3"}
 budget=(--max-seconds "$seconds" --max-evaluations 0)
 [[ -n "${EVALUATIONS:-}" ]] && budget=(--max-seconds 0 --max-evaluations "$EVALUATIONS")
 export QT_QPA_PLATFORM=${QT_QPA_PLATFORM:-offscreen}
@@ -52,40 +56,56 @@ for task in $tasks; do
   "$hy" project import-images "$project" "$dir/train" --role train >/dev/null
   "$hy" project import-images "$project" "$dir/validation" --role validation >/dev/null
   "$hy" project import-masks "$project" "$dir/masks" --class part >/dev/null
-  # shellcheck disable=SC2086
-  run_json=$("$hy" evolve run "$project" --class part --threads "$threads" "${budget[@]}" \
-    $extra --json 2>/dev/null | tail -n 1)
-  run=$(sed -n 's/.*"run":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
-  [[ -n "$run" ]] || { echo "error: $task: evolve run failed: $run_json" >&2; exit 1; }
-  evals=$(sed -n 's/.*"evaluations":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
-  h_train=$(sed -n 's/.*"train":{[^}]*"mcc":\([-0-9.e]*\).*/\1/p' <<<"$run_json")
-  h_val=$(sed -n 's/.*"validation":{[^}]*"mcc":\([-0-9.e]*\).*/\1/p' <<<"$run_json")
-  rm -rf "$out/applied/$task"
-  "$hy" evolve apply "$project" "$run" "$dir"/test/*.png --out "$out/applied/$task" >/dev/null
-  h_test=$("$tool" score "$dir/test-masks" "$out/applied/$task")
   # BASELINE_CACHE=1 (development only) reuses a baseline computed by this very tool binary.
   cache="$out/baseline-$task.txt"
-  if [[ "${BASELINE_CACHE:-0}" == 1 && "$cache" -nt "$tool" ]]; then
-    read -r b_train b_test <"$cache"
-  else
+  if [[ "${BASELINE_CACHE:-0}" != 1 || ! "$cache" -nt "$tool" ]]; then
     "$tool" baseline "$dir" >"$cache"
-    read -r b_train b_test <"$cache"
   fi
-  rows+=("$task $h_train $h_test $b_train $b_test $evals ${h_val:-0}")
-  echo "$task $h_train $h_test $b_train $b_test $evals ${h_val:-0}" >"$out/row-$task.txt"
-  printf '%s done: handeye test %s, baseline test %s, %s evaluations\n' "$task" "$h_test" "$b_test" "$evals" >&2
+  read -r b_train b_test <"$cache"
+  for seed in $seeds; do
+    # shellcheck disable=SC2086
+    run_json=$("$hy" evolve run "$project" --class part --threads "$threads" --seed "$seed" \
+      "${budget[@]}" $extra --json 2>/dev/null | tail -n 1)
+    run=$(sed -n 's/.*"run":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
+    [[ -n "$run" ]] || { echo "error: $task: evolve run failed: $run_json" >&2; exit 1; }
+    evals=$(sed -n 's/.*"evaluations":\([0-9][0-9]*\).*/\1/p' <<<"$run_json")
+    h_train=$(sed -n 's/.*"train":{[^}]*"mcc":\([-0-9.e]*\).*/\1/p' <<<"$run_json")
+    h_val=$(sed -n 's/.*"validation":{[^}]*"mcc":\([-0-9.e]*\).*/\1/p' <<<"$run_json")
+    applied="$out/applied/$task-seed$seed"
+    rm -rf "$applied"
+    "$hy" evolve apply "$project" "$run" "$dir"/test/*.png --out "$applied" >/dev/null
+    h_test=$("$tool" score "$dir/test-masks" "$applied")
+    row="$task $seed $h_train $h_test $b_train $b_test $evals ${h_val:-0}"
+    rows+=("$row")
+    echo "$row" >"$out/row-$task-seed$seed.txt"
+    printf '%s seed %s done: handeye test %s, baseline test %s, %s evaluations\n' "$task" "$seed" \
+      "$h_test" "$b_test" "$evals" >&2
+  done
 done
 
 echo
 if [[ -n "${EVALUATIONS:-}" ]]; then
-  echo "segmentation benchmark: ${EVALUATIONS} evaluations per evolve run on ${threads} threads${extra:+, $extra}"
+  echo "segmentation benchmark: ${EVALUATIONS} evaluations per evolve run on ${threads} threads, seeds ${seeds}${extra:+, $extra}"
 else
-  echo "segmentation benchmark: ${seconds} s per evolve run on ${threads} threads${extra:+, $extra}"
+  echo "segmentation benchmark: ${seconds} s per evolve run on ${threads} threads, seeds ${seeds}${extra:+, $extra}"
 fi
-printf '%-12s %9s %9s %9s %9s %12s %9s\n' task "cgp-train" "cgp-test" "rf-train" "rf-test" evaluations "cgp-val"
+printf '%-12s %4s %9s %9s %9s %12s\n' task seed "cgp-train" "cgp-test" "cgp-val" evaluations
+printf '%s\n' "${rows[@]}" | awk '{ printf "%-12s %4s %9.4f %9.4f %9.4f %12d\n", $1, $2, $3, $4, $8, $7 }'
+echo
+echo "mean over the seeds (the forest is trained once per task):"
+printf '%-12s %9s %9s %17s %9s %9s %12s\n' task "cgp-train" "cgp-test" "cgp-test min-max" "rf-train" "rf-test" evaluations
 printf '%s\n' "${rows[@]}" | awk '
-  { printf "%-12s %9.4f %9.4f %9.4f %9.4f %12d %9.4f\n", $1, $2, $3, $4, $5, $6, $7
-    for (i = 2; i <= 5; ++i) s[i] += $i; n += 1; if ($3 < $5) lose += 1 }
-  END { printf "%-12s %9.4f %9.4f %9.4f %9.4f\n", "mean", s[2]/n, s[3]/n, s[4]/n, s[5]/n
-        printf "bar: every task cgp-test >= rf-test: %s; mean cgp-test >= 0.8: %s\n",
-               (lose ? "no" : "yes"), ((s[3] / n >= 0.8) ? "yes" : "no") }'
+  { t = $1; if (!(t in n)) order[++tasks] = t
+    n[t] += 1; tr[t] += $3; te[t] += $4; bt[t] = $5; bs[t] = $6; ev[t] += $7
+    if (!(t in lo) || $4 < lo[t]) lo[t] = $4
+    if (!(t in hi) || $4 > hi[t]) hi[t] = $4 }
+  END {
+    for (i = 1; i <= tasks; ++i) {
+      t = order[i]
+      printf "%-12s %9.4f %9.4f %8.4f-%-8.4f %9.4f %9.4f %12d\n", t, tr[t] / n[t], te[t] / n[t], lo[t], hi[t], bt[t], bs[t], ev[t] / n[t]
+      s1 += tr[t] / n[t]; s2 += te[t] / n[t]; s3 += bt[t]; s4 += bs[t]
+      if (te[t] / n[t] < bs[t]) lose += 1
+    }
+    printf "%-12s %9.4f %9.4f %17s %9.4f %9.4f\n", "mean", s1 / tasks, s2 / tasks, "", s3 / tasks, s4 / tasks
+    printf "bar: every task cgp-test >= rf-test: %s; mean cgp-test >= 0.8: %s\n",
+           (lose ? "no" : "yes"), ((s2 / tasks >= 0.8) ? "yes" : "no") }'

@@ -78,6 +78,7 @@ bool sameConfusion(const imaging::Confusion& a, const imaging::Confusion& b) {
 EvolveParams smallParams() {
   EvolveParams p;
   p.islands = 4;
+  p.syncInterval = 10;  // epochs of 160 offspring: these tests count and stop at epochs
   p.nodes = 20;
   p.seed = 42;
   p.maxEvaluations = 0;

@@ -46,6 +46,7 @@ Dataset data() {
 EvolveParams params(const std::string& migration) {
   EvolveParams p;
   p.islands = 4;
+  p.syncInterval = 10;  // short epochs: several exchanges within the budget
   p.nodes = 20;
   p.seed = 7;
   p.threads = 1;

@@ -89,8 +89,8 @@ void expectRefused(const fs::path& project, const QStringList& args, const std::
 }
 
 QStringList smallRun(const fs::path& project, const QString& evaluations = "160") {
-  return evolve({"run", q(project), "--class", "icub-fingertips", "--islands", "2", "--nodes",
-                 "20", "--max-evaluations", evaluations, "--working-size", "80x60", "--threads",
+  return evolve({"run", q(project), "--class", "icub-fingertips", "--islands", "2", "--sync-interval", "10",
+                 "--nodes", "20", "--max-evaluations", evaluations, "--working-size", "80x60", "--threads",
                  "2", "--seed", "3"});
 }
 
@@ -154,7 +154,7 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
   for (char c : o.out)
     if (!std::isspace(static_cast<unsigned char>(c)) || (!flat.empty() && flat.back() != ' '))
       flat += std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
-  EXPECT_NE(flat.find("(default 8; paper 8)"), std::string::npos) << flat;
+  EXPECT_NE(flat.find("(default 4; paper 8)"), std::string::npos) << flat;
   EXPECT_NE(flat.find("(default ring; paper best-to-all)"), std::string::npos) << flat;
 }
 
@@ -310,7 +310,7 @@ TEST(EvolveCli, ResumeAfterSigkillEqualsUninterruptedRun) {
   fs::path killed = copyDemo(dir, "killed.handeye");
   fs::path whole = copyDemo(dir, "whole.handeye");
   auto args = [](const fs::path& p) {
-    return evolve({"run", q(p), "--class", "icub-fingertips", "--islands", "2", "--nodes", "30",
+    return evolve({"run", q(p), "--class", "icub-fingertips", "--islands", "2", "--sync-interval", "10", "--nodes", "30",
                    "--max-evaluations", "2400", "--working-size", "160x120", "--threads", "1",
                    "--seed", "11"});
   };

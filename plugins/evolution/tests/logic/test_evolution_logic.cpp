@@ -46,6 +46,7 @@ RunRequest smallRequest(std::int64_t evaluations = 240) {
   RunRequest r;
   r.className = "icub-fingertips";
   r.params.islands = 2;
+  r.params.syncInterval = 10;
   r.params.nodes = 20;
   r.params.seed = 7;
   r.params.threads = 2;

@@ -49,7 +49,7 @@ Output mpirun(int ranks, const QStringList& args, const QProcessEnvironment& env
 }
 
 QStringList runArgs(const fs::path& project, const QString& islands = "3") {
-  return {"evolve", "run", q(project), "--class", "icub-fingertips", "--islands", islands,
+  return {"evolve", "run", q(project), "--class", "icub-fingertips", "--islands", islands, "--sync-interval", "10",
           "--nodes", "20", "--max-evaluations", "400", "--working-size", "80x60", "--threads",
           "1", "--seed", "3", "--json"};
 }
