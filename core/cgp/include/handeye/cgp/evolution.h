@@ -1,6 +1,7 @@
 #pragma once
-// CGP-IP evolution (paper 000, III.C): 1+4 ES per island, islands on threads, synchronisation
-// with the shared best every 10 generations, MCC fitness. No Qt.
+// CGP-IP evolution (paper 000, III.C): 1+4 ES per island, islands on threads, synchronised
+// every sync-interval generations (the paper: 8 islands adopting the shared best every 10; the
+// defaults: 4 islands in a ring every 50), MCC fitness. No Qt.
 
 #include <handeye/cgp/genome.h>
 #include <handeye/common/result.h>
