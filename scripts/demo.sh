@@ -56,7 +56,7 @@ if ((have_evolution)); then
     echo "== evolve run --mpi (a small run threaded and over 2 MPI ranks: the same genome)"
     [[ $(id -u) -eq 0 ]] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
     "$hy" project backup "$project" "$mpi_project" --force >/dev/null
-    small=(--class icub-fingertips --islands 4 --nodes 30 --max-evaluations 800
+    small=(--class icub-fingertips --islands 4 --sync-interval 10 --nodes 30 --max-evaluations 800
       --working-size 160x120 --seed 5 --threads 1 --json)
     threaded=$("$hy" evolve run "$mpi_project" "${small[@]}" 2>/dev/null | tail -n 1)
     spread=$(mpirun --oversubscribe -np 2 "$hy" evolve run "$mpi_project" "${small[@]}" --mpi 2>/dev/null |
