@@ -38,6 +38,7 @@ inline float valueOf(std::uint32_t key) {
 // A bin: pixel count in the low 32 bits, foreground count in the high 32 bits.
 inline std::int64_t binAll(std::uint64_t bin) { return static_cast<std::int64_t>(bin & 0xffffffffu); }
 inline std::int64_t binFg(std::uint64_t bin) { return static_cast<std::int64_t>(bin >> 32); }
+static_assert(kLanes == 4, "binAt() and the unrolled loop of add() name four lanes");
 inline std::uint64_t binAt(const std::uint64_t* bins, std::size_t bin) {
   const std::uint64_t* l = bins + bin * kLanes;
   return (l[0] + l[1]) + (l[2] + l[3]);
