@@ -26,7 +26,7 @@ namespace handeye::cgp {
 /// version 1 stay readable, their checkpoints are refused by resume.
 inline constexpr const char* kEngineVersion = "2";
 
-/// Settings of a run; defaults from paper 000, III.C.
+/// Settings of a run; defaults from paper 000, III.C, except where a member says otherwise.
 struct EvolveParams {
   /// Paper: 8 islands synchronised every 10 generations. Engine 2: 4 islands every 50, chosen by
   /// bench/segmentation (mean test MCC over seeds 1-3 at 20,000 evaluations: 0.538 against 0.485).
