@@ -448,7 +448,8 @@ double v1MemoryMB(const v1::Evaluator& e, const Dataset& d) {
 }
 
 // engine: 1 = v1, 2 = v2 (screening, the default budget), 3 = v2 with an unlimited budget, 4 = v2
-// without screening; images 10 / 100; threshold 0 = the gene (v1's answers), 1 = automatic (engine
+// without screening, 5 = v2 as 2 without comparing node images with the parent's
+// (EvaluatorOptions::compareOutputs); images 10 / 100; threshold 0 = the gene (v1's answers), 1 = automatic (engine
 // 2's default, on the 10 images' trace recorded with it). v1 cannot give the automatic
 // threshold's answers: on that trace it replays the recorded decisions (the same parents and
 // offspring, its own scores), which measures its cost on the same genomes.
@@ -471,6 +472,7 @@ void BM_Real(benchmark::State& state) {
   opt.screen = engine != 4;
   opt.autoThreshold = automatic;
   opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
+  opt.compareOutputs = engine != 5;
   std::int64_t nodes = 0;
   double cpu = 0, memory = 0;
   std::string mismatch;
@@ -502,6 +504,7 @@ void BM_Real(benchmark::State& state) {
 BENCHMARK(BM_Real)
     ->ArgNames({"engine", "images", "auto"})
     ->Args({1, 10, 0})
+    ->Args({5, 10, 0})
     ->Args({2, 10, 0})
     ->Args({3, 10, 0})
     ->Args({1, 100, 0})
@@ -509,6 +512,7 @@ BENCHMARK(BM_Real)
     ->Args({3, 100, 0})
     ->Args({1, 10, 1})
     ->Args({4, 10, 1})
+    ->Args({5, 10, 1})
     ->Args({2, 10, 1})
     ->Iterations(1)
     ->UseRealTime()
@@ -539,6 +543,7 @@ void printRealTable() {
   };
   const Row rows[] = {
       {1, 10, 0, "v1"},
+      {5, 10, 0, "v2 without output comparison"},
       {2, 10, 0, "v2 (768 MB / 8 islands)"},
       {3, 10, 0, "v2 (unlimited memory)"},
       {1, 100, 0, "v1"},
@@ -546,6 +551,7 @@ void printRealTable() {
       {3, 100, 0, "v2 (unlimited memory)"},
       {1, 10, 1, "v1 (its own scores, recorded decisions)"},
       {4, 10, 1, "v2 auto threshold, no screening"},
+      {5, 10, 1, "v2 auto, screening, no output comparison"},
       {2, 10, 1, "v2 auto threshold, screening (the defaults)"},
   };
   for (const Row& row : rows) {

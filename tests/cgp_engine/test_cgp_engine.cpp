@@ -471,6 +471,120 @@ TEST(Evaluator, SkipsNeutralChangesAndReusesUnchangedNodes) {
   EXPECT_EQ(s.fitness, parent.fitness);
 }
 
+// A change masked downstream: the recomputed node equals the parent's image, so the nodes it
+// feeds are reused and the child takes the parent's score, with either threshold.
+TEST(Evaluator, OutputEqualToTheParentsStopsRecomputation) {
+  const Dataset d = dataset(3, 0, 13, {32, 24});
+  const int inp = cgprt::findFunction("INP");
+  const int gauss = cgprt::findFunction("gauss");
+  const int threshold = cgprt::findFunction("threshold");
+  const int max = cgprt::findFunction("max");
+  ASSERT_GE(std::min({inp, gauss, threshold, max}), 0);
+  // node 0: INP -> input 0; node 1: gauss(node 0); node 2: threshold(node 1) at 1e7, all 0;
+  // node 3 = out: max(node 0, node 2), which is input 0 whatever node 1 computes.
+  Genome g;
+  g.nodes.resize(4);
+  g.nodes[0].function = inp;
+  g.nodes[1] = Node{gauss, 1, 1, 0.0, 1, 0, 0, 0};
+  g.nodes[2] = Node{threshold, 1, 1, 1e7, 0, 0, 0, 0};
+  g.nodes[3] = Node{max, 3, 1, 0.0, 0, 0, 0, 0};
+  g.threshold = 100;
+  Genome child = g;
+  child.nodes[1].p1 = 2;  // another radius: node 1 and 2 recompute, node 2 equals the parent's
+  const auto images = static_cast<std::int64_t>(d.train.size());
+  for (const bool automatic : {false, true}) {
+    EvaluatorOptions on, off;
+    on.autoThreshold = off.autoThreshold = automatic;
+    off.compareOutputs = false;
+    Evaluator compared(d.train, on), plain(d.train, off);
+    const Score parent = compared.setParent(g);
+    plain.setParent(g);
+    std::int64_t before = compared.nodeEvaluations();
+    bool skipped = true;
+    const Score s = compared.evaluate(child, &skipped);
+    EXPECT_FALSE(skipped);
+    EXPECT_EQ(compared.nodeEvaluations() - before, 2 * images) << automatic;
+    before = plain.nodeEvaluations();
+    const Score p = plain.evaluate(child);
+    EXPECT_EQ(plain.nodeEvaluations() - before, 3 * images) << automatic;
+    EXPECT_EQ(s.fitness, p.fitness);
+    EXPECT_EQ(s.fitness, parent.fitness);
+    EXPECT_EQ(s.threshold, p.threshold);
+    EXPECT_TRUE(sameConfusion(s.confusion, p.confusion));
+    EXPECT_GT(s.mcc, 0.0);  // a real score, not a degenerate one
+    for (int i = 0; i < static_cast<int>(images); ++i)
+      EXPECT_TRUE(identical(compared.lastOutput(i), plain.lastOutput(i)));
+    // A child that does change the output: every node after the change recomputes.
+    Genome changed = child;
+    changed.nodes[2].p0 = 50;
+    before = compared.nodeEvaluations();
+    const Score c = compared.evaluate(changed);
+    EXPECT_EQ(compared.nodeEvaluations() - before, 3 * images);
+    EXPECT_EQ(c.fitness, plain.evaluate(changed).fitness);
+  }
+}
+
+// On random mutation traces, comparing node images changes no score, threshold or decision,
+// and saves kernels (with and without a memory budget).
+TEST(Evaluator, ComparingOutputsChangesNoScore) {
+  const Dataset d = dataset(4, 0, 17, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  std::int64_t kernelsOn = 0, kernelsOff = 0;
+  for (const bool automatic : {false, true}) {
+    for (int trace = 0; trace < 4; ++trace) {
+      Rng rng(700 + trace);
+      EvaluatorOptions on, off;
+      on.screen = off.screen = true;
+      on.autoThreshold = off.autoThreshold = automatic;
+      off.compareOutputs = false;
+      // Odd traces compare within a budget of 8 node images for 4 samples: some of the
+      // parent's images are transient, so the comparison finds no image to compare there.
+      if (trace % 2 == 1) on.memoryLimitBytes = 8 * 32 * 24 * sizeof(float);
+      Evaluator a(d.train, on), b(d.train, off);
+      Genome parent = randomGenome(*spec, rng);
+      a.setParent(parent);
+      b.setParent(parent);
+      const std::int64_t a0 = a.nodeEvaluations(), b0 = b.nodeEvaluations();
+      for (int gen = 0; gen < 60; ++gen) {
+        double best = 2.0;
+        Genome bestChild;
+        for (int k = 0; k < 4; ++k) {
+          const Genome child = mutate(parent, *spec, rng);
+          bool screenedA = false, screenedB = false;
+          const Score sa = a.evaluate(child, nullptr, &screenedA);
+          const Score sb = b.evaluate(child, nullptr, &screenedB);
+          if (!screenedA && !screenedB) {
+            ASSERT_EQ(sa.fitness, sb.fitness) << automatic << " trace " << trace << " gen " << gen;
+            ASSERT_EQ(sa.threshold, sb.threshold);
+          } else {  // screened by either: both above the parent
+            ASSERT_GT(sa.fitness, a.parentScore().fitness);
+            ASSERT_GT(sb.fitness, b.parentScore().fitness);
+          }
+          if (sa.fitness <= best) {
+            best = sa.fitness;
+            bestChild = child;
+            a.keepLast();
+            b.keepLast();
+          }
+        }
+        if (best <= a.parentScore().fitness) {
+          a.acceptKept();
+          b.acceptKept();
+          parent = bestChild;
+          ASSERT_EQ(a.parentScore().fitness, b.parentScore().fitness);
+          ASSERT_EQ(a.parentGenome().threshold, b.parentGenome().threshold);
+        }
+      }
+      kernelsOn += a.nodeEvaluations() - a0;
+      kernelsOff += b.nodeEvaluations() - b0;
+    }
+  }
+  EXPECT_LT(kernelsOn, kernelsOff);
+}
+
 // Steady state allocates no node images: re-evaluating the same offspring reuses the pool.
 TEST(Evaluator, SteadyStateReusesBuffers) {
   const Dataset d = dataset(2, 0, 13, {32, 24});

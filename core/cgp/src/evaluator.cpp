@@ -126,6 +126,16 @@ bool readGenesEqual(const Node& a, const Node& b, unsigned uses) {
   return true;
 }
 
+// Bit-for-bit equality of two node images of one size and type (stops at the first difference).
+bool bitEqual(const cv::Mat& x, const cv::Mat& y) {
+  if (x.size() != y.size() || x.type() != y.type()) return false;
+  if (x.data == y.data) return true;
+  const size_t rowBytes = static_cast<size_t>(x.cols) * x.elemSize();
+  for (int r = 0; r < x.rows; ++r)
+    if (std::memcmp(x.ptr(r), y.ptr(r), rowBytes) != 0) return false;
+  return true;
+}
+
 }  // namespace
 
 void decode(const Genome& g, Plan& plan) {
@@ -405,6 +415,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   const bool haveRef = ref != nullptr && ref->valid && ref->genome.nodes.size() == g.nodes.size() &&
                        (m_options.reuse || m_options.skipUnchanged);
   m_same.assign(static_cast<size_t>(n), 0);
+  m_local.assign(static_cast<size_t>(n), 0);
   if (haveRef) {
     const Plan& rp = ref->plan;
     auto srcSame = [&](int a, int b) { return a == b && (a < 0 || m_same[static_cast<size_t>(a)]); };
@@ -419,6 +430,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       const Node& b = ref->genome.nodes[k];
       if (a.function != b.function || rp.selected[k] >= 0) continue;
       if (!readGenesEqual(a, b, fs[a.function].uses)) continue;
+      m_local[k] = 1;
       m_same[k] = srcSame(plan.srcA[k], rp.srcA[k]) && srcSame(plan.srcB[k], rp.srcB[k]);
     }
   }
@@ -440,6 +452,15 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     return;
   }
   const bool reuse = haveRef && m_options.reuse;
+  // Per sample, a node equal to the reference's there makes the nodes it feeds reusable.
+  const bool compare = reuse && m_options.compareOutputs && !ref->screened;
+  const Plan* rp = haveRef ? &ref->plan : nullptr;
+  auto srcHere = [&](int a, int b) { return a == b && (a < 0 || m_here[static_cast<size_t>(a)]); };
+  // With the automatic threshold, the samples at the start of the order whose output equals
+  // the reference's are added to the search only once a sample differs: when none differs the
+  // offspring takes the reference's threshold and score (the same search over the same pixels).
+  bool allEqual = compare;
+  m_deferred.clear();
   // Screening compares with the parent (the reference of an offspring evaluation).
   // With the automatic threshold the bound is taken over every cut still possible.
   const bool autoThreshold = m_options.autoThreshold;
@@ -452,6 +473,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     const Sample& sample = m_samples[s];
     std::vector<cv::Mat>& out = dst.out[s];
     m_transientNodes.clear();
+    if (compare) m_here.assign(static_cast<size_t>(n), 0);
     auto image = [&](int src) -> const cv::Mat& {
       return src >= 0 ? out[static_cast<size_t>(src)] : sample.inputs[static_cast<size_t>(-src - 1)];
     };
@@ -461,7 +483,11 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
         out[k] = sample.inputs[static_cast<size_t>(plan.selected[k])];
         continue;
       }
-      if (reuse && m_same[k] && !ref->out[s][k].empty()) {
+      bool same = reuse && m_same[k];
+      if (compare && !same && m_local[k])
+        same = srcHere(plan.srcA[k], rp->srcA[k]) && srcHere(plan.srcB[k], rp->srcB[k]);
+      if (compare) m_here[k] = same ? 1 : 0;
+      if (same && !ref->out[s][k].empty()) {
         out[k] = ref->out[s][k];
         continue;
       }
@@ -471,20 +497,40 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       const cgprt::Params p{node.p0, node.p1, node.p2, node.gaborFreq, node.gaborOrient};
       bool transient = false;
       out[k] = freeBuffer(static_cast<int>(s), transient);
-      if (transient) m_transientNodes.push_back(i);
       fs[node.function].kernel(a, b, p, out[k], m_scratch);
       ++m_nodeEvals;
+      if (compare && !same && rp->isActive[k] && !ref->out[s][k].empty() &&
+          bitEqual(out[k], ref->out[s][k])) {
+        out[k] = ref->out[s][k];  // the buffer just written is free again
+        m_here[k] = 1;
+        transient = false;
+      }
+      if (transient) m_transientNodes.push_back(i);
     }
-    if (autoThreshold)
-      m_thresholds.add(out[outNode], sample.mask);
-    else {
-      const imaging::Confusion c = confusionAbove(out[outNode], g.threshold, sample.mask);
+    const bool outEqual = compare && m_here[outNode];
+    if (autoThreshold) {
+      // Deferred outputs are the reference's own images (kept by it, never transient).
+      if (allEqual && outEqual && !ref->out[s][outNode].empty()) {
+        m_deferred.push_back(s);
+      } else {
+        if (allEqual)
+          for (size_t d : m_deferred) m_thresholds.add(dst.out[d][outNode], m_samples[d].mask);
+        allEqual = false;
+        m_thresholds.add(out[outNode], sample.mask);
+      }
+    } else {
+      const imaging::Confusion c =
+          outEqual && g.threshold == ref->genome.threshold && ref->confusions[s].tp >= 0
+              ? ref->confusions[s]
+              : confusionAbove(out[outNode], g.threshold, sample.mask);
       dst.confusions[s] = c;
       total += c;
     }
     // Transient buffers serve the next sample: this sample's images of those nodes are gone.
     for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
-    if (screen && step + 1 < m_samples.size()) {
+    // While every output so far equals the reference's (the parent's), no bound can exceed
+    // the parent's fitness: nothing to screen.
+    if (screen && step + 1 < m_samples.size() && !(autoThreshold && allEqual)) {
       const std::int64_t restP = m_restPositives[step + 1], restN = m_restNegatives[step + 1];
       // The margin keeps rounding of the bound from ever rejecting an offspring that ties.
       const double enough = parentFitness + 1e-9;
@@ -501,6 +547,13 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
         return;
       }
     }
+  }
+  if (autoThreshold && allEqual) {
+    dst.genome.threshold = ref->genome.threshold;
+    dst.confusions = ref->confusions;
+    dst.score = ref->score;
+    dst.valid = true;
+    return;
   }
   if (autoThreshold) {
     // The threshold that maximises the training MCC of this output, with the exact count of

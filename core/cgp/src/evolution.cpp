@@ -158,7 +158,7 @@ class EvolutionImpl final : public Evolution {
     }
     // Validation only scores new bests: it keeps no node images (a budget of one byte).
     if (!m_data.validation.empty())
-      m_validation = std::make_unique<Evaluator>(m_data.validation, EvaluatorOptions{true, true, false, 1});
+      m_validation = std::make_unique<Evaluator>(m_data.validation, EvaluatorOptions{.screen = false, .memoryLimitBytes = 1});
   }
 
   /// Evaluator options of an island: screening as set, memoryLimit shared by the islands.
@@ -224,7 +224,7 @@ class EvolutionImpl final : public Evolution {
         m_best.valid = true;
         m_best.island = best.at("island").get<int>();
         m_best.genome = g.value();
-        Evaluator e(m_data.train, EvaluatorOptions{true, true, false, 1});
+        Evaluator e(m_data.train, EvaluatorOptions{.screen = false, .memoryLimitBytes = 1});
         m_best.train = e.setParent(m_best.genome);
         m_best.genome.inverted = m_best.train.inverted;
         m_best.validation = scoreValidation(m_best.genome);
@@ -235,7 +235,7 @@ class EvolutionImpl final : public Evolution {
         m_final.valid = true;
         m_final.island = j.at("final").at("island").get<int>();
         m_final.genome = g.value();
-        Evaluator e(m_data.train, EvaluatorOptions{true, true, false, 1});
+        Evaluator e(m_data.train, EvaluatorOptions{.screen = false, .memoryLimitBytes = 1});
         m_final.train = e.setParent(m_final.genome);
         m_final.genome.inverted = m_final.train.inverted;
         m_final.validation = scoreValidation(m_final.genome);

@@ -42,6 +42,12 @@ struct EvaluatorOptions {
   /// Choose each genome's threshold from its output (ThresholdSearch) and write it into the
   /// genome's threshold gene instead of using the gene (engine 2's "auto" threshold).
   bool autoThreshold = false;
+  /// With reuse: compare each recomputed node's image with the parent's image of that node on
+  /// the same sample (bit for bit, stopping at the first difference); where they are equal the
+  /// node counts as unchanged on that sample, so the nodes it feeds are reused too, and an
+  /// output equal to the parent's on every sample takes the parent's score (an offspring whose
+  /// change is masked downstream, e.g. by a threshold, costs only the nodes up to the mask).
+  bool compareOutputs = true;
 };
 
 /// The genes of `node` as the kernel of its function reads them: two nodes of one function with
@@ -142,6 +148,10 @@ class Evaluator {
   std::vector<cv::Mat> m_spare;              ///< owned buffers of no sample (taken by eviction)
   std::size_t m_poolBuffers = 0, m_maxPoolBuffers = 0, m_imageBytes = 0;
   std::vector<std::uint8_t> m_same;          ///< per node: equals the reference's output
+  /// per node: same function and read genes as the reference's active node (sources aside)
+  std::vector<std::uint8_t> m_local;
+  std::vector<std::uint8_t> m_here;          ///< per node: equals the reference's on this sample
+  std::vector<size_t> m_deferred;            ///< samples whose output equals the reference's
   ThresholdSearch m_thresholds;              ///< the automatic threshold, fed image by image
   std::vector<int> m_transientNodes;         ///< nodes of the current sample in m_transient
   std::vector<size_t> m_order;               ///< evaluation order of the samples
