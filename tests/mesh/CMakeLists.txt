@@ -4,7 +4,8 @@ handeye_warnings(test_mesh)
 add_test(NAME mesh COMMAND test_mesh)
 
 add_executable(test_meshvtk test_meshvtk.cpp)
-target_link_libraries(test_meshvtk PRIVATE handeye::meshvtk handeye::mesh opencv_imgcodecs GTest::gtest_main)
+find_package(X11 REQUIRED)
+target_link_libraries(test_meshvtk PRIVATE handeye::meshvtk handeye::mesh opencv_imgcodecs X11::X11 GTest::gtest_main)
 handeye_warnings(test_meshvtk)
 add_test(NAME meshvtk COMMAND test_meshvtk)
 

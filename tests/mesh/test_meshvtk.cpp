@@ -9,10 +9,17 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+
+#include <X11/Xlib.h>  // last: its macros (None, Status, Bool) would clash with the headers above
 
 using namespace handeye;
 namespace fs = std::filesystem;
@@ -58,6 +65,67 @@ TEST(Display, StartsItsOwnXvfbWithoutDisplay) {
   auto again = meshvtk::ensureDisplay();
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(*again, *r);
+}
+
+// Run by OwnXvfbEndsWithTheProcessEvenWhenKilled in a process of its own: starts its Xvfb,
+// prints the display and waits to be killed.
+TEST(Display, DISABLED_HelperHoldsItsOwnDisplay) {
+  if (std::getenv("HANDEYE_DISPLAY_HELPER") == nullptr) GTEST_SKIP();
+  unsetenv("DISPLAY");
+  auto r = meshvtk::ensureDisplay();
+  ASSERT_TRUE(r.ok()) << r.message();
+  std::printf("\nDISPLAY %s\n", r->c_str());
+  std::fflush(stdout);
+  for (;;) pause();
+}
+
+namespace {
+bool canOpenDisplay(const std::string& name) {
+  Display* d = XOpenDisplay(name.c_str());
+  if (d == nullptr) return false;
+  XCloseDisplay(d);
+  return true;
+}
+}  // namespace
+
+// A process killed with SIGKILL runs no exit handler: its Xvfb must not stay behind.
+TEST(Display, OwnXvfbEndsWithTheProcessEvenWhenKilled) {
+  int out[2];
+  ASSERT_EQ(pipe(out), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    dup2(out[1], 1);
+    close(out[0]);
+    setenv("HANDEYE_DISPLAY_HELPER", "1", 1);
+    execl("/proc/self/exe", "test_meshvtk", "--gtest_also_run_disabled_tests",
+          "--gtest_filter=Display.DISABLED_HelperHoldsItsOwnDisplay", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(out[1]);
+  std::string text, name;
+  pollfd p{out[0], POLLIN, 0};
+  for (int waited = 0; waited < 300 && name.empty(); ++waited) {  // up to 30 s
+    if (poll(&p, 1, 100) <= 0) continue;
+    char buf[256];
+    const ssize_t n = read(out[0], buf, sizeof buf);
+    if (n <= 0) break;
+    text.append(buf, std::size_t(n));
+    const auto at = text.find("DISPLAY :");
+    if (at != std::string::npos && text.find('\n', at) != std::string::npos)
+      name = text.substr(at + 8, text.find('\n', at) - at - 8);
+  }
+  close(out[0]);
+  ASSERT_FALSE(name.empty()) << text;
+  EXPECT_TRUE(canOpenDisplay(name)) << name;
+  kill(child, SIGKILL);
+  waitpid(child, nullptr, 0);
+  bool gone = false;
+  for (int waited = 0; waited < 100 && !gone; ++waited) {  // up to 10 s
+    gone = !canOpenDisplay(name);
+    if (!gone) usleep(100000);
+  }
+  EXPECT_TRUE(gone) << "the Xvfb on " << name << " outlived the killed process";
 }
 
 TEST(MeshIo, EveryFormatReadsBackTheSameMesh) {

@@ -17,7 +17,12 @@ namespace handeye::meshvtk {
 
 namespace {
 
-pid_t g_xvfb = -1;
+// The Xvfb is started by a small watchdog process (a fork of this one): it holds the read end
+// of g_life and stops the Xvfb when every write end is closed, that is when this process ends in
+// any way (exit, crash, SIGKILL) or stopXvfb() closes it. A direct child would outlive a killed
+// process; PR_SET_PDEATHSIG would follow the thread that forked, not the process.
+pid_t g_watchdog = -1;
+int g_life = -1;
 std::mutex g_lock;
 
 bool canOpen(const char* name) {
@@ -29,11 +34,12 @@ bool canOpen(const char* name) {
 }
 
 void stopXvfb() {
-  if (g_xvfb > 0) {
-    kill(g_xvfb, SIGTERM);
+  if (g_watchdog > 0) {
+    close(g_life);  // the watchdog stops the Xvfb and exits
+    g_life = -1;
     int status = 0;
-    waitpid(g_xvfb, &status, 0);
-    g_xvfb = -1;
+    waitpid(g_watchdog, &status, 0);
+    g_watchdog = -1;
   }
 }
 
@@ -54,7 +60,7 @@ std::string findInPath(const char* exe) {
 
 }  // namespace
 
-bool startedOwnDisplay() { return g_xvfb > 0; }
+bool startedOwnDisplay() { return g_watchdog > 0; }
 
 Result<std::string> ensureDisplay() {
   std::lock_guard<std::mutex> guard(g_lock);
@@ -65,20 +71,49 @@ Result<std::string> ensureDisplay() {
   const std::string xvfb = findInPath("Xvfb");
   if (xvfb.empty()) return fail("no display: " + why + " and Xvfb is not installed (Debian package xvfb)");
 
-  int fds[2];
+  stopXvfb();  // an Xvfb of ours whose display cannot be opened any more
+  int fds[2], life[2];
   if (pipe(fds) != 0) return fail("no display: " + why + " and no pipe to start Xvfb: " + std::strerror(errno));
+  if (pipe(life) != 0) {
+    const std::string error = std::strerror(errno);
+    close(fds[0]), close(fds[1]);
+    return fail("no display: " + why + " and no pipe to start Xvfb: " + error);
+  }
+  // Only the watchdog may hold the read end; the write end stays in this process alone.
+  fcntl(life[0], F_SETFD, FD_CLOEXEC);
+  fcntl(life[1], F_SETFD, FD_CLOEXEC);
+  // Everything the children use is prepared here: after fork() in a process with threads only
+  // async-signal-safe calls are allowed.
+  const std::string fd = std::to_string(fds[1]);
   const pid_t pid = fork();
-  if (pid < 0) return fail("no display: " + why + " and Xvfb cannot be started: " + std::strerror(errno));
-  if (pid == 0) {
+  if (pid < 0) {
+    const std::string error = std::strerror(errno);
+    close(fds[0]), close(fds[1]), close(life[0]), close(life[1]);
+    return fail("no display: " + why + " and Xvfb cannot be started: " + error);
+  }
+  if (pid == 0) {  // the watchdog; it and the Xvfb keep no terminal or pipe of ours open
     close(fds[0]);
+    close(life[1]);
     const int devnull = open("/dev/null", O_RDWR);
     if (devnull >= 0) dup2(devnull, 0), dup2(devnull, 1), dup2(devnull, 2);
-    const std::string fd = std::to_string(fds[1]);
-    execl(xvfb.c_str(), "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1920x1200x24", "-nolisten", "tcp",
-          "-noreset", static_cast<char*>(nullptr));
-    _exit(127);
+    const pid_t server = fork();
+    if (server == 0) {
+      close(life[0]);
+      execl(xvfb.c_str(), "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1920x1200x24", "-nolisten",
+            "tcp", "-noreset", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    close(fds[1]);
+    if (server < 0) _exit(127);
+    char c;
+    while (read(life[0], &c, 1) < 0 && errno == EINTR) {
+    }
+    kill(server, SIGTERM);
+    waitpid(server, nullptr, 0);
+    _exit(0);
   }
   close(fds[1]);
+  close(life[0]);
   // Xvfb writes the display number and a newline once it accepts connections.
   std::string number;
   pollfd p{fds[0], POLLIN, 0};
@@ -92,12 +127,12 @@ Result<std::string> ensureDisplay() {
   }
   close(fds[0]);
   while (!number.empty() && (number.back() == '\n' || number.back() == '\r')) number.pop_back();
+  g_watchdog = pid;
+  g_life = life[1];
   if (number.empty()) {
-    kill(pid, SIGTERM);
-    waitpid(pid, nullptr, 0);
+    stopXvfb();
     return fail("no display: " + why + " and Xvfb did not start within 10 s");
   }
-  g_xvfb = pid;
   static bool registered = false;
   if (!registered) std::atexit(stopXvfb), registered = true;
   const std::string name = ":" + number;

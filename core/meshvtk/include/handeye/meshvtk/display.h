@@ -2,7 +2,8 @@
 // An X display for VTK 9.1 from Debian, which renders only through X (vtkXOpenGLRenderWindow)
 // and aborts without one. ensureDisplay() checks $DISPLAY with XOpenDisplay and, when it is not
 // set or cannot be opened, starts a private Xvfb (`Xvfb -displayfd`), points $DISPLAY at it for
-// this process and stops it at exit. It never aborts: failure is one line.
+// this process and stops it when the process ends, however it ends (a watchdog process stops the
+// Xvfb once this process is gone, even after SIGKILL). It never aborts: failure is one line.
 
 #include <handeye/common/result.h>
 
