@@ -585,6 +585,122 @@ TEST(Evaluator, ComparingOutputsChangesNoScore) {
   EXPECT_LT(kernelsOn, kernelsOff);
 }
 
+// One image's score for the per-image fitness: MCC, or 2 * accuracy - 1 on a one-class mask;
+// inverting the prediction flips its sign either way.
+TEST(PerImage, ImageScoreAndItsSign) {
+  auto conf = [](std::int64_t tp, std::int64_t fp, std::int64_t fn, std::int64_t tn) {
+    imaging::Confusion c;
+    c.tp = tp, c.fp = fp, c.fn = fn, c.tn = tn;
+    return c;
+  };
+  EXPECT_DOUBLE_EQ(imageScore(conf(0, 0, 0, 100)), 1.0);    // all background, none predicted
+  EXPECT_DOUBLE_EQ(imageScore(conf(0, 100, 0, 0)), -1.0);   // all background, all predicted
+  EXPECT_DOUBLE_EQ(imageScore(conf(0, 25, 0, 75)), 0.5);
+  EXPECT_DOUBLE_EQ(imageScore(conf(40, 0, 0, 0)), 1.0);     // all foreground, all predicted
+  EXPECT_DOUBLE_EQ(imageScore(conf(10, 5, 3, 82)), imaging::mcc(conf(10, 5, 3, 82)));
+  for (const imaging::Confusion& c : {conf(0, 25, 0, 75), conf(10, 5, 3, 82), conf(7, 0, 0, 0)})
+    EXPECT_DOUBLE_EQ(imageScore(conf(c.fn, c.tn, c.tp, c.fp)), -imageScore(c));
+  // The mean, and inversion when it is negative: a filter right on one image and inverted on
+  // two scores as their inversion.
+  const Score s = scorePerImage({conf(10, 0, 0, 90), conf(0, 10, 90, 0), conf(0, 10, 90, 0)});
+  EXPECT_TRUE(s.inverted);
+  EXPECT_NEAR(s.mcc, 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(s.fitness, 2.0 / 3.0, 1e-12);
+  EXPECT_EQ(s.confusion.tp, 180);  // the pooled confusion of the inverted prediction
+}
+
+// The evaluator's per-image fitness is the mean of each image's score, with the gene threshold
+// and with the automatic one (whose cut is the pooled search's), and differs from the pooled.
+TEST(PerImage, EvaluatorScoresTheMeanOfEachImage) {
+  const Dataset d = dataset(4, 0, 23, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  int differs = 0;
+  for (const bool automatic : {false, true}) {
+    EvaluatorOptions per, pooled;
+    per.perImage = true;
+    per.autoThreshold = pooled.autoThreshold = automatic;
+    // A budget of 6 node images for 4 samples: outputs go through transient buffers too.
+    per.memoryLimitBytes = 6 * 32 * 24 * sizeof(float);
+    Rng rng(900);
+    for (int k = 0; k < 40; ++k) {
+      Genome g = randomGenome(*spec, rng);
+      Evaluator a(d.train, per), b(d.train, pooled);
+      const Score s = a.setParent(g);
+      const Score q = b.setParent(g);
+      ASSERT_EQ(s.threshold, q.threshold) << k;  // the same cut
+      Genome plain = g;
+      plain.threshold = s.threshold;
+      plain.inverted = false;
+      std::vector<imaging::Confusion> each;
+      double sum = 0;
+      for (const Sample& sample : d.train) {
+        each.push_back(imaging::confusion(thresholdOutput(plain, runFilter(plain, sample.inputs)), sample.mask));
+        sum += imageScore(each.back());
+      }
+      const double mean = sum / double(d.train.size());
+      ASSERT_NEAR(s.fitness, 1.0 - std::fabs(mean), 1e-12) << k;
+      ASSERT_EQ(s.inverted, mean < 0);
+      ASSERT_EQ(s.fitness, scorePerImage(each).fitness);
+      differs += std::fabs(s.fitness - q.fitness) > 1e-6;
+    }
+  }
+  EXPECT_GT(differs, 10);
+}
+
+// With the gene threshold, screening on the per-image bound decides as full evaluation.
+TEST(PerImage, ScreeningDecidesAsFullEvaluation) {
+  const Dataset d = dataset(6, 0, 29, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  p.threshold = "gene";
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  int screenedSeen = 0;
+  for (int trace = 0; trace < 4; ++trace) {
+    Rng rng(950 + trace);
+    EvaluatorOptions on, off;
+    on.perImage = off.perImage = true;
+    on.screen = true;
+    Evaluator fast(d.train, on), full(d.train, off);
+    Genome parent = randomGenome(*spec, rng);
+    fast.setParent(parent);
+    full.setParent(parent);
+    for (int gen = 0; gen < 60; ++gen) {
+      double best = 2.0;
+      Genome bestChild;
+      for (int k = 0; k < 4; ++k) {
+        const Genome child = mutate(parent, *spec, rng);
+        bool screened = false;
+        const Score a = fast.evaluate(child, nullptr, &screened);
+        const Score b = full.evaluate(child);
+        if (screened) {
+          ++screenedSeen;
+          ASSERT_GT(a.fitness, fast.parentScore().fitness);
+          ASSERT_LE(a.fitness, b.fitness + 1e-12);  // a lower bound of the full fitness
+        } else {
+          ASSERT_EQ(a.fitness, b.fitness);
+        }
+        if (b.fitness <= best) {
+          best = b.fitness;
+          bestChild = child;
+          fast.keepLast();
+          full.keepLast();
+        }
+      }
+      if (best <= full.parentScore().fitness) {
+        fast.acceptKept();
+        full.acceptKept();
+        parent = bestChild;
+        ASSERT_EQ(fast.parentScore().fitness, full.parentScore().fitness);
+      }
+    }
+  }
+  EXPECT_GT(screenedSeen, 0);
+}
+
 // Steady state allocates no node images: re-evaluating the same offspring reuses the pool.
 TEST(Evaluator, SteadyStateReusesBuffers) {
   const Dataset d = dataset(2, 0, 13, {32, 24});

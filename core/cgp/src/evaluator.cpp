@@ -276,6 +276,36 @@ Score scoreConfusion(const imaging::Confusion& confusion) {
   return s;
 }
 
+double imageScore(const imaging::Confusion& c) {
+  const std::int64_t all = c.tp + c.tn + c.fp + c.fn;
+  if (all == 0) return 0.0;
+  if (c.tp + c.fn == 0 || c.tn + c.fp == 0) return 2.0 * double(c.tp + c.tn) / double(all) - 1.0;
+  return imaging::mcc(c);
+}
+
+Score scorePerImage(const std::vector<imaging::Confusion>& perSample) {
+  imaging::Confusion pooled;
+  double sum = 0.0;
+  for (const imaging::Confusion& c : perSample) {
+    pooled += c;
+    sum += imageScore(c);
+  }
+  const double m = perSample.empty() ? 0.0 : sum / double(perSample.size());
+  Score s;
+  if (m < 0) {
+    s.inverted = true;
+    std::swap(pooled.tp, pooled.fn);
+    std::swap(pooled.fp, pooled.tn);
+  }
+  s.mcc = std::min(1.0, std::fabs(m));
+  s.fitness = 1.0 - s.mcc;
+  s.confusion = pooled;
+  s.iou = imaging::iou(pooled);
+  s.precision = imaging::precision(pooled);
+  s.recall = imaging::recall(pooled);
+  return s;
+}
+
 Score scoreGenome(const Genome& genome, const std::vector<Sample>& samples) {
   Genome g = genome;
   g.inverted = false;
@@ -461,10 +491,13 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   // offspring takes the reference's threshold and score (the same search over the same pixels).
   bool allEqual = compare;
   m_deferred.clear();
+  m_heldOutputs.clear();
   // Screening compares with the parent (the reference of an offspring evaluation).
   // With the automatic threshold the bound is taken over every cut still possible.
   const bool autoThreshold = m_options.autoThreshold;
-  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid;
+  const bool perImage = m_options.perImage;
+  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid && !(perImage && autoThreshold);
+  double signedSum = 0.0;  // of imageScore() over the samples scored (per-image fitness)
   if (autoThreshold) m_thresholds.reset();
   const double parentFitness = screen ? m_parent.score.fitness : 0.0;
   imaging::Confusion total;
@@ -525,17 +558,30 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
               : confusionAbove(out[outNode], g.threshold, sample.mask);
       dst.confusions[s] = c;
       total += c;
+      if (perImage) signedSum += imageScore(c);
     }
     // Transient buffers serve the next sample: this sample's images of those nodes are gone.
-    for (int i : m_transientNodes) out[static_cast<size_t>(i)].release();
+    // The per-image fitness with the automatic threshold counts every output again at the cut
+    // chosen at the end: transient outputs stay until then (one extra buffer per sample).
+    for (int i : m_transientNodes) {
+      if (perImage && autoThreshold && static_cast<size_t>(i) == outNode) {
+        m_heldOutputs.push_back(s);
+        continue;
+      }
+      out[static_cast<size_t>(i)].release();
+    }
     // While every output so far equals the reference's (the parent's), no bound can exceed
     // the parent's fitness: nothing to screen.
     if (screen && step + 1 < m_samples.size() && !(autoThreshold && allEqual)) {
       const std::int64_t restP = m_restPositives[step + 1], restN = m_restNegatives[step + 1];
       // The margin keeps rounding of the bound from ever rejecting an offspring that ties.
       const double enough = parentFitness + 1e-9;
-      const double bound = autoThreshold ? m_thresholds.fitnessBound(restP, restN, enough)
-                                         : fitnessBound(total, restP, restN);
+      // Per image: each remaining image adds a score in [-1, 1].
+      const double rest = double(m_samples.size() - step - 1);
+      const double bound =
+          autoThreshold ? m_thresholds.fitnessBound(restP, restN, enough)
+          : perImage    ? 1.0 - std::min(1.0, (std::fabs(signedSum) + rest) / double(m_samples.size()))
+                        : fitnessBound(total, restP, restN);
       if (bound > enough) {
         dst.score = Score{};
         dst.score.fitness = bound;
@@ -561,8 +607,13 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     const ThresholdSearch::Best cut = m_thresholds.best();
     dst.genome.threshold = cut.threshold;
     total = cut.confusion;
+    if (perImage) {
+      for (size_t s = 0; s < m_samples.size(); ++s)
+        dst.confusions[s] = confusionAbove(dst.out[s][outNode], cut.threshold, m_samples[s].mask);
+      for (size_t s : m_heldOutputs) dst.out[s][outNode].release();
+    }
   }
-  dst.score = scoreConfusion(total);
+  dst.score = perImage ? scorePerImage(dst.confusions) : scoreConfusion(total);
   dst.score.threshold = dst.genome.threshold;
   dst.valid = true;
 }

@@ -158,12 +158,23 @@ class EvolutionImpl final : public Evolution {
     }
     // Validation only scores new bests: it keeps no node images (a budget of one byte).
     if (!m_data.validation.empty())
-      m_validation = std::make_unique<Evaluator>(m_data.validation, EvaluatorOptions{.screen = false, .memoryLimitBytes = 1});
+      m_validation = std::make_unique<Evaluator>(m_data.validation, scoringOptions());
+  }
+
+  /// Evaluator options for scoring single genomes (validation, restored bests): no screening
+  /// and no node images kept (a budget of one byte).
+  EvaluatorOptions scoringOptions() const {
+    EvaluatorOptions o;
+    o.screen = false;
+    o.memoryLimitBytes = 1;
+    o.perImage = m_params.fitness == "per-image";
+    return o;
   }
 
   /// Evaluator options of an island: screening as set, memoryLimit shared by the islands.
   EvaluatorOptions islandOptions() const {
     EvaluatorOptions o;
+    o.perImage = m_params.fitness == "per-image";
     o.screen = m_params.screening == "exact";  // with the gene or the automatic threshold
     o.autoThreshold = m_params.threshold == "auto";
     o.memoryLimitBytes = m_params.memoryLimit == 0
@@ -224,7 +235,7 @@ class EvolutionImpl final : public Evolution {
         m_best.valid = true;
         m_best.island = best.at("island").get<int>();
         m_best.genome = g.value();
-        Evaluator e(m_data.train, EvaluatorOptions{.screen = false, .memoryLimitBytes = 1});
+        Evaluator e(m_data.train, scoringOptions());
         m_best.train = e.setParent(m_best.genome);
         m_best.genome.inverted = m_best.train.inverted;
         m_best.validation = scoreValidation(m_best.genome);
@@ -235,7 +246,7 @@ class EvolutionImpl final : public Evolution {
         m_final.valid = true;
         m_final.island = j.at("final").at("island").get<int>();
         m_final.genome = g.value();
-        Evaluator e(m_data.train, EvaluatorOptions{.screen = false, .memoryLimitBytes = 1});
+        Evaluator e(m_data.train, scoringOptions());
         m_final.train = e.setParent(m_final.genome);
         m_final.genome.inverted = m_final.train.inverted;
         m_final.validation = scoreValidation(m_final.genome);

@@ -59,6 +59,9 @@ const std::vector<Setting>& settings() {
       {"selection", "selection", "Final filter", &P::selection, 0, 0, {"validation", "train"},
        "validation: of the new bests, the one with the best validation MCC; train: the last "
        "(best training fitness)", "train"},
+      {"fitness", "fitness", "Fitness", &P::fitness, 0, 0, {"pooled", "per-image"},
+       "pooled: 1 - |MCC| of all pixels together; per-image: 1 - |mean of each image's MCC| (every "
+       "image counts the same; no screening with the automatic threshold)", "pooled"},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

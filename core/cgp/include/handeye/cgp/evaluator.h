@@ -48,6 +48,12 @@ struct EvaluatorOptions {
   /// output equal to the parent's on every sample takes the parent's score (an offspring whose
   /// change is masked downstream, e.g. by a threshold, costs only the nodes up to the mask).
   bool compareOutputs = true;
+  /// Fitness from the mean of each sample's MCC instead of the MCC of all pixels pooled (each
+  /// image counts the same, however many pixels or how much foreground it has); see
+  /// scorePerImage(). With the automatic threshold the cut still maximises the pooled MCC (the
+  /// one-pass search is pooled by construction) and screening is off: no bound over every cut
+  /// of each image's MCC is known without a histogram per image.
+  bool perImage = false;
 };
 
 /// The genes of `node` as the kernel of its function reads them: two nodes of one function with
@@ -152,6 +158,7 @@ class Evaluator {
   std::vector<std::uint8_t> m_local;
   std::vector<std::uint8_t> m_here;          ///< per node: equals the reference's on this sample
   std::vector<size_t> m_deferred;            ///< samples whose output equals the reference's
+  std::vector<size_t> m_heldOutputs;         ///< samples whose transient output waits for the cut
   ThresholdSearch m_thresholds;              ///< the automatic threshold, fed image by image
   std::vector<int> m_transientNodes;         ///< nodes of the current sample in m_transient
   std::vector<size_t> m_order;               ///< evaluation order of the samples
@@ -169,5 +176,13 @@ class Evaluator {
 imaging::Confusion confusionAbove(const cv::Mat& output, double threshold, const cv::Mat& mask);
 /// Turns a summed confusion into a Score (fitness = 1 - |MCC|, inverted when MCC < 0).
 Score scoreConfusion(const imaging::Confusion& c);
+/// One image's signed score for the per-image fitness: its MCC, or 2 * accuracy - 1 when its
+/// mask holds one class only (MCC is undefined there; this keeps such images counting, in
+/// [-1, 1], with the sign flipping as MCC's does when the prediction is inverted).
+double imageScore(const imaging::Confusion& c);
+/// The per-image fitness: m = the mean of imageScore() over the samples, fitness = 1 - |m|,
+/// inverted when m < 0 (then every image's prediction is inverted); mcc = |m|; the confusion,
+/// IoU, precision and recall are the pooled ones of the (inverted) prediction.
+Score scorePerImage(const std::vector<imaging::Confusion>& perSample);
 
 }  // namespace handeye::cgp

@@ -72,6 +72,11 @@ struct EvolveParams {
   /// no validation images that is the last new best. "train" (paper): the last new best.
   /// Runs stored before this setting existed read as "train".
   std::string selection = "validation";
+  /// "pooled" (paper): fitness 1 - |MCC| of all training pixels together; "per-image": 1 - |the
+  /// mean of each image's MCC| (scorePerImage), so that every image counts the same, for the
+  /// training and the validation images alike. With the automatic threshold the cut still
+  /// maximises the pooled MCC, and screening is off.
+  std::string fitness = "pooled";
 };
 
 /// Index of the final filter among a run's new bests, in order, given their validation MCCs
