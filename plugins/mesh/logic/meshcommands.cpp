@@ -228,39 +228,19 @@ int importCommand(const QStringList& args, api::CommandIO& io) {
   inv.positional("PROJECT", "project file", "PROJECT");
   inv.positional("DIR", "recording folder, or a folder of recording folders", "DIR");
   if (auto rc = inv.parse(args, 2, 2)) return *rc;
-  const fs::path dir = s(inv.pos()[1]);
-  if (!fs::is_directory(dir)) return inv.error("recording folder '" + dir.string() + "' does not exist");
-  std::vector<fs::path> folders;
-  if (fs::exists(dir / "views.csv")) {
-    folders.push_back(dir);
-  } else {
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.is_directory() && fs::exists(e.path() / "views.csv")) folders.push_back(e.path());
-    std::sort(folders.begin(), folders.end());
-    if (folders.empty())
-      return inv.error("'" + dir.string() + "' has no views.csv and no recording folders with one");
-  }
-  std::vector<mesh::Recording> recs;
-  for (const auto& f : folders) {
-    auto r = mesh::readRecording(f);
-    if (!r) return inv.error(r.message());
-    recs.push_back(std::move(*r));
-  }
   auto proj = openProject(inv.pos()[0], false);
   if (!proj) return inv.error(proj.message());
-  json out = json::array();
-  auto stored = (*proj)->transaction([&]() -> Result<void> {
-    for (const auto& r : recs) {
-      HANDEYE_TRY(id, storeRecording(**proj, r, "imported"));
-      out.push_back({{"id", *id}, {"name", r.name}, {"object", r.object}, {"views", r.views.size()},
-                     {"ground_truth_points", r.groundTruth.size()}});
-    }
-    return success();
-  });
-  if (!stored) return inv.error(stored.message());
-  if (io.json) inv.printJson({{"recordings", out}});
-  else
-    for (const auto& r : recs) io.out << "imported " << q(r.name) << " (" << r.views.size() << " views, object " << q(r.object) << ")\n";
+  auto recs = importRecordings(**proj, fs::path(s(inv.pos()[1])));
+  if (!recs) return inv.error(recs.message());
+  if (io.json) {
+    json out = json::array();
+    for (const auto& r : *recs)
+      out.push_back({{"id", r.id}, {"name", r.name}, {"object", r.object}, {"views", r.views},
+                     {"ground_truth_points", r.groundTruthPoints}});
+    inv.printJson({{"recordings", out}});
+  } else {
+    for (const auto& r : *recs) io.out << "imported " << q(r.name) << " (" << r.views << " views, object " << q(r.object) << ")\n";
+  }
   return 0;
 }
 

@@ -38,6 +38,38 @@ Result<Id> storeRecording(project::Project& p, const mesh::Recording& rec, const
   return meshrecords::storeRecording(p, rec, source);
 }
 
+Result<std::vector<ImportedRecording>> importRecordings(project::Project& p, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return fail("recording folder '" + dir.string() + "' does not exist");
+  std::vector<fs::path> folders;
+  if (fs::exists(dir / "views.csv", ec)) {
+    folders.push_back(dir);
+  } else {
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (e.is_directory() && fs::exists(e.path() / "views.csv")) folders.push_back(e.path());
+    if (ec) return fail("cannot list '" + dir.string() + "': " + ec.message());
+    std::sort(folders.begin(), folders.end());
+    if (folders.empty()) return fail("'" + dir.string() + "' has no views.csv and no recording folders with one");
+  }
+  std::vector<mesh::Recording> recs;
+  for (const auto& f : folders) {
+    auto r = mesh::readRecording(f);
+    if (!r) return fail(r.message());
+    recs.push_back(std::move(*r));
+  }
+  std::vector<ImportedRecording> out;
+  auto stored = p.transaction([&]() -> Result<void> {
+    for (const auto& r : recs) {
+      HANDEYE_TRY(id, storeRecording(p, r, "imported"));
+      out.push_back({*id, r.name, r.object, r.views.size(), r.groundTruth.size()});
+    }
+    return success();
+  });
+  if (!stored) return fail(stored.message());
+  return out;
+}
+
 Result<mesh::Recording> loadRecording(project::Project& p, Id id) { return meshrecords::loadRecording(p, id); }
 
 Result<std::vector<mesh::MeshPoint>> recordingPoints(const mesh::Recording& rec, const mesh::ViewParams& params,

@@ -12,6 +12,7 @@
 #include <handeye/meshvtk/render.h>
 #include <handeye/project/project.h>
 
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +23,18 @@ using project::Id;
 
 /// Stores a recording (PNG-encoded views). source: "simulated" or "imported".
 Result<Id> storeRecording(project::Project& p, const mesh::Recording& rec, const std::string& source);
+
+/// A recording stored by importRecordings().
+struct ImportedRecording {
+  Id id = 0;
+  std::string name, object;
+  std::size_t views = 0, groundTruthPoints = 0;
+};
+/// Imports `dir`: one recording folder (images/, masks/, views.csv, optionally
+/// ground_truth.xyz, gt_masks/, approach.csv, recording.json) or a folder of them, in name
+/// order. Every folder is read and checked first, then all are stored in one transaction: a bad
+/// folder is an error naming it and stores nothing. A recording is named after its folder.
+Result<std::vector<ImportedRecording>> importRecordings(project::Project& p, const std::filesystem::path& dir);
 
 /// Reads a stored recording back into core/mesh's form.
 Result<mesh::Recording> loadRecording(project::Project& p, Id recording);

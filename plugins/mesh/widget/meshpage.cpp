@@ -7,6 +7,8 @@
 
 #include <QCheckBox>
 #include <QComboBox>
+#include <QDir>
+#include <QFileDialog>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QListWidget>
@@ -30,6 +32,10 @@ MeshPage::MeshPage(api::HostContext* host, QWidget* parent) : QWidget(parent), m
   row->addWidget(m_method);
   row->addWidget(m_fuse);
   l->addLayout(row);
+  m_import = new QPushButton(tr("Import recordings..."));
+  m_import->setToolTip(tr("A recording folder (images/, masks/, views.csv; optionally ground_truth.xyz, "
+                          "gt_masks/, approach.csv) or a folder of them"));
+  l->addWidget(m_import);
   m_cameras = new QCheckBox(tr("Show camera poses"));
   l->addWidget(m_cameras);
   m_info = new QLabel;
@@ -51,6 +57,10 @@ MeshPage::MeshPage(api::HostContext* host, QWidget* parent) : QWidget(parent), m
 
   connect(m_list, &QListWidget::currentRowChanged, this, [this] { showSelected(); });
   connect(m_fuse, &QPushButton::clicked, this, [this] { fuseAll(); });
+  connect(m_import, &QPushButton::clicked, this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Import recordings"), QDir::homePath());
+    if (!dir.isEmpty()) importFrom(dir);
+  });
   connect(m_cameras, &QCheckBox::toggled, this, [this](bool on) {
     m_view->state().showCameras = on;
     m_view->rerender();
@@ -67,6 +77,7 @@ void MeshPage::reload() {
   m_list->blockSignals(false);
   const QString path = m_host ? m_host->projectPath() : QString();
   m_fuse->setEnabled(!path.isEmpty());
+  m_import->setEnabled(!path.isEmpty());
   if (path.isEmpty()) {
     m_info->setText(tr("No project open"));
     m_view->clear();
@@ -93,7 +104,7 @@ void MeshPage::reload() {
   }
   m_list->blockSignals(false);
   if (meshes->empty()) {
-    m_info->setText(tr("No meshes yet: simulate or import recordings (handeye mesh simulate / import), then fuse"));
+    m_info->setText(tr("No meshes yet: import recordings (or simulate them: handeye mesh simulate), then fuse"));
     m_view->clear();
     return;
   }
@@ -128,6 +139,33 @@ void MeshPage::showSelected() {
   m_info->setText(QString::fromStdString(scene->caption));
   const QString err = m_view->setScene(*scene);
   if (!err.isEmpty()) m_info->setText(err);
+}
+
+bool MeshPage::importFrom(const QString& dir) {
+  if (!m_host || m_host->projectPath().isEmpty()) return false;
+  auto p = project::Project::open(m_host->projectPath().toStdString(), false);
+  if (!p) {
+    m_info->setText(QString::fromStdString(p.message()));
+    return false;
+  }
+  auto recs = importRecordings(**p, dir.toStdString());
+  if (!recs) {
+    const QString error = tr("Nothing imported: %1").arg(QString::fromStdString(recs.message()));
+    m_info->setText(error);
+    m_host->showStatus(error);
+    return false;
+  }
+  QStringList names;
+  for (const auto& r : *recs) names << QString::fromStdString(r.name);
+  const QString done = (recs->size() == 1 ? tr("imported 1 recording: %1; fuse it to make a mesh")
+                                           : tr("imported %1 recordings: %2; fuse them to make meshes")
+                                                 .arg(recs->size()))
+                           .arg(names.join(QStringLiteral(", ")));
+  p->reset();  // close before reload() opens the project again
+  reload();
+  m_info->setText(done);
+  m_host->showStatus(done);
+  return true;
 }
 
 void MeshPage::fuseAll() {

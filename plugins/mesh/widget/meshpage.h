@@ -1,6 +1,7 @@
 #pragma once
-// The Mesh page: the project's meshes (newest first), fuse all recordings with a method, and the
-// 3D view of the selected mesh with its numbers and what a click picked.
+// The Mesh page: the project's meshes (newest first), import recording folders, fuse all
+// recordings with a method, and the 3D view of the selected mesh with its numbers and what a
+// click picked.
 
 #include <handeye/api/hostcontext.h>
 
@@ -24,6 +25,9 @@ class MeshPage : public QWidget {
   void reload();
   /// Fuses every recording with the method in the combo box (on this thread) and reloads.
   void fuseAll();
+  /// Imports a recording folder or a folder of them (what "Import recordings..." does after its
+  /// folder dialog): all or nothing; the outcome or the error is shown in info(). True on success.
+  bool importFrom(const QString& dir);
   /// Shows mesh `id` in the view; false when it is not listed.
   bool selectMesh(qint64 id);
 
@@ -33,6 +37,7 @@ class MeshPage : public QWidget {
   QLabel* pickLabel() const { return m_pick; }
   QComboBox* methodBox() const { return m_method; }
   QPushButton* fuseButton() const { return m_fuse; }
+  QPushButton* importButton() const { return m_import; }
 
  private:
   void showSelected();
@@ -40,6 +45,7 @@ class MeshPage : public QWidget {
   QListWidget* m_list;
   QComboBox* m_method;
   QPushButton* m_fuse;
+  QPushButton* m_import;
   QCheckBox* m_cameras;
   QLabel* m_info;
   QLabel* m_pick;

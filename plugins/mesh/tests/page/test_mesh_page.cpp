@@ -1,16 +1,18 @@
 // The Mesh page on a real project: the list shows the stored meshes, selecting one renders it with
 // VTK (pixels checked), dragging rotates, the wheel zooms, a click picks, and "Fuse all" stores
-// new meshes (rows checked).
+// new meshes (rows checked); "Import recordings..." stores recording folders all or nothing.
 
 #include "meshlogic.h"
 #include "meshpage.h"
 #include "meshview.h"
 
+#include <handeye/mesh/recording.h>
 #include <handeye/mesh/simulator.h>
 #include <handeye/project/project.h>
 
 #include <QCheckBox>
 #include <QComboBox>
+#include <QFile>
 #include <QLabel>
 #include <QListWidget>
 #include <QPushButton>
@@ -38,6 +40,12 @@ int meshRows(const QString& path) {
   auto p = project::Project::open(path.toStdString(), true);
   auto m = (*p)->meshStore().meshes();
   return m ? int(m->size()) : -1;
+}
+
+int recordingRows(const QString& path) {
+  auto p = project::Project::open(path.toStdString(), true);
+  auto r = (*p)->meshStore().recordings();
+  return r ? int(r->size()) : -1;
 }
 
 int differentPixels(const QImage& a, const QImage& b) {
@@ -139,6 +147,48 @@ class TestMeshPage : public QObject {
     QVERIFY(page.meshList()->item(0)->text().contains("paper"));
     QVERIFY(!m_host.statuses.isEmpty());
     QVERIFY(m_host.statuses.last().contains("fused 2 of 2"));
+  }
+
+  // "Import recordings...": a folder of recording folders is stored in one go, a folder with a
+  // broken recording stores nothing and says which, and the imported recordings fuse.
+  void importsRecordingFoldersAllOrNothing() {
+    MeshPage page(&m_host);
+    page.show();
+    QVERIFY(page.importButton()->isEnabled());
+    const QString good = m_dir.filePath("recs"), broken = m_dir.filePath("broken");
+    for (const char* object : {"bowl", "spam"}) {
+      mesh::SimParams sp;
+      sp.object = object;
+      sp.width = 88, sp.height = 72;
+      sp.groundTruthPoints = 400;
+      auto rec = mesh::simulate(sp, "sim");
+      QVERIFY(rec.ok());
+      const std::string name = std::string(object) + "-imported";
+      QVERIFY(mesh::writeRecording(*rec, (good + "/" + QString::fromStdString(name)).toStdString()).ok());
+      QVERIFY(mesh::writeRecording(*rec, (broken + "/" + QString::fromStdString(name)).toStdString()).ok());
+    }
+    {  // the second recording of `broken` has a views.csv that is not one
+      QFile f(broken + "/spam-imported/views.csv");
+      QVERIFY(f.open(QIODevice::WriteOnly | QIODevice::Truncate));
+      f.write("this is not a views table\n1,2\n");
+    }
+    const int before = recordingRows(m_host.path);
+    QVERIFY(!page.importFrom(broken));
+    QVERIFY2(page.info()->text().startsWith("Nothing imported:"), qPrintable(page.info()->text()));
+    QVERIFY2(page.info()->text().contains("spam-imported"), qPrintable(page.info()->text()));
+    QCOMPARE(recordingRows(m_host.path), before);
+    QVERIFY(!page.importFrom(m_dir.filePath("missing")));
+    QVERIFY(page.info()->text().contains("does not exist"));
+    QCOMPARE(recordingRows(m_host.path), before);
+
+    QVERIFY(page.importFrom(good));
+    QCOMPARE(recordingRows(m_host.path), before + 2);
+    QVERIFY2(page.info()->text().startsWith("imported 2 recordings: bowl-imported, spam-imported"),
+             qPrintable(page.info()->text()));
+    const int meshesBefore = meshRows(m_host.path);
+    QTest::mouseClick(page.fuseButton(), Qt::LeftButton);
+    QCOMPARE(meshRows(m_host.path), meshesBefore + before + 2);
+    QVERIFY(m_host.statuses.last().contains(QStringLiteral("fused %1 of %1").arg(before + 2)));
   }
 };
 
