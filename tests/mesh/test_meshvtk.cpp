@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <utility>
 
 #include <X11/Xlib.h>  // last: its macros (None, Status, Bool) would clash with the headers above
 
@@ -67,43 +68,45 @@ TEST(Display, StartsItsOwnXvfbWithoutDisplay) {
   EXPECT_EQ(*again, *r);
 }
 
-// Run by OwnXvfbEndsWithTheProcessEvenWhenKilled in a process of its own: starts its Xvfb,
-// prints the display and waits to be killed.
+// Run by the tests below in a process of its own: starts its Xvfb, prints the display on
+// stderr and waits to be killed.
 TEST(Display, DISABLED_HelperHoldsItsOwnDisplay) {
   if (std::getenv("HANDEYE_DISPLAY_HELPER") == nullptr) GTEST_SKIP();
   unsetenv("DISPLAY");
   auto r = meshvtk::ensureDisplay();
   ASSERT_TRUE(r.ok()) << r.message();
-  std::printf("\nDISPLAY %s\n", r->c_str());
-  std::fflush(stdout);
+  std::fprintf(stderr, "\nDISPLAY %s\n", r->c_str());
+  std::fflush(stderr);
   for (;;) pause();
 }
 
 namespace {
+
 bool canOpenDisplay(const std::string& name) {
   Display* d = XOpenDisplay(name.c_str());
   if (d == nullptr) return false;
   XCloseDisplay(d);
   return true;
 }
-}  // namespace
 
-// A process killed with SIGKILL runs no exit handler: its Xvfb must not stay behind.
-TEST(Display, OwnXvfbEndsWithTheProcessEvenWhenKilled) {
+// Starts the helper (stdin and stdout closed when `closeStreams`: its pipes then get the
+// lowest numbers) and returns its pid and display ("" when it printed none within 30 s).
+std::pair<pid_t, std::string> startHolder(bool closeStreams, std::string& text) {
   int out[2];
-  ASSERT_EQ(pipe(out), 0);
+  if (pipe(out) != 0) return {-1, ""};
   const pid_t child = fork();
-  ASSERT_GE(child, 0);
   if (child == 0) {
-    dup2(out[1], 1);
+    dup2(out[1], 2);
     close(out[0]);
+    close(out[1]);
+    if (closeStreams) close(0), close(1);
     setenv("HANDEYE_DISPLAY_HELPER", "1", 1);
     execl("/proc/self/exe", "test_meshvtk", "--gtest_also_run_disabled_tests",
           "--gtest_filter=Display.DISABLED_HelperHoldsItsOwnDisplay", static_cast<char*>(nullptr));
     _exit(127);
   }
   close(out[1]);
-  std::string text, name;
+  std::string name;
   pollfd p{out[0], POLLIN, 0};
   for (int waited = 0; waited < 300 && name.empty(); ++waited) {  // up to 30 s
     if (poll(&p, 1, 100) <= 0) continue;
@@ -116,6 +119,16 @@ TEST(Display, OwnXvfbEndsWithTheProcessEvenWhenKilled) {
       name = text.substr(at + 8, text.find('\n', at) - at - 8);
   }
   close(out[0]);
+  return {child, name};
+}
+
+}  // namespace
+
+// A process killed with SIGKILL runs no exit handler: its Xvfb must not stay behind.
+TEST(Display, OwnXvfbEndsWithTheProcessEvenWhenKilled) {
+  std::string text;
+  const auto [child, name] = startHolder(false, text);
+  ASSERT_GT(child, 0);
   ASSERT_FALSE(name.empty()) << text;
   EXPECT_TRUE(canOpenDisplay(name)) << name;
   kill(child, SIGKILL);
@@ -126,6 +139,20 @@ TEST(Display, OwnXvfbEndsWithTheProcessEvenWhenKilled) {
     if (!gone) usleep(100000);
   }
   EXPECT_TRUE(gone) << "the Xvfb on " << name << " outlived the killed process";
+}
+
+// A process started with stdin and stdout closed gets its pipes at 0 and 1: the Xvfb must still
+// start (the children's /dev/null on 0-2 must not overwrite them).
+TEST(Display, OwnXvfbStartsWithTheStandardStreamsClosed) {
+  std::string text;
+  const auto [child, name] = startHolder(true, text);
+  ASSERT_GT(child, 0);
+  EXPECT_FALSE(name.empty()) << text;
+  if (!name.empty()) {
+    EXPECT_TRUE(canOpenDisplay(name)) << name;
+  }
+  kill(child, SIGKILL);
+  waitpid(child, nullptr, 0);
 }
 
 TEST(MeshIo, EveryFormatReadsBackTheSameMesh) {

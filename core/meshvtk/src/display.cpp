@@ -2,6 +2,7 @@
 
 #include <X11/Xlib.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -43,6 +44,15 @@ void stopXvfb() {
   }
 }
 
+// Moves `fd` to a number >= 3 (a process started with a standard stream closed gets pipes
+// there, which the children's dup2 onto 0-2 would overwrite). -1 when it cannot.
+int aboveStandardStreams(int fd) {
+  if (fd >= 3) return fd;
+  const int moved = fcntl(fd, F_DUPFD, 3);
+  close(fd);
+  return moved;
+}
+
 std::string findInPath(const char* exe) {
   const char* path = std::getenv("PATH");
   std::string p = path ? path : "/usr/bin:/bin";
@@ -79,6 +89,12 @@ Result<std::string> ensureDisplay() {
     close(fds[0]), close(fds[1]);
     return fail("no display: " + why + " and no pipe to start Xvfb: " + error);
   }
+  for (int* f : {&fds[0], &fds[1], &life[0], &life[1]}) *f = aboveStandardStreams(*f);
+  if (fds[0] < 0 || fds[1] < 0 || life[0] < 0 || life[1] < 0) {
+    for (int f : {fds[0], fds[1], life[0], life[1]})
+      if (f >= 0) close(f);
+    return fail("no display: " + why + " and no pipe to start Xvfb: " + std::strerror(errno));
+  }
   // Only the watchdog may hold the read end; the write end stays in this process alone.
   fcntl(life[0], F_SETFD, FD_CLOEXEC);
   fcntl(life[1], F_SETFD, FD_CLOEXEC);
@@ -96,6 +112,12 @@ Result<std::string> ensureDisplay() {
     close(life[1]);
     const int devnull = open("/dev/null", O_RDWR);
     if (devnull >= 0) dup2(devnull, 0), dup2(devnull, 1), dup2(devnull, 2);
+    // Nothing else of this process stays open in the watchdog or the Xvfb (project files,
+    // sockets, pipes a caller waits on): only the two pipe ends they use.
+    const unsigned lo = unsigned(std::min(life[0], fds[1])), hi = unsigned(std::max(life[0], fds[1]));
+    if (lo > 3) close_range(3, lo - 1, 0);
+    if (hi > lo + 1) close_range(lo + 1, hi - 1, 0);
+    close_range(hi + 1, ~0U, 0);
     const pid_t server = fork();
     if (server == 0) {
       close(life[0]);
