@@ -330,7 +330,7 @@ void EvolutionPage::onProjectChanged(const QString& path) {
   m_controller.reset();
   m_watchRun = 0;
   m_followNewest = true;
-  m_lastStatRow = m_lastBestRow = 0;
+  forgetWatchedRows();
   m_chart->clear();
   m_grid->setRows({});
   m_code->clear();
@@ -508,7 +508,7 @@ void EvolutionPage::refreshRuns() {
     if (!pick) pick = runs->back().id;
     if (pick != m_watchRun) {
       m_watchRun = pick;
-      m_lastStatRow = m_lastBestRow = 0;
+      forgetWatchedRows();
       m_chart->clear();
       // Show the watched run's class and settings (the next Start evolves the same task).
       (void)showRunSettings(pick);
@@ -567,7 +567,7 @@ void EvolutionPage::watchRun(Id run) {
   (void)showRunSettings(run);
   m_followNewest = false;
   m_watchRun = run;
-  m_lastStatRow = m_lastBestRow = 0;
+  forgetWatchedRows();
   m_lastEvaluations = 0;
   m_evalRate = 0.0;
   m_chart->clear();
@@ -608,9 +608,30 @@ void EvolutionPage::poll() {
     m_chart->addBests(*bests, m_watchHasValidation);
     m_lastBestRow = bests->back().rowId;
     m_latestBest = bests->back();
-    requestPreview(m_watchRun, m_latestBest);
   }
+  updateShownBest();
   updateStatusLine();
+}
+
+void EvolutionPage::forgetWatchedRows() {
+  m_lastStatRow = m_lastBestRow = 0;
+  m_shownBest = project::BestRecord{};
+  m_shownForRow = -1;
+}
+
+void EvolutionPage::updateShownBest() {
+  if (m_lastBestRow == 0) return;
+  const bool final = m_runStatus != QLatin1String("running");
+  if (final == m_shownIsFinal && m_shownForRow == m_lastBestRow && m_shownBest.rowId != 0) return;
+  project::BestRecord shown = m_latestBest;
+  if (final && m_project)
+    if (auto f = finalBestOfRun(*m_project, m_watchRun)) shown = *f;
+  m_shownIsFinal = final;
+  m_shownForRow = m_lastBestRow;
+  if (shown.rowId != m_shownBest.rowId) {
+    m_shownBest = shown;
+    requestPreview(m_watchRun, m_shownBest);
+  }
 }
 
 void EvolutionPage::requestPreview(Id run, const project::BestRecord& best) {
@@ -631,7 +652,7 @@ void EvolutionPage::requestPreview(Id run, const project::BestRecord& best) {
 
 void EvolutionPage::showPreview() {
   Result<BestPreview> result = m_previewWatcher->result();
-  if (m_previewPending) requestPreview(m_watchRun, m_latestBest);
+  if (m_previewPending) requestPreview(m_watchRun, m_shownBest);
   if (!result) {
     m_graphNote->setText(tr("cannot show the best: %1").arg(qs(result.error().message)));
     return;
@@ -682,12 +703,14 @@ void EvolutionPage::updateStatusLine() {
     if (skipped > 0) text += tr(" (+%1 unchanged, skipped)").arg(skipped);
   }
   if (m_evalRate > 0 && m_runStatus == "running") text += tr(" · %1 evaluations/s").arg(m_evalRate, 0, 'f', 0);
-  if (m_lastBestRow > 0) {
-    text += tr(" · best fitness %1 · train MCC %2")
-                .arg(m_latestBest.trainFitness, 0, 'f', 4)
-                .arg(m_latestBest.trainMcc, 0, 'f', 3);
+  if (m_shownBest.rowId != 0) {
+    // A run that is not running reports its final filter (what Apply and Export use).
+    text += (m_shownIsFinal ? tr(" · final filter: fitness %1 · train MCC %2")
+                            : tr(" · best fitness %1 · train MCC %2"))
+                .arg(m_shownBest.trainFitness, 0, 'f', 4)
+                .arg(m_shownBest.trainMcc, 0, 'f', 3);
     // A run without validation images has no validation MCC (stored as 0): say so.
-    text += m_watchHasValidation ? tr(" · validation MCC %1").arg(m_latestBest.validationMcc, 0, 'f', 3)
+    text += m_watchHasValidation ? tr(" · validation MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3)
                                  : tr(" · validation: none");
   }
   m_status->setText(text);
@@ -834,11 +857,11 @@ void EvolutionPage::exportRun() {
 }
 
 Result<int> EvolutionPage::applyToProjectImages(const std::vector<Id>& images) {
-  if (!m_watchRun || m_projectPath.isEmpty() || m_lastBestRow == 0)
+  if (!m_watchRun || m_projectPath.isEmpty() || m_shownBest.rowId == 0)
     return fail("no run with a best filter is shown");
   if (images.empty()) return fail("there are no such images in the project");
   QApplication::setOverrideCursor(Qt::WaitCursor);
-  auto rows = applyPreview(m_projectPath.toStdString(), m_watchRun, m_latestBest.genomeJson, images);
+  auto rows = applyPreview(m_projectPath.toStdString(), m_watchRun, m_shownBest.genomeJson, images);
   QApplication::restoreOverrideCursor();
   if (!rows) return rows.error();
   m_appliedGrid->setRows(*rows);

@@ -128,6 +128,10 @@ class EvolutionPage : public QWidget {
   void showPreview();
   void showRowLarge(int row);
   void updateStatusLine();
+  /// Chooses m_shownBest (see there) and previews it when it changed.
+  void updateShownBest();
+  /// Forgets the watched run's loaded rows (another run or project is watched next).
+  void forgetWatchedRows();
   void updateButtons();
   void setMessage(const QString& text, bool error);
   project::Id selectedRun() const;
@@ -146,7 +150,13 @@ class EvolutionPage : public QWidget {
   bool m_followNewest = true;  // watch whichever run is newest until the user picks one
   std::int64_t m_lastStatRow = 0;
   std::int64_t m_lastBestRow = 0;
-  project::BestRecord m_latestBest;
+  project::BestRecord m_latestBest;  // the newest new best loaded
+  /// The filter the page previews, applies and reports: while the watched run runs, its newest
+  /// new best; once it does not, its final filter (finalBestOfRun: what export and
+  /// `evolve apply` use, the new best with the best validation MCC by default).
+  project::BestRecord m_shownBest;
+  bool m_shownIsFinal = false;
+  std::int64_t m_shownForRow = -1;  // m_lastBestRow when m_shownBest was chosen
   bool m_previewPending = false;
   int m_previewCount = 0;
   std::int64_t m_lastEvaluations = 0;

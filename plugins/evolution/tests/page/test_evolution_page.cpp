@@ -5,6 +5,7 @@
 // the messages for projects that cannot be evolved.
 
 #include "evolutionpage.h"
+#include "bestpreview.h"
 #include "fitnesschart.h"
 #include "resultgrid.h"
 #include "runcontroller.h"
@@ -210,7 +211,7 @@ class TestEvolutionPage : public QObject {
 
     // Apply to all project images: one row per image in the Applied tab, the ground truth
     // where the image has a mask of the class, the thresholded output equal to applying the
-    // stored best genome directly.
+    // run's final filter (it is not running any more) directly.
     QTRY_VERIFY_WITH_TIMEOUT(page.applyButton()->isEnabled(), 5000);
     page.applyTargetBox()->setCurrentIndex(2);
     QTest::mouseClick(page.applyButton(), Qt::LeftButton);
@@ -221,9 +222,9 @@ class TestEvolutionPage : public QObject {
     int withTruth = 0;
     for (const PreviewRow& row : page.appliedGrid()->rows()) withTruth += row.hasTruth ? 1 : 0;
     QCOMPARE(withTruth, static_cast<int>(masks->size()));
-    auto bests = (*p)->bests(run);
-    QVERIFY(bests && !bests->empty());
-    auto genome = cgp::fromJson(bests->back().genomeJson);
+    auto finalBest = finalBestOfRun(**p, run);
+    QVERIFY(finalBest);
+    auto genome = cgp::fromJson(finalBest->genomeJson);
     QVERIFY(genome);
     const PreviewRow& first = page.appliedGrid()->rows().front();
     auto firstInfo = (*p)->imageByName(first.name);
@@ -429,6 +430,83 @@ class TestEvolutionPage : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(status->text().contains(QStringLiteral("validation MCC")), 10000);
     QVERIFY(page.chart()->validationPointCount() >= 1);
     QCOMPARE(page.chart()->validationPointCount(), page.chart()->bestPointCount());
+  }
+
+  // A finished run shows, previews and applies its final filter (the new best with the best
+  // validation MCC, what export and `evolve apply` use), not its last new best.
+  void finishedRunShowsAndAppliesItsFinalFilter() {
+    const std::string path = demoCopy();
+    RunRequest req;
+    req.className = kClass;
+    req.params.islands = 2;
+    req.params.nodes = 20;
+    req.params.threads = 2;
+    req.params.maxEvaluations = 1200;
+    req.params.workingSize = {80, 60};
+    project::Id run = 0;
+    project::BestRecord final, last;
+    // The first seed whose final filter is not its last new best (runs are reproducible).
+    for (std::uint64_t seed = 1; seed <= 12 && run == 0; ++seed) {
+      req.params.seed = seed;
+      project::Id id = 0;
+      {
+        RunController controller(path);
+        auto r = controller.start(req);
+        QVERIFY2(r, r ? "" : r.error().message.c_str());
+        id = r->runId;
+      }
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      auto f = finalBestOfRun(**p, id);
+      auto all = (*p)->bests(id);
+      QVERIFY(f && all && !all->empty());
+      if (f->rowId != all->back().rowId) {
+        run = id;
+        final = *f;
+        last = all->back();
+      }
+    }
+    QVERIFY2(run != 0, "no seed of 1-12 gave a final filter other than the last new best");
+    QVERIFY(final.validationMcc > last.validationMcc);
+
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.resize(1280, 800);
+    page.show();
+    page.watchRun(run);
+    auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
+    QVERIFY(status);
+    const QString expected = QStringLiteral("final filter: fitness %1 · train MCC %2 · validation MCC %3")
+                                 .arg(final.trainFitness, 0, 'f', 4)
+                                 .arg(final.trainMcc, 0, 'f', 3)
+                                 .arg(final.validationMcc, 0, 'f', 3);
+    QTRY_VERIFY2_WITH_TIMEOUT(status->text().contains(expected), qPrintable(status->text()), 10000);
+
+    // Apply to the validation images: the final filter's per-image MCCs, not the last best's.
+    std::vector<project::Id> validation;
+    {
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      auto images = (*p)->images();
+      QVERIFY(images);
+      for (const auto& im : *images)
+        if (im.role == project::Role::Validation) validation.push_back(im.id);
+    }
+    QVERIFY(!validation.empty());
+    auto applied = page.applyToProjectImages(validation);
+    QVERIFY2(applied, applied ? "" : applied.error().message.c_str());
+    auto byFinal = applyPreview(path, run, final.genomeJson, validation);
+    auto byLast = applyPreview(path, run, last.genomeJson, validation);
+    QVERIFY(byFinal && byLast);
+    const auto& rows = page.appliedGrid()->rows();
+    QCOMPARE(rows.size(), byFinal->size());
+    bool differsFromLast = false;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      QCOMPARE(rows[i].mcc, (*byFinal)[i].mcc);
+      differsFromLast = differsFromLast || rows[i].mcc != (*byLast)[i].mcc;
+    }
+    QVERIFY(differsFromLast);
   }
 
   void mismatchingEngineVersion() {
