@@ -567,6 +567,9 @@ void EvolutionPage::watchRun(Id run) {
   (void)showRunSettings(run);
   m_followNewest = false;
   m_watchRun = run;
+  // Its status now, not at the next run-list refresh: it decides which filter is shown.
+  if (m_project)
+    if (auto r = m_project->run(run)) m_runStatus = qs(r->status);
   forgetWatchedRows();
   m_lastEvaluations = 0;
   m_evalRate = 0.0;

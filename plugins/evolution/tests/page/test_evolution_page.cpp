@@ -477,6 +477,8 @@ class TestEvolutionPage : public QObject {
     page.watchRun(run);
     auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
     QVERIFY(status);
+    // At once, before any run-list refresh: the watched run's status decides what is shown.
+    QVERIFY2(status->text().contains(QStringLiteral("final filter")), qPrintable(status->text()));
     const QString expected = QStringLiteral("final filter: fitness %1 · train MCC %2 · validation MCC %3")
                                  .arg(final.trainFitness, 0, 'f', 4)
                                  .arg(final.trainMcc, 0, 'f', 3)
