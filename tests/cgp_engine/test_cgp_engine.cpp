@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <cstring>
@@ -471,6 +472,49 @@ TEST(Evaluator, SkipsNeutralChangesAndReusesUnchangedNodes) {
   EXPECT_EQ(s.fitness, parent.fitness);
 }
 
+namespace {
+
+struct Scored {
+  Score score;
+  bool screened = false;
+};
+
+// `generations` generations of a 1+4 ES from `parent` (the current parent of both evaluators),
+// each child scored by `a` and `b` in turn and the two scores handed to `check`; `lead` (a or b) selects, and
+// both accept the same child, after which their parents must score alike.
+void lockstepTrace(Evaluator& a, Evaluator& b, const Evaluator& lead, const MutationSpec& spec, Rng& rng,
+                   Genome parent, int generations,
+                   const std::function<void(const Scored&, const Scored&)>& check) {
+  for (int gen = 0; gen < generations; ++gen) {
+    double best = 2.0;
+    Genome bestChild;
+    for (int k = 0; k < 4; ++k) {
+      const Genome child = mutate(parent, spec, rng);
+      Scored x, y;
+      x.score = a.evaluate(child, nullptr, &x.screened);
+      y.score = b.evaluate(child, nullptr, &y.screened);
+      check(x, y);
+      if (::testing::Test::HasFatalFailure()) return;
+      const double f = (&lead == &a ? x : y).score.fitness;
+      if (f <= best) {
+        best = f;
+        bestChild = child;
+        a.keepLast();
+        b.keepLast();
+      }
+    }
+    if (best <= lead.parentScore().fitness) {
+      a.acceptKept();
+      b.acceptKept();
+      parent = bestChild;
+      ASSERT_EQ(a.parentScore().fitness, b.parentScore().fitness) << "generation " << gen;
+      ASSERT_EQ(a.parentGenome().threshold, b.parentGenome().threshold);
+    }
+  }
+}
+
+}  // namespace
+
 // A change masked downstream: the recomputed node equals the parent's image, so the nodes it
 // feeds are reused and the child takes the parent's score, with either threshold.
 TEST(Evaluator, OutputEqualToTheParentsStopsRecomputation) {
@@ -544,40 +588,20 @@ TEST(Evaluator, ComparingOutputsChangesNoScore) {
       // parent's images are transient, so the comparison finds no image to compare there.
       if (trace % 2 == 1) on.memoryLimitBytes = 8 * 32 * 24 * sizeof(float);
       Evaluator a(d.train, on), b(d.train, off);
-      Genome parent = randomGenome(*spec, rng);
+      const Genome parent = randomGenome(*spec, rng);
       a.setParent(parent);
       b.setParent(parent);
       const std::int64_t a0 = a.nodeEvaluations(), b0 = b.nodeEvaluations();
-      for (int gen = 0; gen < 60; ++gen) {
-        double best = 2.0;
-        Genome bestChild;
-        for (int k = 0; k < 4; ++k) {
-          const Genome child = mutate(parent, *spec, rng);
-          bool screenedA = false, screenedB = false;
-          const Score sa = a.evaluate(child, nullptr, &screenedA);
-          const Score sb = b.evaluate(child, nullptr, &screenedB);
-          if (!screenedA && !screenedB) {
-            ASSERT_EQ(sa.fitness, sb.fitness) << automatic << " trace " << trace << " gen " << gen;
-            ASSERT_EQ(sa.threshold, sb.threshold);
-          } else {  // screened by either: both above the parent
-            ASSERT_GT(sa.fitness, a.parentScore().fitness);
-            ASSERT_GT(sb.fitness, b.parentScore().fitness);
-          }
-          if (sa.fitness <= best) {
-            best = sa.fitness;
-            bestChild = child;
-            a.keepLast();
-            b.keepLast();
-          }
+      lockstepTrace(a, b, a, *spec, rng, parent, 60, [&](const Scored& x, const Scored& y) {
+        if (!x.screened && !y.screened) {
+          ASSERT_EQ(x.score.fitness, y.score.fitness) << automatic << " trace " << trace;
+          ASSERT_EQ(x.score.threshold, y.score.threshold);
+        } else {  // screened by either: both above the parent
+          ASSERT_GT(x.score.fitness, a.parentScore().fitness);
+          ASSERT_GT(y.score.fitness, b.parentScore().fitness);
         }
-        if (best <= a.parentScore().fitness) {
-          a.acceptKept();
-          b.acceptKept();
-          parent = bestChild;
-          ASSERT_EQ(a.parentScore().fitness, b.parentScore().fitness);
-          ASSERT_EQ(a.parentGenome().threshold, b.parentGenome().threshold);
-        }
-      }
+      });
+      if (HasFatalFailure()) return;
       kernelsOn += a.nodeEvaluations() - a0;
       kernelsOff += b.nodeEvaluations() - b0;
     }
@@ -665,38 +689,19 @@ TEST(PerImage, ScreeningDecidesAsFullEvaluation) {
     on.perImage = off.perImage = true;
     on.screen = true;
     Evaluator fast(d.train, on), full(d.train, off);
-    Genome parent = randomGenome(*spec, rng);
+    const Genome parent = randomGenome(*spec, rng);
     fast.setParent(parent);
     full.setParent(parent);
-    for (int gen = 0; gen < 60; ++gen) {
-      double best = 2.0;
-      Genome bestChild;
-      for (int k = 0; k < 4; ++k) {
-        const Genome child = mutate(parent, *spec, rng);
-        bool screened = false;
-        const Score a = fast.evaluate(child, nullptr, &screened);
-        const Score b = full.evaluate(child);
-        if (screened) {
-          ++screenedSeen;
-          ASSERT_GT(a.fitness, fast.parentScore().fitness);
-          ASSERT_LE(a.fitness, b.fitness + 1e-12);  // a lower bound of the full fitness
-        } else {
-          ASSERT_EQ(a.fitness, b.fitness);
-        }
-        if (b.fitness <= best) {
-          best = b.fitness;
-          bestChild = child;
-          fast.keepLast();
-          full.keepLast();
-        }
+    lockstepTrace(fast, full, full, *spec, rng, parent, 60, [&](const Scored& a, const Scored& b) {
+      if (a.screened) {
+        ++screenedSeen;
+        ASSERT_GT(a.score.fitness, fast.parentScore().fitness);
+        ASSERT_LE(a.score.fitness, b.score.fitness + 1e-12);  // a lower bound of the full fitness
+      } else {
+        ASSERT_EQ(a.score.fitness, b.score.fitness);
       }
-      if (best <= full.parentScore().fitness) {
-        fast.acceptKept();
-        full.acceptKept();
-        parent = bestChild;
-        ASSERT_EQ(fast.parentScore().fitness, full.parentScore().fitness);
-      }
-    }
+    });
+    if (HasFatalFailure()) return;
   }
   EXPECT_GT(screenedSeen, 0);
 }

@@ -258,10 +258,12 @@ imaging::Confusion confusionAbove(const cv::Mat& output, double thresholdValue, 
   return c;
 }
 
-Score scoreConfusion(const imaging::Confusion& confusion) {
+namespace {
+
+// The Score of a signed MCC-like value `m` in [-1, 1] and the pooled confusion of the
+// prediction: inverted when m < 0 (the confusion then counts the inverted prediction).
+Score signedScore(double m, imaging::Confusion c) {
   Score s;
-  imaging::Confusion c = confusion;
-  const double m = imaging::mcc(c);
   if (m < 0) {
     s.inverted = true;
     std::swap(c.tp, c.fn);
@@ -275,6 +277,10 @@ Score scoreConfusion(const imaging::Confusion& confusion) {
   s.recall = imaging::recall(c);
   return s;
 }
+
+}  // namespace
+
+Score scoreConfusion(const imaging::Confusion& confusion) { return signedScore(imaging::mcc(confusion), confusion); }
 
 double imageScore(const imaging::Confusion& c) {
   const std::int64_t all = c.tp + c.tn + c.fp + c.fn;
@@ -291,19 +297,7 @@ Score scorePerImage(const std::vector<imaging::Confusion>& perSample) {
     sum += imageScore(c);
   }
   const double m = perSample.empty() ? 0.0 : sum / double(perSample.size());
-  Score s;
-  if (m < 0) {
-    s.inverted = true;
-    std::swap(pooled.tp, pooled.fn);
-    std::swap(pooled.fp, pooled.tn);
-  }
-  s.mcc = std::min(1.0, std::fabs(m));
-  s.fitness = 1.0 - s.mcc;
-  s.confusion = pooled;
-  s.iou = imaging::iou(pooled);
-  s.precision = imaging::precision(pooled);
-  s.recall = imaging::recall(pooled);
-  return s;
+  return signedScore(std::clamp(m, -1.0, 1.0), pooled);
 }
 
 Score scoreGenome(const Genome& genome, const std::vector<Sample>& samples) {

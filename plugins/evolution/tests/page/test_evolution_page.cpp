@@ -73,6 +73,18 @@ class TestEvolutionPage : public QObject {
     return to.toStdString();
   }
 
+  /// A small run of the demo class started by a RunController (2 islands of 20 nodes, 80x60).
+  static RunRequest smallRequest(std::int64_t maxEvaluations) {
+    RunRequest req;
+    req.className = kClass;
+    req.params.islands = 2;
+    req.params.nodes = 20;
+    req.params.threads = 2;
+    req.params.maxEvaluations = maxEvaluations;
+    req.params.workingSize = {80, 60};
+    return req;
+  }
+
   /// Small settings so a run advances several epochs a second on a loaded machine.
   static void smallSettings(EvolutionPage& page, int maxEvaluations) {
     page.classBox()->setCurrentText(QString::fromLatin1(kClass));
@@ -368,14 +380,8 @@ class TestEvolutionPage : public QObject {
     // Run 1 with the demo's validation images, run 2 (--allow-no-validation) after they became
     // training images: the page must say "none" for run 2, never "MCC 0.000".
     const std::string path = demoCopy();
-    RunRequest req;
-    req.className = kClass;
-    req.params.islands = 2;
-    req.params.nodes = 20;
+    RunRequest req = smallRequest(80);
     req.params.seed = 7;
-    req.params.threads = 2;
-    req.params.maxEvaluations = 80;
-    req.params.workingSize = {80, 60};
     {
       RunController controller(path);
       auto first = controller.start(req);
@@ -436,13 +442,7 @@ class TestEvolutionPage : public QObject {
   // validation MCC, what export and `evolve apply` use), not its last new best.
   void finishedRunShowsAndAppliesItsFinalFilter() {
     const std::string path = demoCopy();
-    RunRequest req;
-    req.className = kClass;
-    req.params.islands = 2;
-    req.params.nodes = 20;
-    req.params.threads = 2;
-    req.params.maxEvaluations = 1200;
-    req.params.workingSize = {80, 60};
+    RunRequest req = smallRequest(1200);
     project::Id run = 0;
     project::BestRecord final, last;
     // The first seed whose final filter is not its last new best (runs are reproducible).
