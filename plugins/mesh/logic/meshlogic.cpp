@@ -47,7 +47,8 @@ Result<std::vector<ImportedRecording>> importRecordings(project::Project& p, con
     folders.push_back(dir);
   } else {
     for (const auto& e : fs::directory_iterator(dir, ec))
-      if (e.is_directory() && fs::exists(e.path() / "views.csv")) folders.push_back(e.path());
+      if (std::error_code skip; e.is_directory(skip) && fs::exists(e.path() / "views.csv", skip))
+        folders.push_back(e.path());  // an unreadable entry is not a recording
     if (ec) return fail("cannot list '" + dir.string() + "': " + ec.message());
     std::sort(folders.begin(), folders.end());
     if (folders.empty()) return fail("'" + dir.string() + "' has no views.csv and no recording folders with one");
