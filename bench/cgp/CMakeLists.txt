@@ -1,8 +1,8 @@
 # Evaluator throughput on the demo iCub fingertip task: a replayed short trace, and the real
 # workload (v1 = engine version 1's evaluator, kept in v1evaluator.*, against the engine's).
-add_executable(bench_cgp bench_cgp.cpp v1evaluator.cpp)
+add_executable(bench_cgp bench_cgp.cpp v1evaluator.cpp v1kernels.cpp)
 target_link_libraries(bench_cgp PRIVATE handeye::cgp handeye::demo handeye::imaging
-                      benchmark::benchmark nlohmann_json::nlohmann_json opencv_core Threads::Threads)
+                      benchmark::benchmark nlohmann_json::nlohmann_json opencv_core opencv_imgproc Threads::Threads)
 handeye_warnings(bench_cgp)
 
 # Demo fingertip scenes at any size and count, for memory.sh (peak memory of a real run).

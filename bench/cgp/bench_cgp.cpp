@@ -30,6 +30,8 @@
 #include <cstdlib>
 #include <map>
 #include <thread>
+#include <utility>
+#include <vector>
 
 using namespace handeye;
 using namespace handeye::cgp;
@@ -473,27 +475,36 @@ void BM_Real(benchmark::State& state) {
   opt.autoThreshold = automatic;
   opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
   opt.compareOutputs = engine != 5;
-  std::int64_t nodes = 0;
-  double cpu = 0, memory = 0;
+  // A replay of the 10 images' trace takes seconds, so a neighbour's burst on a shared machine
+  // moves one replay by 10 % or more: each row replays it kRounds times from a fresh evaluator
+  // and reports the replay of median CPU time (the 100 images' replays take long enough).
+  const int rounds = images == 10 ? 5 : 1;
+  std::vector<std::pair<double, std::int64_t>> replays;  // CPU seconds, node kernels run
+  double memory = 0;
   std::string mismatch;
   for (auto _ : state) {
-    const double c0 = processCpuSeconds();
-    if (engine == 1) {
-      v1::Evaluator e(d.train);
-      nodes += replayReal(e, trace, natural, mismatch);
-      memory = v1MemoryMB(e, d);
-    } else {
-      Evaluator e(d.train, opt);
-      nodes += replayReal(e, trace, natural, mismatch);
-      memory = v2MemoryMB(e);
+    for (int round = 0; round < rounds; ++round) {
+      const double c0 = processCpuSeconds();
+      std::int64_t nodes = 0;
+      if (engine == 1) {
+        v1::Evaluator e(d.train);
+        nodes = replayReal(e, trace, natural, mismatch);
+        memory = v1MemoryMB(e, d);
+      } else {
+        Evaluator e(d.train, opt);
+        nodes = replayReal(e, trace, natural, mismatch);
+        memory = v2MemoryMB(e);
+      }
+      replays.emplace_back(processCpuSeconds() - c0, nodes);
     }
-    cpu += processCpuSeconds() - c0;
   }
   if (!mismatch.empty()) {
     state.SkipWithError(mismatch.c_str());
     return;
   }
-  const double evals = double(trace.computed) * double(state.iterations());
+  std::sort(replays.begin(), replays.end());
+  const auto [cpu, nodes] = replays[replays.size() / 2];
+  const double evals = double(trace.computed);
   RealResult r{evals / cpu, double(nodes) / cpu, memory};
   state.counters["evals_per_cpu_s"] = r.evalsPerCore;
   state.counters["node_evals_per_cpu_s"] = r.nodeEvalsPerCore;

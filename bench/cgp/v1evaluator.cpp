@@ -7,6 +7,8 @@
 // the reference (the parent) when all of this is equal and its node sources are "same" too.
 #include "v1evaluator.h"
 
+#include "v1kernels.h"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -261,7 +263,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       const cv::Mat& b = plan.srcB[k] == Plan::kNone ? a : image(plan.srcB[k]);
       const cgprt::Params p{node.p0, node.p1, node.p2, node.gaborFreq, node.gaborOrient};
       out[k] = freeBuffer(static_cast<int>(s));
-      fs[node.function].kernel(a, b, p, out[k], m_scratch);
+      kernel(node.function)(a, b, p, out[k], m_scratch);  // engine 1's kernels
       ++m_nodeEvals;
     }
   }

@@ -979,6 +979,20 @@ TEST(Evaluator, ConfusionAboveMatchesThresholdOutputAtAwkwardThresholds) {
     const auto b = imaging::confusion(thresholdOutput(g, out), mask);
     EXPECT_TRUE(sameConfusion(a, b)) << t;
   }
+  // Rows longer than the vector loop's 127-step lane counts, odd widths (the scalar tail),
+  // NaN outputs (never foreground) and mask values other than 255.
+  for (const cv::Size size : {cv::Size(2100, 3), cv::Size(37, 5), cv::Size(5, 9)}) {
+    cv::Mat o(size, CV_32FC1), m(size, CV_8UC1);
+    cv::randu(o, 0.0, 10.0);
+    cv::randu(m, 0, 3);
+    m.setTo(255, m == 2);
+    for (int i = 0; i < o.cols; i += 3) o.at<float>(o.rows - 1, i) = std::nanf("");
+    Genome g;
+    g.threshold = 4.2;
+    EXPECT_TRUE(sameConfusion(confusionAbove(o, g.threshold, m),
+                              imaging::confusion(thresholdOutput(g, o), m)))
+        << size;
+  }
 }
 
 // ---- evolution ------------------------------------------------------------------------------

@@ -733,6 +733,152 @@ TEST_F(Semantics, GenesAFunctionDoesNotReadDoNotChangeItsOutput) {
   }
 }
 
+// ---- the fast paths against the OpenCV calls they replace ----------------------------------
+
+// OpenCV's own result followed by sanitize(): what the kernels computed before their fast paths.
+cv::Mat sanitised(cv::Mat m) {
+  cgprt::sanitize(m);
+  return m;
+}
+
+// Awkward sizes too: odd widths (vector tails), one row / column, more than one 1024-value
+// block of cv::pow, and a view that is not continuous.
+std::vector<cv::Mat> fastPathImages() {
+  std::vector<cv::Mat> v;
+  v.push_back(sceneImage(240, 320));
+  v.push_back(randomImage(23, 37, -300, 300, 3));
+  v.push_back(randomImage(1, 1, 0, 9, 4));
+  v.push_back(randomImage(1, 41, -5, 5, 5));
+  v.push_back(randomImage(41, 1, -5, 5, 6));
+  v.push_back(randomImage(7, 1031, -1e6, 1e6, 8));
+  v.push_back(randomImage(60, 90, -50, 50, 9)(cv::Rect(3, 5, 61, 40)));
+  cv::Mat z = randomImage(30, 33, 0, 3, 10);  // exact zeros, huge and tiny values
+  for (int i = 0; i < int(z.total()); i += 7) z.at<float>(i / z.cols, i % z.cols) = 0.0f;
+  for (int i = 3; i < int(z.total()); i += 11) z.at<float>(i / z.cols, i % z.cols) = (i % 2) ? 1e6f : 1e-30f;
+  v.push_back(z);
+  return v;
+}
+
+TEST(CgpFastPaths, PowEqualsCvPowForEveryKindOfPower) {
+  int checked = 0;
+  for (const cv::Mat& a : fastPathImages()) {
+    cv::Mat x;
+    cv::absdiff(a, cv::Scalar::all(0), x);
+    for (double power : {0.7, 2.5, -1.3, 7.9, -15.99, 16.0, 0.01, -0.01, 1.0000001, 3.0, -2.0,
+                         0.5, -0.5, 0.0, 40.0}) {
+      SCOPED_TRACE(::testing::Message() << a.size() << " power " << power);
+      const cv::Mat got = run("pow", a, {.p0 = power});
+      cv::Mat ref;
+      cv::pow(x, std::clamp(power, -16.0, 16.0), ref);
+      EXPECT_TRUE(bitIdentical(got, sanitised(ref)));
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 8 * 15);
+}
+
+TEST(CgpFastPaths, FusedArithmeticEqualsOpenCvThenSanitise) {
+  for (const cv::Mat& a : fastPathImages()) {
+    cv::Mat b = randomImage(a.rows, a.cols, -1e6, 1e6, 11);
+    // values no kernel leaves behind: the public kernels must still sanitise them
+    b.at<float>(0, 0) = std::nanf("");
+    if (b.total() > 2) {
+      b.at<float>(int(b.total() - 1) / b.cols, int(b.total() - 1) % b.cols) = INFINITY;
+      b.at<float>(1 / b.cols, 1 % b.cols) = 3e38f;
+    }
+    SCOPED_TRACE(::testing::Message() << a.size());
+    cv::Mat ref;
+    cv::add(a, b, ref);
+    EXPECT_TRUE(bitIdentical(run("add", a, b, {}), sanitised(ref)));
+    cv::subtract(a, b, ref);
+    EXPECT_TRUE(bitIdentical(run("sub", a, b, {}), sanitised(ref)));
+    cv::multiply(a, b, ref);
+    EXPECT_TRUE(bitIdentical(run("mul", a, b, {}), sanitised(ref)));
+    cv::absdiff(a, b, ref);
+    EXPECT_TRUE(bitIdentical(run("absdiff", a, b, {}), sanitised(ref)));
+  }
+}
+
+TEST(CgpFastPaths, MorphologyDifferencesEqualMorphologyExThenSanitise) {
+  // Gradient, top-hat and black-hat compose OpenCV's dilate / erode as cv::morphologyEx does
+  // (its 3x3 square iterated r times, edges replicated) and fuse the subtraction with sanitize().
+  const cv::Point anchor(-1, -1);
+  int checked = 0;
+  for (cv::Mat a : fastPathImages()) {
+    if (a.total() > 4) a.at<float>(1 / a.cols, 1 % a.cols) = 2e6f;  // beyond kLimit: clamped
+    for (int r = -16; r <= 16; r += (a.total() > 10000 ? 5 : 1)) {
+      SCOPED_TRACE(::testing::Message() << a.size() << " p1 " << r);
+      for (auto [name, op] : {std::pair{"MorphologyGradient", cv::MORPH_GRADIENT},
+                              {"MorphologyTopHat", cv::MORPH_TOPHAT},
+                              {"MorphologyBlackHat", cv::MORPH_BLACKHAT}}) {
+        cv::Mat ref = cv::Mat::zeros(a.size(), CV_32FC1);
+        if (r != 0) cv::morphologyEx(a, ref, op, cv::Mat(), anchor, std::abs(r), cv::BORDER_REPLICATE);
+        EXPECT_TRUE(bitIdentical(run(name, a, {.p1 = r}), sanitised(ref))) << name;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 400);
+}
+
+TEST(CgpFastPaths, LogAndNormalizeImageEqualOpenCvEvenWithNaN) {
+  for (cv::Mat a : fastPathImages()) {
+    for (const bool withNaN : {false, true}) {
+      SCOPED_TRACE(::testing::Message() << a.size() << (withNaN ? " with NaN" : ""));
+      cv::Mat in = a.clone();
+      if (withNaN) in.at<float>(in.rows / 2, in.cols / 2) = std::nanf("");
+      cv::Mat t, ref;
+      cv::absdiff(in, cv::Scalar::all(0), t);
+      cv::max(t, 1e-6, t);
+      cv::log(t, ref);
+      EXPECT_TRUE(bitIdentical(run("log", in), sanitised(ref)));
+      double lo = 0, hi = 0;
+      cv::minMaxLoc(in, &lo, &hi);
+      const double m = std::max(std::abs(lo), std::abs(hi));
+      ref = cv::Mat::zeros(in.size(), CV_32FC1);
+      if (m > 1e-30) in.convertTo(ref, CV_32F, 1.0 / m);
+      EXPECT_TRUE(bitIdentical(run("normalizeImage", in), sanitised(ref)));
+    }
+  }
+}
+
+TEST(CgpFastPaths, KernelInRangeEqualsKernelOnInRangeInputs) {
+  // The engine's variant skips sanitising where a function cannot leave the range; on inputs
+  // within the range (here: planes of a photograph-like scene, and kernel outputs) it must give
+  // the kernel's bits exactly.
+  std::vector<cv::Mat> inputs = {sceneImage(48, 64), randomImage(48, 64, -1e6, 1e6, 12),
+                                 randomImage(48, 64, 0, 255, 13)};
+  cgprt::Scratch s;
+  cv::Mat derived;  // an output of pow: values up to kLimit
+  cgprt::apply(cgprt::findFunction("pow"), inputs[0], inputs[0], {.p0 = 9.5}, derived, s);
+  inputs.push_back(derived);
+  const Params params[] = {{.p0 = 40.0, .p1 = 7, .p2 = -7, .gaborFreq = 4, .gaborOrient = 2},
+                           {.p0 = -3.3, .p1 = -16, .p2 = 16},
+                           {.p0 = 1e9, .p1 = 0, .p2 = 1}};
+  int compared = 0;
+  for (int i = 0; i < cgprt::functionCount(); ++i) {
+    const auto& f = cgprt::functions()[i];
+    if (!f.kernel) {
+      EXPECT_EQ(f.kernelInRange, nullptr) << f.name;
+      continue;
+    }
+    ASSERT_NE(f.kernelInRange, nullptr) << f.name;
+    for (std::size_t x = 0; x < inputs.size(); ++x)
+      for (const Params& p : params) {
+        SCOPED_TRACE(::testing::Message() << f.name << " input " << x << " p0 " << p.p0);
+        const cv::Mat& a = inputs[x];
+        const cv::Mat& b = inputs[(x + 1) % inputs.size()];
+        cv::Mat viaKernel, viaInRange;
+        f.kernel(a, b, p, viaKernel, s);
+        f.kernelInRange(a, b, p, viaInRange, s);
+        EXPECT_TRUE(allFiniteInLimit(viaInRange));
+        EXPECT_TRUE(bitIdentical(viaKernel, viaInRange));
+        ++compared;
+      }
+  }
+  EXPECT_EQ(compared, (cgprt::functionCount() - 3) * 4 * 3);
+}
+
 // ---- sanitize, input selection, input channels --------------------------------------------
 
 TEST(CgpSanitize, ReplacesNaNAndClamps) {

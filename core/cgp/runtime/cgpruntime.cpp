@@ -8,16 +8,20 @@
 //  - integer genes p1, p2 lie in [-16, 16] (Table II); kernel radii use |p1|, |p2|.
 //  - "to 8 bits" means min-max normalisation of the image to [0, 255] (a constant image gives 0).
 //  - expensive detectors work on a copy area-downsampled to a bounded width (below).
-//  - every result goes through sanitize(); cv::Exception inside a kernel gives a zero image.
+//  - every result is sanitised (sanitize(), or the same clamp fused into the kernel's last
+//    pass); cv::Exception inside a kernel gives a zero image. kernelInRange skips the pass for
+//    functions that cannot leave [-kLimit, kLimit] when their inputs are inside it.
 //  - Scratch roles: t[0], t[1] hold full-size CV_32F temporaries (cheap functions), t[2..5]
 //    reduced-size or 8-bit ones, so that mixing functions rarely reallocates.
 
+#include <opencv2/core/hal/hal.hpp>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <exception>
@@ -94,11 +98,58 @@ void boxMean(const cv::Mat& a, cv::Mat& d, cv::Size k) {
 
 // ---- arithmetic ---------------------------------------------------------------------------
 
+// sanitize() of one value / one vector, for kernels that fuse it into their last pass.
+inline float clampValue(float v) {
+  v = v == v ? v : 0.0f;  // NaN -> 0
+  v = v < kLimit ? v : kLimit;
+  return v > -kLimit ? v : -kLimit;
+}
+#if CV_SIMD128
+inline cv::v_float32x4 clampValue(cv::v_float32x4 v) {
+  v = cv::v_select(v == v, v, cv::v_setzero_f32());
+  return cv::v_min(cv::v_max(v, cv::v_setall_f32(-kLimit)), cv::v_setall_f32(kLimit));
+}
+#endif
+
+// d = sanitize(op(a, b)) in one pass, for an op that is one IEEE operation per pixel, so that
+// the vector and the scalar form give the bits of cv::add, cv::subtract, cv::multiply or
+// cv::absdiff followed by sanitize().
+template <class Op>
+void fusedBinary(const cv::Mat& a, const cv::Mat& b, cv::Mat& d, Op op) {
+  d.create(a.size(), CV_32FC1);
+  for (int y = 0; y < a.rows; ++y) {
+    const float* pa = a.ptr<float>(y);
+    const float* pb = b.ptr<float>(y);
+    float* pd = d.ptr<float>(y);
+    int x = 0;
+#if CV_SIMD128
+    for (; x + 4 <= a.cols; x += 4)
+      cv::v_store(pd + x, clampValue(op(cv::v_load(pa + x), cv::v_load(pb + x))));
+#endif
+    for (; x < a.cols; ++x) pd[x] = clampValue(op(pa[x], pb[x]));
+  }
+}
+struct AddOp {
+  template <class T> T operator()(T x, T y) const { return x + y; }
+};
+struct SubOp {
+  template <class T> T operator()(T x, T y) const { return x - y; }
+};
+struct MulOp {
+  template <class T> T operator()(T x, T y) const { return x * y; }
+};
+struct AbsdiffOp {
+  float operator()(float x, float y) const { return std::abs(x - y); }
+#if CV_SIMD128
+  cv::v_float32x4 operator()(cv::v_float32x4 x, cv::v_float32x4 y) const { return cv::v_abs(x - y); }
+#endif
+};
+
 void kAbsdiff(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
-  cv::absdiff(a, b, d);
+  fusedBinary(a, b, d, AbsdiffOp{});
 }
 void kAdd(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
-  cv::add(a, b, d);
+  fusedBinary(a, b, d, AddOp{});
 }
 void kAddc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   a.convertTo(d, CV_32F, 1.0, realGene(p.p0));
@@ -132,9 +183,38 @@ void kExp(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& 
   cv::min(a, 88.0, s.t[0]);  // exp(88) < FLT_MAX
   cv::exp(s.t[0], d);
 }
+// max(|a|, floor) in one pass; false (and `out` unspecified) when a holds a NaN, which
+// OpenCV's cv::max treats differently in its vector and scalar loops.
+bool absAtLeast(const cv::Mat& a, float floor, cv::Mat& out) {
+  out.create(a.size(), CV_32FC1);
+  bool nan = false;
+  for (int y = 0; y < a.rows; ++y) {
+    const float* pa = a.ptr<float>(y);
+    float* po = out.ptr<float>(y);
+    int x = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 f = cv::v_setall_f32(floor);
+    cv::v_float32x4 ok = cv::v_setall_f32(0.0f) == cv::v_setall_f32(0.0f);
+    for (; x + 4 <= a.cols; x += 4) {
+      const cv::v_float32x4 v = cv::v_load(pa + x);
+      ok = ok & (v == v);
+      cv::v_store(po + x, cv::v_max(cv::v_abs(v), f));
+    }
+    nan = nan || !cv::v_check_all(ok);
+#endif
+    for (; x < a.cols; ++x) {
+      nan = nan || pa[x] != pa[x];
+      const float v = std::abs(pa[x]);
+      po[x] = v > floor ? v : floor;
+    }
+  }
+  return !nan;
+}
 void kLog(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
-  cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
-  cv::max(s.t[0], 1e-6, s.t[0]);
+  if (!absAtLeast(a, 1e-6f, s.t[0])) {
+    cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
+    cv::max(s.t[0], 1e-6, s.t[0]);
+  }
   cv::log(s.t[0], d);
 }
 void kMax(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
@@ -144,21 +224,73 @@ void kMin(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch
   cv::min(a, b, d);
 }
 void kMul(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
-  cv::multiply(a, b, d);
+  fusedBinary(a, b, d, MulOp{});
 }
 void kMulc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   a.convertTo(d, CV_32F, realGene(p.p0), 0.0);
 }
+// |a| ^ power, sanitised. Integer powers and +-0.5 go to cv::pow; every other power is computed
+// as cv::pow's general case computes it (in blocks of 1024 values of the continuous image:
+// hal::log32f, the product with the power in double, hal::exp32f; 0 ^ negative = inf), with
+// its two scalar loops vectorised and sanitize() fused into the last: the same bits, about 1.7x
+// faster.
 void kPow(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
   cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
-  cv::pow(s.t[0], std::clamp(realGene(p.p0), -16.0, 16.0), d);
+  const double power = std::clamp(realGene(p.p0), -16.0, 16.0);
+  const cv::Mat& x = s.t[0];
+  const int ipower = cvRound(power);
+  if (std::fabs(ipower - power) < DBL_EPSILON || std::fabs(std::fabs(power) - 0.5) < DBL_EPSILON ||
+      !x.isContinuous()) {
+    cv::pow(x, power, d);
+    sanitize(d);
+    return;
+  }
+  d.create(x.size(), CV_32FC1);
+  const int len = static_cast<int>(x.total());
+  const float* px = x.ptr<float>();
+  float* pd = d.ptr<float>();
+  constexpr int kBlock = 1024;  // cv::pow's BLOCK_SIZE: hal::log32f / exp32f see the same runs
+  const bool negative = power < 0;
+  for (int j = 0; j < len; j += kBlock) {
+    const int n = std::min(len - j, kBlock);
+    const float* bx = px + j;
+    float* by = pd + j;
+    cv::hal::log32f(bx, by, n);
+    int k = 0;
+#if CV_SIMD128_64F
+    const cv::v_float64x2 pw = cv::v_setall_f64(power);
+    for (; k + 4 <= n; k += 4) {
+      const cv::v_float32x4 v = cv::v_load(by + k);
+      cv::v_store(by + k, cv::v_cvt_f32(cv::v_cvt_f64(v) * pw, cv::v_cvt_f64_high(v) * pw));
+    }
+#endif
+    for (; k < n; ++k) by[k] = static_cast<float>(by[k] * power);
+    cv::hal::exp32f(by, by, n);
+    // cv::pow's fix-up (x = 0: inf for a negative power; x < 0: NaN), then sanitize().
+    k = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 zero = cv::v_setzero_f32(), limit = cv::v_setall_f32(kLimit);
+    for (; k + 4 <= n; k += 4) {
+      const cv::v_float32x4 xv = cv::v_load(bx + k);
+      cv::v_float32x4 v = cv::v_load(by + k);
+      if (negative) v = cv::v_select(xv == zero, limit, v);
+      cv::v_store(by + k, clampValue(cv::v_select(xv < zero, zero, v)));
+    }
+#endif
+    for (; k < n; ++k) {
+      float v = by[k];
+      if (negative && bx[k] == 0.0f) v = kLimit;
+      if (bx[k] < 0.0f) v = 0.0f;
+      by[k] = clampValue(v);
+    }
+  }
 }
 void kSqrt(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch& s) {
   cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
   cv::sqrt(s.t[0], d);
 }
 void kSub(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, Scratch&) {
-  cv::subtract(a, b, d);
+  fusedBinary(a, b, d, SubOp{});
 }
 void kSubc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   a.convertTo(d, CV_32F, 1.0, -realGene(p.p0));
@@ -188,9 +320,46 @@ void kNormalize2(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Sc
   }
   a.convertTo(d, CV_32F, 1.0 / sd[0], -mean[0] / sd[0]);
 }
+// The smallest and largest value of a, as cv::minMaxLoc gives them; false when a holds a NaN
+// (which cv::minMaxLoc skips in some loops and not in others) or no pixel.
+bool valueRange(const cv::Mat& a, double& lo, double& hi) {
+  if (a.empty()) return false;
+  float mn = a.ptr<float>(0)[0], mx = mn;
+  bool nan = false;
+#if CV_SIMD128
+  cv::v_float32x4 vmn = cv::v_setall_f32(mn), vmx = vmn;
+  cv::v_float32x4 ok = vmn == vmn;
+#endif
+  for (int y = 0; y < a.rows; ++y) {
+    const float* pa = a.ptr<float>(y);
+    int x = 0;
+#if CV_SIMD128
+    for (; x + 4 <= a.cols; x += 4) {
+      const cv::v_float32x4 v = cv::v_load(pa + x);
+      ok = ok & (v == v);
+      vmn = cv::v_min(vmn, v);
+      vmx = cv::v_max(vmx, v);
+    }
+#endif
+    for (; x < a.cols; ++x) {
+      nan = nan || pa[x] != pa[x];
+      mn = pa[x] < mn ? pa[x] : mn;
+      mx = pa[x] > mx ? pa[x] : mx;
+    }
+  }
+#if CV_SIMD128
+  nan = nan || !cv::v_check_all(ok);
+  mn = std::min(mn, cv::v_reduce_min(vmn));
+  mx = std::max(mx, cv::v_reduce_max(vmx));
+#endif
+  if (nan || mn != mn) return false;
+  lo = mn;
+  hi = mx;
+  return true;
+}
 void kNormalizeImage(const cv::Mat& a, const cv::Mat&, const Params&, cv::Mat& d, Scratch&) {
   double lo = 0, hi = 0;
-  cv::minMaxLoc(a, &lo, &hi);
+  if (!valueRange(a, lo, hi)) cv::minMaxLoc(a, &lo, &hi);
   const double m = std::max(std::abs(lo), std::abs(hi));
   if (!(m > 1e-30)) {
     zeros(d, a.size());
@@ -414,20 +583,46 @@ void morphology(const cv::Mat& a, const Params& p, int op, cv::Mat& d) {
   }
   cv::morphologyEx(a, d, op, cv::Mat(), cv::Point(-1, -1), r, cv::BORDER_REPLICATE);
 }
-void kBlackHat(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
-  morphology(a, p, cv::MORPH_BLACKHAT, d);
+// Gradient, top-hat and black-hat as cv::morphologyEx composes them (gradient = dilate(a) -
+// erode(a), top-hat = a - dilate(erode(a)), black-hat = erode(dilate(a)) - a, each with the
+// (2r+1)^2 square and BORDER_REPLICATE), the subtraction fused with sanitize().
+void morphologyDifference(const cv::Mat& a, const Params& p, int op, cv::Mat& d, Scratch& s) {
+  const int r = radius(p.p1);
+  if (r == 0) {  // 1x1 element: the differences are 0
+    zeros(d, a.size());
+    return;
+  }
+  const cv::Point anchor(-1, -1);
+  cv::Mat& t0 = s.t[0];
+  cv::Mat& t1 = s.t[1];
+  if (op == cv::MORPH_GRADIENT) {
+    cv::erode(a, t0, cv::Mat(), anchor, r, cv::BORDER_REPLICATE);
+    cv::dilate(a, t1, cv::Mat(), anchor, r, cv::BORDER_REPLICATE);
+    fusedBinary(t1, t0, d, SubOp{});
+  } else if (op == cv::MORPH_TOPHAT) {
+    cv::erode(a, t0, cv::Mat(), anchor, r, cv::BORDER_REPLICATE);
+    cv::dilate(t0, t1, cv::Mat(), anchor, r, cv::BORDER_REPLICATE);
+    fusedBinary(a, t1, d, SubOp{});
+  } else {
+    cv::dilate(a, t0, cv::Mat(), anchor, r, cv::BORDER_REPLICATE);
+    cv::erode(t0, t1, cv::Mat(), anchor, r, cv::BORDER_REPLICATE);
+    fusedBinary(t1, a, d, SubOp{});
+  }
+}
+void kBlackHat(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  morphologyDifference(a, p, cv::MORPH_BLACKHAT, d, s);
 }
 void kClose(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   morphology(a, p, cv::MORPH_CLOSE, d);
 }
-void kGradient(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
-  morphology(a, p, cv::MORPH_GRADIENT, d);
+void kGradient(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  morphologyDifference(a, p, cv::MORPH_GRADIENT, d, s);
 }
 void kOpen(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
   morphology(a, p, cv::MORPH_OPEN, d);
 }
-void kTopHat(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
-  morphology(a, p, cv::MORPH_TOPHAT, d);
+void kTopHat(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
+  morphologyDifference(a, p, cv::MORPH_TOPHAT, d, s);
 }
 
 // ---- geometry -----------------------------------------------------------------------------
@@ -690,9 +885,17 @@ void kOpticFlow(const cv::Mat& a, const cv::Mat& b, const Params&, cv::Mat& d, S
 
 // ---- the common wrapper -------------------------------------------------------------------
 
+// How a kernel's result is kept finite within [-kLimit, kLimit].
+enum class Range {
+  kSanitise,  // the wrapper sanitises the result
+  kSelf,      // the kernel sanitises its own result (fused into its last pass)
+  kKeeps,     // from inputs within the range the result is within it: sanitised only when the
+              // inputs are not known to be (`kernel`, not `kernelInRange`)
+};
+
 // Normalises the inputs (CV_32FC1, b of a's size, no aliasing with dst), runs the kernel,
-// turns any exception into a zero image and sanitises the result.
-template <Impl F>
+// turns any exception into a zero image and sanitises the result as R says.
+template <Impl F, Range R, bool kInRange>
 void run(const cv::Mat& a0, const cv::Mat& b0, const Params& p, cv::Mat& dst, Scratch& s) {
   const cv::Size size = a0.size();
   if (a0.empty()) {
@@ -727,81 +930,135 @@ void run(const cv::Mat& a0, const cv::Mat& b0, const Params& p, cv::Mat& dst, Sc
       dst = cv::Mat();
     }
   }
-  sanitize(dst);
+  if constexpr (R == Range::kSanitise || (R == Range::kKeeps && !kInRange)) sanitize(dst);
+}
+
+// Each kernel's Range; kSanitise unless listed below.
+template <Impl F>
+constexpr Range kRangeOf = Range::kSanitise;
+
+template <Impl F>
+constexpr FunctionInfo entry(const char* name, unsigned uses) {
+  return {name, uses, run<F, kRangeOf<F>, false>, run<F, kRangeOf<F>, true>};
+}
+// The kernel with the sanitising `kernel` behaviour (the named wrappers of exported code).
+template <Impl F>
+void runChecked(const cv::Mat& a, const cv::Mat& b, const Params& p, cv::Mat& dst, Scratch& s) {
+  run<F, kRangeOf<F>, false>(a, b, p, dst, s);
 }
 
 constexpr unsigned A = kUsesA, B = kUsesB, P0 = kUsesP0, P1 = kUsesP1, P2 = kUsesP2,
                    GF = kUsesGaborFreq, GO = kUsesGaborOrient, INP = kInputSelect;
 
+// kSelf: the kernel sanitises its own last pass. kKeeps: its result lies within the range of
+// its inputs (a selection, an order statistic or a convex mean of them), within a fixed range
+// (0 / 255 masks, [0, 255], [-1, 1], log and sqrt of [0, kLimit]) or is clamped (const).
+template <> constexpr Range kRangeOf<kAbsdiff> = Range::kSelf;
+template <> constexpr Range kRangeOf<kAdd> = Range::kSelf;
+template <> constexpr Range kRangeOf<kAvg> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kCanny> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kDilate> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kErode> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kFindCircles> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kFindShapes> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kGoodFeatures> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kGrabCut> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kLocalMax> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kLocalMin> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kLog> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kMax> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kMin> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kMul> = Range::kSelf;
+template <> constexpr Range kRangeOf<kNearestNeighbourImg> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kNormalize> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kNormalizeImage> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kPow> = Range::kSelf;
+template <> constexpr Range kRangeOf<kBlackHat> = Range::kSelf;
+template <> constexpr Range kRangeOf<kGradient> = Range::kSelf;
+template <> constexpr Range kRangeOf<kTopHat> = Range::kSelf;
+template <> constexpr Range kRangeOf<kShift> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kShiftDown> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kShiftLeft> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kShiftRight> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kShiftUp> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kSmoothMedian> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kSqrt> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kSub> = Range::kSelf;
+template <> constexpr Range kRangeOf<kThreshold> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kThresholdInv> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kClose> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kOpen> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kConst> = Range::kKeeps;
+
 // Order: Table I, then "const" and the input-selection functions. The genome stores function
 // names in JSON, so this order only needs to match resources/cgp-functions.tsv.
 const FunctionInfo kFunctions[] = {
-    {"absdiff", A | B, run<kAbsdiff>},
-    {"add", A | B, run<kAdd>},
-    {"addc", A | P0, run<kAddc>},
-    {"avg", A | B, run<kAvg>},
-    {"canny", A | P1 | P2, run<kCanny>},
-    {"dCTFwdReal", A, run<kDctFwd>},
-    {"dCTInvReal", A, run<kDctInv>},
-    {"dilate", A | P1, run<kDilate>},
-    {"div", A | B, run<kDiv>},
-    {"erode", A | P1, run<kErode>},
-    {"exp", A, run<kExp>},
-    {"findCircles", A | P1 | P2, run<kFindCircles>},
-    {"findShapes", A | P1, run<kFindShapes>},
-    {"gabor", A | GF | GO, run<kGabor>},
-    {"gauss", A | P1, run<kGauss>},
-    {"goodFeaturesToTrack", A | P1 | P2, run<kGoodFeatures>},
-    {"grabCut", A, run<kGrabCut>},
-    {"laplace", A | P1, run<kLaplace>},
-    {"localAvg", A | P1, run<kLocalAvg>},
-    {"localMax", A | P1 | P2, run<kLocalMax>},
-    {"localMin", A | P1 | P2, run<kLocalMin>},
-    {"localNormalize", A | P1, run<kLocalNormalize>},
-    {"log", A, run<kLog>},
-    {"max", A | B, run<kMax>},
-    {"min", A | B, run<kMin>},
-    {"mul", A | B, run<kMul>},
-    {"mulc", A | P0, run<kMulc>},
-    {"nearestNeighbourImg", A | P1, run<kNearestNeighbourImg>},
-    {"normalize", A, run<kNormalize>},
-    {"normalize2", A, run<kNormalize2>},
-    {"normalizeImage", A, run<kNormalizeImage>},
-    {"opticFlow", A | B, run<kOpticFlow>},
-    {"pow", A | P0, run<kPow>},
-    {"pyrDown", A, run<kPyrDown>},
-    {"pyrUp", A, run<kPyrUp>},
-    {"reScale", A | P1, run<kReScale>},
-    {"resize", A | P1, run<kResize>},
-    {"resizeThenGabor", A | GF | GO, run<kResizeThenGabor>},
-    {"runConvolutionKernel", A | P1, run<kRunConvolutionKernel>},
-    {"sIFTa", A | P1, run<kSift>},
-    {"shift", A | P1 | P2, run<kShift>},
-    {"shiftDown", A, run<kShiftDown>},
-    {"shiftLeft", A, run<kShiftLeft>},
-    {"shiftRight", A, run<kShiftRight>},
-    {"shiftUp", A, run<kShiftUp>},
-    {"smoothBilataral", A | P1 | P2, run<kSmoothBilateral>},
-    {"smoothBlur", A | P1 | P2, run<kSmoothBlur>},
-    {"smoothMedian", A | P1, run<kSmoothMedian>},
-    {"sobel", A | P1, run<kSobel>},
-    {"sobelx", A | P1, run<kSobelx>},
-    {"sobely", A | P1, run<kSobely>},
-    {"sqrt", A, run<kSqrt>},
-    {"sub", A | B, run<kSub>},
-    {"subc", A | P0, run<kSubc>},
-    {"threshold", A | P0, run<kThreshold>},
-    {"thresholdInv", A | P0, run<kThresholdInv>},
-    {"unsharpen", A | P1, run<kUnsharpen>},
-    {"MorphologyBlackHat", A | P1, run<kBlackHat>},
-    {"MorphologyClose", A | P1, run<kClose>},
-    {"MorphologyGradient", A | P1, run<kGradient>},
-    {"MorphologyOpen", A | P1, run<kOpen>},
-    {"MorphologyTopHat", A | P1, run<kTopHat>},
-    {"const", P0, run<kConst>},
-    {"INP", INP, nullptr},
-    {"INPP", INP, nullptr},
-    {"SKIP", INP | P1, nullptr},
+    entry<kAbsdiff>("absdiff", A | B),
+    entry<kAdd>("add", A | B),
+    entry<kAddc>("addc", A | P0),
+    entry<kAvg>("avg", A | B),
+    entry<kCanny>("canny", A | P1 | P2),
+    entry<kDctFwd>("dCTFwdReal", A),
+    entry<kDctInv>("dCTInvReal", A),
+    entry<kDilate>("dilate", A | P1),
+    entry<kDiv>("div", A | B),
+    entry<kErode>("erode", A | P1),
+    entry<kExp>("exp", A),
+    entry<kFindCircles>("findCircles", A | P1 | P2),
+    entry<kFindShapes>("findShapes", A | P1),
+    entry<kGabor>("gabor", A | GF | GO),
+    entry<kGauss>("gauss", A | P1),
+    entry<kGoodFeatures>("goodFeaturesToTrack", A | P1 | P2),
+    entry<kGrabCut>("grabCut", A),
+    entry<kLaplace>("laplace", A | P1),
+    entry<kLocalAvg>("localAvg", A | P1),
+    entry<kLocalMax>("localMax", A | P1 | P2),
+    entry<kLocalMin>("localMin", A | P1 | P2),
+    entry<kLocalNormalize>("localNormalize", A | P1),
+    entry<kLog>("log", A),
+    entry<kMax>("max", A | B),
+    entry<kMin>("min", A | B),
+    entry<kMul>("mul", A | B),
+    entry<kMulc>("mulc", A | P0),
+    entry<kNearestNeighbourImg>("nearestNeighbourImg", A | P1),
+    entry<kNormalize>("normalize", A),
+    entry<kNormalize2>("normalize2", A),
+    entry<kNormalizeImage>("normalizeImage", A),
+    entry<kOpticFlow>("opticFlow", A | B),
+    entry<kPow>("pow", A | P0),
+    entry<kPyrDown>("pyrDown", A),
+    entry<kPyrUp>("pyrUp", A),
+    entry<kReScale>("reScale", A | P1),
+    entry<kResize>("resize", A | P1),
+    entry<kResizeThenGabor>("resizeThenGabor", A | GF | GO),
+    entry<kRunConvolutionKernel>("runConvolutionKernel", A | P1),
+    entry<kSift>("sIFTa", A | P1),
+    entry<kShift>("shift", A | P1 | P2),
+    entry<kShiftDown>("shiftDown", A),
+    entry<kShiftLeft>("shiftLeft", A),
+    entry<kShiftRight>("shiftRight", A),
+    entry<kShiftUp>("shiftUp", A),
+    entry<kSmoothBilateral>("smoothBilataral", A | P1 | P2),
+    entry<kSmoothBlur>("smoothBlur", A | P1 | P2),
+    entry<kSmoothMedian>("smoothMedian", A | P1),
+    entry<kSobel>("sobel", A | P1),
+    entry<kSobelx>("sobelx", A | P1),
+    entry<kSobely>("sobely", A | P1),
+    entry<kSqrt>("sqrt", A),
+    entry<kSub>("sub", A | B),
+    entry<kSubc>("subc", A | P0),
+    entry<kThreshold>("threshold", A | P0),
+    entry<kThresholdInv>("thresholdInv", A | P0),
+    entry<kUnsharpen>("unsharpen", A | P1),
+    entry<kBlackHat>("MorphologyBlackHat", A | P1),
+    entry<kClose>("MorphologyClose", A | P1),
+    entry<kGradient>("MorphologyGradient", A | P1),
+    entry<kOpen>("MorphologyOpen", A | P1),
+    entry<kTopHat>("MorphologyTopHat", A | P1),
+    entry<kConst>("const", P0),
+    {"INP", INP, nullptr, nullptr},
+    {"INPP", INP, nullptr, nullptr},
+    {"SKIP", INP | P1, nullptr, nullptr},
 };
 constexpr int kFunctionCount = int(sizeof(kFunctions) / sizeof(kFunctions[0]));
 
@@ -910,13 +1167,13 @@ namespace fn {
 #define CGPRT_FN_A(name, impl)                                   \
   cv::Mat name(const cv::Mat& a, const Params& p) {              \
     cv::Mat d;                                                   \
-    run<impl>(a, cv::Mat(), p, d, threadScratch());              \
+    runChecked<impl>(a, cv::Mat(), p, d, threadScratch());       \
     return d;                                                    \
   }
 #define CGPRT_FN_AB(name, impl)                                  \
   cv::Mat name(const cv::Mat& a, const cv::Mat& b, const Params& p) { \
     cv::Mat d;                                                   \
-    run<impl>(a, b, p, d, threadScratch());                      \
+    runChecked<impl>(a, b, p, d, threadScratch());               \
     return d;                                                    \
   }
 
@@ -990,7 +1247,7 @@ cv::Mat constant(cv::Size size, const Params& p) {
   cv::Mat d;
   if (size.width <= 0 || size.height <= 0) return d;
   const cv::Mat shape(size, CV_32FC1);  // only its size is read
-  run<kConst>(shape, cv::Mat(), p, d, threadScratch());
+  runChecked<kConst>(shape, cv::Mat(), p, d, threadScratch());
   return d;
 }
 

@@ -48,6 +48,11 @@ struct FunctionInfo {
   const char* name;  ///< as in Table I, e.g. "gauss", "MorphologyTopHat", or "INP"
   unsigned uses;     ///< Uses bits
   Kernel kernel;     ///< nullptr for input-selection functions
+  /// The same function for CV_32FC1 inputs that are already finite within [-kLimit, kLimit]
+  /// (splitInputs' planes and every kernel's output are): where the function cannot leave that
+  /// range (max, min, erosion, dilation, shifts, thresholds ...) it skips the final sanitising
+  /// pass. On such inputs its result is bit-identical to `kernel`'s; the engine uses it.
+  Kernel kernelInRange;
 };
 
 /// The whole function set, in a fixed order (the genome's function gene indexes it).
@@ -68,6 +73,11 @@ void sanitize(cv::Mat& m);
 inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p, cv::Mat& dst,
                   Scratch& s) {
   functions()[index].kernel(a, b, p, dst, s);
+}
+/// apply() for inputs already finite within [-kLimit, kLimit] (FunctionInfo::kernelInRange).
+inline void applyInRange(int index, const cv::Mat& a, const cv::Mat& b, const Params& p,
+                         cv::Mat& dst, Scratch& s) {
+  functions()[index].kernelInRange(a, b, p, dst, s);
 }
 
 // ---- Additions (functions engineer): input channels and named wrappers for exported code ----

@@ -7,6 +7,8 @@
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/threshold.h>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -234,21 +236,51 @@ imaging::Confusion confusionAbove(const cv::Mat& output, double thresholdValue, 
     threshold = std::nextafter(threshold, -std::numeric_limits<float>::infinity());
   std::int64_t tp = 0, predicted = 0, truth = 0;
   const int rows = output.rows, cols = output.cols;
+#if CV_SIMD128
+  // 16 pixels at a time: the four float comparisons packed (signed saturation keeps 0 / -1)
+  // into one byte mask, the counts kept per byte lane (subtracting -1) for up to 127 steps.
+  const cv::v_float32x4 thr = cv::v_setall_f32(threshold);
+  const cv::v_int8x16 zero8 = cv::v_setzero_s8();
+  const auto laneSum = [](cv::v_int8x16 v) {
+    cv::v_int16x8 a, b;
+    cv::v_expand(v, a, b);
+    cv::v_int32x4 c, d, e, f;
+    cv::v_expand(a, c, d);
+    cv::v_expand(b, e, f);
+    return static_cast<std::int64_t>(cv::v_reduce_sum(c + d + e + f));
+  };
+#endif
   for (int y = 0; y < rows; ++y) {
     const float* o = output.ptr<float>(y);
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-    // Branch-free counts; the compiler vectorises this loop.
-    int rowTp = 0, rowPred = 0, rowTruth = 0;
-    for (int x = 0; x < cols; ++x) {
+    int x = 0;
+#if CV_SIMD128
+    while (x + 16 <= cols) {
+      cv::v_int8x16 accPred = zero8, accTruth = zero8, accTp = zero8;
+      const int end = std::min(cols, x + 16 * 127);
+      for (; x + 16 <= end; x += 16) {
+        const cv::v_int32x4 c0 = cv::v_reinterpret_as_s32(cv::v_load(o + x) > thr);
+        const cv::v_int32x4 c1 = cv::v_reinterpret_as_s32(cv::v_load(o + x + 4) > thr);
+        const cv::v_int32x4 c2 = cv::v_reinterpret_as_s32(cv::v_load(o + x + 8) > thr);
+        const cv::v_int32x4 c3 = cv::v_reinterpret_as_s32(cv::v_load(o + x + 12) > thr);
+        const cv::v_int8x16 p = cv::v_pack(cv::v_pack(c0, c1), cv::v_pack(c2, c3));
+        const cv::v_int8x16 t = ~(cv::v_reinterpret_as_s8(cv::v_load(m + x)) == zero8);
+        accPred = cv::v_sub_wrap(accPred, p);
+        accTruth = cv::v_sub_wrap(accTruth, t);
+        accTp = cv::v_sub_wrap(accTp, p & t);
+      }
+      predicted += laneSum(accPred);
+      truth += laneSum(accTruth);
+      tp += laneSum(accTp);
+    }
+#endif
+    for (; x < cols; ++x) {
       const int p = o[x] > threshold;
       const int t = m[x] != 0;
-      rowTp += p & t;
-      rowPred += p;
-      rowTruth += t;
+      tp += p & t;
+      predicted += p;
+      truth += t;
     }
-    tp += rowTp;
-    predicted += rowPred;
-    truth += rowTruth;
   }
   imaging::Confusion c;
   c.tp = tp;
@@ -524,7 +556,8 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       const cgprt::Params p{node.p0, node.p1, node.p2, node.gaborFreq, node.gaborOrient};
       bool transient = false;
       out[k] = freeBuffer(static_cast<int>(s), transient);
-      fs[node.function].kernel(a, b, p, out[k], m_scratch);
+      // The inputs are splitInputs' planes or kernel outputs: within [-kLimit, kLimit].
+      fs[node.function].kernelInRange(a, b, p, out[k], m_scratch);
       ++m_nodeEvals;
       if (compare && !same && rp->isActive[k] && !ref->out[s][k].empty() &&
           bitEqual(out[k], ref->out[s][k])) {
