@@ -735,9 +735,14 @@ TEST_F(Semantics, GenesAFunctionDoesNotReadDoNotChangeItsOutput) {
 
 // ---- the fast paths against the OpenCV calls they replace ----------------------------------
 
-// OpenCV's own result followed by sanitize(): what the kernels computed before their fast paths.
+// OpenCV's own result followed by sanitising, written out plainly (NaN -> 0, clamp to the
+// limit): what the kernels computed before their fast paths.
 cv::Mat sanitised(cv::Mat m) {
-  cgprt::sanitize(m);
+  for (int y = 0; y < m.rows; ++y)
+    for (int x = 0; x < m.cols; ++x) {
+      float& v = m.at<float>(y, x);
+      v = std::isnan(v) ? 0.0f : std::clamp(v, -cgprt::kLimit, cgprt::kLimit);
+    }
   return m;
 }
 
@@ -840,6 +845,80 @@ TEST(CgpFastPaths, LogAndNormalizeImageEqualOpenCvEvenWithNaN) {
       EXPECT_TRUE(bitIdentical(run("normalizeImage", in), sanitised(ref)));
     }
   }
+}
+
+TEST(CgpFastPaths, SanitizeEqualsThePlainRuleWhereverTheBadValuesAre) {
+  // sanitize() only reads rows until one holds a value to fix: each position of the first bad
+  // value (first / middle / last row, vector body or tail, none) must give the plain rule's bits.
+  const float bad[] = {std::nanf(""), INFINITY, -INFINITY, 1.0000001e6f, -3e38f};
+  int checked = 0;
+  for (const cv::Mat& a : fastPathImages()) {
+    cv::Mat clean = a.clone();
+    cv::Mat expected = sanitised(clean.clone());
+    cv::Mat got = clean.clone();
+    cgprt::sanitize(got);
+    EXPECT_TRUE(bitIdentical(got, expected));
+    for (const int row : {0, a.rows / 2, a.rows - 1})
+      for (const int col : {0, a.cols - 1})
+        for (const float v : bad) {
+          SCOPED_TRACE(::testing::Message() << a.size() << " bad " << v << " at " << row << "," << col);
+          cv::Mat in = clean.clone();
+          in.at<float>(row, col) = v;
+          if (row + 1 < in.rows) in.at<float>(in.rows - 1, in.cols / 2) = -v;  // a later row too
+          expected = sanitised(in.clone());
+          got = in.clone();
+          cgprt::sanitize(got);
+          EXPECT_TRUE(bitIdentical(got, expected));
+          EXPECT_TRUE(allFiniteInLimit(got));
+          ++checked;
+        }
+  }
+  EXPECT_EQ(checked, 8 * 3 * 2 * 5);
+}
+
+TEST(CgpFastPaths, LocalNormalizeEqualsItsUnfusedPasses) {
+  // One fused pass replaces the variance, square-root, division and sanitising passes.
+  const auto boxMean = [](const cv::Mat& a, cv::Mat& d, int k) {
+    if (k > 9) {
+      cv::blur(a, d, cv::Size(k, k));
+    } else {
+      const cv::Mat taps(k, 1, CV_32F, cv::Scalar::all(1.0 / k));
+      cv::sepFilter2D(a, d, CV_32F, taps, taps);
+    }
+  };
+  int checked = 0;
+  for (cv::Mat a : fastPathImages()) {
+    for (const bool extreme : {false, true}) {
+      cv::Mat in = a.clone();
+      if (extreme && in.total() > 3) {  // the checked kernel meets any value
+        in.at<float>(0, 0) = std::nanf("");
+        in.at<float>(in.rows - 1, in.cols - 1) = 3e38f;
+        in.at<float>(in.rows / 2, in.cols / 2) = -INFINITY;
+      }
+      for (const int p1 : {0, 1, -3, 4, 9, -16}) {
+        SCOPED_TRACE(::testing::Message() << a.size() << " p1 " << p1 << (extreme ? " extreme" : ""));
+        const int k = 2 * std::abs(p1) + 3;
+        cv::Mat mean, sq, meanSq, sd;
+        boxMean(in, mean, k);
+        cv::multiply(in, in, sq);
+        boxMean(sq, meanSq, k);
+        cv::Mat var = meanSq.clone();
+        for (int y = 0; y < var.rows; ++y)
+          for (int x = 0; x < var.cols; ++x) {
+            const float m = mean.at<float>(y, x);
+            var.at<float>(y, x) = std::max(meanSq.at<float>(y, x) - m * m, 0.0f);
+          }
+        cv::sqrt(var, sd);
+        cv::Mat ref(in.size(), CV_32FC1);
+        for (int y = 0; y < ref.rows; ++y)
+          for (int x = 0; x < ref.cols; ++x)
+            ref.at<float>(y, x) = (in.at<float>(y, x) - mean.at<float>(y, x)) / (sd.at<float>(y, x) + 0.01f);
+        EXPECT_TRUE(bitIdentical(run("localNormalize", in, {.p1 = p1}), sanitised(ref)));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 8 * 2 * 6);
 }
 
 TEST(CgpFastPaths, KernelInRangeEqualsKernelOnInRangeInputs) {

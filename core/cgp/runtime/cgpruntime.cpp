@@ -235,26 +235,32 @@ void kMulc(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratc
 // its two scalar loops vectorised and sanitize() fused into the last: the same bits, about 1.7x
 // faster.
 void kPow(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
-  cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
   const double power = std::clamp(realGene(p.p0), -16.0, 16.0);
-  const cv::Mat& x = s.t[0];
   const int ipower = cvRound(power);
   if (std::fabs(ipower - power) < DBL_EPSILON || std::fabs(std::fabs(power) - 0.5) < DBL_EPSILON ||
-      !x.isContinuous()) {
-    cv::pow(x, power, d);
+      !a.isContinuous()) {
+    cv::absdiff(a, cv::Scalar::all(0), s.t[0]);
+    cv::pow(s.t[0], power, d);
     sanitize(d);
     return;
   }
-  d.create(x.size(), CV_32FC1);
-  const int len = static_cast<int>(x.total());
-  const float* px = x.ptr<float>();
+  d.create(a.size(), CV_32FC1);
+  const int len = static_cast<int>(a.total());
+  const float* pa = a.ptr<float>();
   float* pd = d.ptr<float>();
   constexpr int kBlock = 1024;  // cv::pow's BLOCK_SIZE: hal::log32f / exp32f see the same runs
+  float bx[kBlock];  // |a| of the block: the bits of cv::absdiff(a, 0) (x - 0 is x, -0 gives +0)
   const bool negative = power < 0;
   for (int j = 0; j < len; j += kBlock) {
     const int n = std::min(len - j, kBlock);
-    const float* bx = px + j;
     float* by = pd + j;
+    {
+      int k = 0;
+#if CV_SIMD128
+      for (; k + 4 <= n; k += 4) cv::v_store(bx + k, cv::v_abs(cv::v_load(pa + j + k)));
+#endif
+      for (; k < n; ++k) bx[k] = std::abs(pa[j + k]);
+    }
     cv::hal::log32f(bx, by, n);
     int k = 0;
 #if CV_SIMD128_64F
@@ -373,20 +379,29 @@ void kLocalNormalize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat&
   boxMean(a, s.t[0], cv::Size(k, k));  // local mean
   cv::multiply(a, a, d);  // d is free until the last loop (run<> keeps it apart from a)
   boxMean(d, s.t[1], cv::Size(k, k));  // local mean of squares
-  for (int y = 0; y < a.rows; ++y) {  // variance, written over the mean of squares
-    const float* m = s.t[0].ptr<float>(y);
-    float* sq = s.t[1].ptr<float>(y);
-    for (int x = 0; x < a.cols; ++x) sq[x] = std::max(sq[x] - m[x] * m[x], 0.0f);
-  }
-  cv::sqrt(s.t[1], s.t[1]);  // SIMD; std::sqrt in the loop would not vectorise (errno)
+  // One pass: std = sqrt(max(mean of squares - mean^2, 0)), (a - mean) / (std + 0.01), then
+  // sanitize(); + 0.01 keeps flat regions (std = 0) at 0 instead of dividing by zero.
   d.create(a.size(), CV_32FC1);
   for (int y = 0; y < a.rows; ++y) {
     const float* pa = a.ptr<float>(y);
     const float* m = s.t[0].ptr<float>(y);
-    const float* sd = s.t[1].ptr<float>(y);
+    const float* sq = s.t[1].ptr<float>(y);
     float* pd = d.ptr<float>(y);
-    // + 0.01 keeps flat regions (std = 0) at 0 instead of dividing by zero.
-    for (int x = 0; x < a.cols; ++x) pd[x] = (pa[x] - m[x]) / (sd[x] + 0.01f);
+    int x = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 zero = cv::v_setzero_f32(), eps = cv::v_setall_f32(0.01f);
+    for (; x + 4 <= a.cols; x += 4) {
+      const cv::v_float32x4 mv = cv::v_load(m + x);
+      const cv::v_float32x4 var = cv::v_load(sq + x) - mv * mv;
+      // std::max(var, 0): a NaN variance stays NaN (v_max would give 0)
+      const cv::v_float32x4 sd = cv::v_sqrt(cv::v_select(var < zero, zero, var));
+      cv::v_store(pd + x, clampValue((cv::v_load(pa + x) - mv) / (sd + eps)));
+    }
+#endif
+    for (; x < a.cols; ++x) {
+      const float sd = std::sqrt(std::max(sq[x] - m[x] * m[x], 0.0f));
+      pd[x] = clampValue((pa[x] - m[x]) / (sd + 0.01f));
+    }
   }
 }
 
@@ -965,6 +980,7 @@ template <> constexpr Range kRangeOf<kGoodFeatures> = Range::kKeeps;
 template <> constexpr Range kRangeOf<kGrabCut> = Range::kKeeps;
 template <> constexpr Range kRangeOf<kLocalMax> = Range::kKeeps;
 template <> constexpr Range kRangeOf<kLocalMin> = Range::kKeeps;
+template <> constexpr Range kRangeOf<kLocalNormalize> = Range::kSelf;
 template <> constexpr Range kRangeOf<kLog> = Range::kKeeps;
 template <> constexpr Range kRangeOf<kMax> = Range::kKeeps;
 template <> constexpr Range kRangeOf<kMin> = Range::kKeeps;
@@ -1078,29 +1094,38 @@ int findFunction(std::string_view name) {
   return -1;
 }
 
+namespace {
+// True when every value of the row is finite and within [-kLimit, kLimit] (NaN fails |v| <= L).
+bool rowInRange(const float* p, int cols) {
+  int x = 0;
+  bool ok = true;
+#if CV_SIMD128
+  const cv::v_float32x4 hi = cv::v_setall_f32(kLimit);
+  cv::v_float32x4 all = cv::v_reinterpret_as_f32(cv::v_setall_s32(-1));
+  for (; x + 4 <= cols; x += 4) all = all & (cv::v_abs(cv::v_load(p + x)) <= hi);
+  ok = cv::v_check_all(cv::v_reinterpret_as_s32(all));
+#endif
+  for (; x < cols; ++x) ok = ok && std::abs(p[x]) <= kLimit;
+  return ok;
+}
+void sanitizeRow(float* p, int cols) {
+  int x = 0;
+#if CV_SIMD128
+  // OpenCV universal intrinsics: fast whatever the exported code's optimisation flags.
+  for (; x + 4 <= cols; x += 4) cv::v_store(p + x, clampValue(cv::v_load(p + x)));
+#endif
+  for (; x < cols; ++x) p[x] = clampValue(p[x]);
+}
+}  // namespace
+
 void sanitize(cv::Mat& m) {
   if (m.empty() || m.depth() != CV_32F) return;
   const int cols = m.cols * m.channels();
-  for (int y = 0; y < m.rows; ++y) {
-    float* p = m.ptr<float>(y);
-    int x = 0;
-#if CV_SIMD128
-    // OpenCV universal intrinsics: fast whatever the exported code's optimisation flags.
-    const cv::v_float32x4 lo = cv::v_setall_f32(-kLimit), hi = cv::v_setall_f32(kLimit);
-    const cv::v_float32x4 zero = cv::v_setzero_f32();
-    for (; x + 4 <= cols; x += 4) {
-      cv::v_float32x4 v = cv::v_load(p + x);
-      v = cv::v_select(v == v, v, zero);  // NaN != NaN
-      cv::v_store(p + x, cv::v_min(cv::v_max(v, lo), hi));
-    }
-#endif
-    for (; x < cols; ++x) {
-      float v = p[x] == p[x] ? p[x] : 0.0f;  // NaN -> 0
-      v = v < kLimit ? v : kLimit;
-      v = v > -kLimit ? v : -kLimit;
-      p[x] = v;
-    }
-  }
+  // Results are nearly always within the range already: rows are only read until one is not,
+  // and written from there on.
+  int y = 0;
+  while (y < m.rows && rowInRange(m.ptr<float>(y), cols)) ++y;
+  for (; y < m.rows; ++y) sanitizeRow(m.ptr<float>(y), cols);
 }
 
 bool selectInput(int index, const Params& p, int& ptr, int& selected) {
