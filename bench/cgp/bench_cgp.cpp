@@ -455,6 +455,38 @@ double v1MemoryMB(const v1::Evaluator& e, const Dataset& d) {
 // 2's default, on the 10 images' trace recorded with it). v1 cannot give the automatic
 // threshold's answers: on that trace it replays the recorded decisions (the same parents and
 // offspring, its own scores), which measures its cost on the same genomes.
+struct Replay {
+  double cpu = 0;          // CPU seconds
+  std::int64_t nodes = 0;  // node kernels run
+  double memoryMB = 0;
+};
+// One replay of `trace` by engine `engine` (as BM_Real's) from a fresh evaluator; a mismatch
+// with the recorded decisions is reported in `mismatch`.
+Replay replayOnce(const Dataset& d, const RealTrace& trace, int engine, bool automatic,
+                  std::string& mismatch) {
+  // Each evaluator also checks that its own selection reaches the recorded decisions (same
+  // answers), except v1 on the automatic threshold's trace.
+  const bool natural = !(engine == 1 && automatic);
+  EvaluatorOptions opt;
+  opt.screen = engine != 4;
+  opt.autoThreshold = automatic;
+  opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
+  opt.compareOutputs = engine != 5;
+  Replay r;
+  const double c0 = processCpuSeconds();
+  if (engine == 1) {
+    v1::Evaluator e(d.train);
+    r.nodes = replayReal(e, trace, natural, mismatch);
+    r.memoryMB = v1MemoryMB(e, d);
+  } else {
+    Evaluator e(d.train, opt);
+    r.nodes = replayReal(e, trace, natural, mismatch);
+    r.memoryMB = v2MemoryMB(e);
+  }
+  r.cpu = processCpuSeconds() - c0;
+  return r;
+}
+
 void BM_Real(benchmark::State& state) {
   const RealWorkload& w = realWorkload();
   if (!w.error.empty()) {
@@ -467,51 +499,72 @@ void BM_Real(benchmark::State& state) {
   const bool automatic = state.range(2) != 0;
   const Dataset& d = images == 10 ? w.ten : w.hundred;
   const RealTrace& trace = automatic ? w.traceAuto : images == 10 ? w.trace : w.trace100;
-  // Each evaluator also checks that its own selection reaches the recorded decisions (same
-  // answers), except v1 on the automatic threshold's trace.
-  const bool natural = !(engine == 1 && automatic);
-  EvaluatorOptions opt;
-  opt.screen = engine != 4;
-  opt.autoThreshold = automatic;
-  opt.memoryLimitBytes = engine == 3 ? 0 : EvolveParams{}.memoryLimit / 8;  // default, 8 islands
-  opt.compareOutputs = engine != 5;
-  // A replay of the 10 images' trace takes seconds, so a neighbour's burst on a shared machine
-  // moves one replay by 10 % or more: each row replays it kRounds times from a fresh evaluator
-  // and reports the replay of median CPU time (the 100 images' replays take long enough).
+  // A replay of the 10 images' trace takes seconds, and on a shared machine a neighbour's burst
+  // (cache and memory bandwidth taken) moves one replay by 10 % or more, for minutes at a time:
+  // each row replays it five times from a fresh evaluator and reports the fastest replay, since
+  // a disturbance only ever adds CPU time (the 100 images' replays take long enough for one).
+  // BM_RealPaired measures the headline ratio against such slow phases.
   const int rounds = images == 10 ? 5 : 1;
-  std::vector<std::pair<double, std::int64_t>> replays;  // CPU seconds, node kernels run
-  double memory = 0;
+  std::vector<Replay> replays;
   std::string mismatch;
-  for (auto _ : state) {
-    for (int round = 0; round < rounds; ++round) {
-      const double c0 = processCpuSeconds();
-      std::int64_t nodes = 0;
-      if (engine == 1) {
-        v1::Evaluator e(d.train);
-        nodes = replayReal(e, trace, natural, mismatch);
-        memory = v1MemoryMB(e, d);
-      } else {
-        Evaluator e(d.train, opt);
-        nodes = replayReal(e, trace, natural, mismatch);
-        memory = v2MemoryMB(e);
-      }
-      replays.emplace_back(processCpuSeconds() - c0, nodes);
-    }
-  }
+  for (auto _ : state)
+    for (int round = 0; round < rounds; ++round)
+      replays.push_back(replayOnce(d, trace, engine, automatic, mismatch));
   if (!mismatch.empty()) {
     state.SkipWithError(mismatch.c_str());
     return;
   }
-  std::sort(replays.begin(), replays.end());
-  const auto [cpu, nodes] = replays[replays.size() / 2];
+  const Replay& best = *std::min_element(replays.begin(), replays.end(),
+                                         [](const Replay& x, const Replay& y) { return x.cpu < y.cpu; });
   const double evals = double(trace.computed);
-  RealResult r{evals / cpu, double(nodes) / cpu, memory};
+  RealResult r{evals / best.cpu, double(best.nodes) / best.cpu, best.memoryMB};
   state.counters["evals_per_cpu_s"] = r.evalsPerCore;
   state.counters["node_evals_per_cpu_s"] = r.nodeEvalsPerCore;
-  state.counters["memory_per_island_MB"] = memory;
+  state.counters["memory_per_island_MB"] = best.memoryMB;
   state.counters["median_active_nodes"] = trace.medianActive;
   realResults()[std::to_string(engine) + "/" + std::to_string(images) + "/" + std::to_string(automatic)] = r;
 }
+
+// The headline ratio, v2's defaults against v1 on the 10 images' gene-threshold trace, from
+// replays that alternate v1, v2, v1, v2 ...: a slow phase of the machine then slows both of a
+// pair, where BM_Real's rows, minutes apart, can fall on either side of one.
+struct PairedRatio {
+  std::vector<double> ratios;  // v1 CPU time / v2 CPU time of each pair: evaluations/s ratio
+};
+PairedRatio& pairedRatio() {
+  static PairedRatio p;
+  return p;
+}
+void BM_RealPaired(benchmark::State& state) {
+  const RealWorkload& w = realWorkload();
+  if (!w.error.empty()) {
+    state.SkipWithError(w.error.c_str());
+    return;
+  }
+  cv::setNumThreads(1);
+  const int pairs = static_cast<int>(state.range(0));
+  std::string mismatch;
+  std::vector<double>& ratios = pairedRatio().ratios;
+  ratios.clear();
+  for (auto _ : state)
+    for (int i = 0; i < pairs; ++i) {
+      const Replay one = replayOnce(w.ten, w.trace, 1, false, mismatch);
+      const Replay two = replayOnce(w.ten, w.trace, 2, false, mismatch);
+      ratios.push_back(one.cpu / two.cpu);
+    }
+  if (!mismatch.empty()) {
+    state.SkipWithError(mismatch.c_str());
+    ratios.clear();
+    return;
+  }
+  std::vector<double> sorted = ratios;
+  std::sort(sorted.begin(), sorted.end());
+  state.counters["ratio_median"] = sorted[sorted.size() / 2];
+  state.counters["ratio_min"] = sorted.front();
+  state.counters["ratio_max"] = sorted.back();
+}
+BENCHMARK(BM_RealPaired)->ArgName("pairs")->Arg(5)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+
 BENCHMARK(BM_Real)
     ->ArgNames({"engine", "images", "auto"})
     ->Args({1, 10, 0})
@@ -577,6 +630,15 @@ void printRealTable() {
   }
 }
 
+void printPairedRatio() {
+  std::vector<double> v = pairedRatio().ratios;
+  if (v.empty()) return;
+  std::sort(v.begin(), v.end());
+  std::printf("\nv2 (768 MB / 8 islands) against v1, 10 images, gene threshold, %zu alternating pairs of "
+              "replays: median %.2fx (%.2fx to %.2fx)\n",
+              v.size(), v[v.size() / 2], v.front(), v.back());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -584,6 +646,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   printRealTable();
+  printPairedRatio();
   benchmark::Shutdown();
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "v1kernels.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -10,6 +11,28 @@
 
 namespace handeye::cgp::v1 {
 namespace {
+
+// Engine 1's sanitize: every value read and written back.
+void sanitize(cv::Mat& m) {
+  for (int y = 0; y < m.rows; ++y) {
+    float* p = m.ptr<float>(y);
+    int x = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 lo = cv::v_setall_f32(-cgprt::kLimit), hi = cv::v_setall_f32(cgprt::kLimit);
+    const cv::v_float32x4 zero = cv::v_setzero_f32();
+    for (; x + 4 <= m.cols; x += 4) {
+      cv::v_float32x4 v = cv::v_load(p + x);
+      v = cv::v_select(v == v, v, zero);
+      cv::v_store(p + x, cv::v_min(cv::v_max(v, lo), hi));
+    }
+#endif
+    for (; x < m.cols; ++x) {
+      float v = p[x] == p[x] ? p[x] : 0.0f;
+      v = v < cgprt::kLimit ? v : cgprt::kLimit;
+      p[x] = v > -cgprt::kLimit ? v : -cgprt::kLimit;
+    }
+  }
+}
 
 // Engine 1's run<> wrapper for inputs the evaluator hands over (CV_32FC1 of one size, dst
 // apart from them), its exception guard and its sanitising pass.
@@ -22,7 +45,7 @@ void run(const cv::Mat& a, const cv::Mat& b, const cgprt::Params& p, cv::Mat& ds
     dst.create(a.size(), CV_32FC1);
     dst.setTo(cv::Scalar::all(0));
   }
-  cgprt::sanitize(dst);
+  sanitize(dst);
 }
 
 double realGene(double v) {
@@ -72,7 +95,38 @@ void morphologyDifference(const cv::Mat& a, const cv::Mat&, const cgprt::Params&
   } else {
     cv::morphologyEx(a, d, Op, cv::Mat(), cv::Point(-1, -1), r, cv::BORDER_REPLICATE);
   }
-  cgprt::sanitize(d);
+  sanitize(d);
+}
+
+void boxMean(const cv::Mat& a, cv::Mat& d, int k) {
+  if (k > 9) {
+    cv::blur(a, d, cv::Size(k, k));
+    return;
+  }
+  const cv::Mat taps(k, 1, CV_32F, cv::Scalar::all(1.0 / k));
+  cv::sepFilter2D(a, d, CV_32F, taps, taps);
+}
+void localNormalize(const cv::Mat& a, const cv::Mat&, const cgprt::Params& p, cv::Mat& d,
+                    cgprt::Scratch& s) {
+  const int k = 2 * std::abs(std::clamp(p.p1, -16, 16)) + 3;
+  boxMean(a, s.t[0], k);
+  cv::multiply(a, a, d);
+  boxMean(d, s.t[1], k);
+  for (int y = 0; y < a.rows; ++y) {
+    const float* m = s.t[0].ptr<float>(y);
+    float* sq = s.t[1].ptr<float>(y);
+    for (int x = 0; x < a.cols; ++x) sq[x] = std::max(sq[x] - m[x] * m[x], 0.0f);
+  }
+  cv::sqrt(s.t[1], s.t[1]);
+  d.create(a.size(), CV_32FC1);
+  for (int y = 0; y < a.rows; ++y) {
+    const float* pa = a.ptr<float>(y);
+    const float* m = s.t[0].ptr<float>(y);
+    const float* sd = s.t[1].ptr<float>(y);
+    float* pd = d.ptr<float>(y);
+    for (int x = 0; x < a.cols; ++x) pd[x] = (pa[x] - m[x]) / (sd[x] + 0.01f);
+  }
+  sanitize(d);
 }
 
 }  // namespace
@@ -92,6 +146,7 @@ cgprt::Kernel kernel(int index) {
                   : name == "MorphologyGradient" ? morphologyDifference<cv::MORPH_GRADIENT>
                   : name == "MorphologyTopHat"   ? morphologyDifference<cv::MORPH_TOPHAT>
                   : name == "MorphologyBlackHat" ? morphologyDifference<cv::MORPH_BLACKHAT>
+                  : name == "localNormalize"     ? localNormalize
                                     : cgprt::functions()[i].kernel);
     }
     return t;
