@@ -10,12 +10,15 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <utility>
@@ -89,6 +92,26 @@ bool canOpenDisplay(const std::string& name) {
   return true;
 }
 
+// True while an X server accepts connections for display `name` (":N") on its abstract or its
+// file socket. A plain connect: Xlib would end this process when the server goes away between
+// XOpenDisplay and XCloseDisplay ("X connection to :N broken").
+bool serverListening(const std::string& name) {
+  const std::string path = "/tmp/.X11-unix/X" + std::to_string(std::atoi(name.c_str() + 1));
+  for (const bool abstract : {true, false}) {
+    const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) return false;
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    const std::size_t at = abstract ? 1 : 0;  // an abstract name starts with a NUL byte
+    std::memcpy(addr.sun_path + at, path.data(), path.size());
+    const auto len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + at + path.size());
+    const bool ok = connect(fd, reinterpret_cast<const sockaddr*>(&addr), len) == 0;
+    close(fd);
+    if (ok) return true;
+  }
+  return false;
+}
+
 // Starts the helper (stdin and stdout closed when `closeStreams`: its pipes then get the
 // lowest numbers) and returns its pid and display ("" when it printed none within 30 s).
 std::pair<pid_t, std::string> startHolder(bool closeStreams, std::string& text) {
@@ -131,11 +154,12 @@ TEST(Display, OwnXvfbEndsWithTheProcessEvenWhenKilled) {
   ASSERT_GT(child, 0);
   ASSERT_FALSE(name.empty()) << text;
   EXPECT_TRUE(canOpenDisplay(name)) << name;
+  ASSERT_TRUE(serverListening(name)) << name;  // the check below can see a live server
   kill(child, SIGKILL);
   waitpid(child, nullptr, 0);
   bool gone = false;
   for (int waited = 0; waited < 100 && !gone; ++waited) {  // up to 10 s
-    gone = !canOpenDisplay(name);
+    gone = !serverListening(name);
     if (!gone) usleep(100000);
   }
   EXPECT_TRUE(gone) << "the Xvfb on " << name << " outlived the killed process";
