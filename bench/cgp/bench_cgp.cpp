@@ -449,19 +449,18 @@ double v1MemoryMB(const v1::Evaluator& e, const Dataset& d) {
   return double(e.bufferCount()) * s.area() * sizeof(float) / (1024.0 * 1024.0);
 }
 
-// engine: 1 = v1, 2 = v2 (screening, the default budget), 3 = v2 with an unlimited budget, 4 = v2
-// without screening, 5 = v2 as 2 without comparing node images with the parent's
-// (EvaluatorOptions::compareOutputs); images 10 / 100; threshold 0 = the gene (v1's answers), 1 = automatic (engine
-// 2's default, on the 10 images' trace recorded with it). v1 cannot give the automatic
-// threshold's answers: on that trace it replays the recorded decisions (the same parents and
-// offspring, its own scores), which measures its cost on the same genomes.
 struct Replay {
   double cpu = 0;          // CPU seconds
   std::int64_t nodes = 0;  // node kernels run
   double memoryMB = 0;
 };
-// One replay of `trace` by engine `engine` (as BM_Real's) from a fresh evaluator; a mismatch
-// with the recorded decisions is reported in `mismatch`.
+// One replay of `trace` from a fresh evaluator; a mismatch with the recorded decisions is
+// reported in `mismatch`. `engine`: 1 = v1, 2 = v2 (screening, the default budget), 3 = v2 with
+// an unlimited budget, 4 = v2 without screening, 5 = v2 as 2 without comparing node images with
+// the parent's (EvaluatorOptions::compareOutputs). `automatic`: the automatic threshold (engine
+// 2's default, on the 10 images' trace recorded with it) instead of the gene (v1's answers). v1
+// cannot give the automatic threshold's answers: on that trace it replays the recorded decisions
+// (the same parents and offspring, its own scores), which measures its cost on the same genomes.
 Replay replayOnce(const Dataset& d, const RealTrace& trace, int engine, bool automatic,
                   std::string& mismatch) {
   // Each evaluator also checks that its own selection reaches the recorded decisions (same
@@ -487,13 +486,22 @@ Replay replayOnce(const Dataset& d, const RealTrace& trace, int engine, bool aut
   return r;
 }
 
-void BM_Real(benchmark::State& state) {
+// The recorded workload for a BM_Real* benchmark (OpenCV on one thread, as in the engine), or
+// nullptr once `state` is skipped with the recording's error.
+const RealWorkload* realWorkloadFor(benchmark::State& state) {
   const RealWorkload& w = realWorkload();
   if (!w.error.empty()) {
     state.SkipWithError(w.error.c_str());
-    return;
+    return nullptr;
   }
   cv::setNumThreads(1);
+  return &w;
+}
+
+void BM_Real(benchmark::State& state) {
+  const RealWorkload* workload = realWorkloadFor(state);
+  if (workload == nullptr) return;
+  const RealWorkload& w = *workload;
   const int engine = static_cast<int>(state.range(0));
   const int images = static_cast<int>(state.range(1));
   const bool automatic = state.range(2) != 0;
@@ -529,39 +537,35 @@ void BM_Real(benchmark::State& state) {
 // replays that alternate v1, v2, v1, v2 ...: a slow phase of the machine then slows both of a
 // pair, where BM_Real's rows, minutes apart, can fall on either side of one.
 struct PairedRatio {
-  std::vector<double> ratios;  // v1 CPU time / v2 CPU time of each pair: evaluations/s ratio
+  int pairs = 0;  // 0: not measured
+  double median = 0, min = 0, max = 0;  // of v1 CPU time / v2 CPU time: the evaluations/s ratio
 };
 PairedRatio& pairedRatio() {
   static PairedRatio p;
   return p;
 }
 void BM_RealPaired(benchmark::State& state) {
-  const RealWorkload& w = realWorkload();
-  if (!w.error.empty()) {
-    state.SkipWithError(w.error.c_str());
-    return;
-  }
-  cv::setNumThreads(1);
+  const RealWorkload* w = realWorkloadFor(state);
+  if (w == nullptr) return;
   const int pairs = static_cast<int>(state.range(0));
   std::string mismatch;
-  std::vector<double>& ratios = pairedRatio().ratios;
-  ratios.clear();
+  std::vector<double> ratios;
   for (auto _ : state)
     for (int i = 0; i < pairs; ++i) {
-      const Replay one = replayOnce(w.ten, w.trace, 1, false, mismatch);
-      const Replay two = replayOnce(w.ten, w.trace, 2, false, mismatch);
+      const Replay one = replayOnce(w->ten, w->trace, 1, false, mismatch);
+      const Replay two = replayOnce(w->ten, w->trace, 2, false, mismatch);
       ratios.push_back(one.cpu / two.cpu);
     }
   if (!mismatch.empty()) {
     state.SkipWithError(mismatch.c_str());
-    ratios.clear();
     return;
   }
-  std::vector<double> sorted = ratios;
-  std::sort(sorted.begin(), sorted.end());
-  state.counters["ratio_median"] = sorted[sorted.size() / 2];
-  state.counters["ratio_min"] = sorted.front();
-  state.counters["ratio_max"] = sorted.back();
+  std::sort(ratios.begin(), ratios.end());
+  PairedRatio& r = pairedRatio();
+  r = {static_cast<int>(ratios.size()), ratios[ratios.size() / 2], ratios.front(), ratios.back()};
+  state.counters["ratio_median"] = r.median;
+  state.counters["ratio_min"] = r.min;
+  state.counters["ratio_max"] = r.max;
 }
 BENCHMARK(BM_RealPaired)->ArgName("pairs")->Arg(5)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
@@ -631,12 +635,11 @@ void printRealTable() {
 }
 
 void printPairedRatio() {
-  std::vector<double> v = pairedRatio().ratios;
-  if (v.empty()) return;
-  std::sort(v.begin(), v.end());
-  std::printf("\nv2 (768 MB / 8 islands) against v1, 10 images, gene threshold, %zu alternating pairs of "
+  const PairedRatio& r = pairedRatio();
+  if (r.pairs == 0) return;
+  std::printf("\nv2 (768 MB / 8 islands) against v1, 10 images, gene threshold, %d alternating pairs of "
               "replays: median %.2fx (%.2fx to %.2fx)\n",
-              v.size(), v[v.size() / 2], v.front(), v.back());
+              r.pairs, r.median, r.min, r.max);
 }
 
 }  // namespace

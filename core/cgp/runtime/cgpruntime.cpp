@@ -587,13 +587,11 @@ void kLocalMin(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Sc
   }
   cv::erode(a, d, rectElement(rx, ry), cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
 }
+// Opening or closing (the differences are morphologyDifference below).
 void morphology(const cv::Mat& a, const Params& p, int op, cv::Mat& d) {
   const int r = radius(p.p1);
-  if (r == 0) {  // 1x1 element: open / close are the identity, the differences are 0
-    if (op == cv::MORPH_OPEN || op == cv::MORPH_CLOSE)
-      a.copyTo(d);
-    else
-      zeros(d, a.size());
+  if (r == 0) {  // 1x1 element: open / close are the identity
+    a.copyTo(d);
     return;
   }
   cv::morphologyEx(a, d, op, cv::Mat(), cv::Point(-1, -1), r, cv::BORDER_REPLICATE);

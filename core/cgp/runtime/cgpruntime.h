@@ -74,11 +74,6 @@ inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p
                   Scratch& s) {
   functions()[index].kernel(a, b, p, dst, s);
 }
-/// apply() for inputs already finite within [-kLimit, kLimit] (FunctionInfo::kernelInRange).
-inline void applyInRange(int index, const cv::Mat& a, const cv::Mat& b, const Params& p,
-                         cv::Mat& dst, Scratch& s) {
-  functions()[index].kernelInRange(a, b, p, dst, s);
-}
 
 // ---- Additions (functions engineer): input channels and named wrappers for exported code ----
 
