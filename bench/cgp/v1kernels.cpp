@@ -98,6 +98,21 @@ void morphologyDifference(const cv::Mat& a, const cv::Mat&, const cgprt::Params&
   sanitize(d);
 }
 
+// gauss and unsharpen: cv::GaussianBlur (they read p1).
+template <bool Sharpen>
+void blur(const cv::Mat& a, const cv::Mat&, const cgprt::Params& p, cv::Mat& d, cgprt::Scratch& s) {
+  const int k = 2 * std::abs(std::clamp(p.p1, -16, 16)) + 1;
+  if (k == 1) {
+    a.copyTo(d);
+  } else if (!Sharpen) {
+    cv::GaussianBlur(a, d, cv::Size(k, k), 0.0);
+  } else {
+    cv::GaussianBlur(a, s.t[0], cv::Size(k, k), 0.0);
+    cv::addWeighted(a, 2.0, s.t[0], -1.0, 0.0, d);
+  }
+  sanitize(d);
+}
+
 void boxMean(const cv::Mat& a, cv::Mat& d, int k) {
   if (k > 9) {
     cv::blur(a, d, cv::Size(k, k));
@@ -147,6 +162,8 @@ cgprt::Kernel kernel(int index) {
                   : name == "MorphologyTopHat"   ? morphologyDifference<cv::MORPH_TOPHAT>
                   : name == "MorphologyBlackHat" ? morphologyDifference<cv::MORPH_BLACKHAT>
                   : name == "localNormalize"     ? localNormalize
+                  : name == "gauss"              ? blur<false>
+                  : name == "unsharpen"          ? blur<true>
                                     : cgprt::functions()[i].kernel);
     }
     return t;

@@ -826,6 +826,42 @@ TEST(CgpFastPaths, MorphologyDifferencesEqualMorphologyExThenSanitise) {
   EXPECT_GT(checked, 400);
 }
 
+TEST(CgpFastPaths, GaussAndUnsharpenEqualGaussianBlurAtEverySize) {
+  // The runtime's own blur must give cv::GaussianBlur's bits wherever it is used (widths that
+  // are a multiple of 8, two rows or more) and leave every other shape to OpenCV.
+#if defined(__x86_64__) && CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR == 6
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    EXPECT_TRUE(cgprt::fastGaussActive()) << "this OpenCV's float blur should be matched here";
+  }
+#endif
+  std::vector<cv::Mat> images = fastPathImages();
+  for (cv::Size s : {cv::Size(8, 2), cv::Size(16, 3), cv::Size(64, 5), cv::Size(40, 37), cv::Size(24, 1),
+                     cv::Size(8, 40), cv::Size(640, 7)})
+    images.push_back(randomImage(s.height, s.width, -1e6, 1e6, s.area()));
+  cv::Mat odd = randomImage(33, 48, -2e6, 2e6, 12);  // beyond the limit, NaN, inf, -0
+  odd.at<float>(3, 5) = std::nanf("");
+  odd.at<float>(7, 47) = INFINITY;
+  odd.at<float>(20, 0) = -INFINITY;
+  odd.at<float>(30, 30) = -0.0f;
+  images.push_back(odd);
+  int checked = 0;
+  for (const cv::Mat& a : images) {
+    for (int r = -16; r <= 16; r += (a.total() > 10000 ? 3 : 1)) {
+      SCOPED_TRACE(::testing::Message() << a.size() << " p1 " << r);
+      const int k = 2 * std::abs(r) + 1;
+      cv::Mat blurred = a.clone(), sharp = a.clone();
+      if (k > 1) {
+        cv::GaussianBlur(a, blurred, cv::Size(k, k), 0.0);
+        cv::addWeighted(a, 2.0, blurred, -1.0, 0.0, sharp);
+      }
+      EXPECT_TRUE(bitIdentical(run("gauss", a, {.p1 = r}), sanitised(blurred)));
+      EXPECT_TRUE(bitIdentical(run("unsharpen", a, {.p1 = r}), sanitised(sharp)));
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 400);
+}
+
 TEST(CgpFastPaths, LogAndNormalizeImageEqualOpenCvEvenWithNaN) {
   for (cv::Mat a : fastPathImages()) {
     for (const bool withNaN : {false, true}) {

@@ -20,10 +20,17 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+#define CGPRT_X86_FMA 1
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
+#include <array>
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <numbers>
 #include <vector>
@@ -407,13 +414,218 @@ void kLocalNormalize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat&
 
 // ---- filters ------------------------------------------------------------------------------
 
-void kGauss(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {
+// cv::GaussianBlur(a, d, (k, k), 0) on CV_32F, sigma from k, BORDER_REFLECT_101, with the
+// bits of OpenCV's own AVX2 + FMA code: per pixel the same operations in the same order (row
+// pass: acc = 0, then acc = fma(x[j], kx[j], acc) over the k taps, with OpenCV's own forms for
+// k = 3 and 5; column pass: acc = fma(centre, ky0, 0), then acc = fma(up_j + down_j, ky_j, acc)),
+// so only the schedule differs: four independent accumulators per row strip and four output
+// rows per column step, which share the rows they load. 1.4-1.7x OpenCV's time for k >= 5.
+// Used only where that per-pixel order is OpenCV's: widths that are a multiple of 8 (OpenCV
+// finishes other widths with scalar code), two rows or more, whole images (OpenCV reads a
+// view's surroundings), an AVX2 + FMA processor, and a one-time check that this OpenCV build
+// gives the same bits (another build or version may order its operations differently: then
+// OpenCV's call is used everywhere).
+namespace gaussfast {
+
+constexpr int kMaxTaps = 33;  // 2 * 16 + 1
+
+const std::vector<float>& taps(int k) {
+  static const std::array<std::vector<float>, kMaxTaps + 1> table = [] {
+    std::array<std::vector<float>, kMaxTaps + 1> t;
+    for (int n = 3; n <= kMaxTaps; n += 2) {
+      const cv::Mat g = cv::getGaussianKernel(n, 0.0, CV_32F);
+      t[static_cast<size_t>(n)].assign(g.ptr<float>(), g.ptr<float>() + n);
+    }
+    return t;
+  }();
+  return table[static_cast<size_t>(k)];
+}
+
+#if CGPRT_X86_FMA
+__attribute__((target("avx2,fma"))) void blur(const cv::Mat& a, cv::Mat& d, int k, cv::Mat& tmp) {
+  const std::vector<float>& kf = taps(k);
+  const int r = k / 2, width = a.cols, height = a.rows;
+  tmp.create(height, width, CV_32F);  // the row pass's result
+  const cv::Mat& rowed = tmp;
+  std::vector<float> line(static_cast<size_t>(width + 2 * r));
+  std::vector<int> border(static_cast<size_t>(2 * r));
+  for (int i = 0; i < r; ++i) {
+    border[static_cast<size_t>(i)] = cv::borderInterpolate(i - r, width, cv::BORDER_REFLECT_101);
+    border[static_cast<size_t>(r + i)] = cv::borderInterpolate(width + i, width, cv::BORDER_REFLECT_101);
+  }
+  __m256 kv[kMaxTaps];
+  for (int j = 0; j < k; ++j) kv[j] = _mm256_set1_ps(kf[static_cast<size_t>(j)]);
+  const __m256 zero = _mm256_setzero_ps();
+  float* buf = line.data();
+  for (int y = 0; y < height; ++y) {
+    const float* s = a.ptr<float>(y);
+    for (int i = 0; i < r; ++i) {
+      buf[i] = s[border[static_cast<size_t>(i)]];
+      buf[r + width + i] = s[border[static_cast<size_t>(r + i)]];
+    }
+    std::copy(s, s + width, buf + r);
+    float* o = tmp.ptr<float>(y);
+    int x = 0;
+    if (k == 3) {
+      for (; x < width; x += 8) {
+        const float* c = buf + x + 1;
+        const __m256 side = _mm256_mul_ps(_mm256_add_ps(_mm256_loadu_ps(c - 1), _mm256_loadu_ps(c + 1)), kv[0]);
+        _mm256_storeu_ps(o + x, _mm256_fmadd_ps(_mm256_loadu_ps(c), kv[1], side));
+      }
+    } else if (k == 5) {
+      for (; x < width; x += 8) {
+        const float* c = buf + x + 2;
+        const __m256 near = _mm256_fmadd_ps(
+            _mm256_loadu_ps(c), kv[2], _mm256_mul_ps(_mm256_add_ps(_mm256_loadu_ps(c - 1), _mm256_loadu_ps(c + 1)), kv[1]));
+        _mm256_storeu_ps(o + x, _mm256_fmadd_ps(_mm256_add_ps(_mm256_loadu_ps(c - 2), _mm256_loadu_ps(c + 2)), kv[0], near));
+      }
+    } else {
+      for (; x + 32 <= width; x += 32) {
+        const float* q = buf + x;
+        __m256 s0 = zero, s1 = zero, s2 = zero, s3 = zero;
+        for (int j = 0; j < k; ++j) {
+          s0 = _mm256_fmadd_ps(_mm256_loadu_ps(q + j), kv[j], s0);
+          s1 = _mm256_fmadd_ps(_mm256_loadu_ps(q + j + 8), kv[j], s1);
+          s2 = _mm256_fmadd_ps(_mm256_loadu_ps(q + j + 16), kv[j], s2);
+          s3 = _mm256_fmadd_ps(_mm256_loadu_ps(q + j + 24), kv[j], s3);
+        }
+        _mm256_storeu_ps(o + x, s0);
+        _mm256_storeu_ps(o + x + 8, s1);
+        _mm256_storeu_ps(o + x + 16, s2);
+        _mm256_storeu_ps(o + x + 24, s3);
+      }
+      for (; x < width; x += 8) {
+        const float* q = buf + x;
+        __m256 s0 = zero;
+        for (int j = 0; j < k; ++j) s0 = _mm256_fmadd_ps(_mm256_loadu_ps(q + j), kv[j], s0);
+        _mm256_storeu_ps(o + x, s0);
+      }
+    }
+  }
+  d.create(height, width, CV_32F);  // a is fully read: d may be a
+  std::vector<const float*> rowPtr(static_cast<size_t>(height + 2 * r));
+  for (int y = -r; y < height + r; ++y)
+    rowPtr[static_cast<size_t>(y + r)] = rowed.ptr<float>(cv::borderInterpolate(y, height, cv::BORDER_REFLECT_101));
+  const float* const* R = rowPtr.data() + r;  // R[y] for y in [-r, height + r)
+  const __m256* ky = kv + r;
+  int y = 0;
+  if (k == 3) {
+    for (; y < height; ++y) {
+      float* o = d.ptr<float>(y);
+      for (int x = 0; x < width; x += 8) {
+        const __m256 centre = _mm256_fmadd_ps(_mm256_loadu_ps(R[y] + x), ky[0], zero);
+        const __m256 pair = _mm256_add_ps(_mm256_loadu_ps(R[y - 1] + x), _mm256_loadu_ps(R[y + 1] + x));
+        _mm256_storeu_ps(o + x, _mm256_fmadd_ps(pair, ky[1], centre));
+      }
+    }
+    return;
+  }
+  // Four output rows y..y+3 per step; u_t holds row y+t+j and l_t row y+t-j at tap j.
+  for (; y + 4 <= height; y += 4) {
+    float* o0 = d.ptr<float>(y);
+    float* o1 = d.ptr<float>(y + 1);
+    float* o2 = d.ptr<float>(y + 2);
+    float* o3 = d.ptr<float>(y + 3);
+    for (int x = 0; x < width; x += 8) {
+      const __m256 c0 = _mm256_loadu_ps(R[y] + x), c1 = _mm256_loadu_ps(R[y + 1] + x);
+      const __m256 c2 = _mm256_loadu_ps(R[y + 2] + x), c3 = _mm256_loadu_ps(R[y + 3] + x);
+      __m256 s0 = _mm256_fmadd_ps(c0, ky[0], zero), s1 = _mm256_fmadd_ps(c1, ky[0], zero);
+      __m256 s2 = _mm256_fmadd_ps(c2, ky[0], zero), s3 = _mm256_fmadd_ps(c3, ky[0], zero);
+      __m256 u0 = c1, u1 = c2, u2 = c3, u3 = _mm256_loadu_ps(R[y + 4] + x);
+      __m256 l0 = _mm256_loadu_ps(R[y - 1] + x), l1 = c0, l2 = c1, l3 = c2;
+      for (int j = 1;; ++j) {
+        s0 = _mm256_fmadd_ps(_mm256_add_ps(u0, l0), ky[j], s0);
+        s1 = _mm256_fmadd_ps(_mm256_add_ps(u1, l1), ky[j], s1);
+        s2 = _mm256_fmadd_ps(_mm256_add_ps(u2, l2), ky[j], s2);
+        s3 = _mm256_fmadd_ps(_mm256_add_ps(u3, l3), ky[j], s3);
+        if (j == r) break;
+        u0 = u1;
+        u1 = u2;
+        u2 = u3;
+        u3 = _mm256_loadu_ps(R[y + 4 + j] + x);
+        l3 = l2;
+        l2 = l1;
+        l1 = l0;
+        l0 = _mm256_loadu_ps(R[y - 1 - j] + x);
+      }
+      _mm256_storeu_ps(o0 + x, s0);
+      _mm256_storeu_ps(o1 + x, s1);
+      _mm256_storeu_ps(o2 + x, s2);
+      _mm256_storeu_ps(o3 + x, s3);
+    }
+  }
+  for (; y < height; ++y) {
+    float* o = d.ptr<float>(y);
+    for (int x = 0; x < width; x += 8) {
+      __m256 s0 = _mm256_fmadd_ps(_mm256_loadu_ps(R[y] + x), ky[0], zero);
+      for (int j = 1; j <= r; ++j)
+        s0 = _mm256_fmadd_ps(_mm256_add_ps(_mm256_loadu_ps(R[y + j] + x), _mm256_loadu_ps(R[y - j] + x)), ky[j], s0);
+      _mm256_storeu_ps(o + x, s0);
+    }
+  }
+}
+
+// Whether this processor and this OpenCV build give blur() OpenCV's bits: checked once, on
+// random images of several shapes (both widths kinds of row strips, 2 to 37 rows, taps beyond
+// the image) at every size.
+bool agrees() {
+  static const bool ok = [] {
+    if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma")) return false;
+    if (!cv::checkHardwareSupport(CV_CPU_AVX2) || !cv::checkHardwareSupport(CV_CPU_FMA3)) return false;
+    cv::RNG rng(20261221);
+    cv::Mat tmp;
+    for (const cv::Size size : {cv::Size(40, 37), cv::Size(64, 9), cv::Size(8, 2)}) {
+      cv::Mat a(size, CV_32F);
+      rng.fill(a, cv::RNG::UNIFORM, -1e6, 1e6);
+      for (int n = 3; n <= kMaxTaps; n += 2) {
+        cv::Mat expected, got;
+        cv::GaussianBlur(a, expected, cv::Size(n, n), 0.0);
+        blur(a, got, n, tmp);
+        for (int y = 0; y < a.rows; ++y)
+          if (std::memcmp(expected.ptr(y), got.ptr(y), static_cast<size_t>(a.cols) * sizeof(float)) != 0)
+            return false;
+      }
+    }
+    return true;
+  }();
+  return ok;
+}
+#endif
+
+}  // namespace gaussfast
+
+// d = cv::GaussianBlur(a, (k, k), sigma 0), by gaussfast::blur() where that gives its bits.
+void gaussBlur(const cv::Mat& a, cv::Mat& d, int k, cv::Mat& tmp) {
+#if CGPRT_X86_FMA
+  if (a.type() == CV_32FC1 && a.cols % 8 == 0 && a.rows >= 2 && !a.isSubmatrix() && k >= 3 &&
+      k <= gaussfast::kMaxTaps && gaussfast::agrees()) {
+    gaussfast::blur(a, d, k, tmp);
+    return;
+  }
+#endif
+  (void)tmp;
+  cv::GaussianBlur(a, d, cv::Size(k, k), 0.0);
+}
+
+}  // namespace
+
+bool fastGaussActive() {
+#if CGPRT_X86_FMA
+  return gaussfast::agrees();
+#else
+  return false;
+#endif
+}
+
+namespace {
+
+void kGauss(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
   const int k = 2 * radius(p.p1) + 1;
   if (k == 1) {
     a.copyTo(d);
     return;
   }
-  cv::GaussianBlur(a, d, cv::Size(k, k), 0.0);
+  gaussBlur(a, d, k, s.t[1]);
 }
 void kUnsharpen(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch& s) {
   const int k = 2 * radius(p.p1) + 1;
@@ -421,7 +633,7 @@ void kUnsharpen(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, S
     a.copyTo(d);
     return;
   }
-  cv::GaussianBlur(a, s.t[0], cv::Size(k, k), 0.0);
+  gaussBlur(a, s.t[0], k, s.t[1]);
   cv::addWeighted(a, 2.0, s.t[0], -1.0, 0.0, d);
 }
 void kLocalAvg(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat& d, Scratch&) {

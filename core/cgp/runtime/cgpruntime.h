@@ -61,6 +61,11 @@ int functionCount();
 /// Index of a function by exact name, -1 when unknown.
 int findFunction(std::string_view name);
 
+/// Whether gauss and unsharpen blur by the runtime's own AVX2 + FMA code, which gives the bits
+/// of cv::GaussianBlur (checked once per process against this OpenCV; widths that are a multiple
+/// of 8, two rows or more, whole images); otherwise they call cv::GaussianBlur.
+bool fastGaussActive();
+
 /// Replaces NaN by 0 and clamps to [-kLimit, kLimit]; every kernel ends with it.
 inline constexpr float kLimit = 1.0e6f;
 void sanitize(cv::Mat& m);
