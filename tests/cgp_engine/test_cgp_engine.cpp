@@ -1276,6 +1276,52 @@ TEST(Threshold, SearchCountsItsCutExactly) {
   EXPECT_EQ(search.best().confusion.tn, 30);
 }
 
+// add() reads rows four pixels at a time and the rest one by one: the same pixels laid out as one
+// column (every pixel on the scalar path) give the same cut, confusion and bound, also for rows
+// that hold only NaN, only an infinity among NaN, only -0, or extremes beside NaN.
+TEST(Threshold, VectorAndScalarPathsAgree) {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  cv::RNG rng(23);
+  std::vector<std::vector<float>> rows = {
+      {nan, nan, nan, nan, nan, nan, nan, nan},
+      {nan, inf, nan, nan, nan, nan, nan, nan},
+      {nan, nan, -inf, nan, nan, nan, nan, nan},
+      {-0.0f, -0.0f, -0.0f, -0.0f, -0.0f, -0.0f, -0.0f, -0.0f},
+      {3.0f, nan, -7.5f, 1e30f, -1e30f, 0.0f, -0.0f, 2.0f},
+      {inf, -inf, nan, 5.0f, 5.0f, 5.0f, 4.0f, 6.0f},
+  };
+  for (int r = 0; r < 6; ++r) {
+    std::vector<float> row(8);
+    for (float& v : row) v = static_cast<float>(rng.gaussian(10.0));
+    rows.push_back(row);
+  }
+  int checked = 0;
+  ThresholdSearch vector, scalar;  // reused: reset() must forget the previous case
+  for (size_t first = 0; first < rows.size(); ++first)
+    for (size_t count : {size_t{1}, size_t{2}, size_t{6}}) {
+      if (first + count > rows.size()) continue;
+      cv::Mat out(static_cast<int>(count), 8, CV_32FC1), mask(static_cast<int>(count), 8, CV_8UC1);
+      for (size_t i = 0; i < count; ++i)
+        for (int x = 0; x < 8; ++x) {
+          out.at<float>(static_cast<int>(i), x) = rows[first + i][static_cast<size_t>(x)];
+          mask.at<std::uint8_t>(static_cast<int>(i), x) = (x + static_cast<int>(i)) % 3 == 0 ? 255 : 0;
+        }
+      vector.reset();
+      scalar.reset();
+      vector.add(out, mask);
+      scalar.add(out.reshape(1, static_cast<int>(out.total())), mask.reshape(1, static_cast<int>(mask.total())));
+      SCOPED_TRACE(::testing::Message() << "rows " << first << " + " << count);
+      const ThresholdSearch::Best a = vector.best(), b = scalar.best();
+      EXPECT_TRUE(a.threshold == b.threshold || (std::isnan(a.threshold) && std::isnan(b.threshold)))
+          << a.threshold << " " << b.threshold;
+      EXPECT_TRUE(sameConfusion(a.confusion, b.confusion));
+      for (std::int64_t rest : {0, 10, 1000})
+        EXPECT_EQ(vector.fitnessBound(rest, 3 * rest), scalar.fitnessBound(rest, 3 * rest));
+      ++checked;
+    }
+  EXPECT_GT(checked, 25);
+}
+
 // A binary output (threshold, canny, morphology of one: two values in long runs) lands whole
 // rows in one bin: every pixel counts once whatever its lane, in rows whose width is no multiple
 // of the lanes, and reset forgets every lane.

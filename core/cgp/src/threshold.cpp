@@ -94,28 +94,31 @@ void ThresholdSearch::add(const cv::Mat& output, const cv::Mat& mask) {
     int x = 0;
 #if CV_SIMD128
     {
+      // The key range from the float range: keys are monotone in the value and -0 is folded,
+      // so the smallest and largest non-NaN value give the smallest and largest key. Native
+      // float min / max and compares (the unsigned ones are several instructions each without
+      // SSE4.1). NaN compares unequal to itself and goes to the NaN bin.
       const cv::v_float32x4 zero = cv::v_setzero_f32();
-      const cv::v_uint32x4 sign = cv::v_setall_u32(kSign), lowest = cv::v_setall_u32(kLowest),
-                           highest = cv::v_setall_u32(kHighest), nanBin = cv::v_setall_u32(kNanBin),
-                           none = cv::v_setall_u32(0xffffffffu), nothing = cv::v_setzero_u32();
-      cv::v_uint32x4 vLo = none, vHi = nothing;
-      const cv::v_int32x4 lowestS = cv::v_reinterpret_as_s32(lowest ^ sign);
-      const cv::v_int32x4 highestS = cv::v_reinterpret_as_s32(highest ^ sign);
+      const cv::v_float32x4 inf = cv::v_setall_f32(std::numeric_limits<float>::infinity());
+      const cv::v_float32x4 minusInf = cv::v_setall_f32(-std::numeric_limits<float>::infinity());
+      const cv::v_uint32x4 sign = cv::v_setall_u32(kSign), nanBin = cv::v_setall_u32(kNanBin);
+      cv::v_float32x4 vLo = inf, vHi = minusInf;
       for (; x + 4 <= cols; x += 4) {
         const cv::v_float32x4 v = cv::v_load(o + x) + zero;  // -0 -> +0
+        const cv::v_float32x4 number = v == v;
+        vLo = cv::v_min(vLo, cv::v_select(number, v, inf));
+        vHi = cv::v_max(vHi, cv::v_select(number, v, minusInf));
         const cv::v_int32x4 bits = cv::v_reinterpret_as_s32(v);
         // keyOf: negative values have every bit inverted, the others the sign bit set.
         const cv::v_uint32x4 flip = cv::v_reinterpret_as_u32(bits >> 31) | sign;
         const cv::v_uint32x4 key = cv::v_reinterpret_as_u32(bits) ^ flip;
-        // Unsigned range check by flipping the sign bit, then signed compares.
-        const cv::v_int32x4 k = cv::v_reinterpret_as_s32(key ^ sign);
-        const cv::v_uint32x4 finite = cv::v_reinterpret_as_u32((k >= lowestS) & (k <= highestS));
-        vLo = cv::v_min(vLo, cv::v_select(finite, key, none));
-        vHi = cv::v_max(vHi, cv::v_select(finite, key, nothing));
-        cv::v_store(index + x, cv::v_select(finite, key >> kShift, nanBin));
+        cv::v_store(index + x, cv::v_select(cv::v_reinterpret_as_u32(number), key >> kShift, nanBin));
       }
-      rowLo = cv::v_reduce_min(vLo);
-      rowHi = cv::v_reduce_max(vHi);
+      const float lo = cv::v_reduce_min(vLo), hi = cv::v_reduce_max(vHi);
+      if (lo <= hi) {  // else every value was NaN (or there was none)
+        rowLo = keyOf(std::bit_cast<std::uint32_t>(lo));
+        rowHi = keyOf(std::bit_cast<std::uint32_t>(hi));
+      }
     }
 #endif
     for (; x < cols; ++x) index[x] = scalarBin(o[x], rowLo, rowHi);
