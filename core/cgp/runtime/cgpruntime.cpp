@@ -419,7 +419,7 @@ void kLocalNormalize(const cv::Mat& a, const cv::Mat&, const Params& p, cv::Mat&
 // pass: acc = 0, then acc = fma(x[j], kx[j], acc) over the k taps, with OpenCV's own forms for
 // k = 3 and 5; column pass: acc = fma(centre, ky0, 0), then acc = fma(up_j + down_j, ky_j, acc)),
 // so only the schedule differs: four independent accumulators per row strip and four output
-// rows per column step, which share the rows they load. 1.4-1.7x OpenCV's time for k >= 5.
+// rows per column step, which share the rows they load: 1.4-1.7x as fast as OpenCV for k >= 5.
 // Used only where that per-pixel order is OpenCV's: widths that are a multiple of 8 (OpenCV
 // finishes other widths with scalar code), two rows or more, whole images (OpenCV reads a
 // view's surroundings), an AVX2 + FMA processor, and a one-time check that this OpenCV build
@@ -566,8 +566,9 @@ __attribute__((target("avx2,fma"))) void blur(const cv::Mat& a, cv::Mat& d, int 
 }
 
 // Whether this processor and this OpenCV build give blur() OpenCV's bits: checked once, on
-// random images of several shapes (both widths kinds of row strips, 2 to 37 rows, taps beyond
-// the image) at every size.
+// random images of several shapes (both kinds of row strips, 2 to 37 rows, taps reaching beyond
+// the image) at every kernel size. The taps come from cv::getGaussianKernel as GaussianBlur's do;
+// should another version derive them otherwise, this check fails and OpenCV's call is used.
 bool agrees() {
   static const bool ok = [] {
     if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma")) return false;
