@@ -446,7 +446,6 @@ __attribute__((target("avx2,fma"))) void blur(const cv::Mat& a, cv::Mat& d, int 
   const std::vector<float>& kf = taps(k);
   const int r = k / 2, width = a.cols, height = a.rows;
   tmp.create(height, width, CV_32F);  // the row pass's result
-  const cv::Mat& rowed = tmp;
   std::vector<float> line(static_cast<size_t>(width + 2 * r));
   std::vector<int> border(static_cast<size_t>(2 * r));
   for (int i = 0; i < r; ++i) {
@@ -505,7 +504,7 @@ __attribute__((target("avx2,fma"))) void blur(const cv::Mat& a, cv::Mat& d, int 
   d.create(height, width, CV_32F);  // a is fully read: d may be a
   std::vector<const float*> rowPtr(static_cast<size_t>(height + 2 * r));
   for (int y = -r; y < height + r; ++y)
-    rowPtr[static_cast<size_t>(y + r)] = rowed.ptr<float>(cv::borderInterpolate(y, height, cv::BORDER_REFLECT_101));
+    rowPtr[static_cast<size_t>(y + r)] = tmp.ptr<float>(cv::borderInterpolate(y, height, cv::BORDER_REFLECT_101));
   const float* const* R = rowPtr.data() + r;  // R[y] for y in [-r, height + r)
   const __m256* ky = kv + r;
   int y = 0;
