@@ -1,5 +1,6 @@
 // Tests of the CGP-IP engine (evaluator, evolution, dataset). Tiny synthetic images keep the
 // whole suite fast; nothing here compares against numbers copied from a run.
+#include <handeye/cgp/ensemble.h>
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgp/settings.h>
@@ -79,6 +80,7 @@ bool sameConfusion(const imaging::Confusion& a, const imaging::Confusion& b) {
 EvolveParams smallParams() {
   EvolveParams p;
   p.islands = 4;
+  p.ensemble = 1;  // one group: the island model's tests (Ensemble.* set their own)
   p.syncInterval = 10;  // epochs of 160 offspring: these tests count and stop at epochs
   p.nodes = 20;
   p.seed = 42;
@@ -1624,4 +1626,202 @@ TEST(Settings, OneDescriptionDrivesTextChecksAndJson) {
   EXPECT_EQ(p.migrationMargin, 0.05);
   p.islands = 0;
   EXPECT_EQ(checkSettings(p).message(), "islands = 0 is outside [1, 1024]");
+}
+
+// The vote of the members' own masks, pixel by pixel: foreground where more than half say so.
+cv::Mat memberVote(const std::vector<Genome>& members, const std::array<cv::Mat, kInputCount>& inputs) {
+  cv::Mat count = cv::Mat::zeros(inputs[0].size(), CV_32S);
+  for (const Genome& g : members) {
+    const cv::Mat mask = thresholdOutput(g, runFilter(g, inputs));
+    for (int y = 0; y < mask.rows; ++y)
+      for (int x = 0; x < mask.cols; ++x) count.at<int>(y, x) += mask.at<unsigned char>(y, x) ? 1 : 0;
+  }
+  cv::Mat vote(count.size(), CV_8UC1);
+  for (int y = 0; y < vote.rows; ++y)
+    for (int x = 0; x < vote.cols; ++x)
+      vote.at<unsigned char>(y, x) = 2 * count.at<int>(y, x) > static_cast<int>(members.size()) ? 255 : 0;
+  return vote;
+}
+
+// The ensemble genome gives exactly the members' majority vote: random members of every size,
+// input-selection nodes (whose pointer must not cross members), an output that is an input,
+// inverted members, and thresholds that are not floats (halfway between two float outputs).
+TEST(Ensemble, VoteGenomeIsTheMembersMajorityBitForBit) {
+  const Dataset d = dataset(3, 0, 9, {32, 24});
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  const int inp = cgprt::findFunction("INP"), skip = cgprt::findFunction("SKIP");
+  Rng rng(77);
+  int mixed = 0, notMember = 0, halfway = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int k = 1 + trial % 5;
+    std::vector<Genome> members;
+    for (int m = 0; m < k; ++m) {
+      Genome g = randomGenome(*spec, rng);
+      if (trial % 7 == 3 && m == 0) {  // the output is an input-selection node
+        g.nodes.back().function = skip;
+        g.nodes.back().p1 = 3;
+      }
+      if (trial % 4 == 1) g.nodes[0].function = inp;  // moves the pointer when active
+      const cv::Mat out = runFilter(g, d.train[0].inputs);
+      // A cut inside the output's range: halfway between a pixel's value and the float below.
+      const float v = out.at<float>(rng.uniformInt(0, out.rows - 1), rng.uniformInt(0, out.cols - 1));
+      const float below = std::nextafter(v, -std::numeric_limits<float>::infinity());
+      g.threshold = rng.uniformInt(0, 1) ? (double(v) + double(below)) / 2 : double(v);
+      halfway += static_cast<float>(g.threshold) != g.threshold;
+      g.inverted = rng.uniformInt(0, 1) == 1;
+      members.push_back(g);
+    }
+    auto e = voteGenome(members);
+    ASSERT_TRUE(e.ok()) << e.message();
+    EXPECT_TRUE(selectedInputs(*e) == std::vector<int>(e->nodes.size(), -1)) << "no input-selection node is left";
+    EXPECT_EQ(activeNodes(*e).size(), e->nodes.size()) << "only active nodes are copied";
+    for (const Sample& s : d.train) {
+      const cv::Mat expected = memberVote(members, s.inputs);
+      const cv::Mat got = thresholdOutput(*e, runFilter(*e, s.inputs));
+      ASSERT_TRUE(identical(got, expected)) << "trial " << trial << " (" << k << " members)";
+      const int fg = cv::countNonZero(expected);
+      mixed += fg > 0 && fg < expected.rows * expected.cols;
+      if (k > 1) notMember += !identical(expected, thresholdOutput(members[0], runFilter(members[0], s.inputs)));
+    }
+  }
+  EXPECT_GT(mixed, 60);      // most votes have both classes: the comparison can fail
+  EXPECT_GT(notMember, 20);  // and the vote is not just the first member's mask
+  EXPECT_GT(halfway, 10);    // thresholds that a float cannot hold were exercised
+}
+
+TEST(Ensemble, VoteGenomeErrors) {
+  EXPECT_EQ(voteGenome({}).message(), "an ensemble needs at least one member");
+  Genome bad;
+  bad.nodes.resize(2);
+  bad.nodes[1].con0 = 0;
+  EXPECT_EQ(voteGenome({Genome{}, bad}).message(), "ensemble member 1: the genome has no nodes");
+  Genome ok;
+  ok.nodes.resize(1);
+  EXPECT_EQ(voteGenome({ok, bad}).message(), "ensemble member 2: node 1: con0 = 0 is outside [1, 9]");
+}
+
+// Groups of islands evolve apart (migration never crosses a group), each keeps its own new
+// bests and validation choice, and the final filter is the vote of the groups' choices.
+TEST(Ensemble, GroupsEvolveApartAndTheirFinalFiltersVote) {
+  Dataset d = dataset(3, 2, 61, {32, 24});
+  EvolveParams p = smallParams();
+  p.islands = 6;
+  p.ensemble = 3;
+  p.migration = "best-to-all";  // with one group every island would hold the same parent
+  p.threshold = "gene";         // slower to solve: several new bests per group
+  auto e = Evolution::create(p, d);
+  ASSERT_TRUE(e.ok()) << e.message();
+  const RunLog log = runFor(**e, 8);
+  int groupsDiffer = 0;
+  for (const Epoch& ep : log.raw) {
+    const std::vector<double> f = islandFitness(ep.checkpointJson);
+    ASSERT_EQ(f.size(), 6u);
+    for (int g = 0; g < 3; ++g) EXPECT_EQ(f[size_t(2 * g)], f[size_t(2 * g + 1)]) << "within a group: best-to-all";
+    groupsDiffer += f[0] != f[2] || f[2] != f[4];
+    EXPECT_EQ(nlohmann::json::parse(ep.checkpointJson).at("groups").size(), 3u);
+  }
+  EXPECT_GT(groupsDiffer, 0) << "no island adopts another group's parent";
+  // Each group's own new bests: better each time, and its choice by validation MCC.
+  std::vector<std::vector<NewBest>> byGroup(3);
+  for (const Epoch& ep : log.raw)
+    for (const NewBest& b : ep.bests) {
+      ASSERT_GE(b.island, 0);
+      ASSERT_LT(b.island, 6);
+      auto& rows = byGroup[size_t(b.island / 2)];
+      if (!rows.empty()) EXPECT_LT(b.train.fitness, rows.back().train.fitness);
+      rows.push_back(b);
+    }
+  std::vector<Genome> members;
+  for (const auto& rows : byGroup) {
+    ASSERT_FALSE(rows.empty());
+    std::vector<double> mccs;
+    for (const NewBest& b : rows) mccs.push_back(b.validation.mcc);
+    members.push_back(rows[finalBestIndex(mccs, true)].genome);
+  }
+  auto vote = voteGenome(members);
+  ASSERT_TRUE(vote.ok());
+  const Summary& s = log.summary;
+  ASSERT_EQ(s.finalRows.size(), 1u);
+  EXPECT_EQ(s.finalRows[0].island, kEnsembleIsland);
+  EXPECT_EQ(s.finalRows[0].genome, s.best);
+  Genome expected = *vote;
+  expected.inverted = s.best.inverted;
+  EXPECT_EQ(s.best, expected);
+  EXPECT_EQ(scoreGenome(s.best, d.train).fitness, s.train.fitness);
+  EXPECT_EQ(scoreGenome(s.best, d.validation).fitness, s.validation.fitness);
+  // One group: no vote, the final filter is one of its new bests.
+  p.ensemble = 1;
+  auto single = Evolution::create(p, d);
+  ASSERT_TRUE(single.ok());
+  const RunLog one = runFor(**single, 3);
+  EXPECT_TRUE(one.summary.finalRows.empty());
+  EXPECT_TRUE(nlohmann::json::parse(one.checkpoints.back()).contains("best"));
+}
+
+TEST(Ensemble, ReproducibleForAnyThreadCountAndResumesExactly) {
+  const Dataset d = dataset(2, 1, 63, {32, 24});
+  EvolveParams p = smallParams();
+  p.islands = 5;  // groups of 2, 2 and 1 island
+  p.ensemble = 3;
+  p.threads = 1;
+  auto a = Evolution::create(p, d);
+  p.threads = 3;
+  auto b = Evolution::create(p, d);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const RunLog la = runFor(**a, 4), lb = runFor(**b, 4);
+  EXPECT_EQ(la.epochs, lb.epochs);
+  EXPECT_EQ(la.summary.best, lb.summary.best);
+  auto first = Evolution::create(p, d);
+  ASSERT_TRUE(first.ok());
+  const RunLog head = runFor(**first, 2);
+  auto resumed = Evolution::resume(head.checkpoints.back(), d);
+  ASSERT_TRUE(resumed.ok()) << resumed.message();
+  const RunLog tail = runFor(**resumed, 2);
+  EXPECT_EQ(tail.epochs[1], la.epochs[3]);
+  EXPECT_EQ(tail.summary.best, la.summary.best);
+  EXPECT_EQ(tail.summary.validation.fitness, la.summary.validation.fitness);
+  // A checkpoint whose group list does not match its params is refused.
+  nlohmann::json bad = nlohmann::json::parse(head.checkpoints.back());
+  bad.at("groups").erase(0);
+  EXPECT_EQ(Evolution::resume(bad.dump(), d).message(), "checkpoint has 2 groups but its params say 3");
+}
+
+TEST(Ensemble, SettingsAndTheStoredRowRule) {
+  EvolveParams p = smallParams();
+  p.islands = 2;
+  p.ensemble = 3;
+  EXPECT_EQ(groupCount(p), 2);  // at most one group per island
+  {
+    auto two = Evolution::create(p, dataset(2, 1));
+    ASSERT_TRUE(two.ok()) << two.message();
+    const RunLog log = runFor(**two, 1);
+    EXPECT_EQ(nlohmann::json::parse(log.checkpoints.back()).at("groups").size(), 2u);
+    ASSERT_EQ(log.summary.finalRows.size(), 1u);  // two groups vote (both must agree)
+  }
+  p.islands = 12;
+  EXPECT_EQ(groupCount(p), 3);
+  p.ensemble = 1;
+  EXPECT_EQ(groupCount(p), 1);
+  p.ensemble = 0;
+  EXPECT_EQ(Evolution::create(p, dataset(1, 0)).message(), "ensemble = 0 is outside [1, 64]");
+  // Settings stored before the setting existed had one group.
+  nlohmann::json old = nlohmann::json::parse(toJson(EvolveParams{}));
+  old.erase("ensemble");
+  auto legacy = paramsFromJson(old.dump());
+  ASSERT_TRUE(legacy.ok());
+  EXPECT_EQ(legacy->ensemble, 1);
+  // The final row: the last vote when there is one, else the new-best rule.
+  EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, kEnsembleIsland}, true), 2u);
+  EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5, 0.95, 0.4}, {0, kEnsembleIsland, 1, 2, kEnsembleIsland}, true), 4u);
+  EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, 2}, true), 1u);
+  EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, 2}, false), 2u);
+  EvolveParams q;
+  q.selection = "validation";
+  EXPECT_EQ(finalRowIndexOfRun({0.3, 0.9, 0.5}, {0, 1, 2}, toJson(q)), 1u);
+  q.selection = "train";
+  EXPECT_EQ(finalRowIndexOfRun({0.3, 0.9, 0.5}, {0, 1, 2}, toJson(q)), 2u);
+  EXPECT_EQ(finalRowIndexOfRun({0.3, 0.9, 0.5}, {0, 1, 2}, "not json"), 2u);
 }

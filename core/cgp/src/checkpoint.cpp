@@ -53,6 +53,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   }
   // Runs stored before the selection setting existed kept their last new best.
   if (!j.contains("selection")) p.selection = "train";
+  // ... and runs stored before the ensemble setting existed had one group.
+  if (!j.contains("ensemble")) p.ensemble = 1;
   return p;
 }
 

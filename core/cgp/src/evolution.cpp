@@ -2,6 +2,7 @@
 // an epoch of `syncInterval` generations independently (on a thread pool), then synchronise
 // with the shared best in island order. Every random draw of an island comes from its own Rng,
 // and synchronisation is sequential, so the result does not depend on the number of threads.
+#include <handeye/cgp/ensemble.h>
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgp/settings.h>
@@ -147,6 +148,8 @@ class EvolutionImpl final : public Evolution {
       : m_params(std::move(params)), m_spec(std::move(spec)), m_data(std::move(dataset)),
         m_transport(transport) {
     m_islands.resize(static_cast<size_t>(m_params.islands));
+    m_best.resize(static_cast<size_t>(groupCount(m_params)));
+    m_final.resize(m_best.size());
     const auto [first, last] = m_transport ? islandsOf(m_transport->rank(), m_transport->size(),
                                                        m_params.islands)
                                            : std::pair<int, int>(0, m_params.islands);
@@ -229,33 +232,49 @@ class EvolutionImpl final : public Evolution {
                       " on this dataset but " + std::to_string(stored) +
                       " in the checkpoint; resume needs the run's own dataset");
       }
-      const auto& best = j.at("best");
-      if (!best.is_null()) {
-        HANDEYE_TRY(g, detail::genomeFromObject(best.at("genome"), "checkpoint best"));
-        m_best.valid = true;
-        m_best.island = best.at("island").get<int>();
-        m_best.genome = g.value();
-        Evaluator e(m_data.train, scoringOptions());
-        m_best.train = e.setParent(m_best.genome);
-        m_best.genome.inverted = m_best.train.inverted;
-        m_best.validation = scoreValidation(m_best.genome);
-      }
-      m_final = m_best;
-      if (j.contains("final") && !j.at("final").is_null()) {
-        HANDEYE_TRY(g, detail::genomeFromObject(j.at("final").at("genome"), "checkpoint final"));
-        m_final.valid = true;
-        m_final.island = j.at("final").at("island").get<int>();
-        m_final.genome = g.value();
-        Evaluator e(m_data.train, scoringOptions());
-        m_final.train = e.setParent(m_final.genome);
-        m_final.genome.inverted = m_final.train.inverted;
-        m_final.validation = scoreValidation(m_final.genome);
+      // One group: "best" and "final" (as before ensembles); several: "groups", one each.
+      if (m_params.ensemble == 1) {
+        HANDEYE_TRY(b, restoreShared(j.at("best"), "checkpoint best"));
+        m_best[0] = *b;
+        m_final[0] = m_best[0];
+        if (j.contains("final") && !j.at("final").is_null()) {
+          HANDEYE_TRY(f, restoreShared(j.at("final"), "checkpoint final"));
+          m_final[0] = *f;
+        }
+      } else {
+        const auto& groups = j.at("groups");
+        if (!groups.is_array() || groups.size() != m_best.size())
+          return fail("checkpoint has " + std::to_string(groups.size()) + " groups but its params say " +
+                      std::to_string(m_best.size()));
+        for (size_t g = 0; g < m_best.size(); ++g) {
+          const std::string what = "checkpoint group " + std::to_string(g);
+          HANDEYE_TRY(b, restoreShared(groups[g].at("best"), what + " best"));
+          HANDEYE_TRY(f, restoreShared(groups[g].at("final"), what + " final"));
+          m_best[g] = *b;
+          m_final[g] = *f;
+        }
       }
       m_distinctParents = distinctParents();
     } catch (const nlohmann::json::exception& e) {
       return fail("checkpoint is malformed (" + std::string(e.what()) + ")");
     }
     return success();
+  }
+
+  /// A group's best or final filter from a checkpoint ({"genome", "island"} or null), scored
+  /// again on this dataset (rebuilding is not an evaluation).
+  Result<SharedBest> restoreShared(const nlohmann::json& o, const std::string& what) {
+    SharedBest b;
+    if (o.is_null()) return b;
+    HANDEYE_TRY(g, detail::genomeFromObject(o.at("genome"), what));
+    b.valid = true;
+    b.island = o.at("island").get<int>();
+    b.genome = g.value();
+    Evaluator e(m_data.train, scoringOptions());
+    b.train = e.setParent(b.genome);
+    b.genome.inverted = b.train.inverted;
+    b.validation = scoreValidation(b.genome);
+    return b;
   }
 
   const EvolveParams& params() const override { return m_params; }
@@ -296,7 +315,7 @@ class EvolutionImpl final : public Evolution {
       std::string reason;
       if (!keepGoing || (cancel != nullptr && cancel->load()))
         reason = "cancelled";
-      else if (m_best.valid && m_best.train.fitness <= m_params.targetFitness)
+      else if (targetReached())
         reason = "target fitness";
       else if (m_params.maxEvaluations > 0 && m_evaluations >= m_params.maxEvaluations)
         reason = "max evaluations";
@@ -321,11 +340,38 @@ class EvolutionImpl final : public Evolution {
     summary.distinctParents = m_distinctParents;
     summary.generations = m_generation;
     summary.seconds = m_secondsBefore;
-    // The final filter (EvolveParams::selection); the target-fitness rule above uses the best.
-    const SharedBest& final = byValidation() && m_final.valid ? m_final : m_best;
-    summary.best = final.genome;
-    summary.train = final.train;
-    summary.validation = final.validation;
+    // The final filter (EvolveParams::selection) of each group; the target-fitness rule above
+    // uses the best. Several groups: their vote, scored now and stored as the run's last row.
+    std::vector<Genome> members;
+    for (size_t g = 0; g < m_best.size(); ++g) {
+      const SharedBest& final = byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
+      if (!final.valid) continue;
+      members.push_back(final.genome);
+      summary.best = final.genome;
+      summary.train = final.train;
+      summary.validation = final.validation;
+    }
+    if (m_best.size() > 1 && !members.empty()) {
+      HANDEYE_TRY(vote, voteGenome(members));
+      NewBest nb;
+      nb.generation = m_generation;
+      nb.evaluations = m_evaluations;
+      nb.island = kEnsembleIsland;
+      nb.seconds = m_secondsBefore;
+      try {
+        Evaluator e(m_data.train, scoringOptions());
+        nb.train = e.setParent(*vote);
+        vote->inverted = nb.train.inverted;
+        nb.validation = scoreValidation(*vote);
+      } catch (const cv::Exception& e) {
+        return fail(std::string("the ensemble's vote cannot be evaluated: ") + e.what());
+      }
+      nb.genome = *vote;
+      summary.best = nb.genome;
+      summary.train = nb.train;
+      summary.validation = nb.validation;
+      summary.finalRows.push_back(std::move(nb));
+    }
     summary.peakMemoryBytes = peakMemoryBytes();
     return summary;
   }
@@ -508,53 +554,77 @@ class EvolutionImpl final : public Evolution {
     return m_validation->setParent(g);
   }
 
-  /// In island order: an island strictly better than the shared best becomes it (a new best,
-  /// validated now); then the migration of the run's island model (see evolution.h).
+  /// The group of island i (EvolveParams::ensemble) and a group's islands [first, last).
+  size_t groupOf(size_t i) const {
+    for (size_t g = 0; g + 1 < m_best.size(); ++g)
+      if (static_cast<int>(i) < groupIslands(g).second) return g;
+    return m_best.size() - 1;
+  }
+  std::pair<int, int> groupIslands(size_t g) const {
+    return islandsOf(static_cast<int>(g), static_cast<int>(m_best.size()), m_params.islands);
+  }
+  /// The target-fitness stop rule: every group's best is at most the target (with several
+  /// groups one good filter does not make a good vote).
+  bool targetReached() const {
+    for (const SharedBest& b : m_best)
+      if (!b.valid || b.train.fitness > m_params.targetFitness) return false;
+    return true;
+  }
+
+  /// In island order: an island strictly better than its group's shared best becomes it (a new
+  /// best, validated now); then the migration of the run's island model (see evolution.h),
+  /// within each group.
   void synchronise(std::vector<NewBest>& bests, double now) {
     for (size_t i = 0; i < m_islands.size(); ++i) {
       Island& is = m_islands[i];
-      if (!m_best.valid || is.score.fitness < m_best.train.fitness) {
-        m_best.valid = true;
-        m_best.island = static_cast<int>(i);
-        m_best.genome = is.parent;
-        m_best.train = is.score;
-        m_best.validation = scoreValidation(is.parent);
+      SharedBest& best = m_best[groupOf(i)];
+      SharedBest& final = m_final[groupOf(i)];
+      if (!best.valid || is.score.fitness < best.train.fitness) {
+        best.valid = true;
+        best.island = static_cast<int>(i);
+        best.genome = is.parent;
+        best.train = is.score;
+        best.validation = scoreValidation(is.parent);
         NewBest nb;
         nb.generation = m_generation;
         nb.evaluations = m_evaluations;
         nb.island = static_cast<int>(i);
         nb.seconds = now;
-        nb.genome = m_best.genome;
-        nb.train = m_best.train;
-        nb.validation = m_best.validation;
+        nb.genome = best.genome;
+        nb.train = best.train;
+        nb.validation = best.validation;
         bests.push_back(std::move(nb));
         // The same rule as finalBestIndex(): the highest validation MCC, ties to the later.
-        if (!m_final.valid || m_best.validation.mcc >= m_final.validation.mcc) m_final = m_best;
+        if (!final.valid || best.validation.mcc >= final.validation.mcc) final = best;
       }
     }
     const double margin = m_params.migrationMargin;
     auto worse = [&](const Island& is, double fitness) { return is.score.fitness > fitness + margin; };
-    if (m_params.migration == "best-to-all") {
-      for (Island& is : m_islands)
-        if (worse(is, m_best.train.fitness)) adoptInto(is, m_best.genome, m_best.train);
-    } else if (m_params.migration == "best-to-worst") {
-      size_t worst = 0;
-      for (size_t i = 1; i < m_islands.size(); ++i)
-        if (m_islands[i].score.fitness > m_islands[worst].score.fitness) worst = i;
-      if (worse(m_islands[worst], m_best.train.fitness))
-        adoptInto(m_islands[worst], m_best.genome, m_best.train);
-    } else {  // ring, from the parents as they were before anyone migrated
-      const size_t n = m_islands.size();
-      std::vector<Genome> parents;
-      std::vector<Score> scores;
-      for (const Island& is : m_islands) {
-        parents.push_back(is.parent);
-        scores.push_back(is.score);
-      }
-      for (size_t i = 0; i < n; ++i) {
-        const size_t donor = (i + n - 1) % n;
-        if (donor != i && worse(m_islands[i], scores[donor].fitness))
-          adoptInto(m_islands[i], parents[donor], scores[donor]);
+    for (size_t g = 0; g < m_best.size(); ++g) {
+      const auto [first, last] = groupIslands(g);
+      const SharedBest& best = m_best[g];
+      if (m_params.migration == "best-to-all") {
+        for (int i = first; i < last; ++i)
+          if (worse(m_islands[size_t(i)], best.train.fitness)) adoptInto(m_islands[size_t(i)], best.genome, best.train);
+      } else if (m_params.migration == "best-to-worst") {
+        int worst = first;
+        for (int i = first + 1; i < last; ++i)
+          if (m_islands[size_t(i)].score.fitness > m_islands[size_t(worst)].score.fitness) worst = i;
+        if (worse(m_islands[size_t(worst)], best.train.fitness))
+          adoptInto(m_islands[size_t(worst)], best.genome, best.train);
+      } else {  // ring, from the parents as they were before anyone migrated
+        const int n = last - first;
+        std::vector<Genome> parents;
+        std::vector<Score> scores;
+        for (int i = first; i < last; ++i) {
+          parents.push_back(m_islands[size_t(i)].parent);
+          scores.push_back(m_islands[size_t(i)].score);
+        }
+        for (int k = 0; k < n; ++k) {
+          const int donor = (k + n - 1) % n;
+          if (donor != k && worse(m_islands[size_t(first + k)], scores[size_t(donor)].fitness))
+            adoptInto(m_islands[size_t(first + k)], parents[size_t(donor)], scores[size_t(donor)]);
+        }
       }
     }
     m_distinctParents = distinctParents();
@@ -595,11 +665,12 @@ class EvolutionImpl final : public Evolution {
       islands.push_back({{"parent", detail::genomeToObject(is.parent)},
                          {"fitness", is.score.fitness},
                          {"rng", is.rng.state()}});
-    nlohmann::json best = nullptr;
-    if (m_best.valid)
-      best = {{"genome", detail::genomeToObject(m_best.genome)},
-              {"island", m_best.island},
-              {"fitness", m_best.train.fitness}};
+    auto shared = [](const SharedBest& b) {
+      return b.valid ? nlohmann::json{{"genome", detail::genomeToObject(b.genome)},
+                                      {"island", b.island},
+                                      {"fitness", b.train.fitness}}
+                     : nlohmann::json(nullptr);
+    };
     const cv::Size size = m_data.train.front().mask.size();
     nlohmann::json j = {{"format", "handeye-cgp-checkpoint"},
                         {"engine", kEngineVersion},
@@ -613,11 +684,16 @@ class EvolutionImpl final : public Evolution {
                         {"evaluations", m_evaluations},
                         {"skipped", m_skipped},
                         {"seconds", now},
-                        {"islands", islands},
-                        {"best", best},
-                        {"final", m_final.valid ? nlohmann::json{{"genome", detail::genomeToObject(m_final.genome)},
-                                                                 {"island", m_final.island}}
-                                                : nlohmann::json(nullptr)}};
+                        {"islands", islands}};
+    if (m_best.size() == 1) {
+      j["best"] = shared(m_best[0]);
+      j["final"] = shared(m_final[0]);
+    } else {
+      nlohmann::json groups = nlohmann::json::array();
+      for (size_t g = 0; g < m_best.size(); ++g)
+        groups.push_back({{"best", shared(m_best[g])}, {"final", shared(m_final[g])}});
+      j["groups"] = groups;
+    }
     return j.dump();
   }
 
@@ -627,8 +703,8 @@ class EvolutionImpl final : public Evolution {
   IslandTransport* m_transport = nullptr;
   std::vector<Island> m_islands;
   std::unique_ptr<Evaluator> m_validation;
-  SharedBest m_best;
-  SharedBest m_final;  ///< the validation-selected new best (kept whatever the selection)
+  std::vector<SharedBest> m_best;   ///< per group (EvolveParams::ensemble)
+  std::vector<SharedBest> m_final;  ///< per group: the validation-selected new best (kept whatever the selection)
   std::int64_t m_generation = 0;
   std::int64_t m_evaluations = 0;
   std::int64_t m_skipped = 0;
@@ -645,6 +721,21 @@ std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byVal
   for (std::size_t k = 1; k < validationMccs.size(); ++k)
     if (validationMccs[k] >= validationMccs[chosen]) chosen = k;
   return chosen;
+}
+
+int groupCount(const EvolveParams& p) { return std::max(1, std::min(p.ensemble, p.islands)); }
+
+std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::vector<int>& islands,
+                          bool byValidation) {
+  for (std::size_t k = islands.size(); k-- > 0;)
+    if (islands[k] == kEnsembleIsland) return k;
+  return finalBestIndex(validationMccs, byValidation);
+}
+
+std::size_t finalRowIndexOfRun(const std::vector<double>& validationMccs, const std::vector<int>& islands,
+                               const std::string& settingsJson) {
+  auto params = paramsFromJson(settingsJson);
+  return finalRowIndex(validationMccs, islands, params.ok() && params->selection == "validation");
 }
 
 std::pair<int, int> islandsOf(int rank, int size, int islands) {

@@ -62,6 +62,9 @@ const std::vector<Setting>& settings() {
       {"fitness", "fitness", "Fitness", &P::fitness, 0, 0, {"pooled", "per-image"},
        "pooled: 1 - |MCC| of all pixels together; per-image: 1 - |mean of each image's MCC| (every "
        "image counts the same; no screening with the automatic threshold)", "pooled"},
+      {"ensemble", "ensemble", "Ensemble", &P::ensemble, 1, 64, {},
+       "independent groups of islands (at most one per island); the final filter is the majority "
+       "vote of their filters (1 = one group: the final filter is a new best)", "1"},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

@@ -358,7 +358,9 @@ Result<RunFigures> figuresOf(project::Project& p, Id run) {
     f.evaluations = std::max(f.evaluations, st.evaluations);
   }
   HANDEYE_TRY(bests, p.bests(run));
-  f.bestCount = std::int64_t(bests->size());
+  // New bests only: an ensemble's vote is stored as a row too (island cgp::kEnsembleIsland).
+  f.bestCount = std::count_if(bests->begin(), bests->end(),
+                              [](const project::BestRecord& b) { return b.island != cgp::kEnsembleIsland; });
   if (!bests->empty()) {
     HANDEYE_TRY(chosen, finalBestOfRun(p, run));
     f.best = *chosen;
@@ -472,12 +474,17 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
   io.out << "  new bests:       " << f->bestCount << '\n';
   if (f->best) {
     const std::string selection = settings.is_object() ? settings.value("selection", "train") : "train";
+    auto params = cgp::paramsFromJson(run->settingsJson);
+    const int groups = params.ok() ? cgp::groupCount(*params) : 1;
+    const bool byValidation = selection == "validation" && hasValidation(*run);
+    std::string why = byValidation ? " (the new best with the highest validation MCC)" : " (the last new best)";
+    if (f->best->island == cgp::kEnsembleIsland)
+      why = " (the majority vote of the final filters of " + std::to_string(groups) + " groups)";
+    else if (groups > 1)
+      why = std::string(byValidation ? " (the new best with the highest validation MCC" : " (the last new best") +
+            " of any group: the groups' vote is stored when the run ends)";
     io.out << "  final filter:    fitness " << QString::number(f->best->trainFitness, 'f', 4)
-           << " at generation " << f->best->generation
-           << (selection == "validation" && hasValidation(*run)
-                   ? " (the new best with the highest validation MCC)"
-                   : " (the last new best)")
-           << '\n';
+           << " at generation " << f->best->generation << why.c_str() << '\n';
     io.out << "  training MCC     " << QString::number(f->best->trainMcc, 'f', 4) << "  IoU "
            << QString::number(f->best->trainIou, 'f', 4) << '\n';
     if (hasValidation(*run))

@@ -174,6 +174,21 @@ Result<ProjectDataset> datasetOfRun(Project& project, const project::RunRecord& 
   return out;
 }
 
+project::BestRecord bestRecord(const cgp::NewBest& b) {
+  project::BestRecord r;
+  r.generation = b.generation;
+  r.evaluations = b.evaluations;
+  r.island = b.island;
+  r.seconds = b.seconds;
+  r.trainFitness = b.train.fitness;
+  r.trainMcc = b.train.mcc;
+  r.trainIou = b.train.iou;
+  r.validationMcc = b.validation.mcc;
+  r.validationIou = b.validation.iou;
+  r.genomeJson = cgp::toJson(b.genome);
+  return r;
+}
+
 Result<project::RunRecord> findRun(Project& project, Id runId) {
   HANDEYE_TRY(all, project.runs());
   for (const auto& r : *all)
@@ -186,11 +201,13 @@ Result<project::BestRecord> finalBestOfRun(Project& project, Id runId) {
   HANDEYE_TRY(bests, project.bests(runId));
   if (bests->empty())
     return fail("run " + std::to_string(runId) + " has no best genome yet");
-  auto params = cgp::paramsFromJson(run->settingsJson);
-  const bool byValidation = params.ok() && params->selection == "validation";
   std::vector<double> mccs;
-  for (const auto& b : *bests) mccs.push_back(b.validationMcc);
-  return (*bests)[cgp::finalBestIndex(mccs, byValidation)];
+  std::vector<int> islands;
+  for (const auto& b : *bests) {
+    mccs.push_back(b.validationMcc);
+    islands.push_back(b.island);
+  }
+  return (*bests)[cgp::finalRowIndexOfRun(mccs, islands, run->settingsJson)];
 }
 
 Result<cgp::Genome> bestGenomeOfRun(Project& project, Id runId) {
@@ -378,18 +395,7 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
       w.stats.push_back(g);
     }
     for (const auto& b : epoch.bests) {
-      project::BestRecord r;
-      r.generation = b.generation;
-      r.evaluations = b.evaluations;
-      r.island = b.island;
-      r.seconds = b.seconds;
-      r.trainFitness = b.train.fitness;
-      r.trainMcc = b.train.mcc;
-      r.trainIou = b.train.iou;
-      r.validationMcc = b.validation.mcc;
-      r.validationIou = b.validation.iou;
-      r.genomeJson = cgp::toJson(b.genome);
-      w.bests.push_back(std::move(r));
+      w.bests.push_back(bestRecord(b));
       progress.bestFitness = b.train.fitness;
       progress.trainMcc = b.train.mcc;
       progress.validationMcc = b.validation.mcc;
@@ -461,6 +467,12 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
               {"validationImages", data.dataset.validation.size()}};
   const std::string genomeJson = cgp::toJson(out.summary.best);
   auto stored = project.transaction([&]() -> Result<void> {
+    // An ensemble's vote: the run's last row, its final filter (cgp::finalRowIndex).
+    if (!out.summary.finalRows.empty()) {
+      project::EpochWrite w;
+      for (const auto& b : out.summary.finalRows) w.bests.push_back(bestRecord(b));
+      HANDEYE_TRY(written, project.writeEpoch(runId, w));
+    }
     if (out.status != "paused") {
       json meta{{"run", runId},
                 {"className", data.className},

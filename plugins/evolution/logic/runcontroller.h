@@ -156,11 +156,13 @@ class RunController {
   Distribution m_distribution;
 };
 
+/// The stored row of a new best (or of an ensemble's vote).
+project::BestRecord bestRecord(const cgp::NewBest& b);
 /// "run 7 does not exist in 'demo.handeye'" when absent, else the record.
 Result<project::RunRecord> findRun(project::Project& project, project::Id runId);
-/// The run's final filter among its stored new bests (cgp::finalBestIndex with the run's
-/// `selection` setting: the best validation MCC, or the newest for "train" and for runs stored
-/// before the setting); fails when the run has no best yet.
+/// The run's final filter among its stored rows (cgp::finalRowIndex with the run's `selection`
+/// setting: an ensemble's vote; else the best validation MCC, or the newest for "train" and for
+/// runs stored before the setting); fails when the run has no best yet.
 Result<project::BestRecord> finalBestOfRun(project::Project& project, project::Id runId);
 /// The genome of finalBestOfRun(): what apply, export and graph use.
 Result<cgp::Genome> bestGenomeOfRun(project::Project& project, project::Id runId);

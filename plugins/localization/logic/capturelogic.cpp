@@ -1,6 +1,7 @@
 #include "capturelogic.h"
 
 #include <handeye/cgp/apply.h>
+#include <handeye/cgp/evolution.h>
 #include <handeye/cgp/genome.h>
 
 namespace handeye::localization {
@@ -18,7 +19,15 @@ Result<SegmentFn> segmentFilter(project::Project& p, const std::string& filter) 
   HANDEYE_TRY(run, p.runStore().run(id));
   HANDEYE_TRY(bests, p.runStore().bests(id));
   if (bests->empty()) return fail("run " + std::to_string(id) + " has no best filter yet");
-  HANDEYE_TRY(genome, cgp::fromJson(bests->back().genomeJson));
+  // The run's final filter, by the rule every reader of stored runs uses.
+  std::vector<double> mccs;
+  std::vector<int> islands;
+  for (const auto& b : *bests) {
+    mccs.push_back(b.validationMcc);
+    islands.push_back(b.island);
+  }
+  const auto& final = (*bests)[cgp::finalRowIndexOfRun(mccs, islands, run->settingsJson)];
+  HANDEYE_TRY(genome, cgp::fromJson(final.genomeJson));
   cv::Size working;
   json ds = json::parse(run->datasetJson, nullptr, false);
   if (!ds.is_discarded() && ds.contains("workingSize") && ds["workingSize"].is_array() && ds["workingSize"].size() == 2)

@@ -154,7 +154,7 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
   for (char c : o.out)
     if (!std::isspace(static_cast<unsigned char>(c)) || (!flat.empty() && flat.back() != ' '))
       flat += std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
-  EXPECT_NE(flat.find("(default 4; paper 8)"), std::string::npos) << flat;
+  EXPECT_NE(flat.find("(default 12; paper 8)"), std::string::npos) << flat;
   EXPECT_NE(flat.find("(default ring; paper best-to-all)"), std::string::npos) << flat;
 }
 
@@ -186,19 +186,32 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     auto p = Project::open(project, true);
     auto bests = (*p)->bests(id);
     ASSERT_FALSE(bests->empty());
-    // Evolution improved on its first generation: later new bests have a lower fitness.
-    ASSERT_GE(bests->size(), 2u);
-    EXPECT_LT(bests->back().trainFitness, bests->front().trainFitness);
-    // The run's final filter (default selection "validation") is the new best with the
-    // highest validation MCC, and the run reports its figures.
-    double highest = -1.0;
-    std::vector<double> mccs;
-    for (const auto& b : *bests) {
-      highest = std::max(highest, b.validationMcc);
-      mccs.push_back(b.validationMcc);
+    // Two islands, the default ensemble: one group each. Evolution improved on its first
+    // generation: a group's later new bests have a lower fitness.
+    ASSERT_GE(bests->size(), 3u);
+    std::map<int, std::pair<double, double>> firstAndLast;  // per group (island)
+    for (std::size_t i = 0; i + 1 < bests->size(); ++i) {
+      const auto& b = (*bests)[i];
+      if (!firstAndLast.count(b.island)) firstAndLast[b.island] = {b.trainFitness, b.trainFitness};
+      firstAndLast[b.island].second = b.trainFitness;
     }
-    const auto* final = &(*bests)[cgp::finalBestIndex(mccs, true)];
-    EXPECT_EQ(final->validationMcc, highest);
+    ASSERT_EQ(firstAndLast.size(), 2u);
+    int improved = 0;
+    for (const auto& [island, fl] : firstAndLast) {
+      EXPECT_LE(fl.second, fl.first) << island;
+      improved += fl.second < fl.first;
+    }
+    EXPECT_GT(improved, 0);
+    // The run's final filter is the last row, the groups' vote, and the run reports its figures.
+    std::vector<double> mccs;
+    std::vector<int> islands;
+    for (const auto& b : *bests) {
+      mccs.push_back(b.validationMcc);
+      islands.push_back(b.island);
+    }
+    const auto* final = &(*bests)[cgp::finalRowIndex(mccs, islands, true)];
+    EXPECT_EQ(final, &bests->back());
+    EXPECT_EQ(final->island, cgp::kEnsembleIsland);
     EXPECT_DOUBLE_EQ(final->trainMcc, j["train"]["mcc"].get<double>());
     EXPECT_DOUBLE_EQ(final->validationMcc, j["validation"]["mcc"].get<double>());
   }
@@ -265,8 +278,14 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     const auto bests = (*p)->bests(id).value();
     ASSERT_FALSE(bests.empty());
     std::vector<double> mccs;
-    for (const auto& b : bests) mccs.push_back(b.validationMcc);
-    auto genome = cgp::fromJson(bests[cgp::finalBestIndex(mccs, true)].genomeJson);
+    std::vector<int> islands;
+    for (const auto& b : bests) {
+      mccs.push_back(b.validationMcc);
+      islands.push_back(b.island);
+    }
+    // The vote of the run's two groups (the default ensemble), one genome like any other.
+    ASSERT_EQ(bests.back().island, cgp::kEnsembleIsland);
+    auto genome = cgp::fromJson(bests[cgp::finalRowIndex(mccs, islands, true)].genomeJson);
     ASSERT_TRUE(genome.ok()) << genome.message();
     const json ds = json::parse((*p)->run(id)->datasetJson);
     const cv::Size working(ds["workingSize"][0].get<int>(), ds["workingSize"][1].get<int>());

@@ -12,6 +12,8 @@
 #include <handeye/testsupport/tempdir.h>
 
 #include <gtest/gtest.h>
+
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgproc.hpp>
@@ -188,9 +190,18 @@ TEST(EvolutionLogic, ShortRunStoresStatsBestsCheckpointAndGenomeArtefact) {
   }
   auto bests = (*p)->bests(run.id);
   ASSERT_FALSE(bests->empty());
-  for (std::size_t i = 1; i < bests->size(); ++i)
-    EXPECT_LT((*bests)[i].trainFitness, (*bests)[i - 1].trainFitness);
-  // The summary is the final filter: the stored new best that finalBestOfRun() picks.
+  // Two islands, the default ensemble of 3 groups: one group per island. Each group's new bests
+  // improve on its own previous one; the last row is the groups' vote.
+  std::map<int, double> lastOfGroup;
+  for (std::size_t i = 0; i + 1 < bests->size(); ++i) {
+    const auto& b = (*bests)[i];
+    ASSERT_TRUE(b.island == 0 || b.island == 1) << b.island;
+    if (lastOfGroup.count(b.island)) EXPECT_LT(b.trainFitness, lastOfGroup[b.island]);
+    lastOfGroup[b.island] = b.trainFitness;
+  }
+  EXPECT_EQ(lastOfGroup.size(), 2u);
+  EXPECT_EQ(bests->back().island, cgp::kEnsembleIsland);
+  // The summary is the final filter: the stored row that finalBestOfRun() picks (the vote).
   auto final = evolution::finalBestOfRun(**p, run.id);
   ASSERT_TRUE(final.ok()) << final.message();
   EXPECT_DOUBLE_EQ(final->trainMcc, out->summary.train.mcc);

@@ -438,11 +438,12 @@ class TestEvolutionPage : public QObject {
     QCOMPARE(page.chart()->validationPointCount(), page.chart()->bestPointCount());
   }
 
-  // A finished run shows, previews and applies its final filter (the new best with the best
-  // validation MCC, what export and `evolve apply` use), not its last new best.
+  // A finished run of one group shows, previews and applies its final filter (the new best with
+  // the best validation MCC, what export and `evolve apply` use), not its last new best.
   void finishedRunShowsAndAppliesItsFinalFilter() {
     const std::string path = demoCopy();
     RunRequest req = smallRequest(1200);
+    req.params.ensemble = 1;
     project::Id run = 0;
     project::BestRecord final, last;
     // The first seed whose final filter is not its last new best (runs are reproducible).
@@ -509,6 +510,54 @@ class TestEvolutionPage : public QObject {
       differsFromLast = differsFromLast || rows[i].mcc != (*byLast)[i].mcc;
     }
     QVERIFY(differsFromLast);
+  }
+
+  // A run of several groups (the default ensemble; 2 islands: 2 groups) shows and applies the
+  // groups' vote, the run's last row.
+  void ensembleRunShowsAndAppliesTheVote() {
+    const std::string path = demoCopy();
+    RunRequest req = smallRequest(800);
+    project::Id run = 0;
+    {
+      RunController controller(path);
+      auto r = controller.start(req);
+      QVERIFY2(r, r ? "" : r.error().message.c_str());
+      run = r->runId;
+    }
+    project::BestRecord vote;
+    std::vector<project::Id> validation;
+    {
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      auto f = finalBestOfRun(**p, run);
+      auto all = (*p)->bests(run);
+      QVERIFY(f && all && all->size() >= 3);
+      QCOMPARE(f->rowId, all->back().rowId);
+      QCOMPARE(f->island, cgp::kEnsembleIsland);
+      vote = *f;
+      for (const auto& im : *(*p)->images())
+        if (im.role == project::Role::Validation) validation.push_back(im.id);
+    }
+    TestHost host;
+    host.path = QString::fromStdString(path);
+    EvolutionPage page(&host);
+    page.resize(1280, 800);
+    page.show();
+    page.watchRun(run);
+    auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
+    QVERIFY(status);
+    const QString expected = QStringLiteral("final filter: fitness %1 · train MCC %2 · validation MCC %3")
+                                 .arg(vote.trainFitness, 0, 'f', 4)
+                                 .arg(vote.trainMcc, 0, 'f', 3)
+                                 .arg(vote.validationMcc, 0, 'f', 3);
+    QTRY_VERIFY2_WITH_TIMEOUT(status->text().contains(expected), qPrintable(status->text()), 10000);
+    auto applied = page.applyToProjectImages(validation);
+    QVERIFY2(applied, applied ? "" : applied.error().message.c_str());
+    auto byVote = applyPreview(path, run, vote.genomeJson, validation);
+    QVERIFY(byVote);
+    const auto& rows = page.appliedGrid()->rows();
+    QCOMPARE(rows.size(), byVote->size());
+    for (std::size_t i = 0; i < rows.size(); ++i) QCOMPARE(rows[i].mcc, (*byVote)[i].mcc);
   }
 
   void mismatchingEngineVersion() {

@@ -28,9 +28,11 @@ inline constexpr const char* kEngineVersion = "2";
 
 /// Settings of a run; defaults from paper 000, III.C, except where a member says otherwise.
 struct EvolveParams {
-  /// Paper: 8 islands synchronised every 10 generations. Engine 2: 4 islands every 50, chosen by
-  /// bench/segmentation (mean test MCC over seeds 1-3 at 20,000 evaluations: 0.538 against 0.485).
-  int islands = 4;
+  /// Paper: 8 islands synchronised every 10 generations. Engine 2: 12 islands every 50, in 3
+  /// groups of 4 (`ensemble`), chosen by bench/segmentation: 4 islands every 50 gave mean test
+  /// MCC 0.538 against the paper's 0.485 (seeds 1-3, 20,000 evaluations); 3 groups of 4 give
+  /// 0.570 against 0.551 for one group of 4 (120 s on 2 cores), better on every task.
+  int islands = 12;
   int nodes = 50;                      ///< "Graph length ... set to 50"
   int offspring = 4;                   ///< 1+4 ES
   double mutationRate = 0.10;          ///< "10% of all genes in the graph are mutated"
@@ -39,7 +41,7 @@ struct EvolveParams {
   std::uint64_t seed = 1;
   std::int64_t maxEvaluations = 100000;  ///< stop rule; <= 0 means none
   double maxSeconds = 0.0;               ///< stop rule; <= 0 means none (breaks reproducibility)
-  double targetFitness = 0.0;            ///< stop when best fitness <= this
+  double targetFitness = 0.0;            ///< stop when best fitness <= this (every group's best)
   int threads = 0;                       ///< worker threads, 0 = hardware concurrency
   std::vector<std::string> functions;    ///< function subset by name; empty = all
   cv::Size workingSize{};                ///< empty = images' own size
@@ -77,12 +79,34 @@ struct EvolveParams {
   /// training and the validation images alike. With the automatic threshold the cut still
   /// maximises the pooled MCC, and screening is off.
   std::string fitness = "pooled";
+  /// Independent groups of islands whose final filters vote: the islands are split into
+  /// groupCount() contiguous groups (islandsOf(g, groups, islands); at most one per island); each
+  /// group has its own new bests and final filter (`selection`), migration stays within a group,
+  /// and the run's final filter is the majority vote of the groups' filters, written as one
+  /// genome (voteGenome). 1 (paper): one group, the final filter is a new best. Not from the
+  /// paper; runs stored before this setting existed read as 1.
+  int ensemble = 3;
 };
+
+/// The island number of the stored row that holds an ensemble's vote (NewBest::island).
+inline constexpr int kEnsembleIsland = -1;
+/// The groups of islands a run has: EvolveParams::ensemble, at most one per island.
+int groupCount(const EvolveParams& p);
 
 /// Index of the final filter among a run's new bests, in order, given their validation MCCs
 /// (EvolveParams::selection; `byValidation` false = "train": the last one). The engine's
 /// summary and every reader of stored bests use this one rule. Empty input gives 0.
 std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byValidation);
+/// The final filter among a run's stored rows, in order: the last ensemble vote
+/// (island == kEnsembleIsland) when there is one, else finalBestIndex() of the rows. A run of
+/// several groups that was killed before it ended has no vote yet: then it is the new best
+/// with the highest validation MCC over all groups.
+std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::vector<int>& islands,
+                          bool byValidation);
+/// finalRowIndex() with the run's stored settings JSON: by validation when its `selection` is
+/// "validation" (settings that do not parse, or lack it, select the last new best).
+std::size_t finalRowIndexOfRun(const std::vector<double>& validationMccs, const std::vector<int>& islands,
+                               const std::string& settingsJson);
 /// JSON round trip of the settings (stored with the run).
 std::string toJson(const EvolveParams& p);
 Result<EvolveParams> paramsFromJson(const std::string& json);
@@ -132,7 +156,9 @@ struct IslandStat {
   double meanFitness = 1.0;      ///< mean over parent and the offspring scored in full
   int skipped = 0;  ///< offspring of this generation that got the parent's fitness unevaluated
 };
-/// A new overall best, with validation scored at the moment it appeared.
+/// A new best of its group of islands (the run's, with one group), with validation scored at the
+/// moment it appeared; or, at the end of a run of several groups, their vote (island
+/// kEnsembleIsland).
 struct NewBest {
   std::int64_t generation = 0;
   std::int64_t evaluations = 0;
@@ -161,6 +187,9 @@ struct Summary {
   std::int64_t skipped = 0;  ///< offspring skipped unchanged, not counted in `evaluations`
   std::int64_t peakMemoryBytes = 0;  ///< peak resident set of the process (getrusage)
   int distinctParents = 0;  ///< distinct island parents at the end
+  /// With several groups (EvolveParams::ensemble > 1): the vote, to be stored after the last
+  /// epoch's rows; `best`, `train` and `validation` are then the vote's.
+  std::vector<NewBest> finalRows;
   Genome best;
   Score train;
   Score validation;
@@ -246,6 +275,9 @@ std::pair<int, int> islandsOf(int rank, int size, int islands);
 ///   it; "best-to-worst", only the worst such island (ties: the lowest index); "ring", from the
 ///   parents as they were before migrating, island i adopts island (i - 1) mod n's parent when
 ///   worse by more than the margin. Adopting / resuming rebuilds caches, never counted;
+/// - with several groups (EvolveParams::ensemble) all of this happens within each group: a
+///   group's islands compare with and migrate to the group's shared best only, each group has
+///   its own new bests, and the target fitness is reached when every group's best reaches it;
 /// - stop rules are checked after each epoch: cancelled, target fitness, max evaluations, max
 ///   seconds (in that order of precedence).
 class Evolution {
