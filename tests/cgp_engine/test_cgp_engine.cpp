@@ -1825,3 +1825,31 @@ TEST(Ensemble, SettingsAndTheStoredRowRule) {
   EXPECT_EQ(finalRowIndexOfRun({0.3, 0.9, 0.5}, {0, 1, 2}, toJson(q)), 2u);
   EXPECT_EQ(finalRowIndexOfRun({0.3, 0.9, 0.5}, {0, 1, 2}, "not json"), 2u);
 }
+
+// With several groups the target fitness is the vote's: a run stops at the first epoch whose
+// vote reaches it, and the stored vote is then at most the target.
+TEST(Ensemble, TargetFitnessIsTheVotes) {
+  const Dataset d = dataset(2, 1, 67, {32, 24});
+  EvolveParams p = smallParams();
+  p.islands = 6;
+  p.ensemble = 3;
+  p.maxEvaluations = 20000;
+  int stoppedByTarget = 0;
+  for (double target : {1.0, 0.5, 0.3}) {
+    p.targetFitness = target;
+    auto e = Evolution::create(p, d);
+    ASSERT_TRUE(e.ok());
+    int epochs = 0;
+    auto s = (*e)->run([&](const Epoch&) { return ++epochs < 100; });
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_EQ(s->finalRows.size(), 1u);
+    if (s->stopReason == "target fitness") {
+      ++stoppedByTarget;
+      EXPECT_LE(s->train.fitness, target);
+    } else {
+      EXPECT_GT(s->train.fitness, target) << s->stopReason;
+    }
+    if (target == 1.0) EXPECT_EQ(epochs, 1);  // any vote reaches 1
+  }
+  EXPECT_GE(stoppedByTarget, 2);
+}

@@ -313,9 +313,11 @@ class EvolutionImpl final : public Evolution {
       bool keepGoing = true;
       if (onEpoch && root) keepGoing = onEpoch(epoch);
       std::string reason;
+      Result<bool> target = targetReached();
+      if (!target.ok()) return target.error();
       if (!keepGoing || (cancel != nullptr && cancel->load()))
         reason = "cancelled";
-      else if (targetReached())
+      else if (*target)
         reason = "target fitness";
       else if (m_params.maxEvaluations > 0 && m_evaluations >= m_params.maxEvaluations)
         reason = "max evaluations";
@@ -340,33 +342,24 @@ class EvolutionImpl final : public Evolution {
     summary.distinctParents = m_distinctParents;
     summary.generations = m_generation;
     summary.seconds = m_secondsBefore;
-    // The final filter (EvolveParams::selection) of each group; the target-fitness rule above
-    // uses the best. Several groups: their vote, scored now and stored as the run's last row.
-    std::vector<Genome> members;
-    for (size_t g = 0; g < m_best.size(); ++g) {
-      const SharedBest& final = byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
-      if (!final.valid) continue;
-      members.push_back(final.genome);
+    // The final filter (EvolveParams::selection); the target-fitness rule above uses the best
+    // (one group) or the vote. Several groups: their vote, stored as the run's last row.
+    if (m_best.size() == 1) {
+      const SharedBest& final = byValidation() && m_final[0].valid ? m_final[0] : m_best[0];
       summary.best = final.genome;
       summary.train = final.train;
       summary.validation = final.validation;
-    }
-    if (m_best.size() > 1 && !members.empty()) {
-      HANDEYE_TRY(vote, voteGenome(members));
-      NewBest nb;
+    } else if (!members().empty()) {
+      HANDEYE_TRY(v, vote());
+      NewBest nb = *v;
       nb.generation = m_generation;
       nb.evaluations = m_evaluations;
-      nb.island = kEnsembleIsland;
       nb.seconds = m_secondsBefore;
       try {
-        Evaluator e(m_data.train, scoringOptions());
-        nb.train = e.setParent(*vote);
-        vote->inverted = nb.train.inverted;
-        nb.validation = scoreValidation(*vote);
+        nb.validation = scoreValidation(nb.genome);
       } catch (const cv::Exception& e) {
         return fail(std::string("the ensemble's vote cannot be evaluated: ") + e.what());
       }
-      nb.genome = *vote;
       summary.best = nb.genome;
       summary.train = nb.train;
       summary.validation = nb.validation;
@@ -563,12 +556,45 @@ class EvolutionImpl final : public Evolution {
   std::pair<int, int> groupIslands(size_t g) const {
     return islandsOf(static_cast<int>(g), static_cast<int>(m_best.size()), m_params.islands);
   }
-  /// The target-fitness stop rule: every group's best is at most the target (with several
-  /// groups one good filter does not make a good vote).
-  bool targetReached() const {
-    for (const SharedBest& b : m_best)
-      if (!b.valid || b.train.fitness > m_params.targetFitness) return false;
-    return true;
+  /// The groups' final filters (EvolveParams::selection), one per group that has a best.
+  std::vector<Genome> members() const {
+    std::vector<Genome> out;
+    for (size_t g = 0; g < m_best.size(); ++g) {
+      const SharedBest& final = byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
+      if (final.valid) out.push_back(final.genome);
+    }
+    return out;
+  }
+
+  /// The vote of the groups' final filters, scored on the training images (not validation).
+  Result<NewBest> vote() {
+    HANDEYE_TRY(v, voteGenome(members()));
+    NewBest nb;
+    nb.island = kEnsembleIsland;
+    try {
+      Evaluator e(m_data.train, scoringOptions());
+      nb.train = e.setParent(*v);
+    } catch (const cv::Exception& e) {
+      return fail(std::string("the ensemble's vote cannot be evaluated: ") + e.what());
+    }
+    v->inverted = nb.train.inverted;
+    nb.genome = *v;
+    return nb;
+  }
+
+  /// The target-fitness stop rule: one group's best, or with several groups their vote (the
+  /// run's final filter), scored again only when a group's final filter changed.
+  Result<bool> targetReached() {
+    if (m_best.size() == 1) return m_best[0].valid && m_best[0].train.fitness <= m_params.targetFitness;
+    if (m_params.targetFitness < 0) return false;  // fitness is never negative: no vote needed
+    const std::vector<Genome> now = members();
+    if (now.empty()) return false;
+    if (now != m_votedMembers) {
+      HANDEYE_TRY(v, vote());
+      m_voteFitness = v->train.fitness;
+      m_votedMembers = now;
+    }
+    return m_voteFitness <= m_params.targetFitness;
   }
 
   /// In island order: an island strictly better than its group's shared best becomes it (a new
@@ -709,6 +735,8 @@ class EvolutionImpl final : public Evolution {
   std::int64_t m_evaluations = 0;
   std::int64_t m_skipped = 0;
   int m_distinctParents = 0;
+  std::vector<Genome> m_votedMembers;  ///< the members of the last vote the stop rule scored
+  double m_voteFitness = 1.0;          ///< that vote's training fitness
   double m_secondsBefore = 0.0;
 };
 

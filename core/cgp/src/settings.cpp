@@ -74,7 +74,7 @@ const std::vector<Setting>& settings() {
       {"maxSeconds", "max-seconds", "Max seconds", &P::maxSeconds, 0, 1e9, {},
        "stop after this many seconds (0 = no limit; breaks reproducibility)", ""},
       {"targetFitness", "target-fitness", "Target fitness", &P::targetFitness, -1, 1, {},
-       "stop when the best training fitness 1 - |MCC| is at most this", ""},
+       "stop when the best training fitness 1 - |MCC| (with an ensemble: the vote's) is at most this", ""},
       {"threads", "threads", "Threads", &P::threads, 0, 1024, {},
        "worker threads (0 = all cores); results do not depend on it", ""},
   };

@@ -41,7 +41,7 @@ struct EvolveParams {
   std::uint64_t seed = 1;
   std::int64_t maxEvaluations = 100000;  ///< stop rule; <= 0 means none
   double maxSeconds = 0.0;               ///< stop rule; <= 0 means none (breaks reproducibility)
-  double targetFitness = 0.0;            ///< stop when best fitness <= this (every group's best)
+  double targetFitness = 0.0;            ///< stop when best fitness <= this (with groups: their vote's)
   int threads = 0;                       ///< worker threads, 0 = hardware concurrency
   std::vector<std::string> functions;    ///< function subset by name; empty = all
   cv::Size workingSize{};                ///< empty = images' own size
@@ -277,7 +277,8 @@ std::pair<int, int> islandsOf(int rank, int size, int islands);
 ///   worse by more than the margin. Adopting / resuming rebuilds caches, never counted;
 /// - with several groups (EvolveParams::ensemble) all of this happens within each group: a
 ///   group's islands compare with and migrate to the group's shared best only, each group has
-///   its own new bests, and the target fitness is reached when every group's best reaches it;
+///   its own new bests, and the target fitness is reached when the groups' vote (the run's
+///   final filter) reaches it on the training images;
 /// - stop rules are checked after each epoch: cancelled, target fitness, max evaluations, max
 ///   seconds (in that order of precedence).
 class Evolution {
