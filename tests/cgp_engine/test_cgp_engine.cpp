@@ -1801,6 +1801,15 @@ TEST(Ensemble, SettingsAndTheStoredRowRule) {
     EXPECT_EQ(nlohmann::json::parse(log.checkpoints.back()).at("groups").size(), 2u);
     ASSERT_EQ(log.summary.finalRows.size(), 1u);  // two groups vote (both must agree)
   }
+  {
+    p.islands = 1;  // one island: one group, no vote; its checkpoint resumes
+    auto one = Evolution::create(p, dataset(2, 1));
+    ASSERT_TRUE(one.ok()) << one.message();
+    const RunLog log = runFor(**one, 1);
+    EXPECT_TRUE(log.summary.finalRows.empty());
+    auto resumed = Evolution::resume(log.checkpoints.back(), dataset(2, 1));
+    EXPECT_TRUE(resumed.ok()) << resumed.message();
+  }
   p.islands = 12;
   EXPECT_EQ(groupCount(p), 3);
   p.ensemble = 1;

@@ -233,7 +233,7 @@ class EvolutionImpl final : public Evolution {
                       " in the checkpoint; resume needs the run's own dataset");
       }
       // One group: "best" and "final" (as before ensembles); several: "groups", one each.
-      if (m_params.ensemble == 1) {
+      if (m_best.size() == 1) {
         HANDEYE_TRY(b, restoreShared(j.at("best"), "checkpoint best"));
         m_best[0] = *b;
         m_final[0] = m_best[0];
