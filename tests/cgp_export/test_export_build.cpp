@@ -4,6 +4,7 @@
 #include "testgenomes.h"
 
 #include <handeye/cgp/apply.h>
+#include <handeye/cgp/ensemble.h>
 #include <handeye/cgp/export.h>
 #include <handeye/demo/demo.h>
 
@@ -195,4 +196,38 @@ TEST(ExportBuild, RandomGenomeAtAWorkingSizeBuildsAndMatchesInProcess) {
   o.source = "random genome of the export build test";
   o.scores = {{"active nodes", std::to_string(active)}};
   buildAndCompare(g, o, "random");
+}
+
+// An ensemble's vote (what runs of several groups store as their final filter) is one genome:
+// it exports, builds and matches in process like any other, and its mask is the members' vote.
+TEST(ExportBuild, EnsembleVoteBuildsAndMatchesTheMembersVote) {
+  const cv::Mat first = syntheticImage({96, 72}, 21);
+  std::vector<Genome> members;
+  for (std::uint64_t seed = 500; seed < 900 && members.size() < 3; ++seed) {
+    Genome g = randomGenome(seed, 30, 5);
+    if (activeNodes(g).size() < 6) continue;
+    g.threshold = medianThreshold(g, first, {});
+    g.inverted = members.size() == 1;  // one member votes with its output inverted
+    const auto m = applyFilter(g, first, {});
+    ASSERT_TRUE(m) << m.message();
+    const double share = cv::countNonZero(m->mask) / double(m->mask.total());
+    if (share < 0.2 || share > 0.8) continue;  // members whose masks have both classes
+    members.push_back(g);
+  }
+  ASSERT_EQ(members.size(), 3u);
+  auto vote = voteGenome(members);
+  ASSERT_TRUE(vote) << vote.message();
+  // In process: the vote genome's mask is the majority of the members' masks.
+  const auto m0 = applyFilter(members[0], first, {}), m1 = applyFilter(members[1], first, {}),
+             m2 = applyFilter(members[2], first, {}), v = applyFilter(*vote, first, {});
+  ASSERT_TRUE(m0 && m1 && m2 && v);
+  cv::Mat a = m0->mask / 255, b = m1->mask / 255, c = m2->mask / 255;
+  const cv::Mat majority = (a + b + c) >= 2;
+  EXPECT_EQ(cv::countNonZero(majority != v->mask), 0);
+  EXPECT_GT(cv::countNonZero(majority), 0);
+  EXPECT_GT(cv::countNonZero(majority == 0), 0);
+  ExportOptions o;
+  o.name = "ensemble-vote";
+  o.source = "vote of three random genomes";
+  buildAndCompare(*vote, o, "vote");
 }
