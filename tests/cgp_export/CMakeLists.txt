@@ -11,6 +11,6 @@ target_compile_definitions(test_cgp_export PRIVATE
 handeye_warnings(test_cgp_export)
 
 add_test(NAME cgp_export COMMAND test_cgp_export --gtest_filter=-ExportBuild.*)
-# Configures, builds and runs two exports with CMake: minutes on a loaded 2-core machine.
+# Configures, builds and runs three exports with CMake: minutes on a loaded 2-core machine.
 add_test(NAME cgp_export_build COMMAND test_cgp_export --gtest_filter=ExportBuild.*)
 set_tests_properties(cgp_export_build PROPERTIES TIMEOUT 600 LABELS slow)
