@@ -566,9 +566,12 @@ class EvolutionImpl final : public Evolution {
     return out;
   }
 
-  /// The vote of the groups' final filters, scored on the training images (not validation).
+  /// The vote of the groups' final filters, scored on the training images (not validation);
+  /// scored again only when a group's final filter changed since the last call.
   Result<NewBest> vote() {
-    HANDEYE_TRY(v, voteGenome(members()));
+    const std::vector<Genome> now = members();
+    if (now == m_votedMembers) return m_vote;
+    HANDEYE_TRY(v, voteGenome(now));
     NewBest nb;
     nb.island = kEnsembleIsland;
     try {
@@ -579,6 +582,8 @@ class EvolutionImpl final : public Evolution {
     }
     v->inverted = nb.train.inverted;
     nb.genome = *v;
+    m_vote = nb;
+    m_votedMembers = now;
     return nb;
   }
 
@@ -587,14 +592,9 @@ class EvolutionImpl final : public Evolution {
   Result<bool> targetReached() {
     if (m_best.size() == 1) return m_best[0].valid && m_best[0].train.fitness <= m_params.targetFitness;
     if (m_params.targetFitness < 0) return false;  // fitness is never negative: no vote needed
-    const std::vector<Genome> now = members();
-    if (now.empty()) return false;
-    if (now != m_votedMembers) {
-      HANDEYE_TRY(v, vote());
-      m_voteFitness = v->train.fitness;
-      m_votedMembers = now;
-    }
-    return m_voteFitness <= m_params.targetFitness;
+    if (members().empty()) return false;
+    HANDEYE_TRY(v, vote());
+    return v->train.fitness <= m_params.targetFitness;
   }
 
   /// In island order: an island strictly better than its group's shared best becomes it (a new
@@ -735,8 +735,8 @@ class EvolutionImpl final : public Evolution {
   std::int64_t m_evaluations = 0;
   std::int64_t m_skipped = 0;
   int m_distinctParents = 0;
-  std::vector<Genome> m_votedMembers;  ///< the members of the last vote the stop rule scored
-  double m_voteFitness = 1.0;          ///< that vote's training fitness
+  std::vector<Genome> m_votedMembers;  ///< the members of the last vote() scored
+  NewBest m_vote;                      ///< that vote, with its training score
   double m_secondsBefore = 0.0;
 };
 
