@@ -1555,6 +1555,32 @@ TEST(Evolution, IslandModelsMigrateAsTheirOptionSays) {
   EXPECT_GT(moreDistinct, 0);
 }
 
+// A run of 4 epochs gives the same epochs and final filter on 1 and 3 threads, and a run
+// resumed from its epoch-2 checkpoint equals it; returns that checkpoint.
+std::string expectReproducibleAndResumable(EvolveParams p, const Dataset& d) {
+  p.threads = 1;
+  auto a = Evolution::create(p, d);
+  p.threads = 3;
+  auto b = Evolution::create(p, d);
+  EXPECT_TRUE(a.ok() && b.ok());
+  if (!a.ok() || !b.ok()) return {};
+  const RunLog la = runFor(**a, 4), lb = runFor(**b, 4);
+  EXPECT_EQ(la.epochs, lb.epochs);
+  EXPECT_EQ(la.summary.best, lb.summary.best);
+  auto first = Evolution::create(p, d);
+  EXPECT_TRUE(first.ok());
+  if (!first.ok()) return {};
+  const RunLog head = runFor(**first, 2);
+  auto resumed = Evolution::resume(head.checkpoints.back(), d);
+  EXPECT_TRUE(resumed.ok()) << resumed.message();
+  if (!resumed.ok()) return {};
+  const RunLog tail = runFor(**resumed, 2);
+  EXPECT_EQ(tail.epochs[1], la.epochs[3]);
+  EXPECT_EQ(tail.summary.best, la.summary.best);
+  EXPECT_EQ(tail.summary.validation.fitness, la.summary.validation.fitness);
+  return head.checkpoints.back();
+}
+
 TEST(Evolution, PaperSettingsStayReproducibleAndResumable) {
   const Dataset d = dataset(2, 1, 91, {32, 24});
   EvolveParams p = smallParams();
@@ -1562,21 +1588,7 @@ TEST(Evolution, PaperSettingsStayReproducibleAndResumable) {
   p.mutation = "point";
   p.p0RedrawRate = 0.0;
   p.migration = "best-to-all";
-  p.threads = 1;
-  auto a = Evolution::create(p, d);
-  p.threads = 3;
-  auto b = Evolution::create(p, d);
-  ASSERT_TRUE(a.ok() && b.ok());
-  const RunLog la = runFor(**a, 4);
-  EXPECT_EQ(la.epochs, runFor(**b, 4).epochs);
-  auto first = Evolution::create(p, d);
-  ASSERT_TRUE(first.ok());
-  const RunLog head = runFor(**first, 2);
-  auto resumed = Evolution::resume(head.checkpoints.back(), d);
-  ASSERT_TRUE(resumed.ok()) << resumed.message();
-  const RunLog tail = runFor(**resumed, 2);
-  EXPECT_EQ(tail.epochs[1], la.epochs[3]);
-  EXPECT_EQ(tail.summary.best, la.summary.best);
+  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
 }
 
 TEST(Evolution, ChecksTheSearchSettings) {
@@ -1766,25 +1778,10 @@ TEST(Ensemble, ReproducibleForAnyThreadCountAndResumesExactly) {
   EvolveParams p = smallParams();
   p.islands = 5;  // groups of 2, 2 and 1 island
   p.ensemble = 3;
-  p.threads = 1;
-  auto a = Evolution::create(p, d);
-  p.threads = 3;
-  auto b = Evolution::create(p, d);
-  ASSERT_TRUE(a.ok() && b.ok());
-  const RunLog la = runFor(**a, 4), lb = runFor(**b, 4);
-  EXPECT_EQ(la.epochs, lb.epochs);
-  EXPECT_EQ(la.summary.best, lb.summary.best);
-  auto first = Evolution::create(p, d);
-  ASSERT_TRUE(first.ok());
-  const RunLog head = runFor(**first, 2);
-  auto resumed = Evolution::resume(head.checkpoints.back(), d);
-  ASSERT_TRUE(resumed.ok()) << resumed.message();
-  const RunLog tail = runFor(**resumed, 2);
-  EXPECT_EQ(tail.epochs[1], la.epochs[3]);
-  EXPECT_EQ(tail.summary.best, la.summary.best);
-  EXPECT_EQ(tail.summary.validation.fitness, la.summary.validation.fitness);
+  const std::string checkpoint = expectReproducibleAndResumable(p, d);
+  ASSERT_FALSE(checkpoint.empty());
   // A checkpoint whose group list does not match its params is refused.
-  nlohmann::json bad = nlohmann::json::parse(head.checkpoints.back());
+  nlohmann::json bad = nlohmann::json::parse(checkpoint);
   bad.at("groups").erase(0);
   EXPECT_EQ(Evolution::resume(bad.dump(), d).message(), "checkpoint has 2 groups but its params say 3");
 }

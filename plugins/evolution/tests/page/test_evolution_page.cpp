@@ -38,6 +38,8 @@ namespace {
 /// A minimal real host: a project path, a job runner, a log.
 class TestHost : public api::HostContext {
  public:
+  TestHost() = default;
+  explicit TestHost(const std::string& project) : path(QString::fromStdString(project)) {}
   QString path;
   QStringList lines;
   QStringList statuses;
@@ -71,6 +73,27 @@ class TestEvolutionPage : public QObject {
     const QString to = m_dir.filePath(QStringLiteral("copy_%1.handeye").arg(++m_copies));
     if (!QFile::copy(QString::fromStdString(m_demo), to)) return {};
     return to.toStdString();
+  }
+
+  /// A shown page watching run `run` of project `path`, and its status line.
+  struct Watching {
+    TestHost host;
+    EvolutionPage page;
+    QLabel* status = nullptr;
+    Watching(const std::string& path, project::Id run) : host(path), page(&host) {
+      page.resize(1280, 800);
+      page.show();
+      page.watchRun(run);
+      status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
+    }
+  };
+
+  /// What the status line says of a finished run's final filter.
+  static QString finalFilterText(const project::BestRecord& b) {
+    return QStringLiteral("final filter: fitness %1 · train MCC %2 · validation MCC %3")
+        .arg(b.trainFitness, 0, 'f', 4)
+        .arg(b.trainMcc, 0, 'f', 3)
+        .arg(b.validationMcc, 0, 'f', 3);
   }
 
   /// A small run of the demo class started by a RunController (2 islands of 20 nodes, 80x60).
@@ -470,20 +493,13 @@ class TestEvolutionPage : public QObject {
     QVERIFY2(run != 0, "no seed of 1-12 gave a final filter other than the last new best");
     QVERIFY(final.validationMcc > last.validationMcc);
 
-    TestHost host;
-    host.path = QString::fromStdString(path);
-    EvolutionPage page(&host);
-    page.resize(1280, 800);
-    page.show();
-    page.watchRun(run);
-    auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
+    Watching w(path, run);
+    EvolutionPage& page = w.page;
+    QLabel* status = w.status;
     QVERIFY(status);
     // At once, before any run-list refresh: the watched run's status decides what is shown.
     QVERIFY2(status->text().contains(QStringLiteral("final filter")), qPrintable(status->text()));
-    const QString expected = QStringLiteral("final filter: fitness %1 · train MCC %2 · validation MCC %3")
-                                 .arg(final.trainFitness, 0, 'f', 4)
-                                 .arg(final.trainMcc, 0, 'f', 3)
-                                 .arg(final.validationMcc, 0, 'f', 3);
+    const QString expected = finalFilterText(final);
     QTRY_VERIFY2_WITH_TIMEOUT(status->text().contains(expected), qPrintable(status->text()), 10000);
 
     // Apply to the validation images: the final filter's per-image MCCs, not the last best's.
@@ -538,18 +554,11 @@ class TestEvolutionPage : public QObject {
       for (const auto& im : *(*p)->images())
         if (im.role == project::Role::Validation) validation.push_back(im.id);
     }
-    TestHost host;
-    host.path = QString::fromStdString(path);
-    EvolutionPage page(&host);
-    page.resize(1280, 800);
-    page.show();
-    page.watchRun(run);
-    auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
+    Watching w(path, run);
+    EvolutionPage& page = w.page;
+    QLabel* status = w.status;
     QVERIFY(status);
-    const QString expected = QStringLiteral("final filter: fitness %1 · train MCC %2 · validation MCC %3")
-                                 .arg(vote.trainFitness, 0, 'f', 4)
-                                 .arg(vote.trainMcc, 0, 'f', 3)
-                                 .arg(vote.validationMcc, 0, 'f', 3);
+    const QString expected = finalFilterText(vote);
     QTRY_VERIFY2_WITH_TIMEOUT(status->text().contains(expected), qPrintable(status->text()), 10000);
     auto applied = page.applyToProjectImages(validation);
     QVERIFY2(applied, applied ? "" : applied.error().message.c_str());
