@@ -1859,3 +1859,116 @@ TEST(Ensemble, TargetFitnessIsTheVotes) {
   }
   EXPECT_GE(stoppedByTarget, 2);
 }
+
+// --group-data folds: the labelled images, training then validation, cut into one contiguous
+// fold per group; each group validates on its fold and trains on the rest.
+TEST(Ensemble, FoldsSplitTheLabelledImages) {
+  const Dataset d = dataset(5, 2, 71, {32, 24});
+  EvolveParams p = smallParams();
+  p.islands = 6;
+  p.ensemble = 3;
+  p.groupData = "folds";
+  auto groups = groupDatasets(p, d);
+  ASSERT_TRUE(groups.ok()) << groups.message();
+  ASSERT_EQ(groups->size(), 3u);
+  auto names = [](const std::vector<Sample>& v) {
+    std::string s;
+    for (const Sample& x : v) s += x.name + " ";
+    return s;
+  };
+  EXPECT_EQ(names((*groups)[0].validation), "t0 t1 t2 ");
+  EXPECT_EQ(names((*groups)[0].train), "t3 t4 v0 v1 ");
+  EXPECT_EQ(names((*groups)[1].validation), "t3 t4 ");
+  EXPECT_EQ(names((*groups)[1].train), "t0 t1 t2 v0 v1 ");
+  EXPECT_EQ(names((*groups)[2].validation), "v0 v1 ");
+  EXPECT_EQ(names((*groups)[2].train), "t0 t1 t2 t3 t4 ");
+  // The planes are the dataset's own (shared, not copied).
+  EXPECT_EQ((*groups)[2].train[0].inputs[0].data, d.train[0].inputs[0].data);
+  // Shared, or one group: every group gets the dataset as it is.
+  p.groupData = "shared";
+  auto shared = groupDatasets(p, d);
+  ASSERT_TRUE(shared.ok());
+  ASSERT_EQ(shared->size(), 3u);
+  EXPECT_EQ(names((*shared)[1].train), "t0 t1 t2 t3 t4 ");
+  EXPECT_EQ(names((*shared)[1].validation), "v0 v1 ");
+  p.groupData = "folds";
+  p.ensemble = 1;
+  auto one = groupDatasets(p, d);
+  ASSERT_TRUE(one.ok());
+  EXPECT_EQ(names((*one)[0].validation), "v0 v1 ");
+  // Errors name what is missing.
+  p.ensemble = 3;
+  EXPECT_EQ(Evolution::create(p, dataset(1, 1)).message(),
+            "--group-data folds needs a fold per group: 3 groups but 2 labelled images (label more, "
+            "lower --ensemble, or use --group-data shared)");
+  Dataset blank = dataset(3, 0, 72, {32, 24});
+  for (size_t k = 1; k < 3; ++k) blank.train[k].mask.setTo(0);  // foreground only in t0
+  EXPECT_EQ(Evolution::create(p, blank).message(),
+            "--group-data folds: group 0 would train on images with no foreground (its fold holds "
+            "'t0'); label more images or use --group-data shared");
+  // Stored settings without it read as shared.
+  nlohmann::json old = nlohmann::json::parse(toJson(EvolveParams{}));
+  old.erase("groupData");
+  auto legacy = paramsFromJson(old.dump());
+  ASSERT_TRUE(legacy.ok());
+  EXPECT_EQ(legacy->groupData, "shared");
+  p.groupData = "cross";
+  EXPECT_EQ(Evolution::create(p, d).message(), "groupData 'cross' is not one of shared, folds");
+}
+
+// Each group's new bests are scored on its own fold; the vote is trained on every labelled
+// image, and its validation is out of fold: each member on the fold it never trained on.
+TEST(Ensemble, FoldsTrainEachGroupOnItsOwnImagesAndValidateOutOfFold) {
+  const Dataset d = dataset(4, 2, 73, {32, 24});
+  EvolveParams p = smallParams();
+  p.islands = 6;
+  p.ensemble = 3;
+  p.groupData = "folds";
+  p.threshold = "gene";  // several new bests per group
+  auto groups = groupDatasets(p, d);
+  ASSERT_TRUE(groups.ok());
+  auto e = Evolution::create(p, d);
+  ASSERT_TRUE(e.ok()) << e.message();
+  const RunLog log = runFor(**e, 6);
+  std::vector<std::vector<NewBest>> byGroup(3);
+  for (const Epoch& ep : log.raw)
+    for (const NewBest& b : ep.bests) {
+      ASSERT_GE(b.island, 0);
+      const size_t g = size_t(b.island / 2);
+      const Dataset& own = (*groups)[g];
+      EXPECT_EQ(scoreGenome(b.genome, own.train).fitness, b.train.fitness);
+      EXPECT_TRUE(sameConfusion(scoreGenome(b.genome, own.validation).confusion, b.validation.confusion));
+      byGroup[g].push_back(b);
+    }
+  std::vector<Genome> members;
+  imaging::Confusion oof;
+  for (const auto& rows : byGroup) {
+    ASSERT_FALSE(rows.empty());
+    std::vector<double> mccs;
+    for (const NewBest& b : rows) mccs.push_back(b.validation.mcc);
+    const NewBest& chosen = rows[finalBestIndex(mccs, true)];
+    members.push_back(chosen.genome);
+    oof += chosen.validation.confusion;
+  }
+  const Summary& s = log.summary;
+  ASSERT_EQ(s.finalRows.size(), 1u);
+  auto vote = voteGenome(members);
+  ASSERT_TRUE(vote.ok());
+  Genome expected = *vote;
+  expected.inverted = s.best.inverted;
+  EXPECT_EQ(s.best, expected);
+  std::vector<Sample> all = d.train;
+  all.insert(all.end(), d.validation.begin(), d.validation.end());
+  EXPECT_EQ(scoreGenome(s.best, all).fitness, s.train.fitness);
+  EXPECT_TRUE(sameConfusion(s.validation.confusion, scoreConfusion(oof).confusion));
+  EXPECT_EQ(s.validation.mcc, scoreConfusion(oof).mcc);
+  EXPECT_NE(s.validation.mcc, scoreGenome(s.best, d.validation).mcc) << "not the vote on images it trained on";
+  // The shared split gives other runs: the groups see other images.
+  p.groupData = "shared";
+  auto sharedRun = Evolution::create(p, d);
+  ASSERT_TRUE(sharedRun.ok());
+  EXPECT_NE(runFor(**sharedRun, 6).epochs, log.epochs);
+  // Reproducible over threads, resumes exactly.
+  p.groupData = "folds";
+  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
+}

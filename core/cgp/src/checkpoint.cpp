@@ -55,6 +55,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   if (!j.contains("selection")) p.selection = "train";
   // ... and runs stored before the ensemble setting existed had one group.
   if (!j.contains("ensemble")) p.ensemble = 1;
+  // ... and their groups all trained on the training images.
+  if (!j.contains("groupData")) p.groupData = "shared";
   return p;
 }
 

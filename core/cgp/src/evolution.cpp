@@ -143,13 +143,18 @@ Score scoreFromObject(const nlohmann::json& j) {
 
 class EvolutionImpl final : public Evolution {
  public:
-  EvolutionImpl(EvolveParams params, MutationSpec spec, Dataset dataset,
+  /// `groups`: groupDatasets(params, dataset), one per group.
+  EvolutionImpl(EvolveParams params, MutationSpec spec, Dataset dataset, std::vector<Dataset> groups,
                 IslandTransport* transport = nullptr)
       : m_params(std::move(params)), m_spec(std::move(spec)), m_data(std::move(dataset)),
-        m_transport(transport) {
+        m_groups(std::move(groups)), m_transport(transport) {
     m_islands.resize(static_cast<size_t>(m_params.islands));
-    m_best.resize(static_cast<size_t>(groupCount(m_params)));
+    m_best.resize(m_groups.size());
     m_final.resize(m_best.size());
+    // The vote trains on what its members trained on together: with folds, every labelled image.
+    m_voteTrain = m_data.train;
+    if (folds())
+      m_voteTrain.insert(m_voteTrain.end(), m_data.validation.begin(), m_data.validation.end());
     const auto [first, last] = m_transport ? islandsOf(m_transport->rank(), m_transport->size(),
                                                        m_params.islands)
                                            : std::pair<int, int>(0, m_params.islands);
@@ -157,12 +162,18 @@ class EvolutionImpl final : public Evolution {
       m_islands[i].rng = Rng(m_params.seed, i);
       m_islands[i].local = int(i) >= first && int(i) < last;
       if (m_islands[i].local)
-        m_islands[i].evaluator = std::make_unique<Evaluator>(m_data.train, islandOptions());
+        m_islands[i].evaluator = std::make_unique<Evaluator>(m_groups[groupOf(i)].train, islandOptions());
     }
-    // Validation only scores new bests: it keeps no node images (a budget of one byte).
-    if (!m_data.validation.empty())
-      m_validation = std::make_unique<Evaluator>(m_data.validation, scoringOptions());
+    // Validation only scores new bests: it keeps no node images (a budget of one byte). The
+    // groups share one evaluator when they share the validation images.
+    m_validation.resize(m_groups.size());
+    for (size_t g = 0; g < m_groups.size(); ++g)
+      if (!m_groups[g].validation.empty() && (g == 0 || folds()))
+        m_validation[g] = std::make_unique<Evaluator>(m_groups[g].validation, scoringOptions());
   }
+
+  /// Groups train and choose on folds of the labelled images (EvolveParams::groupData).
+  bool folds() const { return m_params.groupData == "folds" && m_groups.size() > 1; }
 
   /// Evaluator options for scoring single genomes (validation, restored bests): no screening
   /// and no node images kept (a budget of one byte).
@@ -234,11 +245,11 @@ class EvolutionImpl final : public Evolution {
       }
       // One group: "best" and "final" (as before ensembles); several: "groups", one each.
       if (m_best.size() == 1) {
-        HANDEYE_TRY(b, restoreShared(j.at("best"), "checkpoint best"));
+        HANDEYE_TRY(b, restoreShared(j.at("best"), "checkpoint best", 0));
         m_best[0] = *b;
         m_final[0] = m_best[0];
         if (j.contains("final") && !j.at("final").is_null()) {
-          HANDEYE_TRY(f, restoreShared(j.at("final"), "checkpoint final"));
+          HANDEYE_TRY(f, restoreShared(j.at("final"), "checkpoint final", 0));
           m_final[0] = *f;
         }
       } else {
@@ -248,8 +259,8 @@ class EvolutionImpl final : public Evolution {
                       std::to_string(m_best.size()));
         for (size_t g = 0; g < m_best.size(); ++g) {
           const std::string what = "checkpoint group " + std::to_string(g);
-          HANDEYE_TRY(b, restoreShared(groups[g].at("best"), what + " best"));
-          HANDEYE_TRY(f, restoreShared(groups[g].at("final"), what + " final"));
+          HANDEYE_TRY(b, restoreShared(groups[g].at("best"), what + " best", g));
+          HANDEYE_TRY(f, restoreShared(groups[g].at("final"), what + " final", g));
           m_best[g] = *b;
           m_final[g] = *f;
         }
@@ -261,19 +272,19 @@ class EvolutionImpl final : public Evolution {
     return success();
   }
 
-  /// A group's best or final filter from a checkpoint ({"genome", "island"} or null), scored
-  /// again on this dataset (rebuilding is not an evaluation).
-  Result<SharedBest> restoreShared(const nlohmann::json& o, const std::string& what) {
+  /// Group g's best or final filter from a checkpoint ({"genome", "island"} or null), scored
+  /// again on the group's dataset (rebuilding is not an evaluation).
+  Result<SharedBest> restoreShared(const nlohmann::json& o, const std::string& what, size_t group) {
     SharedBest b;
     if (o.is_null()) return b;
     HANDEYE_TRY(g, detail::genomeFromObject(o.at("genome"), what));
     b.valid = true;
     b.island = o.at("island").get<int>();
     b.genome = g.value();
-    Evaluator e(m_data.train, scoringOptions());
+    Evaluator e(m_groups[group].train, scoringOptions());
     b.train = e.setParent(b.genome);
     b.genome.inverted = b.train.inverted;
-    b.validation = scoreValidation(b.genome);
+    b.validation = scoreValidation(b.genome, group);
     return b;
   }
 
@@ -356,7 +367,7 @@ class EvolutionImpl final : public Evolution {
       nb.evaluations = m_evaluations;
       nb.seconds = m_secondsBefore;
       try {
-        nb.validation = scoreValidation(nb.genome);
+        nb.validation = folds() ? outOfFold() : scoreValidation(nb.genome, 0);
       } catch (const cv::Exception& e) {
         return fail(std::string("the ensemble's vote cannot be evaluated: ") + e.what());
       }
@@ -542,9 +553,23 @@ class EvolutionImpl final : public Evolution {
 
   bool byValidation() const { return m_params.selection == "validation"; }
 
-  Score scoreValidation(const Genome& g) {
-    if (!m_validation) return Score{};
-    return m_validation->setParent(g);
+  /// A genome's score on group `group`'s validation images (none: a default Score).
+  Score scoreValidation(const Genome& g, size_t group) {
+    const auto& e = m_validation[folds() ? group : 0];
+    if (!e) return Score{};
+    return e->setParent(g);
+  }
+
+  /// With folds, the vote's validation: every group's final filter on its own fold, the pixels
+  /// pooled, so that no image is scored by a member that trained on it.
+  Score outOfFold() const {
+    imaging::Confusion c;
+    for (size_t g = 0; g < m_best.size(); ++g) {
+      const SharedBest& final = byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
+      if (!final.valid) continue;
+      c += final.validation.confusion;
+    }
+    return scoreConfusion(c);
   }
 
   /// The group of island i (EvolveParams::ensemble) and a group's islands [first, last).
@@ -566,8 +591,9 @@ class EvolutionImpl final : public Evolution {
     return out;
   }
 
-  /// The vote of the groups' final filters, scored on the training images (not validation);
-  /// scored again only when a group's final filter changed since the last call.
+  /// The vote of the groups' final filters, scored on the images they trained on (with folds,
+  /// every labelled image; not validation); scored again only when a group's final filter
+  /// changed since the last call.
   Result<NewBest> vote() {
     const std::vector<Genome> now = members();
     if (now == m_votedMembers) return m_vote;
@@ -575,7 +601,7 @@ class EvolutionImpl final : public Evolution {
     NewBest nb;
     nb.island = kEnsembleIsland;
     try {
-      Evaluator e(m_data.train, scoringOptions());
+      Evaluator e(m_voteTrain, scoringOptions());
       nb.train = e.setParent(*v);
     } catch (const cv::Exception& e) {
       return fail(std::string("the ensemble's vote cannot be evaluated: ") + e.what());
@@ -610,7 +636,7 @@ class EvolutionImpl final : public Evolution {
         best.island = static_cast<int>(i);
         best.genome = is.parent;
         best.train = is.score;
-        best.validation = scoreValidation(is.parent);
+        best.validation = scoreValidation(is.parent, groupOf(i));
         NewBest nb;
         nb.generation = m_generation;
         nb.evaluations = m_evaluations;
@@ -726,9 +752,11 @@ class EvolutionImpl final : public Evolution {
   EvolveParams m_params;
   MutationSpec m_spec;
   Dataset m_data;
+  std::vector<Dataset> m_groups;      ///< per group: what it trains and validates on
+  std::vector<Sample> m_voteTrain;    ///< what the vote is trained on: the groups' training images
   IslandTransport* m_transport = nullptr;
   std::vector<Island> m_islands;
-  std::unique_ptr<Evaluator> m_validation;
+  std::vector<std::unique_ptr<Evaluator>> m_validation;  ///< per group with folds, else [0] for all
   std::vector<SharedBest> m_best;   ///< per group (EvolveParams::ensemble)
   std::vector<SharedBest> m_final;  ///< per group: the validation-selected new best (kept whatever the selection)
   std::int64_t m_generation = 0;
@@ -752,6 +780,39 @@ std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byVal
 }
 
 int groupCount(const EvolveParams& p) { return std::max(1, std::min(p.ensemble, p.islands)); }
+
+Result<std::vector<Dataset>> groupDatasets(const EvolveParams& params, const Dataset& all) {
+  const int groups = groupCount(params);
+  if (params.groupData != "folds" || groups == 1) return std::vector<Dataset>(static_cast<size_t>(groups), all);
+  std::vector<const Sample*> labelled;
+  for (const Sample& s : all.train) labelled.push_back(&s);
+  for (const Sample& s : all.validation) labelled.push_back(&s);
+  const int n = static_cast<int>(labelled.size());
+  if (n < groups)
+    return fail("--group-data folds needs a fold per group: " + std::to_string(groups) +
+                " groups but " + std::to_string(n) + " labelled images (label more, lower --ensemble, "
+                "or use --group-data shared)");
+  std::vector<Dataset> out(static_cast<size_t>(groups));
+  for (int g = 0; g < groups; ++g) {
+    const auto [first, last] = islandsOf(g, groups, n);
+    std::int64_t foreground = 0, pixels = 0;
+    for (int k = 0; k < n; ++k) {
+      const bool held = k >= first && k < last;
+      (held ? out[size_t(g)].validation : out[size_t(g)].train).push_back(*labelled[size_t(k)]);
+      if (!held) {
+        foreground += cv::countNonZero(labelled[size_t(k)]->mask);
+        pixels += static_cast<std::int64_t>(labelled[size_t(k)]->mask.total());
+      }
+    }
+    if (foreground == 0 || foreground == pixels)
+      return fail("--group-data folds: group " + std::to_string(g) + " would train on images " +
+                  (foreground == 0 ? "with no foreground" : "with no background") + " (its fold holds '" +
+                  labelled[size_t(first)]->name +
+                  (last - first > 1 ? "' to '" + labelled[size_t(last - 1)]->name : std::string()) +
+                  "'); label more images or use --group-data shared");
+  }
+  return out;
+}
 
 std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::vector<int>& islands,
                           bool byValidation) {
@@ -793,8 +854,10 @@ Result<std::unique_ptr<Evolution>> Evolution::create(const EvolveParams& params,
   HANDEYE_TRY(t, checkTransport(transport, params));
   HANDEYE_TRY(d, checkDataset(dataset));
   HANDEYE_TRY(spec, mutationSpec(params));
+  HANDEYE_TRY(groups, groupDatasets(params, dataset));
   try {
-    auto e = std::make_unique<EvolutionImpl>(params, spec.value(), std::move(dataset), transport);
+    auto e = std::make_unique<EvolutionImpl>(params, spec.value(), std::move(dataset),
+                                             std::move(groups.value()), transport);
     e->initialise();
     return std::unique_ptr<Evolution>(std::move(e));
   } catch (const cv::Exception& e) {
@@ -817,6 +880,7 @@ Result<std::unique_ptr<Evolution>> Evolution::resume(const std::string& checkpoi
   HANDEYE_TRY(t, checkTransport(transport, params.value()));
   HANDEYE_TRY(d, checkDataset(dataset));
   HANDEYE_TRY(spec, mutationSpec(params.value()));
+  HANDEYE_TRY(groups, groupDatasets(params.value(), dataset));
   try {
     const auto& ds = j.at("dataset");
     const cv::Size size = dataset.train.front().mask.size();
@@ -826,7 +890,7 @@ Result<std::unique_ptr<Evolution>> Evolution::resume(const std::string& checkpoi
                   " training images of " + std::to_string(ds.at("width").get<int>()) + "x" +
                   std::to_string(ds.at("height").get<int>()) + ", not on this dataset");
     auto e = std::make_unique<EvolutionImpl>(params.value(), spec.value(), std::move(dataset),
-                                             transport);
+                                             std::move(groups.value()), transport);
     HANDEYE_TRY(r, e->restore(j));
     return std::unique_ptr<Evolution>(std::move(e));
   } catch (const nlohmann::json::exception& e) {

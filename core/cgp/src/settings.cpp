@@ -65,6 +65,10 @@ const std::vector<Setting>& settings() {
       {"ensemble", "ensemble", "Ensemble", &P::ensemble, 1, 64, {},
        "independent groups of islands (at most one per island); the final filter is the majority "
        "vote of their filters (1 = one group: the final filter is a new best)", "1"},
+      {"groupData", "group-data", "Group data", &P::groupData, 0, 0, {"shared", "folds"},
+       "shared: every group trains on the training images and chooses on the validation images; "
+       "folds: the labelled images are split into one fold per group, each group chooses on its "
+       "fold and trains on the others", "shared"},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

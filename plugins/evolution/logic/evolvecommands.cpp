@@ -478,8 +478,11 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
     const int groups = params.ok() ? cgp::groupCount(*params) : 1;
     const bool byValidation = selection == "validation" && hasValidation(*run);
     std::string why = byValidation ? " (the new best with the highest validation MCC)" : " (the last new best)";
-    if (f->best->island == cgp::kEnsembleIsland)
-      why = " (the majority vote of the final filters of " + std::to_string(groups) + " groups)";
+    const bool folds = params.ok() && params->groupData == "folds" && groups > 1;
+    const bool vote = f->best->island == cgp::kEnsembleIsland;
+    if (vote)
+      why = " (the majority vote of the final filters of " + std::to_string(groups) + " groups" +
+            (folds ? ", each trained on the labelled images but its own fold)" : ")");
     else if (groups > 1)
       why = std::string(byValidation ? " (the new best with the highest validation MCC" : " (the last new best") +
             " of any group: the groups' vote is stored when the run ends)";
@@ -489,7 +492,8 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
            << QString::number(f->best->trainIou, 'f', 4) << '\n';
     if (hasValidation(*run))
       io.out << "  validation MCC   " << QString::number(f->best->validationMcc, 'f', 4)
-             << "  IoU " << QString::number(f->best->validationIou, 'f', 4) << '\n';
+             << "  IoU " << QString::number(f->best->validationIou, 'f', 4)
+             << (vote && folds ? "  (out of fold: each group's filter on its own fold)" : "") << '\n';
   }
   if (!hasValidation(*run)) io.out << "  validation:      none\n";
   if (f->checkpoint)

@@ -146,7 +146,8 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
                           "--target-fitness", "--threads", "--class", "--working-size",
                           "--functions", "--allow-no-validation", "--offspring", "--sync-interval",
                           "--mutation", "--mutation-rate", "--threshold", "--threshold-mutation-rate",
-                          "--p0-redraw-rate", "--migration", "--migration-margin", "--memory-limit"})
+                          "--p0-redraw-rate", "--migration", "--migration-margin", "--memory-limit",
+                          "--ensemble", "--group-data"})
     EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
   // Help derived from the settings table: the default and the paper's value of each setting
   // (the help wraps lines, so whitespace is collapsed first).
@@ -156,6 +157,35 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
       flat += std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
   EXPECT_NE(flat.find("(default 12; paper 8)"), std::string::npos) << flat;
   EXPECT_NE(flat.find("(default ring; paper best-to-all)"), std::string::npos) << flat;
+}
+
+// --group-data folds: each group trains on the labelled images but its fold; the status names
+// the vote's validation as out of fold.
+TEST(EvolveCli, FoldsRunSaysWhatItsValidationIs) {
+  TempDir dir;
+  fs::path project = copyDemo(dir);
+  Output run = runHandeye(smallRun(project, "320") << "--group-data" << "folds" << "--json");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json j = json::parse(run.out);
+  const int id = j["run"].get<int>();
+  Output detail = runHandeye(evolve({"status", q(project), QString::number(id)}));
+  ASSERT_EQ(detail.exitCode, 0) << detail.err;
+  EXPECT_NE(detail.out.find("(the majority vote of the final filters of 2 groups, each trained on the "
+                            "labelled images but its own fold)"),
+            std::string::npos)
+      << detail.out;
+  EXPECT_NE(detail.out.find("(out of fold: each group's filter on its own fold)"), std::string::npos)
+      << detail.out;
+  EXPECT_NE(detail.out.find("\"groupData\":\"folds\""), std::string::npos) << detail.out;
+  // The shared split says neither.
+  Output shared = runHandeye(smallRun(project, "320") << "--json");
+  ASSERT_EQ(shared.exitCode, 0) << shared.err;
+  Output plain = runHandeye(evolve({"status", q(project), QString::number(json::parse(shared.out)["run"].get<int>())}));
+  EXPECT_NE(plain.out.find("(the majority vote of the final filters of 2 groups)"), std::string::npos) << plain.out;
+  EXPECT_EQ(plain.out.find("out of fold"), std::string::npos) << plain.out;
+  Output bad = runHandeye(smallRun(project) << "--group-data" << "kfold");
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.err.find("--group-data 'kfold' is not one of shared, folds"), std::string::npos) << bad.err;
 }
 
 TEST(EvolveCli, RunStatusExportGraphApply) {

@@ -86,6 +86,14 @@ struct EvolveParams {
   /// genome (voteGenome). 1 (paper): one group, the final filter is a new best. Not from the
   /// paper; runs stored before this setting existed read as 1.
   int ensemble = 3;
+  /// What each group of several trains and chooses its final filter on (groupDatasets()).
+  /// "shared": every group trains on the training images and chooses on the validation
+  /// images. "folds": the labelled images, training and validation together, are split into one
+  /// fold per group; group g chooses on fold g and trains on the other folds (a cross-validation
+  /// committee: every labelled image trains the vote, and each member is chosen on images it
+  /// never saw). With one group both are the training / validation split. Not from the paper;
+  /// runs stored before this setting existed read as "shared".
+  std::string groupData = "shared";
 };
 
 /// The island number of the stored row that holds an ensemble's vote (NewBest::island).
@@ -127,6 +135,13 @@ struct LabelledImage {
   cv::Mat mask;    ///< 8-bit, non-zero = foreground
   bool validation = false;
 };
+/// The datasets the groups of a run train and choose their final filters on
+/// (EvolveParams::groupData), one per group (groupCount()). "shared", or one group: each is
+/// `all`. "folds": the training images followed by the validation images are cut into one
+/// contiguous fold per group (islandsOf(g, groups, images)); group g validates on fold g and
+/// trains on the other folds. Fails, naming the group, when there are fewer labelled images
+/// than groups or a group's training images have no foreground or no background pixel.
+Result<std::vector<Dataset>> groupDatasets(const EvolveParams& params, const Dataset& all);
 /// Builds a dataset, checking: at least one training image, masks not all background or all
 /// foreground (over the training set), every mask the size of its image, all images one size,
 /// a non-empty validation set when requireValidation.
