@@ -356,7 +356,7 @@ class EvolutionImpl final : public Evolution {
     // The final filter (EvolveParams::selection); the target-fitness rule above uses the best
     // (one group) or the vote. Several groups: their vote, stored as the run's last row.
     if (m_best.size() == 1) {
-      const SharedBest& final = byValidation() && m_final[0].valid ? m_final[0] : m_best[0];
+      const SharedBest& final = finalOf(0);
       summary.best = final.genome;
       summary.train = final.train;
       summary.validation = final.validation;
@@ -552,6 +552,10 @@ class EvolutionImpl final : public Evolution {
   }
 
   bool byValidation() const { return m_params.selection == "validation"; }
+  /// Group g's final filter (EvolveParams::selection).
+  const SharedBest& finalOf(size_t g) const {
+    return byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
+  }
 
   /// A genome's score on group `group`'s validation images (none: a default Score).
   Score scoreValidation(const Genome& g, size_t group) {
@@ -564,11 +568,8 @@ class EvolutionImpl final : public Evolution {
   /// pooled, so that no image is scored by a member that trained on it.
   Score outOfFold() const {
     imaging::Confusion c;
-    for (size_t g = 0; g < m_best.size(); ++g) {
-      const SharedBest& final = byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
-      if (!final.valid) continue;
-      c += final.validation.confusion;
-    }
+    for (size_t g = 0; g < m_best.size(); ++g)
+      if (finalOf(g).valid) c += finalOf(g).validation.confusion;
     return scoreConfusion(c);
   }
 
@@ -584,10 +585,8 @@ class EvolutionImpl final : public Evolution {
   /// The groups' final filters (EvolveParams::selection), one per group that has a best.
   std::vector<Genome> members() const {
     std::vector<Genome> out;
-    for (size_t g = 0; g < m_best.size(); ++g) {
-      const SharedBest& final = byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
-      if (final.valid) out.push_back(final.genome);
-    }
+    for (size_t g = 0; g < m_best.size(); ++g)
+      if (finalOf(g).valid) out.push_back(finalOf(g).genome);
     return out;
   }
 

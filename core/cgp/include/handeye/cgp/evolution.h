@@ -92,7 +92,11 @@ struct EvolveParams {
   /// fold per group; group g chooses on fold g and trains on the other folds (a cross-validation
   /// committee: every labelled image trains the vote, and each member is chosen on images it
   /// never saw). With one group both are the training / validation split. Not from the paper;
-  /// runs stored before this setting existed read as "shared".
+  /// runs stored before this setting existed read as "shared". bench/segmentation (120 s, seeds
+  /// 1-3): folds put every task at or above the forest (colour-part 0.566 against 0.477 shared,
+  /// the forest 0.522) but the mean test MCC falls (0.543 against 0.570), and the demo's
+  /// out-of-fold MCC is 0.839; shared stays the default, which also keeps the user's validation
+  /// images unseen by the final filter.
   std::string groupData = "shared";
 };
 
