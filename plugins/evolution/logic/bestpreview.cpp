@@ -115,6 +115,11 @@ bool runHasValidation(const std::string& datasetJson) {
          j["validation"].get<double>() > 0;
 }
 
+bool runValidatesOutOfFold(const std::string& settingsJson) {
+  auto params = cgp::paramsFromJson(settingsJson);
+  return params.ok() && params->groupData == "folds" && cgp::groupCount(*params) > 1;
+}
+
 Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, std::int64_t runId,
                                     const std::string& genomeJson, bool withGraph) {
   HANDEYE_TRY(genome, cgp::fromJson(genomeJson));

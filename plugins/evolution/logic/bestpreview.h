@@ -54,6 +54,10 @@ RunFigures runFigures(const std::string& resultJson);
 /// Whether a run was evolved with validation images, from its stored dataset JSON. A run made
 /// with --allow-no-validation has none: its validation figures are shown as "none", not 0.
 bool runHasValidation(const std::string& datasetJson);
+/// Whether a run's vote is validated out of fold, from its stored settings JSON: several groups
+/// with --group-data folds. Its final filter's validation figure is then each group's filter on
+/// its own fold, not the vote on the validation images (which trained two of its members).
+bool runValidatesOutOfFold(const std::string& settingsJson);
 
 /// Computes the preview of `genomeJson` on the dataset of run `runId` of `projectFile`, opening
 /// its own read-only connection (safe on a worker thread). `withGraph` renders the graph with

@@ -1,5 +1,6 @@
 #include "evolvecommands.h"
 
+#include "bestpreview.h"
 #include "mpirun.h"
 #include "runartefacts.h"
 #include "runcontroller.h"
@@ -109,8 +110,10 @@ int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
     inv.io.out << "best training   MCC " << QString::number(sm.train.mcc, 'f', 4) << "  IoU "
                << QString::number(sm.train.iou, 'f', 4) << '\n';
     if (hasValidation)
-      inv.io.out << "best validation MCC " << QString::number(sm.validation.mcc, 'f', 4)
-                 << "  IoU " << QString::number(sm.validation.iou, 'f', 4) << '\n';
+      inv.io.out << (o.outOfFold ? "out-of-fold MCC     " : "best validation MCC ")
+                 << QString::number(sm.validation.mcc, 'f', 4) << "  IoU "
+                 << QString::number(sm.validation.iou, 'f', 4)
+                 << (o.outOfFold ? "  (each group's filter on its own fold)" : "") << '\n';
     else
       inv.io.out << "validation: none\n";
     if (o.status == "paused")
@@ -478,7 +481,7 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
     const int groups = params.ok() ? cgp::groupCount(*params) : 1;
     const bool byValidation = selection == "validation" && hasValidation(*run);
     std::string why = byValidation ? " (the new best with the highest validation MCC)" : " (the last new best)";
-    const bool folds = params.ok() && params->groupData == "folds" && groups > 1;
+    const bool folds = runValidatesOutOfFold(run->settingsJson);
     const bool vote = f->best->island == cgp::kEnsembleIsland;
     if (vote)
       why = " (the majority vote of the final filters of " + std::to_string(groups) + " groups" +

@@ -1,5 +1,7 @@
 #include "runcontroller.h"
 
+#include "bestpreview.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -450,6 +452,7 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
   out.runId = runId;
   out.summary = std::move(*summary);
   out.validationImages = int(data.dataset.validation.size());
+  out.outOfFold = !out.summary.finalRows.empty() && runValidatesOutOfFold(cgp::toJson(params));
   const bool cancelled = out.summary.stopReason == "cancelled";
   out.status = !cancelled ? "finished" : (m_stopMode.load() == 1 ? "paused" : "stopped");
   json result{{"status", out.status},

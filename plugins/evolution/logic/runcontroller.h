@@ -90,6 +90,7 @@ struct RunOutcome {
   project::Id genomeArtefact = 0;  ///< artefact "run-<id>-best" (finished / stopped runs), else 0
   std::string resultJson;  ///< as stored with setRunStatus
   int validationImages = 0;  ///< size of the validation set (0: validation scores are empty)
+  bool outOfFold = false;    ///< the final vote's validation is out of fold (runValidatesOutOfFold)
 };
 
 /// Runs start or resume on the calling thread (blocking); pause / stop may be requested from any

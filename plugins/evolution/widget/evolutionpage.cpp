@@ -519,6 +519,7 @@ void EvolutionPage::refreshRuns() {
     if (r.id == m_watchRun) {
       m_runStatus = qs(r.status);
       m_watchHasValidation = runHasValidation(r.datasetJson);
+      m_watchOutOfFold = runValidatesOutOfFold(r.settingsJson);
       if (r.engineVersion != cgp::kEngineVersion)
         note = tr("Run %1 was written by engine version %2; this build is %3. Its curve is "
                   "shown, but it cannot be resumed: start a new run.")
@@ -607,7 +608,10 @@ void EvolutionPage::poll() {
   auto bests = m_project->bests(m_watchRun, m_lastBestRow);
   if (bests && !bests->empty()) {
     // The watched run may have changed since the last run-list refresh.
-    if (auto watched = m_project->run(m_watchRun)) m_watchHasValidation = runHasValidation(watched->datasetJson);
+    if (auto watched = m_project->run(m_watchRun)) {
+      m_watchHasValidation = runHasValidation(watched->datasetJson);
+      m_watchOutOfFold = runValidatesOutOfFold(watched->settingsJson);
+    }
     m_chart->addBests(*bests, m_watchHasValidation);
     m_lastBestRow = bests->back().rowId;
     m_latestBest = bests->back();
@@ -713,8 +717,11 @@ void EvolutionPage::updateStatusLine() {
                 .arg(m_shownBest.trainFitness, 0, 'f', 4)
                 .arg(m_shownBest.trainMcc, 0, 'f', 3);
     // A run without validation images has no validation MCC (stored as 0): say so.
-    text += m_watchHasValidation ? tr(" · validation MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3)
-                                 : tr(" · validation: none");
+    // The vote of groups on folds: its validation figure is out of fold (bestpreview.h).
+    const bool outOfFold = m_watchOutOfFold && m_shownBest.island == cgp::kEnsembleIsland;
+    text += !m_watchHasValidation ? tr(" · validation: none")
+            : outOfFold           ? tr(" · out-of-fold MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3)
+                                  : tr(" · validation MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3);
   }
   m_status->setText(text);
 }

@@ -171,6 +171,7 @@ class EvolutionPage : public QWidget {
   QString m_runNote;  // why the watched run cannot be resumed (engine version), else empty
   QString m_runStatus;
   bool m_watchHasValidation = true;  // the watched run has validation images
+  bool m_watchOutOfFold = false;     // its vote is validated out of fold (--group-data folds)
   QFutureWatcher<Result<BestPreview>>* m_previewWatcher = nullptr;
 
   QTimer* m_timer = nullptr;

@@ -177,12 +177,21 @@ TEST(EvolveCli, FoldsRunSaysWhatItsValidationIs) {
   EXPECT_NE(detail.out.find("(out of fold: each group's filter on its own fold)"), std::string::npos)
       << detail.out;
   EXPECT_NE(detail.out.find("\"groupData\":\"folds\""), std::string::npos) << detail.out;
+  // The run's own summary says it too.
+  Output text = runHandeye(smallRun(project, "320") << "--group-data" << "folds");
+  ASSERT_EQ(text.exitCode, 0) << text.err;
+  EXPECT_NE(text.out.find("out-of-fold MCC "), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("(each group's filter on its own fold)"), std::string::npos) << text.out;
+  EXPECT_EQ(text.out.find("best validation MCC"), std::string::npos) << text.out;
   // The shared split says neither.
   Output shared = runHandeye(smallRun(project, "320") << "--json");
   ASSERT_EQ(shared.exitCode, 0) << shared.err;
   Output plain = runHandeye(evolve({"status", q(project), QString::number(json::parse(shared.out)["run"].get<int>())}));
   EXPECT_NE(plain.out.find("(the majority vote of the final filters of 2 groups)"), std::string::npos) << plain.out;
   EXPECT_EQ(plain.out.find("out of fold"), std::string::npos) << plain.out;
+  Output plainRun = runHandeye(smallRun(project, "320"));
+  EXPECT_NE(plainRun.out.find("best validation MCC "), std::string::npos) << plainRun.out;
+  EXPECT_EQ(plainRun.out.find("out-of-fold"), std::string::npos) << plainRun.out;
   Output bad = runHandeye(smallRun(project) << "--group-data" << "kfold");
   EXPECT_NE(bad.exitCode, 0);
   EXPECT_NE(bad.err.find("--group-data 'kfold' is not one of shared, folds"), std::string::npos) << bad.err;

@@ -569,6 +569,39 @@ class TestEvolutionPage : public QObject {
     for (std::size_t i = 0; i < rows.size(); ++i) QCOMPARE(rows[i].mcc, (*byVote)[i].mcc);
   }
 
+  // A vote of groups on folds (--group-data folds): the status line calls its validation figure
+  // out of fold, since two of its members trained on each validation image.
+  void foldsRunSaysOutOfFold() {
+    const std::string path = demoCopy();
+    RunRequest req = smallRequest(800);
+    req.params.groupData = "folds";
+    project::Id run = 0;
+    {
+      RunController controller(path);
+      auto r = controller.start(req);
+      QVERIFY2(r, r ? "" : r.error().message.c_str());
+      QVERIFY(r->outOfFold);
+      run = r->runId;
+    }
+    project::BestRecord vote;
+    {
+      auto p = project::Project::open(path);
+      QVERIFY(p);
+      auto f = finalBestOfRun(**p, run);
+      QVERIFY(f);
+      QCOMPARE(f->island, cgp::kEnsembleIsland);
+      vote = *f;
+    }
+    Watching w(path, run);
+    QVERIFY(w.status);
+    const QString expected = QStringLiteral("final filter: fitness %1 · train MCC %2 · out-of-fold MCC %3")
+                                 .arg(vote.trainFitness, 0, 'f', 4)
+                                 .arg(vote.trainMcc, 0, 'f', 3)
+                                 .arg(vote.validationMcc, 0, 'f', 3);
+    QTRY_VERIFY2_WITH_TIMEOUT(w.status->text().contains(expected), qPrintable(w.status->text()), 10000);
+    QVERIFY(!w.status->text().contains(QStringLiteral("validation MCC")));
+  }
+
   void mismatchingEngineVersion() {
     const std::string path = demoCopy();
     project::Id run = 0;
