@@ -25,6 +25,14 @@ int toNode(int node, int from) { return node - from; }
 // reaches before the genome's start: resolve() gives (c - node - 1) mod kInputCount).
 int toInput(int node, int k) { return node + 1 + k; }
 
+// What an old node's image is in the ensemble genome: a node index, or a program input.
+struct Where {
+  bool isInput = false;
+  int index = 0;
+};
+// The connection value by which node `node` reads `w`.
+int connection(int node, Where w) { return w.isInput ? toInput(node, w.index) : toNode(node, w.index); }
+
 }  // namespace
 
 Result<Genome> voteGenome(const std::vector<Genome>& members) {
@@ -43,11 +51,6 @@ Result<Genome> voteGenome(const std::vector<Genome>& members) {
     if (auto v = validate(g); !v) return fail("ensemble member " + std::to_string(m + 1) + ": " + v.message());
     const std::vector<int> active = activeNodes(g);
     const std::vector<int> selected = selectedInputs(g);
-    // What an old node's image is in `out`: a node index, or a program input.
-    struct Where {
-      bool isInput = false;
-      int index = 0;
-    };
     std::vector<Where> where(g.nodes.size());
     for (int i : active) {
       const Node& n = g.nodes[static_cast<std::size_t>(i)];
@@ -60,8 +63,7 @@ Result<Genome> voteGenome(const std::vector<Genome>& members) {
       Node copy = n;
       auto remap = [&](int con) {
         const Source s = resolve(i, con);
-        const Where w = s.isInput ? Where{true, s.index} : where[static_cast<std::size_t>(s.index)];
-        return w.isInput ? toInput(at, w.index) : toNode(at, w.index);
+        return connection(at, s.isInput ? Where{true, s.index} : where[static_cast<std::size_t>(s.index)]);
       };
       // Connections the function does not read are set to 1 (any valid value would do).
       copy.con0 = (uses & cgprt::kUsesA) ? remap(n.con0) : 1;
@@ -73,7 +75,7 @@ Result<Genome> voteGenome(const std::vector<Genome>& members) {
     const int at = static_cast<int>(out.nodes.size());
     Node vote;
     vote.function = g.inverted ? thresholdInvFn : thresholdFn;
-    vote.con0 = result.isInput ? toInput(at, result.index) : toNode(at, result.index);
+    vote.con0 = connection(at, result);
     vote.con1 = vote.con0;
     vote.p0 = floatAtOrBelow(g.threshold);
     out.nodes.push_back(vote);

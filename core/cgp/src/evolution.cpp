@@ -173,7 +173,7 @@ class EvolutionImpl final : public Evolution {
   }
 
   /// Groups train and choose on folds of the labelled images (EvolveParams::groupData).
-  bool folds() const { return m_params.groupData == "folds" && m_groups.size() > 1; }
+  bool folds() const { return groupsOnFolds(m_params); }
 
   /// Evaluator options for scoring single genomes (validation, restored bests): no screening
   /// and no node images kept (a budget of one byte).
@@ -780,9 +780,11 @@ std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byVal
 
 int groupCount(const EvolveParams& p) { return std::max(1, std::min(p.ensemble, p.islands)); }
 
+bool groupsOnFolds(const EvolveParams& p) { return p.groupData == "folds" && groupCount(p) > 1; }
+
 Result<std::vector<Dataset>> groupDatasets(const EvolveParams& params, const Dataset& all) {
   const int groups = groupCount(params);
-  if (params.groupData != "folds" || groups == 1) return std::vector<Dataset>(static_cast<size_t>(groups), all);
+  if (!groupsOnFolds(params)) return std::vector<Dataset>(static_cast<size_t>(groups), all);
   std::vector<const Sample*> labelled;
   for (const Sample& s : all.train) labelled.push_back(&s);
   for (const Sample& s : all.validation) labelled.push_back(&s);

@@ -117,7 +117,7 @@ bool runHasValidation(const std::string& datasetJson) {
 
 bool runValidatesOutOfFold(const std::string& settingsJson) {
   auto params = cgp::paramsFromJson(settingsJson);
-  return params.ok() && params->groupData == "folds" && cgp::groupCount(*params) > 1;
+  return params.ok() && cgp::groupsOnFolds(*params);
 }
 
 Result<BestPreview> makeBestPreview(const std::filesystem::path& projectFile, std::int64_t runId,

@@ -1,7 +1,5 @@
 #include "runcontroller.h"
 
-#include "bestpreview.h"
-
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -203,13 +201,7 @@ Result<project::BestRecord> finalBestOfRun(Project& project, Id runId) {
   HANDEYE_TRY(bests, project.bests(runId));
   if (bests->empty())
     return fail("run " + std::to_string(runId) + " has no best genome yet");
-  std::vector<double> mccs;
-  std::vector<int> islands;
-  for (const auto& b : *bests) {
-    mccs.push_back(b.validationMcc);
-    islands.push_back(b.island);
-  }
-  return (*bests)[cgp::finalRowIndexOfRun(mccs, islands, run->settingsJson)];
+  return (*bests)[cgp::finalRowIndexOfRun(*bests, run->settingsJson)];
 }
 
 Result<cgp::Genome> bestGenomeOfRun(Project& project, Id runId) {
@@ -452,7 +444,7 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
   out.runId = runId;
   out.summary = std::move(*summary);
   out.validationImages = int(data.dataset.validation.size());
-  out.outOfFold = !out.summary.finalRows.empty() && runValidatesOutOfFold(cgp::toJson(params));
+  out.outOfFold = !out.summary.finalRows.empty() && cgp::groupsOnFolds(params);
   const bool cancelled = out.summary.stopReason == "cancelled";
   out.status = !cancelled ? "finished" : (m_stopMode.load() == 1 ? "paused" : "stopped");
   json result{{"status", out.status},

@@ -20,13 +20,7 @@ Result<SegmentFn> segmentFilter(project::Project& p, const std::string& filter) 
   HANDEYE_TRY(bests, p.runStore().bests(id));
   if (bests->empty()) return fail("run " + std::to_string(id) + " has no best filter yet");
   // The run's final filter, by the rule every reader of stored runs uses.
-  std::vector<double> mccs;
-  std::vector<int> islands;
-  for (const auto& b : *bests) {
-    mccs.push_back(b.validationMcc);
-    islands.push_back(b.island);
-  }
-  const auto& final = (*bests)[cgp::finalRowIndexOfRun(mccs, islands, run->settingsJson)];
+  const auto& final = (*bests)[cgp::finalRowIndexOfRun(*bests, run->settingsJson)];
   HANDEYE_TRY(genome, cgp::fromJson(final.genomeJson));
   cv::Size working;
   json ds = json::parse(run->datasetJson, nullptr, false);

@@ -104,6 +104,9 @@ struct EvolveParams {
 inline constexpr int kEnsembleIsland = -1;
 /// The groups of islands a run has: EvolveParams::ensemble, at most one per island.
 int groupCount(const EvolveParams& p);
+/// Whether a run's groups train and choose on folds of the labelled images (groupData "folds"
+/// with several groups); its vote's validation figure is then out of fold.
+bool groupsOnFolds(const EvolveParams& p);
 
 /// Index of the final filter among a run's new bests, in order, given their validation MCCs
 /// (EvolveParams::selection; `byValidation` false = "train": the last one). The engine's
@@ -119,6 +122,17 @@ std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::
 /// "validation" (settings that do not parse, or lack it, select the last new best).
 std::size_t finalRowIndexOfRun(const std::vector<double>& validationMccs, const std::vector<int>& islands,
                                const std::string& settingsJson);
+/// The same over stored rows that have `validationMcc` and `island` (the project's BestRecord).
+template <class Row>
+std::size_t finalRowIndexOfRun(const std::vector<Row>& rows, const std::string& settingsJson) {
+  std::vector<double> mccs;
+  std::vector<int> islands;
+  for (const Row& r : rows) {
+    mccs.push_back(r.validationMcc);
+    islands.push_back(r.island);
+  }
+  return finalRowIndexOfRun(mccs, islands, settingsJson);
+}
 /// JSON round trip of the settings (stored with the run).
 std::string toJson(const EvolveParams& p);
 Result<EvolveParams> paramsFromJson(const std::string& json);
