@@ -192,9 +192,18 @@ TEST(EvolveCli, FoldsRunSaysWhatItsValidationIs) {
   Output plainRun = runHandeye(smallRun(project, "320"));
   EXPECT_NE(plainRun.out.find("best validation MCC "), std::string::npos) << plainRun.out;
   EXPECT_EQ(plainRun.out.find("out-of-fold"), std::string::npos) << plainRun.out;
-  Output bad = runHandeye(smallRun(project) << "--group-data" << "kfold");
-  EXPECT_NE(bad.exitCode, 0);
-  EXPECT_NE(bad.err.find("--group-data 'kfold' is not one of shared, folds"), std::string::npos) << bad.err;
+  // Bad input: one line, and the project is unchanged.
+  expectRefused(project, smallRun(project) << "--group-data" << "kfold",
+                "--group-data 'kfold' is not one of shared, folds");
+  TempDir small;
+  fs::path two = makeProject(small, {{"a"}, {"v", {40, 30}, Role::Validation}});
+  expectRefused(two, evolve({"run", q(two), "--islands", "3", "--group-data", "folds", "--max-evaluations", "80"}),
+                "--group-data folds needs a fold per group: 3 groups but 2 labelled images");
+  TempDir blank;
+  fs::path empty = makeProject(blank, {{"a"}, {"b", {40, 30}, Role::Train, 0}, {"c", {40, 30}, Role::Train, 0},
+                                       {"v", {40, 30}, Role::Validation, 0}});
+  expectRefused(empty, evolve({"run", q(empty), "--islands", "2", "--group-data", "folds", "--max-evaluations", "80"}),
+                "--group-data folds: group 0 would train on images with no foreground (its fold holds 'a' to 'b')");
 }
 
 TEST(EvolveCli, RunStatusExportGraphApply) {
