@@ -1,12 +1,15 @@
 // The segmentation benchmark's tool (run by bench/segmentation/run.sh):
 //   handeye_segbench generate PHOTO_DIR OUT_DIR   writes the tasks (images and exact masks)
-//   handeye_segbench baseline TASK_DIR            random forest on a filter bank: train/test MCC
+//   handeye_segbench baseline TASK_DIR            random forest on a filter bank: train/test MCC,
+//                                                 then both with handeye's object filter
 //   handeye_segbench score TRUTH_DIR PRED_DIR     pooled MCC of predicted masks against the truth
 // Tasks are photographs (scikit-image's data images, shipped by Debian's python3-skimage) with
 // robot-hand-like parts composited into them; masks are exact (alpha >= 0.5 of the part layer,
 // rendered at 4x and box-filtered, the same alpha that blends the part into the photo). Every
 // draw comes from a seeded mt19937 through the helpers below, so the tasks are the same on
-// every run and machine. Only OpenCV core / imgproc / imgcodecs / ml are used.
+// every run and machine. OpenCV core / imgproc / imgcodecs / ml, and handeye's object filter.
+#include <handeye/cgp/objects.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -503,8 +506,21 @@ int baseline(const fs::path& dir) {
       cut = k;
     }
   }
-  Confusion trainC, testC;
-  for (const auto& [v, m] : trainVotes) trainC.add(v > cut, m);
+  // The same object filter handeye's final filters get (EvolveParams::objects "shape"), learnt
+  // on the forest's training masks, so that the peer has every step handeye has.
+  handeye::cgp::ObjectLearner learner;
+  for (const auto& [v, m] : trainVotes) learner.add(v > cut, m);
+  const cgprt::ObjectBounds objects = learner.learn().bounds;
+  auto filtered = [&](const cv::Mat& mask) {
+    cv::Mat out = mask.clone();
+    cgprt::keepObjects(out, objects);
+    return out;
+  };
+  Confusion trainC, testC, trainO, testO;
+  for (const auto& [v, m] : trainVotes) {
+    trainC.add(v > cut, m);
+    trainO.add(filtered(v > cut), m);
+  }
   for (const fs::path& p : pngs(dir / "test")) {
     const cv::Mat img = cv::imread(p.string(), cv::IMREAD_COLOR);
     const cv::Mat mask = cv::imread((dir / "test-masks" / p.filename()).string(), cv::IMREAD_GRAYSCALE);
@@ -512,9 +528,12 @@ int baseline(const fs::path& dir) {
       std::fprintf(stderr, "error: %s: cannot read the image or its mask\n", p.c_str());
       return 1;
     }
-    testC.add(foregroundVotes(forest, img) > cut, mask);
+    const cv::Mat predicted = foregroundVotes(forest, img) > cut;
+    testC.add(predicted, mask);
+    testO.add(filtered(predicted), mask);
   }
-  std::printf("%.4f %.4f\n", trainC.mcc(), testC.mcc());
+  // The forest's training and test MCC, then with the object filter.
+  std::printf("%.4f %.4f %.4f %.4f\n", trainC.mcc(), testC.mcc(), trainO.mcc(), testO.mcc());
   return 0;
 }
 

@@ -3,6 +3,7 @@
 #include <handeye/cgp/ensemble.h>
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/objects.h>
 #include <handeye/cgp/settings.h>
 #include <handeye/cgp/threshold.h>
 #include <handeye/imaging/imaging.h>
@@ -81,6 +82,7 @@ EvolveParams smallParams() {
   EvolveParams p;
   p.islands = 4;
   p.ensemble = 1;  // one group: the island model's tests (Ensemble.* set their own)
+  p.objects = "off";  // the paper's final filter: these tests pin the search (Objects.* set theirs)
   p.syncInterval = 10;  // epochs of 160 offspring: these tests count and stop at epochs
   p.nodes = 20;
   p.seed = 42;
@@ -1971,4 +1973,154 @@ TEST(Ensemble, FoldsTrainEachGroupOnItsOwnImagesAndValidateOutOfFold) {
   // Reproducible over threads, resumes exactly.
   p.groupData = "folds";
   EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
+}
+
+// ---- The object filter of the final filter ------------------------------------------------------
+
+namespace {
+
+// Bright 6 x 6 squares (the parts) and bright 18 x 2 bars of the very same colour (not parts)
+// on a dark texture: no pixel filter tells them apart, their shapes do.
+LabelledImage squaresAndBars(const std::string& name, int seed, bool validation = false) {
+  cv::RNG rng(static_cast<std::uint64_t>(seed) * 104729u + 7u);
+  const cv::Size size(48, 36);
+  LabelledImage li;
+  li.name = name;
+  li.validation = validation;
+  li.image = cv::Mat(size, CV_8UC3);
+  rng.fill(li.image, cv::RNG::UNIFORM, cv::Scalar::all(20), cv::Scalar::all(90));
+  li.mask = cv::Mat::zeros(size, CV_8UC1);
+  for (int k = 0; k < 2; ++k) {  // squares in the top half, one per side
+    const cv::Rect r(rng.uniform(0, 16) + 24 * k, rng.uniform(0, 10), 6, 6);
+    li.image(r).setTo(cv::Scalar(225, 230, 235));
+    li.mask(r).setTo(255);
+  }
+  for (int k = 0; k < 2; ++k)  // bars in the bottom half, as wide as the squares
+    li.image(cv::Rect(rng.uniform(0, 6) + 24 * k, 22 + rng.uniform(0, 8), 18, 6)).setTo(cv::Scalar(225, 230, 235));
+  return li;
+}
+
+Dataset squaresAndBarsDataset() {
+  std::vector<LabelledImage> images;
+  for (int i = 0; i < 4; ++i) images.push_back(squaresAndBars("t" + std::to_string(i), 10 + i));
+  for (int i = 0; i < 2; ++i) images.push_back(squaresAndBars("v" + std::to_string(i), 50 + i, true));
+  auto d = makeDataset(images);
+  EXPECT_TRUE(d.ok()) << d.message();
+  return d.value();
+}
+
+}  // namespace
+
+// The learner keeps the components the truth supports: bars (elongated) and a block (large)
+// among true squares are dropped, each bound halfway between the kept and the dropped values.
+TEST(Objects, LearnerDropsTheComponentsTheTruthLacks) {
+  cv::Mat truth = cv::Mat::zeros(60, 80, CV_8UC1);
+  for (int k = 0; k < 3; ++k) truth(cv::Rect(5 + 20 * k, 5, 6, 6)).setTo(255);
+  cv::Mat predicted = truth.clone();
+  predicted(cv::Rect(5, 20, 24, 2)).setTo(255);   // a bar: area 48, elongation 12
+  predicted(cv::Rect(40, 20, 30, 30)).setTo(255);  // a block: area 900, elongation 1
+  ObjectLearner learner;
+  learner.add(predicted, truth);
+  EXPECT_EQ(learner.components(), 5u);
+  const ObjectFit fit = learner.learn();
+  ASSERT_TRUE(fit.bounds.active());
+  EXPECT_LT(imaging::mcc(fit.before), 0.5);
+  EXPECT_EQ(fit.after.fp, 0);
+  EXPECT_EQ(fit.after.fn, 0);
+  cv::Mat kept = predicted.clone();
+  cgprt::keepObjects(kept, fit.bounds);
+  EXPECT_EQ(cv::countNonZero(kept != truth), 0);
+  // Margins: a square a little larger or smaller than the labelled ones is still kept.
+  EXPECT_TRUE(fit.bounds.keeps({40.0, 6.0, 1.0}));
+  EXPECT_TRUE(fit.bounds.keeps({30.0, 6.0, 1.0}));
+  EXPECT_FALSE(fit.bounds.keeps({900.0, 30.0, 1.0}));
+  EXPECT_FALSE(fit.bounds.keeps({48.0, 2.0, 12.0}));
+  // Nothing to gain: exact masks, or no component at all, leave the filter inactive.
+  ObjectLearner exact;
+  exact.add(truth, truth);
+  EXPECT_FALSE(exact.learn().bounds.active());
+  ObjectLearner blank;
+  blank.add(cv::Mat::zeros(60, 80, CV_8UC1), truth);
+  const ObjectFit none = blank.learn();
+  EXPECT_FALSE(none.bounds.active());
+  EXPECT_EQ(none.before.fn, cv::countNonZero(truth));
+  EXPECT_EQ(describeObjects(none.bounds), "every component");
+  cgprt::ObjectBounds b;
+  b.minArea = 31.5;
+  b.minWidth = 2.5;
+  b.maxWidth = 14;
+  b.maxElongation = 1.97;
+  EXPECT_EQ(describeObjects(b), "area >= 31.5, width 2.5-14, elongation <= 1.97");
+  cgprt::ObjectBounds large;
+  large.maxArea = 3129.5;
+  EXPECT_EQ(describeObjects(large), "area <= 3130");
+}
+
+// "shape" changes nothing in the search; it learns the final filter's object filter on the
+// training images, stores it as the run's last row, and scores it on its filtered masks.
+TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
+  const Dataset d = squaresAndBarsDataset();
+  EvolveParams p = smallParams();
+  auto off = Evolution::create(p, d);
+  ASSERT_TRUE(off.ok()) << off.message();
+  const RunLog plain = runFor(**off, 1);
+  p.objects = "shape";
+  auto on = Evolution::create(p, d);
+  ASSERT_TRUE(on.ok()) << on.message();
+  const RunLog shaped = runFor(**on, 1);
+  EXPECT_EQ(plain.epochs, shaped.epochs) << "the object filter changed the search";
+  EXPECT_TRUE(plain.summary.finalRows.empty());
+  ASSERT_EQ(shaped.summary.finalRows.size(), 1u);
+  const NewBest& row = shaped.summary.finalRows[0];
+  EXPECT_EQ(row.island, kEnsembleIsland);
+  EXPECT_EQ(row.genome, shaped.summary.best);
+  ASSERT_TRUE(row.genome.objects.active());
+  Genome without = row.genome;
+  without.objects = {};
+  EXPECT_EQ(without, plain.summary.best);
+  // Its scores are those of its filtered masks, higher on both sets (the same bars are dropped).
+  const Score train = scoreMasks(row.genome, d.train), validation = scoreMasks(row.genome, d.validation);
+  EXPECT_EQ(row.train.mcc, train.mcc);
+  EXPECT_EQ(row.validation.mcc, validation.mcc);
+  EXPECT_TRUE(sameConfusion(shaped.summary.train.confusion, train.confusion));
+  EXPECT_GT(train.mcc, plain.summary.train.mcc);
+  EXPECT_GT(validation.mcc, plain.summary.validation.mcc);
+  EXPECT_EQ(learnObjects(plain.summary.best, d.train).bounds, row.genome.objects);
+  // Stored settings without the setting read as the paper's "off".
+  nlohmann::json old = nlohmann::json::parse(toJson(p));
+  EXPECT_EQ(old.at("objects"), "shape");
+  old.erase("objects");
+  auto legacy = paramsFromJson(old.dump());
+  ASSERT_TRUE(legacy.ok());
+  EXPECT_EQ(legacy->objects, "off");
+  p.objects = "blobs";
+  EXPECT_EQ(Evolution::create(p, d).message(), "objects 'blobs' is not one of shape, off");
+}
+
+// With several groups the vote gets the filter (the members vote as they are); with folds it
+// does not (its out-of-fold validation would score images the filter was learnt on).
+TEST(Objects, TheVoteGetsItsOwnFilterButNotOnFolds) {
+  const Dataset d = squaresAndBarsDataset();
+  EvolveParams p = smallParams();
+  p.islands = 6;
+  p.ensemble = 3;
+  p.objects = "shape";
+  auto e = Evolution::create(p, d);
+  ASSERT_TRUE(e.ok()) << e.message();
+  const RunLog log = runFor(**e, 3);
+  ASSERT_EQ(log.summary.finalRows.size(), 1u);
+  const Genome& vote = log.summary.finalRows[0].genome;
+  EXPECT_TRUE(vote.objects.active());
+  Genome plainVote = vote;
+  plainVote.objects = {};
+  EXPECT_EQ(learnObjects(plainVote, d.train).bounds, vote.objects);
+  EXPECT_EQ(log.summary.finalRows[0].validation.mcc, scoreMasks(vote, d.validation).mcc);
+  // A vote cannot hold its members' own filters.
+  EXPECT_EQ(voteGenome({vote}).message(), "member 0 has an object filter, which a vote cannot hold");
+  p.groupData = "folds";
+  auto f = Evolution::create(p, d);
+  ASSERT_TRUE(f.ok()) << f.message();
+  const RunLog folds = runFor(**f, 3);
+  ASSERT_EQ(folds.summary.finalRows.size(), 1u);
+  EXPECT_FALSE(folds.summary.finalRows[0].genome.objects.active());
 }

@@ -226,8 +226,27 @@ TEST(ExportBuild, EnsembleVoteBuildsAndMatchesTheMembersVote) {
   EXPECT_EQ(cv::countNonZero(majority != v->mask), 0);
   EXPECT_GT(cv::countNonZero(majority), 0);
   EXPECT_GT(cv::countNonZero(majority == 0), 0);
+  // The final row of a default run: the vote with an object filter. Drop the largest component
+  // of the vote's mask on the first image.
+  cv::Mat labels;
+  std::vector<cgprt::ObjectShape> shapes = cgprt::objectShapes(v->mask, labels);
+  ASSERT_GE(shapes.size(), 2u);
+  std::vector<double> areas;
+  for (const auto& s : shapes) areas.push_back(s.area);
+  std::sort(areas.begin(), areas.end());
+  Genome shaped = *vote;
+  shaped.objects.maxArea = areas.back() - 0.5;
+  const auto f = applyFilter(shaped, first, {});
+  ASSERT_TRUE(f) << f.message();
+  cv::Mat expected = majority.clone();
+  cgprt::keepObjects(expected, shaped.objects);
+  EXPECT_EQ(cv::countNonZero(expected != f->mask), 0);
+  EXPECT_LT(cv::countNonZero(f->mask), cv::countNonZero(majority));
+  EXPECT_GT(cv::countNonZero(f->mask), 0);
   ExportOptions o;
   o.name = "ensemble-vote";
-  o.source = "vote of three random genomes";
-  buildAndCompare(*vote, o, "vote");
+  o.source = "vote of three random genomes, with an object filter";
+  // The code states the filter and calls the runtime's keepObjects.
+  EXPECT_NE(exportedFilterSource(shaped, o).find("cgprt::keepObjects(mask, kObjects);"), std::string::npos);
+  buildAndCompare(shaped, o, "vote");
 }

@@ -285,7 +285,19 @@ TEST(GenomeJson, BadInputsGiveSpecificMessages) {
       {[](nlohmann::json& j) { j["format"] = "handeye-cgp-params"; },
        "genome JSON has format 'handeye-cgp-params', expected 'handeye-cgp-genome'"},
       {[](nlohmann::json& j) { j.erase("format"); }, "genome JSON has no field 'format'"},
-      {[](nlohmann::json& j) { j["version"] = 2; }, "genome JSON version 2 is not supported (this handeye reads version 1)"},
+      {[](nlohmann::json& j) { j["version"] = 3; },
+       "genome JSON version 3 is not supported (this handeye reads versions 1 and 2)"},
+      {[](nlohmann::json& j) { j["objects"] = {{"minArea", 4}}; },
+       "genome JSON version 1 has an object filter ('objects' needs version 2)"},
+      {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = 4; }, "genome JSON: field 'objects' is not an object"},
+      {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = {{"minSize", 4}}; },
+       "genome JSON: objects has unknown bound 'minSize'"},
+      {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = {{"maxArea", "big"}}; },
+       "genome JSON: objects.maxArea is not a number"},
+      {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = {{"minArea", 40}, {"maxArea", 20}}; },
+       "objects: minArea 40 is above maxArea 20"},
+      {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = {{"minWidth", -1}}; },
+       "objects: minWidth is negative or not finite"},
       {[](nlohmann::json& j) { j.erase("nodes"); }, "genome JSON has no field 'nodes'"},
       {[](nlohmann::json& j) { j["nodes"] = nlohmann::json::array(); }, "the genome has no nodes"},
       {[](nlohmann::json& j) { j.erase("threshold"); }, "genome JSON has no field 'threshold'"},
@@ -296,4 +308,31 @@ TEST(GenomeJson, BadInputsGiveSpecificMessages) {
     ASSERT_FALSE(r) << c.message;
     EXPECT_EQ(r.message(), c.message);
   }
+}
+
+// An object filter makes the genome version 2 with only the bounds that drop anything; without
+// one the JSON is version 1 exactly as before (older readers keep reading it).
+TEST(GenomeJson, ObjectFilterRoundTripsAsVersionTwo) {
+  Genome g = randomGenome(7, 10, 17);
+  const nlohmann::json plain = nlohmann::json::parse(toJson(g));
+  EXPECT_EQ(plain.at("version"), 1);
+  EXPECT_FALSE(plain.contains("objects"));
+  g.objects.minArea = 31.5;
+  g.objects.maxElongation = 1.97;
+  const std::string text = toJson(g);
+  const nlohmann::json j = nlohmann::json::parse(text);
+  EXPECT_EQ(j.at("version"), 2);
+  EXPECT_EQ(j.at("objects"), (nlohmann::json{{"minArea", 31.5}, {"maxElongation", 1.97}}));
+  const auto back = fromJson(text);
+  ASSERT_TRUE(back) << back.message();
+  EXPECT_EQ(*back, g);
+  EXPECT_TRUE(std::isinf(back->objects.maxArea));
+  EXPECT_EQ(back->objects.minWidth, 0.0);
+  // A version-2 genome whose bounds keep everything reads as a genome without a filter.
+  nlohmann::json empty = plain;
+  empty["version"] = 2;
+  empty["objects"] = nlohmann::json::object();
+  const auto none = fromJson(empty.dump());
+  ASSERT_TRUE(none) << none.message();
+  EXPECT_FALSE(none->objects.active());
 }

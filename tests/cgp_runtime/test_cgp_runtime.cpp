@@ -1104,3 +1104,62 @@ TEST(CgpSplitInputs, EmptyOrUnusableImagesLeaveOutputsEmpty) {
 }
 
 }  // namespace
+
+// ---- The object filter: components' shapes and which of them a mask keeps ----------------------
+
+TEST(CgpObjects, ShapesOfKnownComponents) {
+  cv::Mat m = cv::Mat::zeros(40, 60, CV_8UC1);
+  m(cv::Rect(2, 2, 10, 1)).setTo(255);    // a 1 x 10 line
+  m(cv::Rect(20, 5, 5, 5)).setTo(255);    // a 5 x 5 square
+  m.at<unsigned char>(30, 40) = 255;      // two pixels touching at a corner: one component
+  m.at<unsigned char>(31, 41) = 255;
+  cv::circle(m, {45, 12}, 6, cv::Scalar(255), cv::FILLED);
+  cv::Mat labels;
+  const std::vector<cgprt::ObjectShape> s = cgprt::objectShapes(m, labels);
+  ASSERT_EQ(s.size(), 4u);
+  ASSERT_EQ(labels.type(), CV_32SC1);
+  auto shapeAt = [&](int x, int y) { return s[static_cast<size_t>(labels.at<int>(y, x) - 1)]; };
+  const cgprt::ObjectShape line = shapeAt(2, 2), square = shapeAt(22, 7), pair = shapeAt(40, 30), disc = shapeAt(45, 12);
+  EXPECT_EQ(line.area, 10.0);
+  EXPECT_NEAR(line.elongation, 10.0, 1e-9);  // variances (10^2 - 1) / 12 + 1/12 and 1/12
+  EXPECT_EQ(line.width, 2.0);                // every pixel is 1 from the background
+  EXPECT_EQ(square.area, 25.0);
+  EXPECT_NEAR(square.elongation, 1.0, 1e-12);
+  EXPECT_EQ(square.width, 6.0);              // the centre is 3 from the background
+  EXPECT_EQ(pair.area, 2.0);                 // 8-connected
+  EXPECT_GT(pair.elongation, 1.5);
+  EXPECT_LT(disc.elongation, 1.1);
+  EXPECT_GT(disc.area, 100.0);
+  EXPECT_EQ(labels.at<int>(0, 0), 0);
+  // An empty mask and an all-background mask have no components.
+  EXPECT_TRUE(cgprt::objectShapes(cv::Mat(), labels).empty());
+  EXPECT_TRUE(cgprt::objectShapes(cv::Mat::zeros(8, 8, CV_8UC1), labels).empty());
+}
+
+TEST(CgpObjects, KeepObjectsClearsWhatTheBoundsDrop) {
+  cv::Mat m = cv::Mat::zeros(40, 60, CV_8UC1);
+  m(cv::Rect(2, 2, 20, 2)).setTo(255);   // a bar: area 40, elongation 10
+  m(cv::Rect(30, 5, 6, 6)).setTo(255);   // a square: area 36, elongation 1
+  m(cv::Rect(5, 20, 30, 15)).setTo(255);  // a block: area 450
+  const cv::Mat original = m.clone();
+  cgprt::ObjectBounds none;
+  EXPECT_FALSE(none.active());
+  cgprt::keepObjects(m, none);
+  EXPECT_EQ(cv::countNonZero(m != original), 0);
+  cgprt::ObjectBounds b;
+  b.maxArea = 100;
+  b.maxElongation = 3;
+  EXPECT_TRUE(b.active());
+  cgprt::keepObjects(m, b);
+  EXPECT_EQ(cv::countNonZero(m), 36);  // only the square stays
+  EXPECT_EQ(m.at<unsigned char>(7, 32), 255);
+  EXPECT_EQ(m.at<unsigned char>(2, 2), 0);
+  EXPECT_EQ(m.at<unsigned char>(25, 20), 0);
+  // Bounds are closed: a bound equal to a component's value keeps it.
+  m = original.clone();
+  cgprt::ObjectBounds exact;
+  exact.minArea = 36;
+  exact.maxArea = 36;
+  cgprt::keepObjects(m, exact);
+  EXPECT_EQ(cv::countNonZero(m), 36);
+}

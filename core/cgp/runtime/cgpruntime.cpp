@@ -1397,6 +1397,64 @@ void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7
   }
 }
 
+std::vector<ObjectShape> objectShapes(const cv::Mat& mask8u, cv::Mat& labels) {
+  labels.release();
+  if (mask8u.empty()) return {};
+  CV_Assert(mask8u.type() == CV_8UC1);
+  const int n = cv::connectedComponents(mask8u, labels, 8, CV_32S);
+  if (n <= 1) return {};
+  cv::Mat dist;
+  cv::distanceTransform(mask8u, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  struct Sums {
+    double n = 0, x = 0, y = 0, xx = 0, yy = 0, xy = 0;
+    float maxDist = 0.0f;
+  };
+  std::vector<Sums> sums(static_cast<size_t>(n));
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const float* d = dist.ptr<float>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (l[x] == 0) continue;
+      Sums& s = sums[static_cast<size_t>(l[x])];
+      s.n += 1;
+      s.x += x;
+      s.y += y;
+      s.xx += double(x) * x;
+      s.yy += double(y) * y;
+      s.xy += double(x) * y;
+      s.maxDist = std::max(s.maxDist, d[x]);
+    }
+  }
+  std::vector<ObjectShape> shapes(static_cast<size_t>(n - 1));
+  for (int k = 1; k < n; ++k) {
+    const Sums& s = sums[static_cast<size_t>(k)];
+    ObjectShape& o = shapes[static_cast<size_t>(k - 1)];
+    o.area = s.n;
+    o.width = 2.0 * double(s.maxDist);
+    const double mx = s.x / s.n, my = s.y / s.n;
+    // A pixel is a unit square: its own variance 1/12 along each axis keeps a line's minor axis > 0.
+    const double a = s.xx / s.n - mx * mx + 1.0 / 12.0, b = s.yy / s.n - my * my + 1.0 / 12.0;
+    const double c = s.xy / s.n - mx * my;
+    const double half = (a + b) / 2.0, disc = std::sqrt(std::max(0.0, half * half - (a * b - c * c)));
+    const double major = half + disc, minor = std::max(half - disc, 1.0 / 12.0);
+    o.elongation = std::sqrt(major / minor);
+  }
+  return shapes;
+}
+
+void keepObjects(cv::Mat& mask8u, const ObjectBounds& bounds) {
+  if (!bounds.active() || mask8u.empty()) return;
+  cv::Mat labels;
+  const std::vector<ObjectShape> shapes = objectShapes(mask8u, labels);
+  std::vector<unsigned char> keep(shapes.size() + 1, 0);
+  for (size_t k = 0; k < shapes.size(); ++k) keep[k + 1] = bounds.keeps(shapes[k]) ? 255 : 0;
+  for (int y = 0; y < mask8u.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    unsigned char* m = mask8u.ptr<unsigned char>(y);
+    for (int x = 0; x < mask8u.cols; ++x) m[x] = keep[static_cast<size_t>(l[x])];
+  }
+}
+
 namespace fn {
 
 #define CGPRT_FN_A(name, impl)                                   \

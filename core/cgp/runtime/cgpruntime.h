@@ -8,7 +8,9 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <limits>
 #include <string_view>
+#include <vector>
 
 namespace cgprt {
 
@@ -98,6 +100,45 @@ inline constexpr int kInputCount = 7;
 /// (all mod kInputCount, non-negative). `selected` receives the input index to return.
 /// Returns false (and leaves ptr) when `index` is not an input-selection function.
 bool selectInput(int index, const Params& p, int& ptr, int& selected);
+
+// ---- The object filter: the connected components a final mask keeps ------------------------
+
+/// The shape of one 8-connected component of a mask.
+struct ObjectShape {
+  double area = 0.0;        ///< pixels
+  double width = 0.0;       ///< 2 x the largest Euclidean distance of a pixel to the background
+  double elongation = 1.0;  ///< sqrt of the ratio of the pixel coordinates' covariance eigenvalues
+};
+
+/// Intervals a component's shape must lie in to stay foreground (closed; the defaults keep all).
+struct ObjectBounds {
+  static constexpr double kNone = std::numeric_limits<double>::infinity();
+  double minArea = 0.0, maxArea = kNone;
+  double minWidth = 0.0, maxWidth = kNone;
+  double minElongation = 0.0, maxElongation = kNone;
+  /// Whether any bound can drop a component (the defaults cannot).
+  bool active() const {
+    return minArea > 0.0 || maxArea < kNone || minWidth > 0.0 || maxWidth < kNone || minElongation > 0.0 ||
+           maxElongation < kNone;
+  }
+  bool keeps(const ObjectShape& s) const {
+    return s.area >= minArea && s.area <= maxArea && s.width >= minWidth && s.width <= maxWidth &&
+           s.elongation >= minElongation && s.elongation <= maxElongation;
+  }
+  bool operator==(const ObjectBounds&) const = default;
+};
+
+/// Labels the 8-connected components of a CV_8UC1 mask (non-zero = foreground) into `labels`
+/// (CV_32SC1, 0 = background, components 1..n in cv::connectedComponents' order) and returns
+/// their shapes (element k - 1 for label k). The width comes from cv::distanceTransform
+/// (DIST_L2, DIST_MASK_PRECISE); the elongation from the second moments of the pixels, each a
+/// unit square (a single pixel, a square or a disc is 1, a 1 x n line n). An empty mask gives
+/// no shapes.
+std::vector<ObjectShape> objectShapes(const cv::Mat& mask8u, cv::Mat& labels);
+
+/// Clears, in place, every component of a 0/255 CV_8UC1 mask whose shape `bounds` does not keep.
+/// Inactive bounds leave the mask as it is.
+void keepObjects(cv::Mat& mask8u, const ObjectBounds& bounds);
 
 /// Readable value-returning wrappers used by exported code, e.g.
 /// `cv::Mat node7 = cgprt::fn::gauss(node3, {.p1 = 7, .p2 = -7});`. Each calls the same kernel

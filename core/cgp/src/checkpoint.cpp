@@ -57,6 +57,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   if (!j.contains("ensemble")) p.ensemble = 1;
   // ... and their groups all trained on the training images.
   if (!j.contains("groupData")) p.groupData = "shared";
+  // ... and their final filters kept every component.
+  if (!j.contains("objects")) p.objects = "off";
   return p;
 }
 

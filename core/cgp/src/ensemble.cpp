@@ -37,6 +37,9 @@ int connection(int node, Where w) { return w.isInput ? toInput(node, w.index) : 
 
 Result<Genome> voteGenome(const std::vector<Genome>& members) {
   if (members.empty()) return fail("an ensemble needs at least one member");
+  for (std::size_t m = 0; m < members.size(); ++m)
+    if (members[m].objects.active())
+      return fail("member " + std::to_string(m) + " has an object filter, which a vote cannot hold");
   const int thresholdFn = cgprt::findFunction("threshold");
   const int thresholdInvFn = cgprt::findFunction("thresholdInv");
   const int addFn = cgprt::findFunction("add");

@@ -5,6 +5,7 @@
 #include <handeye/cgp/ensemble.h>
 #include <handeye/cgp/evaluator.h>
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/objects.h>
 #include <handeye/cgp/settings.h>
 
 #include "engineio.h"
@@ -376,6 +377,8 @@ class EvolutionImpl final : public Evolution {
       summary.validation = nb.validation;
       summary.finalRows.push_back(std::move(nb));
     }
+    if (m_params.objects == "shape" && !folds() && !summary.best.nodes.empty())
+      if (auto o = addObjects(summary); !o) return o.error();
     summary.peakMemoryBytes = peakMemoryBytes();
     return summary;
   }
@@ -548,6 +551,39 @@ class EvolutionImpl final : public Evolution {
     }
     for (size_t i = 0; i < m_islands.size(); ++i)
       if (!seen[i]) return fail("no process sent island " + std::to_string(i));
+    return success();
+  }
+
+  /// EvolveParams::objects: learns the final filter's object filter on the images it trained on;
+  /// when it raises the training MCC, the final filter with it becomes the run's final row (the
+  /// vote's row, or a new one), scored on its filtered masks.
+  Result<void> addObjects(Summary& summary) const {
+    try {
+      const ObjectFit fit = learnObjects(summary.best, m_voteTrain);
+      if (!fit.bounds.active()) return success();
+      NewBest nb;
+      if (!summary.finalRows.empty()) {
+        nb = summary.finalRows.back();
+      } else {
+        nb.island = kEnsembleIsland;
+        nb.generation = m_generation;
+        nb.evaluations = m_evaluations;
+        nb.seconds = m_secondsBefore;
+      }
+      nb.genome = summary.best;
+      nb.genome.objects = fit.bounds;
+      nb.train = scoreMasks(nb.genome, m_voteTrain);
+      nb.validation = m_data.validation.empty() ? Score{} : scoreMasks(nb.genome, m_data.validation);
+      summary.best = nb.genome;
+      summary.train = nb.train;
+      summary.validation = nb.validation;
+      if (summary.finalRows.empty())
+        summary.finalRows.push_back(std::move(nb));
+      else
+        summary.finalRows.back() = std::move(nb);
+    } catch (const cv::Exception& e) {
+      return fail(std::string("the final filter's object filter cannot be learnt: ") + e.what());
+    }
     return success();
   }
 

@@ -1,4 +1,5 @@
 #include <handeye/cgp/export.h>
+#include <handeye/cgp/objects.h>
 
 #include "embeddedruntime.h"
 
@@ -11,6 +12,7 @@
 #include <array>
 #include <atomic>
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string_view>
@@ -96,12 +98,32 @@ std::string paramsText(const Node& n, unsigned uses) {
   return s + "}";
 }
 
+// A bound as C++: a literal, or the runtime's "no bound".
+std::string boundLiteral(double v) {
+  return std::isinf(v) ? std::string("cgprt::ObjectBounds::kNone") : doubleLiteral(v);
+}
+
+// The header's kObjects constant when the genome has an object filter, else nothing.
+std::string objectsDeclaration(const Genome& g) {
+  if (!g.objects.active()) return {};
+  const cgprt::ObjectBounds& b = g.objects;
+  std::ostringstream s;
+  s << "  /// The object filter: a connected component of the thresholded mask stays foreground\n"
+    << "  /// when its area, width and elongation lie in these closed intervals (cgprt::keepObjects).\n"
+    << "  static constexpr cgprt::ObjectBounds kObjects{" << boundLiteral(b.minArea) << ", "
+    << boundLiteral(b.maxArea) << ", " << boundLiteral(b.minWidth) << ", " << boundLiteral(b.maxWidth) << ", "
+    << boundLiteral(b.minElongation) << ", " << boundLiteral(b.maxElongation) << "};\n";
+  return s.str();
+}
+
 std::string filterHeader(const Genome& g, const ExportOptions& o) {
   std::ostringstream s;
   s << "#pragma once\n"
     << "// " << o.name << ": a CGP-IP image filter evolved with handeye. Generated file; see\n"
     << "// README.md. Depends on OpenCV and cgpruntime.h only.\n\n"
-    << "#include <opencv2/core.hpp>\n\n#include <array>\n\n"
+    << "#include <opencv2/core.hpp>\n\n"
+    << (g.objects.active() ? "#include \"cgpruntime.h\"\n\n" : "")
+    << "#include <array>\n\n"
     << "/// The evolved filter" << (o.source.empty() ? std::string() : " (" + oneLine(o.source) + ")")
     << ".\n"
     << "class " << o.className << " {\n public:\n"
@@ -112,12 +134,14 @@ std::string filterHeader(const Genome& g, const ExportOptions& o) {
     << "  /// An output pixel > kThreshold is foreground (<= when kInverted).\n"
     << "  static constexpr double kThreshold = " << doubleLiteral(g.threshold) << ";\n"
     << "  /// Set when evolution found the inverted output the better segmentation.\n"
-    << "  static constexpr bool kInverted = " << (g.inverted ? "true" : "false") << ";\n\n"
+    << "  static constexpr bool kInverted = " << (g.inverted ? "true" : "false") << ";\n"
+    << objectsDeclaration(g) << "\n"
     << "  /// The evolved program on the seven inputs in[0]..in[6] = grey, red, green, blue, hue,\n"
     << "  /// saturation, value (CV_32FC1 in [0, 255], one size; see cgprt::splitInputs).\n"
     << "  /// Returns the CV_32FC1 filter output.\n"
     << "  static cv::Mat run(const std::array<cv::Mat, 7>& in);\n"
-    << "  /// 0/255 CV_8UC1 mask of a filter output: output > kThreshold (<= when kInverted).\n"
+    << "  /// 0/255 CV_8UC1 mask of a filter output: output > kThreshold (<= when kInverted)"
+    << (g.objects.active() ? ",\n  /// then the connected components kObjects does not keep are cleared.\n" : ".\n")
     << "  static cv::Mat threshold(const cv::Mat& output);\n"
     << "  /// Whole pipeline on an 8-bit grey, BGR or BGRA image: inputs at the working size,\n"
     << "  /// run, threshold. `maskWorking` is at the working size, `mask` at the image's size\n"
@@ -198,7 +222,9 @@ std::string exportedFilterSource(const Genome& g, const ExportOptions& o) {
     << "    for (int x = 0; x < output.cols; ++x) {\n"
     << "      const bool above = static_cast<double>(src[x]) > kThreshold;\n"
     << "      dst[x] = (above != kInverted) ? 255 : 0;\n"
-    << "    }\n  }\n  return mask;\n}\n\n"
+    << "    }\n  }\n"
+    << (g.objects.active() ? "  cgprt::keepObjects(mask, kObjects);\n" : "")
+    << "  return mask;\n}\n\n"
     << "void " << o.className
     << "::segment(const cv::Mat& image, cv::Mat& maskWorking, cv::Mat& mask, cv::Mat* output) {\n"
     << "  maskWorking.release();\n  mask.release();\n"
@@ -338,6 +364,13 @@ std::string cmakeSource(const ExportOptions& o) {
   return s.str();
 }
 
+// The README's line on the object filter, or nothing.
+std::string objectsReadme(const Genome& g) {
+  if (!g.objects.active()) return {};
+  return "- object filter: an 8-connected component of the thresholded mask stays foreground only with " +
+         describeObjects(g.objects) + " (area in pixels, width in pixels, elongation >= 1; see filter.h's kObjects)\n";
+}
+
 std::string readmeSource(const Genome& g, const ExportOptions& o) {
   const std::vector<int> active = activeNodes(g);
   std::ostringstream s;
@@ -351,7 +384,8 @@ std::string readmeSource(const Genome& g, const ExportOptions& o) {
                             : std::string("each image's own size"))
     << "\n"
     << "- threshold: output " << (g.inverted ? "<=" : ">") << " " << doubleLiteral(g.threshold)
-    << " is foreground\n\n";
+    << " is foreground\n"
+    << objectsReadme(g) << "\n";
   if (!o.scores.empty()) {
     s << "## Scores\n\n| measure | value |\n|---|---|\n";
     for (const auto& [k, v] : o.scores) s << "| " << k << " | " << v << " |\n";

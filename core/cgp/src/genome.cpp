@@ -4,7 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <utility>
 #include <string_view>
@@ -14,6 +17,17 @@ namespace {
 
 constexpr const char* kFormatTag = "handeye-cgp-genome";
 constexpr int kFormatVersion = 1;
+/// The version of a genome with an active object filter (the "objects" field).
+constexpr int kObjectsVersion = 2;
+
+// The object bounds as JSON keys, in the order written.
+constexpr std::array<std::pair<const char*, double cgprt::ObjectBounds::*>, 6> kBounds{{
+    {"minArea", &cgprt::ObjectBounds::minArea},
+    {"maxArea", &cgprt::ObjectBounds::maxArea},
+    {"minWidth", &cgprt::ObjectBounds::minWidth},
+    {"maxWidth", &cgprt::ObjectBounds::maxWidth},
+    {"minElongation", &cgprt::ObjectBounds::minElongation},
+    {"maxElongation", &cgprt::ObjectBounds::maxElongation}}};
 
 unsigned usesOf(int function) {
   if (function < 0 || function >= cgprt::functionCount()) return 0;
@@ -63,6 +77,13 @@ std::vector<int> pointerWalk(const Genome& g, const std::vector<int>& active) {
     }
   }
   return selected;
+}
+
+// A bound as a user reads it: "31", "1.97", "inf".
+std::string shortText(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 std::string rangeMessage(int node, const char* gene, long long value, long long lo, long long hi) {
@@ -135,6 +156,15 @@ Result<void> validate(const Genome& g) {
       return fail(rangeMessage(i, "gaborOrient", n.gaborOrient, kGaborOrientMin, kGaborOrientMax));
   }
   if (!std::isfinite(g.threshold)) return fail("threshold is not finite");
+  for (std::size_t k = 0; k < kBounds.size(); k += 2) {
+    const auto [loName, lo] = kBounds[k];
+    const auto [hiName, hi] = kBounds[k + 1];
+    const double a = g.objects.*lo, b = g.objects.*hi;
+    if (!(a >= 0.0) || !std::isfinite(a)) return fail(std::string("objects: ") + loName + " is negative or not finite");
+    if (!(b >= 0.0)) return fail(std::string("objects: ") + hiName + " is negative or not a number");
+    if (a > b)
+      return fail(std::string("objects: ") + loName + " " + shortText(a) + " is above " + hiName + " " + shortText(b));
+  }
   return success();
 }
 
@@ -150,11 +180,19 @@ std::string toJson(const Genome& g) {
                      {"gf", n.gaborFreq},
                      {"go", n.gaborOrient}});
   }
+  const bool objects = g.objects.active();
   nlohmann::json j = {{"format", kFormatTag},
-                      {"version", kFormatVersion},
+                      {"version", objects ? kObjectsVersion : kFormatVersion},
                       {"threshold", g.threshold},
                       {"inverted", g.inverted},
                       {"nodes", std::move(nodes)}};
+  if (objects) {
+    nlohmann::json o = nlohmann::json::object();
+    const cgprt::ObjectBounds none;
+    for (const auto& [key, field] : kBounds)
+      if (g.objects.*field != none.*field) o[key] = g.objects.*field;
+    j["objects"] = std::move(o);
+  }
   return j.dump();
 }
 
@@ -174,9 +212,10 @@ Result<Genome> fromJson(const std::string& json) {
                 "', expected '" + kFormatTag + "'");
   auto version = j.find("version");
   if (version == j.end()) return fail("genome JSON has no field 'version'");
-  if (!version->is_number_integer() || version->get<long long>() != kFormatVersion)
-    return fail("genome JSON version " + version->dump() + " is not supported (this handeye reads version " +
-                std::to_string(kFormatVersion) + ")");
+  if (!version->is_number_integer() ||
+      (version->get<long long>() != kFormatVersion && version->get<long long>() != kObjectsVersion))
+    return fail("genome JSON version " + version->dump() + " is not supported (this handeye reads versions " +
+                std::to_string(kFormatVersion) + " and " + std::to_string(kObjectsVersion) + ")");
 
   Genome g;
   auto threshold = j.find("threshold");
@@ -187,6 +226,18 @@ Result<Genome> fromJson(const std::string& json) {
   if (inverted == j.end()) return fail("genome JSON has no field 'inverted'");
   if (!inverted->is_boolean()) return fail("genome JSON: field 'inverted' is not true or false");
   g.inverted = inverted->get<bool>();
+  if (auto objects = j.find("objects"); objects != j.end()) {
+    if (version->get<long long>() < kObjectsVersion)
+      return fail("genome JSON version " + version->dump() + " has an object filter ('objects' needs version " +
+                  std::to_string(kObjectsVersion) + ")");
+    if (!objects->is_object()) return fail("genome JSON: field 'objects' is not an object");
+    for (const auto& [key, value] : objects->items()) {
+      const auto bound = std::find_if(kBounds.begin(), kBounds.end(), [&](const auto& b) { return key == b.first; });
+      if (bound == kBounds.end()) return fail("genome JSON: objects has unknown bound '" + key + "'");
+      if (!value.is_number()) return fail("genome JSON: objects." + key + " is not a number");
+      g.objects.*(bound->second) = value.get<double>();
+    }
+  }
   auto nodes = j.find("nodes");
   if (nodes == j.end()) return fail("genome JSON has no field 'nodes'");
   if (!nodes->is_array()) return fail("genome JSON: field 'nodes' is not an array");
@@ -282,6 +333,7 @@ cv::Mat thresholdOutput(const Genome& g, const cv::Mat& output) {
       dst[x] = (above != g.inverted) ? 255 : 0;
     }
   }
+  cgprt::keepObjects(mask, g.objects);
   return mask;
 }
 

@@ -1,4 +1,5 @@
 #include <handeye/cgp/graph.h>
+#include <handeye/cgp/objects.h>
 
 #include <cgpruntime.h>
 
@@ -291,7 +292,8 @@ std::string graphDot(const Genome& g, const std::string& thumbDir) {
              "#dde8f6")
       << "];\n";
   s << nodes.str();
-  const std::string thresholdText = std::string(g.inverted ? "output <= " : "output > ") + shortNumber(g.threshold);
+  std::string thresholdText = std::string(g.inverted ? "output <= " : "output > ") + shortNumber(g.threshold);
+  if (g.objects.active()) thresholdText += "; objects: " + describeObjects(g.objects);
   s << "  output [label=" << box("segmentation", thresholdText, image("output"), "#e3f4dc") << "];\n";
   if (!g.nodes.empty()) s << "  n" << g.nodes.size() - 1 << " -> output;\n";
   s << edges.str();

@@ -69,6 +69,10 @@ const std::vector<Setting>& settings() {
        "shared: every group trains on the training images and chooses on the validation images; "
        "folds: the labelled images are split into one fold per group, each group chooses on its "
        "fold and trains on the others", "shared"},
+      {"objects", "objects", "Object filter", &P::objects, 0, 0, {"shape", "off"},
+       "shape: the final filter keeps only the connected components whose area, width and "
+       "elongation lie in intervals learnt on the training images (not with --group-data folds); "
+       "off: every component", "off"},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

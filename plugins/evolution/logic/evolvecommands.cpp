@@ -6,6 +6,7 @@
 #include "runcontroller.h"
 
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/objects.h>
 #include <handeye/cgp/settings.h>
 #include <handeye/project/project.h>
 
@@ -116,6 +117,9 @@ int printOutcome(Invocation& inv, const RunOutcome& o, bool hasValidation) {
                  << (o.outOfFold ? "  (each group's filter on its own fold)" : "") << '\n';
     else
       inv.io.out << "validation: none\n";
+    if (sm.best.objects.active())
+      inv.io.out << "object filter: keeps components with " << cgp::describeObjects(sm.best.objects).c_str()
+                 << " (the scores above are with it)\n";
     if (o.status == "paused")
       inv.io.out << "resume with: handeye evolve resume <project> " << o.runId << '\n';
   }
@@ -482,15 +486,24 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
     const bool byValidation = selection == "validation" && hasValidation(*run);
     std::string why = byValidation ? " (the new best with the highest validation MCC)" : " (the last new best)";
     const bool folds = runValidatesOutOfFold(run->settingsJson);
-    const bool vote = f->best->island == cgp::kEnsembleIsland;
+    const bool finalRow = f->best->island == cgp::kEnsembleIsland;
+    const bool vote = finalRow && groups > 1;
+    auto genome = cgp::fromJson(f->best->genomeJson);
+    const bool objects = genome.ok() && genome->objects.active();
     if (vote)
       why = " (the majority vote of the final filters of " + std::to_string(groups) + " groups" +
             (folds ? ", each trained on the labelled images but its own fold)" : ")");
+    else if (finalRow)
+      why = std::string(byValidation ? " (the new best with the highest validation MCC" : " (the last new best") +
+            ", with its object filter)";
     else if (groups > 1)
       why = std::string(byValidation ? " (the new best with the highest validation MCC" : " (the last new best") +
             " of any group: the groups' vote is stored when the run ends)";
     io.out << "  final filter:    fitness " << QString::number(f->best->trainFitness, 'f', 4)
            << " at generation " << f->best->generation << why.c_str() << '\n';
+    if (objects)
+      io.out << "  object filter:   keeps components with " << cgp::describeObjects(genome->objects).c_str()
+             << " (learnt on the training images)\n";
     io.out << "  training MCC     " << QString::number(f->best->trainMcc, 'f', 4) << "  IoU "
            << QString::number(f->best->trainIou, 'f', 4) << '\n';
     if (hasValidation(*run))

@@ -467,6 +467,7 @@ class TestEvolutionPage : public QObject {
     const std::string path = demoCopy();
     RunRequest req = smallRequest(1200);
     req.params.ensemble = 1;
+    req.params.objects = "off";  // a final filter with an object filter would be a row of its own
     project::Id run = 0;
     project::BestRecord final, last;
     // The first seed whose final filter is not its last new best (runs are reproducible).

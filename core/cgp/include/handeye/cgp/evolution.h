@@ -98,9 +98,19 @@ struct EvolveParams {
   /// out-of-fold MCC is 0.839; shared stays the default, which also keeps the user's validation
   /// images unseen by the final filter.
   std::string groupData = "shared";
+  /// The object filter of the final filter (Genome::objects). "shape": once the final filter is
+  /// chosen, the intervals of its components' area, width and elongation that maximise its
+  /// training MCC (learnObjects(), on the images it trained on) drop the other components, and
+  /// the final filter with them is stored as the run's last row (island kEnsembleIsland), its
+  /// training and validation scores those of the filtered masks; bounds that gain nothing leave
+  /// the final filter as it was. Not with groupData "folds" (the vote's out-of-fold validation
+  /// would then score images the filter was learnt on). "off" (the paper): every component is
+  /// foreground. Runs stored before this setting existed read as "off".
+  std::string objects = "shape";
 };
 
-/// The island number of the stored row that holds an ensemble's vote (NewBest::island).
+/// The island number of the stored row that holds a run's final filter when it is no new best:
+/// an ensemble's vote, or a final filter with an object filter (NewBest::island).
 inline constexpr int kEnsembleIsland = -1;
 /// The groups of islands a run has: EvolveParams::ensemble, at most one per island.
 int groupCount(const EvolveParams& p);
@@ -112,8 +122,9 @@ bool groupsOnFolds(const EvolveParams& p);
 /// (EvolveParams::selection; `byValidation` false = "train": the last one). The engine's
 /// summary and every reader of stored bests use this one rule. Empty input gives 0.
 std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byValidation);
-/// The final filter among a run's stored rows, in order: the last ensemble vote
-/// (island == kEnsembleIsland) when there is one, else finalBestIndex() of the rows. A run of
+/// The final filter among a run's stored rows, in order: the last final row (island ==
+/// kEnsembleIsland: a vote, or a final filter with its object filter) when there is one, else
+/// finalBestIndex() of the rows. A run of
 /// several groups that was killed before it ended has no vote yet: then it is the new best
 /// with the highest validation MCC over all groups.
 std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::vector<int>& islands,
@@ -190,8 +201,8 @@ struct IslandStat {
   int skipped = 0;  ///< offspring of this generation that got the parent's fitness unevaluated
 };
 /// A new best of its group of islands (the run's, with one group), with validation scored at the
-/// moment it appeared; or, at the end of a run of several groups, their vote (island
-/// kEnsembleIsland).
+/// moment it appeared; or, at the end of a run, its final filter when that is no new best (a
+/// vote of several groups, or a filter with an object filter: island kEnsembleIsland).
 struct NewBest {
   std::int64_t generation = 0;
   std::int64_t evaluations = 0;
@@ -220,8 +231,9 @@ struct Summary {
   std::int64_t skipped = 0;  ///< offspring skipped unchanged, not counted in `evaluations`
   std::int64_t peakMemoryBytes = 0;  ///< peak resident set of the process (getrusage)
   int distinctParents = 0;  ///< distinct island parents at the end
-  /// With several groups (EvolveParams::ensemble > 1): the vote, to be stored after the last
-  /// epoch's rows; `best`, `train` and `validation` are then the vote's.
+  /// With several groups (EvolveParams::ensemble > 1) the vote, or with an object filter the
+  /// final filter with it (EvolveParams::objects): one row to be stored after the last epoch's
+  /// rows; `best`, `train` and `validation` are then its.
   std::vector<NewBest> finalRows;
   Genome best;
   Score train;

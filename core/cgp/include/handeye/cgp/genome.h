@@ -3,6 +3,8 @@
 
 #include <handeye/common/result.h>
 
+#include <cgpruntime.h>
+
 #include <opencv2/core.hpp>
 
 #include <array>
@@ -34,11 +36,16 @@ struct Node {
   bool operator==(const Node&) const = default;
 };
 
-/// A genome: the nodes (the last one is the output) plus the output threshold gene.
+/// A genome: the nodes (the last one is the output) plus the output threshold gene, and the
+/// object filter of a final filter.
 struct Genome {
   std::vector<Node> nodes;
   double threshold = 0.0;  ///< output pixel > threshold is foreground
   bool inverted = false;   ///< set when the thresholded output has MCC < 0: foreground is <=
+  /// The connected components of the thresholded mask that stay foreground (cgprt::keepObjects).
+  /// Not evolved: learnt once for a run's final filter (EvolveParams::objects, learnObjects());
+  /// inactive (the default) keeps every component, as the paper's filters do.
+  cgprt::ObjectBounds objects;
   bool operator==(const Genome&) const = default;
 };
 
@@ -65,18 +72,24 @@ std::vector<int> selectedInputs(const Genome& g);
 std::string functionName(int index);
 
 /// Checks ranges: at least one node, function index, connections in [1, nodes + kInputCount],
-/// Table II parameter ranges, finite p0 and threshold. Message names the node and gene, e.g.
+/// Table II parameter ranges, finite p0 and threshold, object bounds >= 0 with min <= max (a
+/// max may be infinite, a min not). Message names the node and gene, e.g.
 /// "node 3: p1 = 40 is outside [-16, 16]", "node 0: con1 = 0 is outside [1, 57]",
-/// "node 5: p0 is not finite", "threshold is not finite", "the genome has no nodes".
+/// "node 5: p0 is not finite", "threshold is not finite", "the genome has no nodes",
+/// "objects: minArea 40 is above maxArea 20", "objects: minWidth is negative or not finite".
 Result<void> validate(const Genome& g);
 
 /// Serialises to JSON with function *names* (not indices): {"format":"handeye-cgp-genome",
 /// "version":1,"threshold":..,"inverted":..,"nodes":[{"f":"gauss","c0":1,"c1":3,"p0":..,
-/// "p1":..,"p2":..,"gf":..,"go":..},...]}.
+/// "p1":..,"p2":..,"gf":..,"go":..},...]}. A genome with an active object filter is version 2
+/// and adds "objects":{"minArea":..,"maxElongation":..} with its bounds that drop anything (so
+/// a reader of version 1 refuses it instead of ignoring the filter).
 std::string toJson(const Genome& g);
 /// Parses and validates. Errors: "genome JSON is truncated or malformed: <parser message>",
 /// "genome JSON is not an object", "genome JSON has format 'x', expected 'handeye-cgp-genome'",
-/// "genome JSON version 2 is not supported (this handeye reads version 1)", "genome JSON has no
+/// "genome JSON version 3 is not supported (this handeye reads versions 1 and 2)", "genome
+/// JSON: field 'objects' is not an object", "genome JSON: objects has unknown bound 'minFoo'",
+/// "genome JSON: objects.minArea is not a number", "genome JSON has no
 /// field 'nodes'", "node 2 has no field 'p1'", "node 2: field 'p1' is not an integer",
 /// "node 7 has unknown function 'foo'", and validate()'s messages for out-of-range genes.
 Result<Genome> fromJson(const std::string& json);
@@ -99,7 +112,8 @@ cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& input
                   std::vector<cv::Mat>* nodeOutputs = nullptr);
 /// Thresholds a filter output with the genome's threshold / inversion into a 0/255 CV_8UC1 mask:
 /// pixel v is foreground (255) when double(v) > threshold, or double(v) <= threshold when
-/// inverted. `output` must be CV_32FC1 (asserts); an empty output gives an empty mask.
+/// inverted; then the genome's object filter clears the components it does not keep
+/// (cgprt::keepObjects). `output` must be CV_32FC1 (asserts); an empty output gives an empty mask.
 cv::Mat thresholdOutput(const Genome& g, const cv::Mat& output);
 
 }  // namespace handeye::cgp

@@ -1,0 +1,67 @@
+#pragma once
+// The object filter of a final filter: which connected components of its thresholded masks stay
+// foreground, learnt from labelled images (ilastik's object classification, in its simplest
+// form: an interval per shape feature). No Qt.
+
+#include <handeye/cgp/evolution.h>
+#include <handeye/cgp/genome.h>
+#include <handeye/imaging/imaging.h>
+
+#include <cgpruntime.h>
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace handeye::cgp {
+
+/// What learnObjects() found: the bounds, and the pooled confusion of the masks before and
+/// after them.
+struct ObjectFit {
+  cgprt::ObjectBounds bounds;  ///< inactive when no bounds raise the MCC
+  imaging::Confusion before, after;
+};
+
+/// Collects the components of predicted masks against their truth, then chooses the bounds.
+class ObjectLearner {
+ public:
+  /// Adds one predicted 0/255 mask and its truth (CV_8UC1, non-zero = foreground, same size).
+  void add(const cv::Mat& predicted, const cv::Mat& truth);
+  /// The intervals of area, width and elongation (cgprt::ObjectShape) that maximise the MCC of
+  /// the kept components over every mask added, pooled. Coordinate ascent: one feature's best
+  /// interval at a time (exhaustive over the components' values, at most 512 candidate cuts per
+  /// feature), until no feature raises the MCC, from each of the six feature orders; the best
+  /// end wins. A bound lies halfway (geometrically) between the last kept and the first dropped
+  /// value, so that new images' components a little outside the labelled ones' range keep their
+  /// side. Bounds that do not raise the MCC are not set: a filter that gains nothing stays
+  /// inactive.
+  ObjectFit learn() const;
+  std::size_t components() const { return m_parts.size(); }
+
+ private:
+  struct Part {
+    cgprt::ObjectShape shape;
+    std::int64_t tp = 0, fp = 0;  ///< its pixels that are foreground / background in truth
+  };
+  std::vector<Part> m_parts;
+  std::int64_t m_positives = 0, m_negatives = 0;  ///< truth pixels of every mask added
+};
+
+/// The bounds as a user reads them, e.g. "area >= 31.5, elongation <= 1.97", "width 2.5-14",
+/// "area <= 3130" (3 significant digits, whole numbers from 100);
+/// "every component" when inactive.
+std::string describeObjects(const cgprt::ObjectBounds& b);
+
+/// learnObjects of a final filter's masks (runFilter, thresholdOutput with its threshold and
+/// inversion, without its own object filter) on `samples`.
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples);
+
+/// A genome scored on its masks as they are (runFilter, thresholdOutput with its inversion and
+/// object filter; never inverted again): the pooled confusion of `samples`, its MCC (negative
+/// when the masks anti-correlate), IoU, precision and recall; the genome's own threshold and
+/// inversion.
+Score scoreMasks(const Genome& g, const std::vector<Sample>& samples);
+
+}  // namespace handeye::cgp

@@ -1,0 +1,190 @@
+#include <handeye/cgp/objects.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+
+namespace handeye::cgp {
+
+namespace {
+
+constexpr int kFeatures = 3;
+constexpr std::size_t kMaxCuts = 512;
+
+double feature(const cgprt::ObjectShape& s, int f) {
+  return f == 0 ? s.area : f == 1 ? s.width : s.elongation;
+}
+double& lowBound(cgprt::ObjectBounds& b, int f) {
+  return f == 0 ? b.minArea : f == 1 ? b.minWidth : b.minElongation;
+}
+double& highBound(cgprt::ObjectBounds& b, int f) {
+  return f == 0 ? b.maxArea : f == 1 ? b.maxWidth : b.maxElongation;
+}
+
+double mccOf(std::int64_t tp, std::int64_t fp, std::int64_t positives, std::int64_t negatives) {
+  imaging::Confusion c;
+  c.tp = tp;
+  c.fp = fp;
+  c.fn = positives - tp;
+  c.tn = negatives - fp;
+  return imaging::mcc(c);
+}
+
+}  // namespace
+
+void ObjectLearner::add(const cv::Mat& predicted, const cv::Mat& truth) {
+  CV_Assert(predicted.type() == CV_8UC1 && truth.type() == CV_8UC1 && predicted.size() == truth.size());
+  cv::Mat labels;
+  const std::vector<cgprt::ObjectShape> shapes = cgprt::objectShapes(predicted, labels);
+  const std::size_t first = m_parts.size();
+  for (const cgprt::ObjectShape& s : shapes) m_parts.push_back(Part{s, 0, 0});
+  const std::int64_t fg = cv::countNonZero(truth);
+  m_positives += fg;
+  m_negatives += static_cast<std::int64_t>(truth.total()) - fg;
+  if (shapes.empty()) return;
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const unsigned char* t = truth.ptr<unsigned char>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (l[x] == 0) continue;
+      Part& p = m_parts[first + static_cast<std::size_t>(l[x] - 1)];
+      (t[x] ? p.tp : p.fp) += 1;
+    }
+  }
+}
+
+ObjectFit ObjectLearner::learn() const {
+  auto confusionOf = [&](const cgprt::ObjectBounds& b) {
+    imaging::Confusion c;
+    for (const Part& p : m_parts)
+      if (b.keeps(p.shape)) {
+        c.tp += p.tp;
+        c.fp += p.fp;
+      }
+    c.fn = m_positives - c.tp;
+    c.tn = m_negatives - c.fp;
+    return c;
+  };
+  ObjectFit fit;
+  fit.before = confusionOf(fit.bounds);
+  fit.after = fit.before;
+  const double start = imaging::mcc(fit.before);
+  double bestMcc = start;
+
+  // One feature's best interval with the other bounds fixed; returns whether it raised `mcc`.
+  auto ascend = [&](cgprt::ObjectBounds& b, int f, double& mcc) {
+    cgprt::ObjectBounds others = b;
+    lowBound(others, f) = 0.0;
+    highBound(others, f) = cgprt::ObjectBounds::kNone;
+    std::vector<const Part*> kept;
+    for (const Part& p : m_parts)
+      if (others.keeps(p.shape)) kept.push_back(&p);
+    if (kept.empty()) return false;
+    std::stable_sort(kept.begin(), kept.end(),
+                     [f](const Part* a, const Part* c) { return feature(a->shape, f) < feature(c->shape, f); });
+    // Groups of equal values, merged into at most kMaxCuts runs of neighbouring values.
+    std::vector<double> lo, hi;           // each group's lowest and highest value
+    std::vector<std::int64_t> tp{0}, fp{0};  // prefix sums over the groups
+    const std::size_t per = (kept.size() + kMaxCuts - 1) / kMaxCuts;
+    for (std::size_t i = 0; i < kept.size();) {
+      std::size_t j = std::min(kept.size(), i + per);
+      while (j < kept.size() && feature(kept[j]->shape, f) == feature(kept[j - 1]->shape, f)) ++j;
+      lo.push_back(feature(kept[i]->shape, f));
+      hi.push_back(feature(kept[j - 1]->shape, f));
+      std::int64_t t = 0, p = 0;
+      for (std::size_t k = i; k < j; ++k) {
+        t += kept[k]->tp;
+        p += kept[k]->fp;
+      }
+      tp.push_back(tp.back() + t);
+      fp.push_back(fp.back() + p);
+      i = j;
+    }
+    // Components the other bounds drop count neither way; the interval [i, j] of groups is kept.
+    const std::size_t m = lo.size();
+    std::size_t bi = 0, bj = 0;
+    bool raised = false;
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = i; j < m; ++j) {
+        const double v = mccOf(tp[j + 1] - tp[i], fp[j + 1] - fp[i], m_positives, m_negatives);
+        if (v > mcc + 1e-12) {
+          mcc = v;
+          bi = i;
+          bj = j;
+          raised = true;
+        }
+      }
+    if (!raised) return false;
+    lowBound(b, f) = bi == 0 ? 0.0 : std::sqrt(hi[bi - 1] * lo[bi]);
+    highBound(b, f) = bj + 1 == m ? cgprt::ObjectBounds::kNone : std::sqrt(hi[bj] * lo[bj + 1]);
+    return true;
+  };
+
+  std::array<int, kFeatures> order{0, 1, 2};
+  do {
+    cgprt::ObjectBounds b;
+    double mcc = start;
+    for (bool raised = true; raised;) {
+      raised = false;
+      for (int f : order) raised = ascend(b, f, mcc) || raised;
+    }
+    // The bounds chosen; the MCC they give is counted again (a bound at a midpoint keeps the
+    // same components as the interval it came from).
+    const imaging::Confusion c = confusionOf(b);
+    if (imaging::mcc(c) > bestMcc + 1e-12) {
+      bestMcc = imaging::mcc(c);
+      fit.bounds = b;
+      fit.after = c;
+    }
+  } while (std::next_permutation(order.begin(), order.end()));
+  return fit;
+}
+
+std::string describeObjects(const cgprt::ObjectBounds& b) {
+  if (!b.active()) return "every component";
+  auto number = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, v >= 100.0 ? "%.0f" : "%.3g", v);
+    return std::string(buf);
+  };
+  std::string s;
+  auto add = [&](const char* name, double lo, double hi) {
+    const bool hasLo = lo > 0.0, hasHi = hi < cgprt::ObjectBounds::kNone;
+    if (!hasLo && !hasHi) return;
+    s += (s.empty() ? "" : ", ") + std::string(name);
+    if (hasLo && hasHi)
+      s += " " + number(lo) + "-" + number(hi);
+    else
+      s += hasLo ? " >= " + number(lo) : " <= " + number(hi);
+  };
+  add("area", b.minArea, b.maxArea);
+  add("width", b.minWidth, b.maxWidth);
+  add("elongation", b.minElongation, b.maxElongation);
+  return s;
+}
+
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples) {
+  Genome plain = g;
+  plain.objects = cgprt::ObjectBounds{};
+  ObjectLearner learner;
+  for (const Sample& s : samples) learner.add(thresholdOutput(plain, runFilter(plain, s.inputs)), s.mask);
+  return learner.learn();
+}
+
+Score scoreMasks(const Genome& g, const std::vector<Sample>& samples) {
+  imaging::Confusion c;
+  for (const Sample& s : samples) c += imaging::confusion(thresholdOutput(g, runFilter(g, s.inputs)), s.mask);
+  Score out;
+  out.mcc = imaging::mcc(c);
+  out.fitness = 1.0 - out.mcc;
+  out.iou = imaging::iou(c);
+  out.precision = imaging::precision(c);
+  out.recall = imaging::recall(c);
+  out.inverted = g.inverted;
+  out.threshold = g.threshold;
+  out.confusion = c;
+  return out;
+}
+
+}  // namespace handeye::cgp
