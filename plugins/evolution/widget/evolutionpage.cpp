@@ -6,8 +6,9 @@
 #include "runcontroller.h"
 
 #include <handeye/cgp/evolution.h>
-#include <handeye/cgp/settings.h>
 #include <handeye/cgp/genome.h>
+#include <handeye/cgp/objects.h>
+#include <handeye/cgp/settings.h>
 
 #include <cgpruntime.h>
 
@@ -722,6 +723,12 @@ void EvolutionPage::updateStatusLine() {
     text += !m_watchHasValidation ? tr(" · validation: none")
             : outOfFold           ? tr(" · out-of-fold MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3)
                                   : tr(" · validation MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3);
+    // Its object filter (EvolveParams::objects): the figures above are of the filtered masks.
+    if (m_shownBest.island == cgp::kEnsembleIsland) {
+      auto genome = cgp::fromJson(m_shownBest.genomeJson);
+      if (genome && genome->objects.active())
+        text += tr(" · objects: %1").arg(QString::fromStdString(cgp::describeObjects(genome->objects)));
+    }
   }
   m_status->setText(text);
 }

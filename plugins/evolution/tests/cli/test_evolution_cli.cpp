@@ -2,6 +2,7 @@
 // happy path (run, status, export, graph, apply), resume after SIGKILL giving the uninterrupted
 // result, and every bad input (message, exit code, no stored row changed).
 #include <handeye/cgp/evolution.h>
+#include <handeye/cgp/objects.h>
 #include <handeye/demo/demo.h>
 #include <handeye/project/project.h>
 
@@ -147,7 +148,7 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
                           "--functions", "--allow-no-validation", "--offspring", "--sync-interval",
                           "--mutation", "--mutation-rate", "--threshold", "--threshold-mutation-rate",
                           "--p0-redraw-rate", "--migration", "--migration-margin", "--memory-limit",
-                          "--ensemble", "--group-data"})
+                          "--ensemble", "--group-data", "--objects"})
     EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
   // Help derived from the settings table: the default and the paper's value of each setting
   // (the help wraps lines, so whitespace is collapsed first).
@@ -204,6 +205,58 @@ TEST(EvolveCli, FoldsRunSaysWhatItsValidationIs) {
                                        {"v", {40, 30}, Role::Validation, 0}});
   expectRefused(empty, evolve({"run", q(empty), "--islands", "2", "--group-data", "folds", "--max-evaluations", "80"}),
                 "--group-data folds: group 0 would train on images with no foreground (its fold holds 'a' to 'b')");
+}
+
+// --objects shape (the default): the final filter's object filter is in its genome, printed by
+// the run and by status, and the figures are those of the filtered masks; off stores none.
+TEST(EvolveCli, ObjectFilterIsStoredAndPrinted) {
+  TempDir dir;
+  fs::path project = copyDemo(dir);
+  Output run = runHandeye(smallRun(project, "640") << "--ensemble" << "1" << "--json");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json j = json::parse(run.out);
+  ASSERT_TRUE(j["genome"].contains("objects")) << run.out;
+  EXPECT_EQ(j["genome"]["version"], 2);
+  const int id = j["run"].get<int>();
+  auto genome = cgp::fromJson(j["genome"].dump());
+  ASSERT_TRUE(genome.ok()) << genome.message();
+  const std::string bounds = cgp::describeObjects(genome->objects);
+  {
+    auto p = Project::open(project, true);
+    auto bests = (*p)->bests(id);
+    ASSERT_TRUE(bests.ok() && !bests->empty());
+    // One group: the final row is the chosen new best with the filter, the run's figures its.
+    EXPECT_EQ(bests->back().island, cgp::kEnsembleIsland);
+    EXPECT_EQ(cgp::fromJson(bests->back().genomeJson).value(), *genome);
+    EXPECT_DOUBLE_EQ(bests->back().trainMcc, j["train"]["mcc"].get<double>());
+    cgp::Genome plain = *genome;
+    plain.objects = {};
+    bool found = false;
+    for (std::size_t i = 0; i + 1 < bests->size(); ++i)
+      found = found || cgp::fromJson((*bests)[i].genomeJson).value() == plain;
+    EXPECT_TRUE(found) << "the filtered final filter is not one of the run's new bests";
+  }
+  Output detail = runHandeye(evolve({"status", q(project), QString::number(id)}));
+  ASSERT_EQ(detail.exitCode, 0) << detail.err;
+  EXPECT_NE(detail.out.find("object filter:   keeps components with " + bounds + " (learnt on the training images)"),
+            std::string::npos)
+      << detail.out;
+  EXPECT_NE(detail.out.find(", with its object filter)"), std::string::npos) << detail.out;
+  EXPECT_EQ(detail.out.find("majority vote"), std::string::npos) << detail.out;
+  Output text = runHandeye(smallRun(project, "640") << "--ensemble" << "1");
+  ASSERT_EQ(text.exitCode, 0) << text.err;
+  EXPECT_NE(text.out.find("object filter: keeps components with " + bounds + " (the scores above are with it)"),
+            std::string::npos)
+      << text.out;
+  // Off: the paper's filter, no object filter stored or printed.
+  Output off = runHandeye(smallRun(project, "640") << "--ensemble" << "1" << "--objects" << "off" << "--json");
+  ASSERT_EQ(off.exitCode, 0) << off.err;
+  const json o = json::parse(off.out);
+  EXPECT_FALSE(o["genome"].contains("objects")) << off.out;
+  EXPECT_EQ(o["genome"]["version"], 1);
+  Output offDetail = runHandeye(evolve({"status", q(project), QString::number(o["run"].get<int>())}));
+  EXPECT_EQ(offDetail.out.find("object filter"), std::string::npos) << offDetail.out;
+  expectRefused(project, smallRun(project) << "--objects" << "blobs", "--objects 'blobs' is not one of shape, off");
 }
 
 TEST(EvolveCli, RunStatusExportGraphApply) {

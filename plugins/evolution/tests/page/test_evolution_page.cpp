@@ -13,6 +13,7 @@
 #include <handeye/cgp/apply.h>
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgp/genome.h>
+#include <handeye/cgp/objects.h>
 #include <handeye/demo/demo.h>
 #include <handeye/project/project.h>
 
@@ -559,7 +560,13 @@ class TestEvolutionPage : public QObject {
     EvolutionPage& page = w.page;
     QLabel* status = w.status;
     QVERIFY(status);
-    const QString expected = finalFilterText(vote);
+    // The vote with its object filter (the default --objects shape): the figures are of the
+    // filtered masks, and the status line names the bounds.
+    auto genome = cgp::fromJson(vote.genomeJson);
+    QVERIFY(genome);
+    QVERIFY(genome->objects.active());
+    const QString expected = finalFilterText(vote) +
+                             QStringLiteral(" · objects: %1").arg(QString::fromStdString(cgp::describeObjects(genome->objects)));
     QTRY_VERIFY2_WITH_TIMEOUT(status->text().contains(expected), qPrintable(status->text()), 10000);
     auto applied = page.applyToProjectImages(validation);
     QVERIFY2(applied, applied ? "" : applied.error().message.c_str());
