@@ -1825,6 +1825,12 @@ TEST(Ensemble, SettingsAndTheStoredRowRule) {
   EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, kEnsembleIsland}, true), 2u);
   EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5, 0.95, 0.4}, {0, kEnsembleIsland, 1, 2, kEnsembleIsland}, true), 4u);
   EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, 2}, true), 1u);
+  // New bests after the last final row (resumed since, then killed): the new-best rule over
+  // the new bests, whatever the stale final row's validation MCC.
+  EXPECT_EQ(finalRowIndex({0.3, 0.99, 0.5, 0.95, 0.4}, {0, kEnsembleIsland, 1, 2, 0}, true), 3u);
+  EXPECT_EQ(finalRowIndex({0.3, 0.99, 0.5, 0.95, 0.4}, {0, kEnsembleIsland, 1, 2, 0}, false), 4u);
+  EXPECT_EQ(finalRowIndex({0.99}, {kEnsembleIsland}, true), 0u);
+  EXPECT_EQ(finalRowIndex({}, {}, true), 0u);
   EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, 2}, false), 2u);
   EvolveParams q;
   q.selection = "validation";

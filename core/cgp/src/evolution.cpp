@@ -853,9 +853,17 @@ Result<std::vector<Dataset>> groupDatasets(const EvolveParams& params, const Dat
 
 std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::vector<int>& islands,
                           bool byValidation) {
-  for (std::size_t k = islands.size(); k-- > 0;)
-    if (islands[k] == kEnsembleIsland) return k;
-  return finalBestIndex(validationMccs, byValidation);
+  // A final row holds for the new bests before it: it is the last row of a run that ended or was
+  // paused. New bests after it (a run resumed since, then killed): the new-best rule over them all.
+  if (!islands.empty() && islands.back() == kEnsembleIsland) return islands.size() - 1;
+  std::vector<double> mccs;
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < validationMccs.size(); ++k)
+    if (k >= islands.size() || islands[k] != kEnsembleIsland) {
+      mccs.push_back(validationMccs[k]);
+      rows.push_back(k);
+    }
+  return rows.empty() ? 0 : rows[finalBestIndex(mccs, byValidation)];
 }
 
 std::size_t finalRowIndexOfRun(const std::vector<double>& validationMccs, const std::vector<int>& islands,

@@ -462,7 +462,7 @@ Result<RunOutcome> RunController::execute(Project& project, Id runId,
               {"validationImages", data.dataset.validation.size()}};
   const std::string genomeJson = cgp::toJson(out.summary.best);
   auto stored = project.transaction([&]() -> Result<void> {
-    // An ensemble's vote: the run's last row, its final filter (cgp::finalRowIndex).
+    // The final row (a vote, or a final filter with its object filter): the run's last row (cgp::finalRowIndex).
     if (!out.summary.finalRows.empty()) {
       project::EpochWrite w;
       for (const auto& b : out.summary.finalRows) w.bests.push_back(bestRecord(b));

@@ -122,11 +122,11 @@ bool groupsOnFolds(const EvolveParams& p);
 /// (EvolveParams::selection; `byValidation` false = "train": the last one). The engine's
 /// summary and every reader of stored bests use this one rule. Empty input gives 0.
 std::size_t finalBestIndex(const std::vector<double>& validationMccs, bool byValidation);
-/// The final filter among a run's stored rows, in order: the last final row (island ==
-/// kEnsembleIsland: a vote, or a final filter with its object filter) when there is one, else
-/// finalBestIndex() of the rows. A run of
-/// several groups that was killed before it ended has no vote yet: then it is the new best
-/// with the highest validation MCC over all groups.
+/// The final filter among a run's stored rows, in order: the last row when it is a final row
+/// (island == kEnsembleIsland: a vote, or a final filter with its object filter; a run that
+/// ended or was paused), else finalBestIndex() of the new bests (the rows that are not final
+/// rows). So a run killed before it ended, or resumed since its last final row and killed, has
+/// the new best with the highest validation MCC over all groups (or the last new best).
 std::size_t finalRowIndex(const std::vector<double>& validationMccs, const std::vector<int>& islands,
                           bool byValidation);
 /// finalRowIndex() with the run's stored settings JSON: by validation when its `selection` is
