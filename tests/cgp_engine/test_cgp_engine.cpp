@@ -2092,6 +2092,8 @@ TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
   EXPECT_GT(train.mcc, plain.summary.train.mcc);
   EXPECT_GT(validation.mcc, plain.summary.validation.mcc);
   EXPECT_EQ(learnObjects(plain.summary.best, d.train).bounds, row.genome.objects);
+  // The same final filter, object filter included, on 1 and 3 threads and after a resume.
+  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
   // Stored settings without the setting read as the paper's "off".
   nlohmann::json old = nlohmann::json::parse(toJson(p));
   EXPECT_EQ(old.at("objects"), "shape");
