@@ -78,6 +78,16 @@ bool sameConfusion(const imaging::Confusion& a, const imaging::Confusion& b) {
   return a.tp == b.tp && a.fp == b.fp && a.tn == b.tn && a.fn == b.fn;
 }
 
+// Settings as a run stored them before `key` existed: the JSON of `p` without it, read back.
+EvolveParams storedWithout(const EvolveParams& p, const char* key) {
+  nlohmann::json j = nlohmann::json::parse(toJson(p));
+  EXPECT_TRUE(j.contains(key)) << key;
+  j.erase(key);
+  auto read = paramsFromJson(j.dump());
+  EXPECT_TRUE(read.ok()) << read.message();
+  return read.ok() ? read.value() : EvolveParams{};
+}
+
 EvolveParams smallParams() {
   EvolveParams p;
   p.islands = 4;
@@ -1503,11 +1513,7 @@ TEST(Evolution, SelectionPicksTheFinalFilter) {
   auto back = paramsFromJson(toJson(p));
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->selection, "validation");
-  nlohmann::json old = nlohmann::json::parse(toJson(p));
-  old.erase("selection");
-  auto legacy = paramsFromJson(old.dump());
-  ASSERT_TRUE(legacy.ok());
-  EXPECT_EQ(legacy->selection, "train");
+  EXPECT_EQ(storedWithout(p, "selection").selection, "train");
 }
 
 TEST(Evolution, IslandModelsMigrateAsTheirOptionSays) {
@@ -1816,11 +1822,7 @@ TEST(Ensemble, SettingsAndTheStoredRowRule) {
   p.ensemble = 0;
   EXPECT_EQ(Evolution::create(p, dataset(1, 0)).message(), "ensemble = 0 is outside [1, 64]");
   // Settings stored before the setting existed had one group.
-  nlohmann::json old = nlohmann::json::parse(toJson(EvolveParams{}));
-  old.erase("ensemble");
-  auto legacy = paramsFromJson(old.dump());
-  ASSERT_TRUE(legacy.ok());
-  EXPECT_EQ(legacy->ensemble, 1);
+  EXPECT_EQ(storedWithout(EvolveParams{}, "ensemble").ensemble, 1);
   // The final row: the last vote when there is one, else the new-best rule.
   EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5}, {0, 1, kEnsembleIsland}, true), 2u);
   EXPECT_EQ(finalRowIndex({0.3, 0.9, 0.5, 0.95, 0.4}, {0, kEnsembleIsland, 1, 2, kEnsembleIsland}, true), 4u);
@@ -1915,11 +1917,7 @@ TEST(Ensemble, FoldsSplitTheLabelledImages) {
             "--group-data folds: group 0 would train on images with no foreground (its fold holds "
             "'t0'); label more images or use --group-data shared");
   // Stored settings without it read as shared.
-  nlohmann::json old = nlohmann::json::parse(toJson(EvolveParams{}));
-  old.erase("groupData");
-  auto legacy = paramsFromJson(old.dump());
-  ASSERT_TRUE(legacy.ok());
-  EXPECT_EQ(legacy->groupData, "shared");
+  EXPECT_EQ(storedWithout(EvolveParams{}, "groupData").groupData, "shared");
   p.groupData = "cross";
   EXPECT_EQ(Evolution::create(p, d).message(), "groupData 'cross' is not one of shared, folds");
 }
@@ -2095,12 +2093,8 @@ TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
   // The same final filter, object filter included, on 1 and 3 threads and after a resume.
   EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
   // Stored settings without the setting read as the paper's "off".
-  nlohmann::json old = nlohmann::json::parse(toJson(p));
-  EXPECT_EQ(old.at("objects"), "shape");
-  old.erase("objects");
-  auto legacy = paramsFromJson(old.dump());
-  ASSERT_TRUE(legacy.ok());
-  EXPECT_EQ(legacy->objects, "off");
+  EXPECT_EQ(nlohmann::json::parse(toJson(p)).at("objects"), "shape");
+  EXPECT_EQ(storedWithout(p, "objects").objects, "off");
   p.objects = "blobs";
   EXPECT_EQ(Evolution::create(p, d).message(), "objects 'blobs' is not one of shape, off");
 }

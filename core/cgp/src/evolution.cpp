@@ -572,7 +572,7 @@ class EvolutionImpl final : public Evolution {
       }
       nb.genome = summary.best;
       nb.genome.objects = fit.bounds;
-      nb.train = scoreMasks(nb.genome, m_voteTrain);
+      nb.train = maskScore(nb.genome, fit.after);  // the learner counted the filtered masks exactly
       nb.validation = m_data.validation.empty() ? Score{} : scoreMasks(nb.genome, m_data.validation);
       summary.best = nb.genome;
       summary.train = nb.train;

@@ -175,6 +175,10 @@ ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples) {
 Score scoreMasks(const Genome& g, const std::vector<Sample>& samples) {
   imaging::Confusion c;
   for (const Sample& s : samples) c += imaging::confusion(thresholdOutput(g, runFilter(g, s.inputs)), s.mask);
+  return maskScore(g, c);
+}
+
+Score maskScore(const Genome& g, const imaging::Confusion& c) {
   Score out;
   out.mcc = imaging::mcc(c);
   out.fitness = 1.0 - out.mcc;

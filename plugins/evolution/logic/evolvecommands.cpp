@@ -484,7 +484,8 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
     auto params = cgp::paramsFromJson(run->settingsJson);
     const int groups = params.ok() ? cgp::groupCount(*params) : 1;
     const bool byValidation = selection == "validation" && hasValidation(*run);
-    std::string why = byValidation ? " (the new best with the highest validation MCC)" : " (the last new best)";
+    const std::string chosen = byValidation ? " (the new best with the highest validation MCC" : " (the last new best";
+    std::string why = chosen + ")";
     const bool folds = runValidatesOutOfFold(run->settingsJson);
     const bool finalRow = f->best->island == cgp::kEnsembleIsland;
     const bool vote = finalRow && groups > 1;
@@ -494,11 +495,9 @@ int statusCommand(const QStringList& args, api::CommandIO& io) {
       why = " (the majority vote of the final filters of " + std::to_string(groups) + " groups" +
             (folds ? ", each trained on the labelled images but its own fold)" : ")");
     else if (finalRow)
-      why = std::string(byValidation ? " (the new best with the highest validation MCC" : " (the last new best") +
-            ", with its object filter)";
+      why = chosen + ", with its object filter)";
     else if (groups > 1)
-      why = std::string(byValidation ? " (the new best with the highest validation MCC" : " (the last new best") +
-            " of any group: the groups' vote is stored when the run ends)";
+      why = chosen + " of any group: the groups' vote is stored when the run ends)";
     io.out << "  final filter:    fitness " << QString::number(f->best->trainFitness, 'f', 4)
            << " at generation " << f->best->generation << why.c_str() << '\n';
     if (objects)

@@ -624,6 +624,7 @@ void EvolutionPage::poll() {
 void EvolutionPage::forgetWatchedRows() {
   m_lastStatRow = m_lastBestRow = 0;
   m_shownBest = project::BestRecord{};
+  m_shownObjects.clear();
   m_shownForRow = -1;
 }
 
@@ -638,6 +639,11 @@ void EvolutionPage::updateShownBest() {
   m_shownForRow = m_lastBestRow;
   if (shown.rowId != m_shownBest.rowId) {
     m_shownBest = shown;
+    // A final row's object filter (EvolveParams::objects): its figures are of the filtered masks.
+    m_shownObjects.clear();
+    if (m_shownBest.island == cgp::kEnsembleIsland)
+      if (auto genome = cgp::fromJson(m_shownBest.genomeJson); genome && genome->objects.active())
+        m_shownObjects = tr(" · objects: %1").arg(QString::fromStdString(cgp::describeObjects(genome->objects)));
     requestPreview(m_watchRun, m_shownBest);
   }
 }
@@ -723,12 +729,7 @@ void EvolutionPage::updateStatusLine() {
     text += !m_watchHasValidation ? tr(" · validation: none")
             : outOfFold           ? tr(" · out-of-fold MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3)
                                   : tr(" · validation MCC %1").arg(m_shownBest.validationMcc, 0, 'f', 3);
-    // Its object filter (EvolveParams::objects): the figures above are of the filtered masks.
-    if (m_shownBest.island == cgp::kEnsembleIsland) {
-      auto genome = cgp::fromJson(m_shownBest.genomeJson);
-      if (genome && genome->objects.active())
-        text += tr(" · objects: %1").arg(QString::fromStdString(cgp::describeObjects(genome->objects)));
-    }
+    text += m_shownObjects;
   }
   m_status->setText(text);
 }

@@ -155,6 +155,8 @@ class EvolutionPage : public QWidget {
   /// new best; once it does not, its final filter (finalBestOfRun: what export and
   /// `evolve apply` use, the new best with the best validation MCC by default).
   project::BestRecord m_shownBest;
+  /// m_shownBest's object filter as the status line shows it (" · objects: ..."), or empty.
+  QString m_shownObjects;
   bool m_shownIsFinal = false;
   std::int64_t m_shownForRow = -1;  // m_lastBestRow when m_shownBest was chosen
   bool m_previewPending = false;

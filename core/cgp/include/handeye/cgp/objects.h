@@ -63,5 +63,7 @@ ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples);
 /// when the masks anti-correlate), IoU, precision and recall; the genome's own threshold and
 /// inversion.
 Score scoreMasks(const Genome& g, const std::vector<Sample>& samples);
+/// The Score scoreMasks() gives for masks of `g` whose pooled confusion is `c`.
+Score maskScore(const Genome& g, const imaging::Confusion& c);
 
 }  // namespace handeye::cgp
