@@ -373,6 +373,53 @@ int score(const fs::path& truthDir, const fs::path& predDir) {
   return 0;
 }
 
+// The object filter handeye's final filters get (handeye::cgp::ObjectLearner), learnt on the
+// masks of PRED_DIR that have a truth of the same name in TRUTH_DIR (the training images), with
+// the given margin, then applied to TEST_PRED_DIR's masks (against TEST_TRUTH_DIR): prints the
+// training MCC before and after, the test MCC before and after, and the bounds. Any tool's
+// masks can be measured with it.
+int objects(const fs::path& truthDir, const fs::path& predDir, const fs::path& testTruthDir,
+            const fs::path& testPredDir, const std::string& marginText) {
+  char* end = nullptr;
+  const double margin = std::strtod(marginText.c_str(), &end);
+  if (end == marginText.c_str() || *end != '\0' || !(margin == 0.0 || margin >= 1.0)) {
+    std::fprintf(stderr, "error: margin '%s' is not 0 or a number of at least 1\n", marginText.c_str());
+    return 2;
+  }
+  // Calls f(prediction, truth) for each mask of predDir with a truth in truthDir; false when
+  // one cannot be read or there is none.
+  auto each = [](const fs::path& truthDir, const fs::path& predDir, const auto& f) {
+    int n = 0;
+    for (const fs::path& p : pngs(predDir)) {
+      const fs::path t = truthDir / p.filename();
+      if (!fs::exists(t)) continue;
+      const cv::Mat truth = cv::imread(t.string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat pred = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
+      if (pred.empty() || truth.empty() || pred.size() != truth.size()) {
+        std::fprintf(stderr, "error: %s: unreadable or not the size of %s\n", p.c_str(), t.c_str());
+        return false;
+      }
+      f(cv::Mat(pred > 127), cv::Mat(truth > 0));
+      ++n;
+    }
+    if (n == 0) std::fprintf(stderr, "error: %s: no mask with a truth in %s\n", predDir.c_str(), truthDir.c_str());
+    return n > 0;
+  };
+  handeye::cgp::ObjectLearner learner;
+  if (!each(truthDir, predDir, [&](const cv::Mat& p, const cv::Mat& t) { learner.add(p, t); })) return 1;
+  const handeye::cgp::ObjectFit fit = learner.learn(margin);
+  Confusion before, after;
+  if (!each(testTruthDir, testPredDir, [&](cv::Mat p, const cv::Mat& t) {
+        before.add(p, t);
+        cgprt::keepObjects(p, fit.bounds);
+        after.add(p, t);
+      }))
+    return 1;
+  std::printf("%.4f %.4f %.4f %.4f %s\n", handeye::imaging::mcc(fit.before), handeye::imaging::mcc(fit.after),
+              before.mcc(), after.mcc(), handeye::cgp::describeObjects(fit.bounds).c_str());
+  return 0;
+}
+
 // ---- the baseline: an ilastik-style filter bank and a random forest ----------------------------
 
 // Per channel (grey, B, G, R) and sigma: Gaussian, LoG, gradient magnitude, difference of
@@ -510,7 +557,7 @@ int baseline(const fs::path& dir) {
   // on the forest's training masks, so that the peer has every step handeye has.
   handeye::cgp::ObjectLearner learner;
   for (const auto& [v, m] : trainVotes) learner.add(v > cut, m);
-  const cgprt::ObjectBounds objects = learner.learn().bounds;
+  const cgprt::ObjectBounds objects = learner.learn(handeye::cgp::EvolveParams{}.objectMargin).bounds;
   auto filtered = [&](const cv::Mat& mask) {
     cv::Mat out = mask.clone();
     cgprt::keepObjects(out, objects);
@@ -545,12 +592,15 @@ int main(int argc, char** argv) {
     if (cmd == "generate" && argc == 4) return generate(argv[2], argv[3]);
     if (cmd == "score" && argc == 4) return score(argv[2], argv[3]);
     if (cmd == "baseline" && argc == 3) return baseline(argv[2]);
+    if (cmd == "objects" && (argc == 6 || argc == 7))
+      return objects(argv[2], argv[3], argv[4], argv[5], argc == 7 ? argv[6] : "2");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s: %s\n", argc > 2 ? argv[2] : "handeye_segbench", e.what());
     return 1;
   }
   std::fprintf(stderr,
                "usage: handeye_segbench generate PHOTO_DIR OUT_DIR | baseline TASK_DIR | "
-               "score TRUTH_DIR PRED_DIR\n");
+               "score TRUTH_DIR PRED_DIR |\n"
+               "       objects TRAIN_TRUTH_DIR TRAIN_PRED_DIR TEST_TRUTH_DIR TEST_PRED_DIR [MARGIN]\n");
   return 2;
 }

@@ -2026,7 +2026,7 @@ TEST(Objects, LearnerDropsTheComponentsTheTruthLacks) {
   ObjectLearner learner;
   learner.add(predicted, truth);
   EXPECT_EQ(learner.components(), 5u);
-  const ObjectFit fit = learner.learn();
+  const ObjectFit fit = learner.learn(0.0);
   ASSERT_TRUE(fit.bounds.active());
   EXPECT_LT(imaging::mcc(fit.before), 0.5);
   EXPECT_EQ(fit.after.fp, 0);
@@ -2039,13 +2039,13 @@ TEST(Objects, LearnerDropsTheComponentsTheTruthLacks) {
   EXPECT_TRUE(fit.bounds.keeps({30.0, 6.0, 1.0}));
   EXPECT_FALSE(fit.bounds.keeps({900.0, 30.0, 1.0}));
   EXPECT_FALSE(fit.bounds.keeps({48.0, 2.0, 12.0}));
-  // Nothing to gain: exact masks, or no component at all, leave the filter inactive.
+  // Nothing to gain: exact masks, or no component at all, leave the filter inactive (no margin).
   ObjectLearner exact;
   exact.add(truth, truth);
-  EXPECT_FALSE(exact.learn().bounds.active());
+  EXPECT_FALSE(exact.learn(0.0).bounds.active());
   ObjectLearner blank;
   blank.add(cv::Mat::zeros(60, 80, CV_8UC1), truth);
-  const ObjectFit none = blank.learn();
+  const ObjectFit none = blank.learn(2.0);
   EXPECT_FALSE(none.bounds.active());
   EXPECT_EQ(none.before.fn, cv::countNonZero(truth));
   EXPECT_EQ(describeObjects(none.bounds), "every component");
@@ -2058,6 +2058,65 @@ TEST(Objects, LearnerDropsTheComponentsTheTruthLacks) {
   cgprt::ObjectBounds large;
   large.maxArea = 3129.5;
   EXPECT_EQ(describeObjects(large), "area <= 3130");
+}
+
+// With a margin, the sides the training images leave open close a factor beyond the objects
+// kept: exact masks of 6x6 squares (area 36, width 6, elongation 1) drop nothing of their own
+// but give area 9-144 (the factor squared), width 3-12 and elongation <= 2.
+TEST(Objects, MarginsCloseTheSidesTheTrainingImagesLeaveOpen) {
+  cv::Mat truth = cv::Mat::zeros(60, 80, CV_8UC1);
+  for (int k = 0; k < 3; ++k) truth(cv::Rect(5 + 20 * k, 5, 6, 6)).setTo(255);
+  ObjectLearner exact;
+  exact.add(truth, truth);
+  const ObjectFit fit = exact.learn(2.0);
+  ASSERT_TRUE(fit.bounds.active());
+  EXPECT_TRUE(sameConfusion(fit.before, fit.after));
+  cgprt::ObjectShape square;
+  {
+    cv::Mat labels;
+    const auto shapes = cgprt::objectShapes(truth, labels);
+    ASSERT_EQ(shapes.size(), 3u);
+    square = shapes[0];
+  }
+  EXPECT_DOUBLE_EQ(fit.bounds.minArea, square.area / 4.0);
+  EXPECT_DOUBLE_EQ(fit.bounds.maxArea, square.area * 4.0);
+  EXPECT_DOUBLE_EQ(fit.bounds.minWidth, square.width / 2.0);
+  EXPECT_DOUBLE_EQ(fit.bounds.maxWidth, square.width * 2.0);
+  EXPECT_EQ(fit.bounds.minElongation, 0.0) << "below 1 it would drop nothing";
+  EXPECT_DOUBLE_EQ(fit.bounds.maxElongation, square.elongation * 2.0);
+  // On a new image: a square twice as large is kept, a block and a thin bar are not.
+  cv::Mat next = cv::Mat::zeros(60, 80, CV_8UC1);
+  next(cv::Rect(2, 2, 12, 12)).setTo(255);    // area 144: kept
+  next(cv::Rect(30, 2, 30, 30)).setTo(255);   // area 900, width 30: dropped
+  next(cv::Rect(2, 40, 40, 2)).setTo(255);    // width 2, elongation 20: dropped
+  cv::Mat kept = next.clone();
+  cgprt::keepObjects(kept, fit.bounds);
+  EXPECT_EQ(cv::countNonZero(kept), 144);
+  EXPECT_EQ(cv::countNonZero(kept(cv::Rect(2, 2, 12, 12))), 144);
+
+  // A margin is not set where it would lower the training MCC: a large true block among the
+  // squares is "mostly object" too, so the range spans it and it stays.
+  cv::Mat truth2 = truth.clone();
+  truth2(cv::Rect(30, 25, 40, 30)).setTo(255);
+  ObjectLearner withBlock;
+  withBlock.add(truth2, truth2);
+  const ObjectFit fit2 = withBlock.learn(2.0);
+  EXPECT_TRUE(sameConfusion(fit2.before, fit2.after));
+  EXPECT_EQ(fit2.after.fn, 0);
+  EXPECT_GE(fit2.bounds.maxArea, 1200.0 * 4.0);
+  EXPECT_DOUBLE_EQ(fit2.bounds.minWidth, square.width / 2.0);
+  // A component that is less than half object does not widen the range, and a margin that
+  // would drop it (and its object pixels) is refused: the training MCC never falls.
+  cv::Mat predicted = truth.clone(), truth3 = truth.clone();
+  predicted(cv::Rect(30, 25, 40, 30)).setTo(255);
+  truth3(cv::Rect(30, 25, 19, 30)).setTo(255);  // 570 of its 1,200 pixels are object
+  ObjectLearner half;
+  half.add(predicted, truth3);
+  const ObjectFit fit3 = half.learn(2.0);
+  EXPECT_TRUE(sameConfusion(fit3.before, fit3.after));
+  EXPECT_EQ(fit3.bounds.maxArea, cgprt::ObjectBounds::kNone);
+  EXPECT_EQ(fit3.bounds.maxWidth, cgprt::ObjectBounds::kNone);
+  EXPECT_DOUBLE_EQ(fit3.bounds.minArea, square.area / 4.0) << "the margins that cost nothing stay";
 }
 
 // "shape" changes nothing in the search; it learns the final filter's object filter on the
@@ -2089,12 +2148,18 @@ TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
   EXPECT_TRUE(sameConfusion(shaped.summary.train.confusion, train.confusion));
   EXPECT_GT(train.mcc, plain.summary.train.mcc);
   EXPECT_GT(validation.mcc, plain.summary.validation.mcc);
-  EXPECT_EQ(learnObjects(plain.summary.best, d.train).bounds, row.genome.objects);
+  EXPECT_EQ(learnObjects(plain.summary.best, d.train, p.objectMargin).bounds, row.genome.objects);
   // The same final filter, object filter included, on 1 and 3 threads and after a resume.
   EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
   // Stored settings without the setting read as the paper's "off".
   EXPECT_EQ(nlohmann::json::parse(toJson(p)).at("objects"), "shape");
   EXPECT_EQ(storedWithout(p, "objects").objects, "off");
+  // ... and without the margin as none (their bounds were only those that raised the MCC).
+  EXPECT_EQ(p.objectMargin, 2.0);
+  EXPECT_EQ(storedWithout(p, "objectMargin").objectMargin, 0.0);
+  p.objectMargin = 0.5;
+  EXPECT_EQ(Evolution::create(p, d).message(), "objectMargin 0.500000 is below 1 (0 = no margin)");
+  p.objectMargin = 2.0;
   p.objects = "blobs";
   EXPECT_EQ(Evolution::create(p, d).message(), "objects 'blobs' is not one of shape, off");
 }
@@ -2115,7 +2180,7 @@ TEST(Objects, TheVoteGetsItsOwnFilterButNotOnFolds) {
   EXPECT_TRUE(vote.objects.active());
   Genome plainVote = vote;
   plainVote.objects = {};
-  EXPECT_EQ(learnObjects(plainVote, d.train).bounds, vote.objects);
+  EXPECT_EQ(learnObjects(plainVote, d.train, p.objectMargin).bounds, vote.objects);
   EXPECT_EQ(log.summary.finalRows[0].validation.mcc, scoreMasks(vote, d.validation).mcc);
   // A vote cannot hold its members' own filters.
   EXPECT_EQ(voteGenome({vote}).message(), "member 0 has an object filter, which a vote cannot hold");

@@ -59,6 +59,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   if (!j.contains("groupData")) p.groupData = "shared";
   // ... and their final filters kept every component.
   if (!j.contains("objects")) p.objects = "off";
+  // ... and their object filters set only the bounds that raised the training MCC.
+  if (!j.contains("objectMargin")) p.objectMargin = 0.0;
   return p;
 }
 

@@ -94,6 +94,8 @@ Result<void> checkParams(const EvolveParams& p) {
   HANDEYE_TRY(r, checkSettings(p));
   if (!std::isfinite(p.maxSeconds)) return fail("maxSeconds must be finite");
   if (!std::isfinite(p.targetFitness)) return fail("targetFitness must be finite");
+  if (p.objectMargin > 0.0 && p.objectMargin < 1.0)
+    return fail("objectMargin " + std::to_string(p.objectMargin) + " is below 1 (0 = no margin)");
   return success();
 }
 
@@ -559,7 +561,7 @@ class EvolutionImpl final : public Evolution {
   /// vote's row, or a new one), scored on its filtered masks.
   Result<void> addObjects(Summary& summary) const {
     try {
-      const ObjectFit fit = learnObjects(summary.best, m_voteTrain);
+      const ObjectFit fit = learnObjects(summary.best, m_voteTrain, m_params.objectMargin);
       if (!fit.bounds.active()) return success();
       NewBest nb;
       if (!summary.finalRows.empty()) {

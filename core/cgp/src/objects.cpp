@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace handeye::cgp {
 
@@ -11,6 +12,9 @@ namespace {
 
 constexpr int kFeatures = 3;
 constexpr std::size_t kMaxCuts = 512;
+/// The smallest area, width and elongation a component can have (one pixel: area 1, width 2;
+/// every shape: elongation 1).
+constexpr std::array<double, kFeatures> kSmallest{1.0, 2.0, 1.0};
 
 double feature(const cgprt::ObjectShape& s, int f) {
   return f == 0 ? s.area : f == 1 ? s.width : s.elongation;
@@ -54,18 +58,19 @@ void ObjectLearner::add(const cv::Mat& predicted, const cv::Mat& truth) {
   }
 }
 
-ObjectFit ObjectLearner::learn() const {
-  auto confusionOf = [&](const cgprt::ObjectBounds& b) {
-    imaging::Confusion c;
-    for (const Part& p : m_parts)
-      if (b.keeps(p.shape)) {
-        c.tp += p.tp;
-        c.fp += p.fp;
-      }
-    c.fn = m_positives - c.tp;
-    c.tn = m_negatives - c.fp;
-    return c;
-  };
+imaging::Confusion ObjectLearner::confusionOf(const cgprt::ObjectBounds& b) const {
+  imaging::Confusion c;
+  for (const Part& p : m_parts)
+    if (b.keeps(p.shape)) {
+      c.tp += p.tp;
+      c.fp += p.fp;
+    }
+  c.fn = m_positives - c.tp;
+  c.tn = m_negatives - c.fp;
+  return c;
+}
+
+ObjectFit ObjectLearner::learn(double margin) const {
   ObjectFit fit;
   fit.before = confusionOf(fit.bounds);
   fit.after = fit.before;
@@ -138,7 +143,46 @@ ObjectFit ObjectLearner::learn() const {
       fit.after = c;
     }
   } while (std::next_permutation(order.begin(), order.end()));
+  if (margin >= 1.0) addMargins(fit, margin);
   return fit;
+}
+
+void ObjectLearner::addMargins(ObjectFit& fit, double margin) const {
+  // The range of each feature over the components the bounds keep that are mostly object.
+  std::array<double, kFeatures> low, high;
+  low.fill(std::numeric_limits<double>::infinity());
+  high.fill(-std::numeric_limits<double>::infinity());
+  bool any = false;
+  for (const Part& p : m_parts)
+    if (p.tp > p.fp && fit.bounds.keeps(p.shape)) {
+      any = true;
+      for (int f = 0; f < kFeatures; ++f) {
+        low[f] = std::min(low[f], feature(p.shape, f));
+        high[f] = std::max(high[f], feature(p.shape, f));
+      }
+    }
+  if (!any) return;
+  double mcc = imaging::mcc(fit.after);
+  // Each bound in turn, kept only when the training MCC does not fall (it drops nothing, or
+  // only what is mostly background).
+  auto tryBound = [&](double& bound, double value, bool lower) {
+    if (lower ? value <= bound : value >= bound) return;
+    const double old = bound;
+    bound = value;
+    const imaging::Confusion c = confusionOf(fit.bounds);
+    if (imaging::mcc(c) >= mcc - 1e-12) {
+      mcc = std::max(mcc, imaging::mcc(c));
+      fit.after = c;
+    } else {
+      bound = old;
+    }
+  };
+  for (int f = 0; f < kFeatures; ++f) {
+    const double factor = f == 0 ? margin * margin : margin;  // area grows with the square of size
+    // A lower bound at or below the smallest value any component has would drop nothing.
+    if (low[f] / factor > kSmallest[f]) tryBound(lowBound(fit.bounds, f), low[f] / factor, true);
+    tryBound(highBound(fit.bounds, f), high[f] * factor, false);
+  }
 }
 
 std::string describeObjects(const cgprt::ObjectBounds& b) {
@@ -164,12 +208,12 @@ std::string describeObjects(const cgprt::ObjectBounds& b) {
   return s;
 }
 
-ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples) {
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin) {
   Genome plain = g;
   plain.objects = cgprt::ObjectBounds{};
   ObjectLearner learner;
   for (const Sample& s : samples) learner.add(thresholdOutput(plain, runFilter(plain, s.inputs)), s.mask);
-  return learner.learn();
+  return learner.learn(margin);
 }
 
 Score scoreMasks(const Genome& g, const std::vector<Sample>& samples) {

@@ -73,6 +73,9 @@ const std::vector<Setting>& settings() {
        "shape: the final filter keeps only the connected components whose area, width and "
        "elongation lie in intervals learnt on the training images (not with --group-data folds); "
        "off: every component", "off"},
+      {"objectMargin", "object-margin", "Object margin", &P::objectMargin, 0, 1000, {},
+       "where the training images leave a side of an object filter's interval open, it closes "
+       "this factor beyond the objects kept (the area: its square); 0 = open", ""},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

@@ -107,6 +107,14 @@ struct EvolveParams {
   /// would then score images the filter was learnt on). "off" (the paper): every component is
   /// foreground. Runs stored before this setting existed read as "off".
   std::string objects = "shape";
+  /// The object filter's margin (ObjectLearner::learn): a side of an interval the training
+  /// images leave open is closed this factor beyond the range of the objects the filter keeps
+  /// (the area: the factor squared), where that costs no training MCC; 0 leaves it open.
+  /// 0 or at least 1. bench/segmentation (the same 12 runs' final filters, 120 s, seeds 1-3):
+  /// 2 raises colour-part's mean test MCC from 0.518 to 0.702 (the backgrounds of the part's
+  /// hue that the training images lack are thinner or larger than any pad) and leaves the other
+  /// tasks as they were (thin-parts +0.0001). Runs stored before this setting existed read as 0.
+  double objectMargin = 2.0;
 };
 
 /// The island number of the stored row that holds a run's final filter when it is no new best:

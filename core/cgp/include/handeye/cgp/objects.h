@@ -35,9 +35,18 @@ class ObjectLearner {
   /// feature), until no feature raises the MCC, from each of the six feature orders; the best
   /// end wins. A bound lies halfway (geometrically) between the last kept and the first dropped
   /// value, so that new images' components a little outside the labelled ones' range keep their
-  /// side. Bounds that do not raise the MCC are not set: a filter that gains nothing stays
-  /// inactive.
-  ObjectFit learn() const;
+  /// side.
+  ///
+  /// `margin` (EvolveParams::objectMargin; 0: none) bounds the sides the training images leave
+  /// open: the components kept that are mostly object span some range of each feature; a bound
+  /// a factor `margin` beyond that range (`margin` squared for the area, which grows with the
+  /// square of the size) is set where it lowers the training MCC by nothing (it drops nothing,
+  /// or only components that are mostly background), and where it is tighter than the bound
+  /// found above. New images' components far larger, wider, thinner or longer than any object
+  /// the filter kept are then dropped, where the training images had no such component to
+  /// learn from. Without a margin, bounds that do not raise the MCC are not set: a filter that
+  /// gains nothing stays inactive.
+  ObjectFit learn(double margin) const;
   std::size_t components() const { return m_parts.size(); }
 
  private:
@@ -45,6 +54,11 @@ class ObjectLearner {
     cgprt::ObjectShape shape;
     std::int64_t tp = 0, fp = 0;  ///< its pixels that are foreground / background in truth
   };
+  /// The pooled confusion of the masks added with the components `b` drops cleared.
+  imaging::Confusion confusionOf(const cgprt::ObjectBounds& b) const;
+  /// learn()'s margins, added to `fit` (its bounds and `after`).
+  void addMargins(ObjectFit& fit, double margin) const;
+
   std::vector<Part> m_parts;
   std::int64_t m_positives = 0, m_negatives = 0;  ///< truth pixels of every mask added
 };
@@ -55,8 +69,8 @@ class ObjectLearner {
 std::string describeObjects(const cgprt::ObjectBounds& b);
 
 /// learnObjects of a final filter's masks (runFilter, thresholdOutput with its threshold and
-/// inversion, without its own object filter) on `samples`.
-ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples);
+/// inversion, without its own object filter) on `samples`; `margin` as ObjectLearner::learn.
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin);
 
 /// A genome scored on its masks as they are (runFilter, thresholdOutput with its inversion and
 /// object filter; never inverted again): the pooled confusion of `samples`, its MCC (negative
