@@ -373,17 +373,22 @@ int score(const fs::path& truthDir, const fs::path& predDir) {
   return 0;
 }
 
-// The object filter handeye's final filters get (handeye::cgp::ObjectLearner), learnt on the
-// masks of PRED_DIR that have a truth of the same name in TRUTH_DIR (the training images), with
-// the given margin, then applied to TEST_PRED_DIR's masks (against TEST_TRUTH_DIR): prints the
-// training MCC before and after, the test MCC before and after, and the bounds. Any tool's
-// masks can be measured with it.
+// The object filter handeye's final filters get (handeye::cgp::ObjectLearner, GrowthLearner),
+// learnt on the masks of PRED_DIR that have a truth of the same name in TRUTH_DIR (the training
+// images) with the given margin and growth (by default the engine's: 2 and 2), then applied to
+// TEST_PRED_DIR's masks (against TEST_TRUTH_DIR): prints the training MCC before and after, the
+// test MCC before and after, and the filter. Any tool's masks can be measured with it.
 int objects(const fs::path& truthDir, const fs::path& predDir, const fs::path& testTruthDir,
-            const fs::path& testPredDir, const std::string& marginText) {
+            const fs::path& testPredDir, const std::string& marginText, const std::string& growthText) {
   char* end = nullptr;
   const double margin = std::strtod(marginText.c_str(), &end);
   if (end == marginText.c_str() || *end != '\0' || !(margin == 0.0 || margin >= 1.0)) {
     std::fprintf(stderr, "error: margin '%s' is not 0 or a number of at least 1\n", marginText.c_str());
+    return 2;
+  }
+  const long growth = std::strtol(growthText.c_str(), &end, 10);
+  if (end == growthText.c_str() || *end != '\0' || growth < 0 || growth > 16) {
+    std::fprintf(stderr, "error: growth '%s' is not an integer in [0, 16]\n", growthText.c_str());
     return 2;
   }
   // Calls f(prediction, truth) for each mask of predDir with a truth in truthDir; false when
@@ -407,7 +412,12 @@ int objects(const fs::path& truthDir, const fs::path& predDir, const fs::path& t
   };
   handeye::cgp::ObjectLearner learner;
   if (!each(truthDir, predDir, [&](const cv::Mat& p, const cv::Mat& t) { learner.add(p, t); })) return 1;
-  const handeye::cgp::ObjectFit fit = learner.learn(margin);
+  handeye::cgp::ObjectFit fit = learner.learn(margin);
+  if (growth > 0) {
+    handeye::cgp::GrowthLearner grower(fit.bounds, growth);
+    if (!each(truthDir, predDir, [&](const cv::Mat& p, const cv::Mat& t) { grower.add(p, t); })) return 1;
+    fit = grower.choose(fit);
+  }
   Confusion before, after;
   if (!each(testTruthDir, testPredDir, [&](cv::Mat p, const cv::Mat& t) {
         before.add(p, t);
@@ -555,9 +565,13 @@ int baseline(const fs::path& dir) {
   }
   // The same object filter handeye's final filters get (EvolveParams::objects "shape"), learnt
   // on the forest's training masks, so that the peer has every step handeye has.
+  const handeye::cgp::EvolveParams defaults;
   handeye::cgp::ObjectLearner learner;
   for (const auto& [v, m] : trainVotes) learner.add(v > cut, m);
-  const cgprt::ObjectBounds objects = learner.learn(handeye::cgp::EvolveParams{}.objectMargin).bounds;
+  const handeye::cgp::ObjectFit shapes = learner.learn(defaults.objectMargin);
+  handeye::cgp::GrowthLearner growth(shapes.bounds, defaults.objectGrowth);
+  for (const auto& [v, m] : trainVotes) growth.add(v > cut, m);
+  const cgprt::ObjectBounds objects = growth.choose(shapes).bounds;
   auto filtered = [&](const cv::Mat& mask) {
     cv::Mat out = mask.clone();
     cgprt::keepObjects(out, objects);
@@ -592,8 +606,13 @@ int main(int argc, char** argv) {
     if (cmd == "generate" && argc == 4) return generate(argv[2], argv[3]);
     if (cmd == "score" && argc == 4) return score(argv[2], argv[3]);
     if (cmd == "baseline" && argc == 3) return baseline(argv[2]);
-    if (cmd == "objects" && (argc == 6 || argc == 7))
-      return objects(argv[2], argv[3], argv[4], argv[5], argc == 7 ? argv[6] : "2");
+    if (cmd == "objects" && argc >= 6 && argc <= 8) {
+      const handeye::cgp::EvolveParams defaults;
+      char margin[32];
+      std::snprintf(margin, sizeof margin, "%g", defaults.objectMargin);
+      return objects(argv[2], argv[3], argv[4], argv[5], argc >= 7 ? argv[6] : margin,
+                     argc == 8 ? argv[7] : std::to_string(defaults.objectGrowth));
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s: %s\n", argc > 2 ? argv[2] : "handeye_segbench", e.what());
     return 1;
@@ -601,6 +620,6 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "usage: handeye_segbench generate PHOTO_DIR OUT_DIR | baseline TASK_DIR | "
                "score TRUTH_DIR PRED_DIR |\n"
-               "       objects TRAIN_TRUTH_DIR TRAIN_PRED_DIR TEST_TRUTH_DIR TEST_PRED_DIR [MARGIN]\n");
+               "       objects TRAIN_TRUTH_DIR TRAIN_PRED_DIR TEST_TRUTH_DIR TEST_PRED_DIR [MARGIN [GROWTH]]\n");
   return 2;
 }

@@ -2119,6 +2119,53 @@ TEST(Objects, MarginsCloseTheSidesTheTrainingImagesLeaveOpen) {
   EXPECT_DOUBLE_EQ(fit3.bounds.minArea, square.area / 4.0) << "the margins that cost nothing stay";
 }
 
+// The growth: masks that stop a pixel short of their objects' edges grow by one; masks a pixel
+// too large shrink by one; exact masks stay; the counts match the masks' own confusion.
+TEST(Objects, GrowthCorrectsMasksThatStopShortOfTheEdges) {
+  cv::Mat truth = cv::Mat::zeros(60, 80, CV_8UC1);
+  cv::circle(truth, {20, 20}, 8, cv::Scalar(255), cv::FILLED);
+  cv::circle(truth, {55, 35}, 11, cv::Scalar(255), cv::FILLED);
+  const cv::Mat cross = cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3));
+  cv::Mat small, large;
+  cv::erode(truth, small, cross);
+  cv::dilate(truth, large, cross);
+  auto chosen = [&](const cv::Mat& predicted, int maxGrow) {
+    ObjectLearner learner;
+    learner.add(predicted, truth);
+    GrowthLearner growth(learner.learn(0.0).bounds, maxGrow);
+    growth.add(predicted, truth);
+    return growth.choose(learner.learn(0.0));
+  };
+  const ObjectFit up = chosen(small, 2);
+  EXPECT_EQ(up.bounds.grow, 1);
+  EXPECT_EQ(up.after.fp + up.after.fn, 0) << "an eroded disc dilated by the same cross is the disc";
+  EXPECT_GT(up.before.fn, 0);
+  const ObjectFit down = chosen(large, 2);
+  EXPECT_EQ(down.bounds.grow, -1);
+  EXPECT_EQ(down.after.fp + down.after.fn, 0);
+  EXPECT_EQ(chosen(truth, 2).bounds.grow, 0);
+  EXPECT_FALSE(chosen(truth, 2).bounds.active());
+  EXPECT_EQ(chosen(small, 0).bounds.grow, 0) << "no candidates but 0";
+  // Two pixels short: the growth of two wins over one.
+  cv::Mat smaller;
+  cv::erode(truth, smaller, cross, cv::Point(-1, -1), 2);
+  EXPECT_EQ(chosen(smaller, 2).bounds.grow, 2);
+  EXPECT_EQ(chosen(smaller, 1).bounds.grow, 1);
+  // keepObjects applies the growth after the bounds; the learner's counts are those masks'.
+  cgprt::ObjectBounds b = up.bounds;
+  cv::Mat applied = small.clone();
+  cgprt::keepObjects(applied, b);
+  EXPECT_TRUE(sameConfusion(imaging::confusion(applied, truth), up.after));
+  EXPECT_EQ(describeObjects(b), "any shape, grown by 1 pixel");
+  b.minArea = 31.5;
+  b.grow = -2;
+  EXPECT_EQ(describeObjects(b), "area >= 31.5, shrunk by 2 pixels");
+  // Erosion does not eat from the image border (outside counts as foreground).
+  cv::Mat full(10, 10, CV_8UC1, cv::Scalar(255));
+  cgprt::growMask(full, -1);
+  EXPECT_EQ(cv::countNonZero(full), 100);
+}
+
 // "shape" changes nothing in the search; it learns the final filter's object filter on the
 // training images, stores it as the run's last row, and scores it on its filtered masks.
 TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
@@ -2148,7 +2195,7 @@ TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
   EXPECT_TRUE(sameConfusion(shaped.summary.train.confusion, train.confusion));
   EXPECT_GT(train.mcc, plain.summary.train.mcc);
   EXPECT_GT(validation.mcc, plain.summary.validation.mcc);
-  EXPECT_EQ(learnObjects(plain.summary.best, d.train, p.objectMargin).bounds, row.genome.objects);
+  EXPECT_EQ(learnObjects(plain.summary.best, d.train, p.objectMargin, p.objectGrowth).bounds, row.genome.objects);
   // The same final filter, object filter included, on 1 and 3 threads and after a resume.
   EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
   // Stored settings without the setting read as the paper's "off".
@@ -2157,6 +2204,8 @@ TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
   // ... and without the margin as none (their bounds were only those that raised the MCC).
   EXPECT_EQ(p.objectMargin, 2.0);
   EXPECT_EQ(storedWithout(p, "objectMargin").objectMargin, 0.0);
+  EXPECT_EQ(p.objectGrowth, 2);
+  EXPECT_EQ(storedWithout(p, "objectGrowth").objectGrowth, 0);
   p.objectMargin = 0.5;
   EXPECT_EQ(Evolution::create(p, d).message(), "objectMargin 0.500000 is below 1 (0 = no margin)");
   p.objectMargin = 2.0;
@@ -2180,7 +2229,7 @@ TEST(Objects, TheVoteGetsItsOwnFilterButNotOnFolds) {
   EXPECT_TRUE(vote.objects.active());
   Genome plainVote = vote;
   plainVote.objects = {};
-  EXPECT_EQ(learnObjects(plainVote, d.train, p.objectMargin).bounds, vote.objects);
+  EXPECT_EQ(learnObjects(plainVote, d.train, p.objectMargin, p.objectGrowth).bounds, vote.objects);
   EXPECT_EQ(log.summary.finalRows[0].validation.mcc, scoreMasks(vote, d.validation).mcc);
   // A vote cannot hold its members' own filters.
   EXPECT_EQ(voteGenome({vote}).message(), "member 0 has an object filter, which a vote cannot hold");

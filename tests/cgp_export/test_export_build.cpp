@@ -243,9 +243,17 @@ TEST(ExportBuild, EnsembleVoteBuildsAndMatchesTheMembersVote) {
   EXPECT_EQ(cv::countNonZero(expected != f->mask), 0);
   EXPECT_LT(cv::countNonZero(f->mask), cv::countNonZero(majority));
   EXPECT_GT(cv::countNonZero(f->mask), 0);
+  // ... and what it keeps grown by a pixel (city-block: a 3x3 cross dilation).
+  shaped.objects.grow = 1;
+  const auto grown = applyFilter(shaped, first, {});
+  ASSERT_TRUE(grown) << grown.message();
+  cv::Mat dilated;
+  cv::dilate(f->mask, dilated, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
+  EXPECT_EQ(cv::countNonZero(dilated != grown->mask), 0);
+  EXPECT_GT(cv::countNonZero(grown->mask), cv::countNonZero(f->mask));
   ExportOptions o;
   o.name = "ensemble-vote";
-  o.source = "vote of three random genomes, with an object filter";
+  o.source = "vote of three random genomes, with an object filter that grows what it keeps";
   // The code states the filter and calls the runtime's keepObjects.
   EXPECT_NE(exportedFilterSource(shaped, o).find("cgprt::keepObjects(mask, kObjects);"), std::string::npos);
   buildAndCompare(shaped, o, "vote");

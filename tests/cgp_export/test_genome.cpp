@@ -285,8 +285,16 @@ TEST(GenomeJson, BadInputsGiveSpecificMessages) {
       {[](nlohmann::json& j) { j["format"] = "handeye-cgp-params"; },
        "genome JSON has format 'handeye-cgp-params', expected 'handeye-cgp-genome'"},
       {[](nlohmann::json& j) { j.erase("format"); }, "genome JSON has no field 'format'"},
-      {[](nlohmann::json& j) { j["version"] = 3; },
-       "genome JSON version 3 is not supported (this handeye reads versions 1 and 2)"},
+      {[](nlohmann::json& j) { j["version"] = 4; },
+       "genome JSON version 4 is not supported (this handeye reads versions 1 to 3)"},
+      {[](nlohmann::json& j) { j["version"] = 0; },
+       "genome JSON version 0 is not supported (this handeye reads versions 1 to 3)"},
+      {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = {{"grow", 1}}; },
+       "genome JSON version 2 has a growing object filter ('objects.grow' needs version 3)"},
+      {[](nlohmann::json& j) { j["version"] = 3; j["objects"] = {{"grow", 1.5}}; },
+       "genome JSON: objects.grow is not an integer"},
+      {[](nlohmann::json& j) { j["version"] = 3; j["objects"] = {{"grow", -17}}; },
+       "genome JSON: objects.grow -17 is outside [-16, 16]"},
       {[](nlohmann::json& j) { j["objects"] = {{"minArea", 4}}; },
        "genome JSON version 1 has an object filter ('objects' needs version 2)"},
       {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = 4; }, "genome JSON: field 'objects' is not an object"},
@@ -335,4 +343,23 @@ TEST(GenomeJson, ObjectFilterRoundTripsAsVersionTwo) {
   const auto none = fromJson(empty.dump());
   ASSERT_TRUE(none) << none.message();
   EXPECT_FALSE(none->objects.active());
+  // Growing or shrinking the kept components makes it version 3 (a reader of version 2 would
+  // otherwise refuse "grow" as an unknown bound); version 3 reads without a grow as well.
+  g.objects.grow = -2;
+  const nlohmann::json grown = nlohmann::json::parse(toJson(g));
+  EXPECT_EQ(grown.at("version"), 3);
+  EXPECT_EQ(grown.at("objects").at("grow"), -2);
+  const auto grownBack = fromJson(grown.dump());
+  ASSERT_TRUE(grownBack) << grownBack.message();
+  EXPECT_EQ(*grownBack, g);
+  Genome onlyGrow = randomGenome(7, 10, 17);
+  onlyGrow.objects.grow = 1;
+  EXPECT_TRUE(onlyGrow.objects.active());
+  EXPECT_FALSE(onlyGrow.objects.dropsComponents());
+  EXPECT_EQ(nlohmann::json::parse(toJson(onlyGrow)).at("objects"), (nlohmann::json{{"grow", 1}}));
+  nlohmann::json v3 = j;
+  v3["version"] = 3;
+  const auto v3back = fromJson(v3.dump());
+  ASSERT_TRUE(v3back) << v3back.message();
+  EXPECT_EQ(v3back->objects.grow, 0);
 }

@@ -1442,8 +1442,23 @@ std::vector<ObjectShape> objectShapes(const cv::Mat& mask8u, cv::Mat& labels) {
   return shapes;
 }
 
+void growMask(cv::Mat& mask8u, int steps) {
+  if (steps == 0 || mask8u.empty()) return;
+  const cv::Mat cross = cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3));
+  // OpenCV's default border for morphology: outside the image never wins the max or the min.
+  if (steps > 0)
+    cv::dilate(mask8u, mask8u, cross, cv::Point(-1, -1), steps);
+  else
+    cv::erode(mask8u, mask8u, cross, cv::Point(-1, -1), -steps);
+}
+
 void keepObjects(cv::Mat& mask8u, const ObjectBounds& bounds) {
-  if (!bounds.active() || mask8u.empty()) return;
+  if (mask8u.empty()) return;
+  if (bounds.dropsComponents()) dropObjects(mask8u, bounds);
+  growMask(mask8u, bounds.grow);
+}
+
+void dropObjects(cv::Mat& mask8u, const ObjectBounds& bounds) {
   cv::Mat labels;
   const std::vector<ObjectShape> shapes = objectShapes(mask8u, labels);
   std::vector<unsigned char> keep(shapes.size() + 1, 0);

@@ -116,11 +116,16 @@ struct ObjectBounds {
   double minArea = 0.0, maxArea = kNone;
   double minWidth = 0.0, maxWidth = kNone;
   double minElongation = 0.0, maxElongation = kNone;
+  /// After the components are kept: the mask grows by this many pixels (city-block: one 3x3
+  /// cross dilation per pixel), or shrinks by -grow (erosion). 0: it stays as kept.
+  int grow = 0;
   /// Whether any bound can drop a component (the defaults cannot).
-  bool active() const {
+  bool dropsComponents() const {
     return minArea > 0.0 || maxArea < kNone || minWidth > 0.0 || maxWidth < kNone || minElongation > 0.0 ||
            maxElongation < kNone;
   }
+  /// Whether the filter changes any mask: it can drop components or it grows or shrinks them.
+  bool active() const { return dropsComponents() || grow != 0; }
   bool keeps(const ObjectShape& s) const {
     return s.area >= minArea && s.area <= maxArea && s.width >= minWidth && s.width <= maxWidth &&
            s.elongation >= minElongation && s.elongation <= maxElongation;
@@ -136,9 +141,16 @@ struct ObjectBounds {
 /// no shapes.
 std::vector<ObjectShape> objectShapes(const cv::Mat& mask8u, cv::Mat& labels);
 
-/// Clears, in place, every component of a 0/255 CV_8UC1 mask whose shape `bounds` does not keep.
-/// Inactive bounds leave the mask as it is.
+/// Clears, in place, every component of a 0/255 CV_8UC1 mask whose shape `bounds` does not keep,
+/// then grows or shrinks what is left by bounds.grow (growMask). Inactive bounds leave the mask
+/// as it is.
 void keepObjects(cv::Mat& mask8u, const ObjectBounds& bounds);
+/// keepObjects without the growth: clears every component whose shape `bounds` does not keep.
+void dropObjects(cv::Mat& mask8u, const ObjectBounds& bounds);
+/// Grows a 0/255 CV_8UC1 mask in place by `steps` pixels in city-block distance (`steps` 3x3
+/// cross dilations), or shrinks it by -steps (erosions; outside the image counts as
+/// foreground, so the border does not erode). 0 leaves it as it is.
+void growMask(cv::Mat& mask8u, int steps);
 
 /// Readable value-returning wrappers used by exported code, e.g.
 /// `cv::Mat node7 = cgprt::fn::gauss(node3, {.p1 = 7, .p2 = -7});`. Each calls the same kernel

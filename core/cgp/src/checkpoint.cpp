@@ -61,6 +61,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   if (!j.contains("objects")) p.objects = "off";
   // ... and their object filters set only the bounds that raised the training MCC.
   if (!j.contains("objectMargin")) p.objectMargin = 0.0;
+  // ... and never grew what they kept.
+  if (!j.contains("objectGrowth")) p.objectGrowth = 0;
   return p;
 }
 

@@ -561,7 +561,7 @@ class EvolutionImpl final : public Evolution {
   /// vote's row, or a new one), scored on its filtered masks.
   Result<void> addObjects(Summary& summary) const {
     try {
-      const ObjectFit fit = learnObjects(summary.best, m_voteTrain, m_params.objectMargin);
+      const ObjectFit fit = learnObjects(summary.best, m_voteTrain, m_params.objectMargin, m_params.objectGrowth);
       if (!fit.bounds.active()) return success();
       NewBest nb;
       if (!summary.finalRows.empty()) {

@@ -109,10 +109,11 @@ std::string objectsDeclaration(const Genome& g) {
   const cgprt::ObjectBounds& b = g.objects;
   std::ostringstream s;
   s << "  /// The object filter: a connected component of the thresholded mask stays foreground\n"
-    << "  /// when its area, width and elongation lie in these closed intervals (cgprt::keepObjects).\n"
+    << "  /// when its area, width and elongation lie in these closed intervals; what is kept then\n"
+    << "  /// grows by the last value in pixels (shrinks when negative; cgprt::keepObjects).\n"
     << "  static constexpr cgprt::ObjectBounds kObjects{" << boundLiteral(b.minArea) << ", "
     << boundLiteral(b.maxArea) << ", " << boundLiteral(b.minWidth) << ", " << boundLiteral(b.maxWidth) << ", "
-    << boundLiteral(b.minElongation) << ", " << boundLiteral(b.maxElongation) << "};\n";
+    << boundLiteral(b.minElongation) << ", " << boundLiteral(b.maxElongation) << ", " << b.grow << "};\n";
   return s.str();
 }
 
@@ -141,7 +142,7 @@ std::string filterHeader(const Genome& g, const ExportOptions& o) {
     << "  /// Returns the CV_32FC1 filter output.\n"
     << "  static cv::Mat run(const std::array<cv::Mat, 7>& in);\n"
     << "  /// 0/255 CV_8UC1 mask of a filter output: output > kThreshold (<= when kInverted)"
-    << (g.objects.active() ? ",\n  /// then the connected components kObjects does not keep are cleared.\n" : ".\n")
+    << (g.objects.active() ? ",\n  /// then the connected components kObjects does not keep are cleared (and what is kept\n  /// grows or shrinks by kObjects.grow pixels).\n" : ".\n")
     << "  static cv::Mat threshold(const cv::Mat& output);\n"
     << "  /// Whole pipeline on an 8-bit grey, BGR or BGRA image: inputs at the working size,\n"
     << "  /// run, threshold. `maskWorking` is at the working size, `mask` at the image's size\n"
@@ -368,7 +369,9 @@ std::string cmakeSource(const ExportOptions& o) {
 std::string objectsReadme(const Genome& g) {
   if (!g.objects.active()) return {};
   return "- object filter: an 8-connected component of the thresholded mask stays foreground only with " +
-         describeObjects(g.objects) + " (area in pixels, width in pixels, elongation >= 1; see filter.h's kObjects)\n";
+         describeObjects(g.objects) +
+         " (area in pixels, width in pixels, elongation >= 1, growth in pixels of city-block distance; see "
+         "filter.h's kObjects)\n";
 }
 
 std::string readmeSource(const Genome& g, const ExportOptions& o) {

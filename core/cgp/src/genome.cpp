@@ -19,6 +19,10 @@ constexpr const char* kFormatTag = "handeye-cgp-genome";
 constexpr int kFormatVersion = 1;
 /// The version of a genome with an active object filter (the "objects" field).
 constexpr int kObjectsVersion = 2;
+/// The version of a genome whose object filter grows or shrinks the mask ("objects"."grow").
+constexpr int kGrowVersion = 3;
+/// The largest |ObjectBounds::grow| a genome may hold.
+constexpr int kMaxGrow = 16;
 
 // The object bounds as JSON keys, in the order written.
 constexpr std::array<std::pair<const char*, double cgprt::ObjectBounds::*>, 6> kBounds{{
@@ -165,6 +169,9 @@ Result<void> validate(const Genome& g) {
     if (a > b)
       return fail(std::string("objects: ") + loName + " " + shortText(a) + " is above " + hiName + " " + shortText(b));
   }
+  if (g.objects.grow < -kMaxGrow || g.objects.grow > kMaxGrow)
+    return fail("objects: grow " + std::to_string(g.objects.grow) + " is outside [" + std::to_string(-kMaxGrow) + ", " +
+                std::to_string(kMaxGrow) + "]");
   return success();
 }
 
@@ -182,7 +189,7 @@ std::string toJson(const Genome& g) {
   }
   const bool objects = g.objects.active();
   nlohmann::json j = {{"format", kFormatTag},
-                      {"version", objects ? kObjectsVersion : kFormatVersion},
+                      {"version", g.objects.grow != 0 ? kGrowVersion : objects ? kObjectsVersion : kFormatVersion},
                       {"threshold", g.threshold},
                       {"inverted", g.inverted},
                       {"nodes", std::move(nodes)}};
@@ -191,6 +198,7 @@ std::string toJson(const Genome& g) {
     const cgprt::ObjectBounds none;
     for (const auto& [key, field] : kBounds)
       if (g.objects.*field != none.*field) o[key] = g.objects.*field;
+    if (g.objects.grow != 0) o["grow"] = g.objects.grow;
     j["objects"] = std::move(o);
   }
   return j.dump();
@@ -212,10 +220,10 @@ Result<Genome> fromJson(const std::string& json) {
                 "', expected '" + kFormatTag + "'");
   auto version = j.find("version");
   if (version == j.end()) return fail("genome JSON has no field 'version'");
-  if (!version->is_number_integer() ||
-      (version->get<long long>() != kFormatVersion && version->get<long long>() != kObjectsVersion))
+  if (!version->is_number_integer() || version->get<long long>() < kFormatVersion ||
+      version->get<long long>() > kGrowVersion)
     return fail("genome JSON version " + version->dump() + " is not supported (this handeye reads versions " +
-                std::to_string(kFormatVersion) + " and " + std::to_string(kObjectsVersion) + ")");
+                std::to_string(kFormatVersion) + " to " + std::to_string(kGrowVersion) + ")");
 
   Genome g;
   auto threshold = j.find("threshold");
@@ -232,6 +240,18 @@ Result<Genome> fromJson(const std::string& json) {
                   std::to_string(kObjectsVersion) + ")");
     if (!objects->is_object()) return fail("genome JSON: field 'objects' is not an object");
     for (const auto& [key, value] : objects->items()) {
+      if (key == "grow") {
+        if (version->get<long long>() < kGrowVersion)
+          return fail("genome JSON version " + version->dump() + " has a growing object filter ('objects.grow' needs version " +
+                      std::to_string(kGrowVersion) + ")");
+        if (!value.is_number_integer()) return fail("genome JSON: objects.grow is not an integer");
+        const long long v = value.get<long long>();
+        if (v < -kMaxGrow || v > kMaxGrow)
+          return fail("genome JSON: objects.grow " + std::to_string(v) + " is outside [" + std::to_string(-kMaxGrow) +
+                      ", " + std::to_string(kMaxGrow) + "]");
+        g.objects.grow = static_cast<int>(v);
+        continue;
+      }
       const auto bound = std::find_if(kBounds.begin(), kBounds.end(), [&](const auto& b) { return key == b.first; });
       if (bound == kBounds.end()) return fail("genome JSON: objects has unknown bound '" + key + "'");
       if (!value.is_number()) return fail("genome JSON: objects." + key + " is not a number");

@@ -185,6 +185,36 @@ void ObjectLearner::addMargins(ObjectFit& fit, double margin) const {
   }
 }
 
+GrowthLearner::GrowthLearner(const cgprt::ObjectBounds& bounds, int maxGrow) : m_bounds(bounds) {
+  m_bounds.grow = 0;
+  m_grows.push_back(0);
+  for (int k = 1; k <= maxGrow; ++k) {
+    m_grows.push_back(k);
+    m_grows.push_back(-k);
+  }
+  m_counts.resize(m_grows.size());
+}
+
+void GrowthLearner::add(const cv::Mat& predicted, const cv::Mat& truth) {
+  CV_Assert(predicted.type() == CV_8UC1 && truth.type() == CV_8UC1 && predicted.size() == truth.size());
+  cv::Mat kept = predicted.clone();
+  cgprt::keepObjects(kept, m_bounds);
+  for (std::size_t k = 0; k < m_grows.size(); ++k) {
+    cv::Mat grown = kept.clone();
+    cgprt::growMask(grown, m_grows[k]);
+    m_counts[k] += imaging::confusion(grown, truth);
+  }
+}
+
+ObjectFit GrowthLearner::choose(ObjectFit fit) const {
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < m_grows.size(); ++k)
+    if (imaging::mcc(m_counts[k]) > imaging::mcc(m_counts[best]) + 1e-12) best = k;
+  fit.bounds.grow = m_grows[best];
+  fit.after = m_counts[best];
+  return fit;
+}
+
 std::string describeObjects(const cgprt::ObjectBounds& b) {
   if (!b.active()) return "every component";
   auto number = [](double v) {
@@ -205,15 +235,24 @@ std::string describeObjects(const cgprt::ObjectBounds& b) {
   add("area", b.minArea, b.maxArea);
   add("width", b.minWidth, b.maxWidth);
   add("elongation", b.minElongation, b.maxElongation);
+  if (b.grow != 0) {
+    const int n = b.grow > 0 ? b.grow : -b.grow;
+    s += (s.empty() ? "any shape" : "") + std::string(b.grow > 0 ? ", grown by " : ", shrunk by ") +
+         std::to_string(n) + (n == 1 ? " pixel" : " pixels");
+  }
   return s;
 }
 
-ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin) {
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin, int maxGrow) {
   Genome plain = g;
   plain.objects = cgprt::ObjectBounds{};
   ObjectLearner learner;
   for (const Sample& s : samples) learner.add(thresholdOutput(plain, runFilter(plain, s.inputs)), s.mask);
-  return learner.learn(margin);
+  const ObjectFit fit = learner.learn(margin);
+  if (maxGrow <= 0) return fit;
+  GrowthLearner growth(fit.bounds, maxGrow);
+  for (const Sample& s : samples) growth.add(thresholdOutput(plain, runFilter(plain, s.inputs)), s.mask);
+  return growth.choose(fit);
 }
 
 Score scoreMasks(const Genome& g, const std::vector<Sample>& samples) {

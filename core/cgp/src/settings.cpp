@@ -76,6 +76,9 @@ const std::vector<Setting>& settings() {
       {"objectMargin", "object-margin", "Object margin", &P::objectMargin, 0, 1000, {},
        "where the training images leave a side of an object filter's interval open, it closes "
        "this factor beyond the objects kept (the area: its square); 0 = open", ""},
+      {"objectGrowth", "object-growth", "Object growth", &P::objectGrowth, 0, 16, {},
+       "the object filter then grows or shrinks what it keeps by up to this many pixels, the "
+       "growth with the best training MCC (0 = never)", ""},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

@@ -116,6 +116,12 @@ struct EvolveParams {
   /// hue that the training images lack are thinner or larger than any pad) and leaves the other
   /// tasks as they were (thin-parts +0.0001). Runs stored before this setting existed read as 0.
   double objectMargin = 2.0;
+  /// The object filter's growth (GrowthLearner, ObjectBounds::grow): what it keeps then grows
+  /// or shrinks by the number of pixels in [-objectGrowth, objectGrowth] with the best training
+  /// MCC (0 unless one raises it); 0 never grows. A majority vote is smaller than its members
+  /// where they disagree on a boundary; a filter that stops short of its objects' edges is
+  /// corrected here. Runs stored before this setting existed read as 0.
+  int objectGrowth = 2;
 };
 
 /// The island number of the stored row that holds a run's final filter when it is no new best:

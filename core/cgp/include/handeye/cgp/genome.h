@@ -76,20 +76,24 @@ std::string functionName(int index);
 /// max may be infinite, a min not). Message names the node and gene, e.g.
 /// "node 3: p1 = 40 is outside [-16, 16]", "node 0: con1 = 0 is outside [1, 57]",
 /// "node 5: p0 is not finite", "threshold is not finite", "the genome has no nodes",
-/// "objects: minArea 40 is above maxArea 20", "objects: minWidth is negative or not finite".
+/// "objects: minArea 40 is above maxArea 20", "objects: minWidth is negative or not finite",
+/// "objects: grow 20 is outside [-16, 16]".
 Result<void> validate(const Genome& g);
 
 /// Serialises to JSON with function *names* (not indices): {"format":"handeye-cgp-genome",
 /// "version":1,"threshold":..,"inverted":..,"nodes":[{"f":"gauss","c0":1,"c1":3,"p0":..,
 /// "p1":..,"p2":..,"gf":..,"go":..},...]}. A genome with an active object filter is version 2
 /// and adds "objects":{"minArea":..,"maxElongation":..} with its bounds that drop anything (so
-/// a reader of version 1 refuses it instead of ignoring the filter).
+/// a reader of version 1 refuses it instead of ignoring the filter); one whose object filter
+/// grows or shrinks the mask is version 3 and adds "grow" there.
 std::string toJson(const Genome& g);
 /// Parses and validates. Errors: "genome JSON is truncated or malformed: <parser message>",
 /// "genome JSON is not an object", "genome JSON has format 'x', expected 'handeye-cgp-genome'",
-/// "genome JSON version 3 is not supported (this handeye reads versions 1 and 2)", "genome
+/// "genome JSON version 4 is not supported (this handeye reads versions 1 to 3)", "genome
 /// JSON: field 'objects' is not an object", "genome JSON: objects has unknown bound 'minFoo'",
-/// "genome JSON: objects.minArea is not a number", "genome JSON has no
+/// "genome JSON: objects.minArea is not a number", "genome JSON version 2 has a growing object
+/// filter ('objects.grow' needs version 3)", "genome JSON: objects.grow is not an integer",
+/// "genome JSON has no
 /// field 'nodes'", "node 2 has no field 'p1'", "node 2: field 'p1' is not an integer",
 /// "node 7 has unknown function 'foo'", and validate()'s messages for out-of-range genes.
 Result<Genome> fromJson(const std::string& json);

@@ -63,14 +63,33 @@ class ObjectLearner {
   std::int64_t m_positives = 0, m_negatives = 0;  ///< truth pixels of every mask added
 };
 
+/// Chooses ObjectBounds::grow for bounds learnt by ObjectLearner: of the growths 0, 1, -1, 2,
+/// -2 ... up to +-maxGrow pixels (cgprt::growMask), the first with the largest pooled MCC of
+/// the masks through the bounds; every candidate is counted as the masks are added, so nothing
+/// is kept but the counts. A growth is chosen only when it raises the MCC.
+class GrowthLearner {
+ public:
+  GrowthLearner(const cgprt::ObjectBounds& bounds, int maxGrow);
+  /// Adds one predicted 0/255 mask and its truth (CV_8UC1, non-zero = foreground, same size).
+  void add(const cv::Mat& predicted, const cv::Mat& truth);
+  /// `fit` (the bounds given to the constructor) with the chosen growth and its confusion.
+  ObjectFit choose(ObjectFit fit) const;
+
+ private:
+  cgprt::ObjectBounds m_bounds;
+  std::vector<int> m_grows;                   ///< the candidates, 0 first
+  std::vector<imaging::Confusion> m_counts;  ///< per candidate, pooled
+};
+
 /// The bounds as a user reads them, e.g. "area >= 31.5, elongation <= 1.97", "width 2.5-14",
-/// "area <= 3130" (3 significant digits, whole numbers from 100);
-/// "every component" when inactive.
+/// "area <= 3130" (3 significant digits, whole numbers from 100), "area >= 31.5, grown by 1
+/// pixel", "any shape, shrunk by 2 pixels"; "every component" when inactive.
 std::string describeObjects(const cgprt::ObjectBounds& b);
 
 /// learnObjects of a final filter's masks (runFilter, thresholdOutput with its threshold and
-/// inversion, without its own object filter) on `samples`; `margin` as ObjectLearner::learn.
-ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin);
+/// inversion, without its own object filter) on `samples`; `margin` as ObjectLearner::learn;
+/// then, when maxGrow > 0, GrowthLearner on the same masks (computed again: only counts are kept).
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin, int maxGrow);
 
 /// A genome scored on its masks as they are (runFilter, thresholdOutput with its inversion and
 /// object filter; never inverted again): the pooled confusion of `samples`, its MCC (negative
