@@ -368,10 +368,9 @@ std::string cmakeSource(const ExportOptions& o) {
 // The README's line on the object filter, or nothing.
 std::string objectsReadme(const Genome& g) {
   if (!g.objects.active()) return {};
-  return "- object filter: an 8-connected component of the thresholded mask stays foreground only with " +
-         describeObjects(g.objects) +
-         " (area in pixels, width in pixels, elongation >= 1, growth in pixels of city-block distance; see "
-         "filter.h's kObjects)\n";
+  return "- object filter: keeps the 8-connected components of the thresholded mask with " + describeObjects(g.objects) +
+         " (area and width in pixels, elongation >= 1, growth in pixels of city-block distance; see filter.h's "
+         "kObjects)\n";
 }
 
 std::string readmeSource(const Genome& g, const ExportOptions& o) {
