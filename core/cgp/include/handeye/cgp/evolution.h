@@ -103,8 +103,8 @@ struct EvolveParams {
   /// training MCC (learnObjects(), on the images it trained on) drop the other components, and
   /// the final filter with them is stored as the run's last row (island kEnsembleIsland), its
   /// training and validation scores those of the filtered masks (objectMargin closes the sides
-  /// the training images leave open); bounds that change nothing leave the final filter as it
-  /// was. Not with groupData "folds" (the vote's out-of-fold validation
+  /// the training images leave open; objectGrowth then grows or shrinks what is kept); a filter
+  /// that can change no mask leaves the final filter as it was. Not with groupData "folds" (the vote's out-of-fold validation
   /// would then score images the filter was learnt on). "off" (the paper): every component is
   /// foreground. Runs stored before this setting existed read as "off".
   std::string objects = "shape";
