@@ -2207,7 +2207,7 @@ TEST(Objects, FinalFilterKeepsTheShapesItsTrainingImagesSupport) {
   EXPECT_EQ(p.objectGrowth, 2);
   EXPECT_EQ(storedWithout(p, "objectGrowth").objectGrowth, 0);
   p.objectMargin = 0.5;
-  EXPECT_EQ(Evolution::create(p, d).message(), "objectMargin 0.500000 is below 1 (0 = no margin)");
+  EXPECT_EQ(Evolution::create(p, d).message(), "objectMargin 0.5 is below 1 (0 = no margin)");
   p.objectMargin = 2.0;
   p.objects = "blobs";
   EXPECT_EQ(Evolution::create(p, d).message(), "objects 'blobs' is not one of shape, off");

@@ -295,6 +295,8 @@ TEST(GenomeJson, BadInputsGiveSpecificMessages) {
        "genome JSON: objects.grow is not an integer"},
       {[](nlohmann::json& j) { j["version"] = 3; j["objects"] = {{"grow", -17}}; },
        "genome JSON: objects.grow -17 is outside [-16, 16]"},
+      {[](nlohmann::json& j) { j["version"] = 3; j["objects"] = {{"grow", 18446744073709551615ULL}}; },
+       "genome JSON: objects.grow 18446744073709551615 is outside [-16, 16]"},
       {[](nlohmann::json& j) { j["objects"] = {{"minArea", 4}}; },
        "genome JSON version 1 has an object filter ('objects' needs version 2)"},
       {[](nlohmann::json& j) { j["version"] = 2; j["objects"] = 4; }, "genome JSON: field 'objects' is not an object"},

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -94,8 +95,11 @@ Result<void> checkParams(const EvolveParams& p) {
   HANDEYE_TRY(r, checkSettings(p));
   if (!std::isfinite(p.maxSeconds)) return fail("maxSeconds must be finite");
   if (!std::isfinite(p.targetFitness)) return fail("targetFitness must be finite");
-  if (p.objectMargin > 0.0 && p.objectMargin < 1.0)
-    return fail("objectMargin " + std::to_string(p.objectMargin) + " is below 1 (0 = no margin)");
+  if (p.objectMargin > 0.0 && p.objectMargin < 1.0) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", p.objectMargin);
+    return fail(std::string("objectMargin ") + text + " is below 1 (0 = no margin)");
+  }
   return success();
 }
 

@@ -245,10 +245,11 @@ Result<Genome> fromJson(const std::string& json) {
           return fail("genome JSON version " + version->dump() + " has a growing object filter ('objects.grow' needs version " +
                       std::to_string(kGrowVersion) + ")");
         if (!value.is_number_integer()) return fail("genome JSON: objects.grow is not an integer");
-        const long long v = value.get<long long>();
+        // As a double, so that no 64-bit value wraps into the range.
+        const double v = value.get<double>();
         if (v < -kMaxGrow || v > kMaxGrow)
-          return fail("genome JSON: objects.grow " + std::to_string(v) + " is outside [" + std::to_string(-kMaxGrow) +
-                      ", " + std::to_string(kMaxGrow) + "]");
+          return fail("genome JSON: objects.grow " + value.dump() + " is outside [" + std::to_string(-kMaxGrow) + ", " +
+                      std::to_string(kMaxGrow) + "]");
         g.objects.grow = static_cast<int>(v);
         continue;
       }
