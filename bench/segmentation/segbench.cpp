@@ -391,10 +391,10 @@ int objects(const fs::path& truthDir, const fs::path& predDir, const fs::path& t
     std::fprintf(stderr, "error: growth '%s' is not an integer in [0, 16]\n", growthText.c_str());
     return 2;
   }
-  // Calls f(prediction, truth) for each mask of predDir with a truth in truthDir; false when
-  // one cannot be read or there is none.
-  auto each = [](const fs::path& truthDir, const fs::path& predDir, const auto& f) {
-    int n = 0;
+  // The masks of predDir with a truth in truthDir, as (prediction, truth); false when one
+  // cannot be read or there is none.
+  using Pairs = std::vector<std::pair<cv::Mat, cv::Mat>>;
+  auto read = [](const fs::path& truthDir, const fs::path& predDir, Pairs& out) {
     for (const fs::path& p : pngs(predDir)) {
       const fs::path t = truthDir / p.filename();
       if (!fs::exists(t)) continue;
@@ -404,27 +404,26 @@ int objects(const fs::path& truthDir, const fs::path& predDir, const fs::path& t
         std::fprintf(stderr, "error: %s: unreadable or not the size of %s\n", p.c_str(), t.c_str());
         return false;
       }
-      f(cv::Mat(pred > 127), cv::Mat(truth > 0));
-      ++n;
+      out.emplace_back(pred > 127, truth > 0);
     }
-    if (n == 0) std::fprintf(stderr, "error: %s: no mask with a truth in %s\n", predDir.c_str(), truthDir.c_str());
-    return n > 0;
+    if (out.empty()) std::fprintf(stderr, "error: %s: no mask with a truth in %s\n", predDir.c_str(), truthDir.c_str());
+    return !out.empty();
   };
-  handeye::cgp::ObjectLearner learner;
-  if (!each(truthDir, predDir, [&](const cv::Mat& p, const cv::Mat& t) { learner.add(p, t); })) return 1;
-  handeye::cgp::ObjectFit fit = learner.learn(margin);
-  if (growth > 0) {
-    handeye::cgp::GrowthLearner grower(fit.bounds, growth);
-    if (!each(truthDir, predDir, [&](const cv::Mat& p, const cv::Mat& t) { grower.add(p, t); })) return 1;
-    fit = grower.choose(fit);
-  }
+  Pairs train, test;
+  if (!read(truthDir, predDir, train) || !read(testTruthDir, testPredDir, test)) return 1;
+  const handeye::cgp::ObjectFit fit = handeye::cgp::learnObjectFilter(
+      train.size(),
+      [&](std::size_t i, cv::Mat& predicted, cv::Mat& truth) {
+        predicted = train[i].first;
+        truth = train[i].second;
+      },
+      margin, static_cast<int>(growth));
   Confusion before, after;
-  if (!each(testTruthDir, testPredDir, [&](cv::Mat p, const cv::Mat& t) {
-        before.add(p, t);
-        cgprt::keepObjects(p, fit.bounds);
-        after.add(p, t);
-      }))
-    return 1;
+  for (auto& [p, t] : test) {
+    before.add(p, t);
+    cgprt::keepObjects(p, fit.bounds);
+    after.add(p, t);
+  }
   std::printf("%.4f %.4f %.4f %.4f %s\n", handeye::imaging::mcc(fit.before), handeye::imaging::mcc(fit.after),
               before.mcc(), after.mcc(), handeye::cgp::describeObjects(fit.bounds).c_str());
   return 0;
@@ -566,12 +565,15 @@ int baseline(const fs::path& dir) {
   // The same object filter handeye's final filters get (EvolveParams::objects "shape"), learnt
   // on the forest's training masks, so that the peer has every step handeye has.
   const handeye::cgp::EvolveParams defaults;
-  handeye::cgp::ObjectLearner learner;
-  for (const auto& [v, m] : trainVotes) learner.add(v > cut, m);
-  const handeye::cgp::ObjectFit shapes = learner.learn(defaults.objectMargin);
-  handeye::cgp::GrowthLearner growth(shapes.bounds, defaults.objectGrowth);
-  for (const auto& [v, m] : trainVotes) growth.add(v > cut, m);
-  const cgprt::ObjectBounds objects = growth.choose(shapes).bounds;
+  const cgprt::ObjectBounds objects =
+      handeye::cgp::learnObjectFilter(
+          trainVotes.size(),
+          [&](std::size_t i, cv::Mat& predicted, cv::Mat& truth) {
+            predicted = trainVotes[i].first > cut;
+            truth = trainVotes[i].second;
+          },
+          defaults.objectMargin, defaults.objectGrowth)
+          .bounds;
   auto filtered = [&](const cv::Mat& mask) {
     cv::Mat out = mask.clone();
     cgprt::keepObjects(out, objects);

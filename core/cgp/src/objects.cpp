@@ -243,16 +243,33 @@ std::string describeObjects(const cgprt::ObjectBounds& b) {
   return s;
 }
 
-ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin, int maxGrow) {
-  Genome plain = g;
-  plain.objects = cgprt::ObjectBounds{};
+ObjectFit learnObjectFilter(std::size_t count, const MaskSource& mask, double margin, int maxGrow) {
+  cv::Mat predicted, truth;
   ObjectLearner learner;
-  for (const Sample& s : samples) learner.add(thresholdOutput(plain, runFilter(plain, s.inputs)), s.mask);
+  for (std::size_t i = 0; i < count; ++i) {
+    mask(i, predicted, truth);
+    learner.add(predicted, truth);
+  }
   const ObjectFit fit = learner.learn(margin);
   if (maxGrow <= 0) return fit;
   GrowthLearner growth(fit.bounds, maxGrow);
-  for (const Sample& s : samples) growth.add(thresholdOutput(plain, runFilter(plain, s.inputs)), s.mask);
+  for (std::size_t i = 0; i < count; ++i) {
+    mask(i, predicted, truth);
+    growth.add(predicted, truth);
+  }
   return growth.choose(fit);
+}
+
+ObjectFit learnObjects(const Genome& g, const std::vector<Sample>& samples, double margin, int maxGrow) {
+  Genome plain = g;
+  plain.objects = cgprt::ObjectBounds{};
+  return learnObjectFilter(
+      samples.size(),
+      [&](std::size_t i, cv::Mat& predicted, cv::Mat& truth) {
+        predicted = thresholdOutput(plain, runFilter(plain, samples[i].inputs));
+        truth = samples[i].mask;
+      },
+      margin, maxGrow);
 }
 
 Score scoreMasks(const Genome& g, const std::vector<Sample>& samples) {

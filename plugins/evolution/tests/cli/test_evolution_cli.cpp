@@ -216,10 +216,10 @@ TEST(EvolveCli, ObjectFilterIsStoredAndPrinted) {
   ASSERT_EQ(run.exitCode, 0) << run.err;
   const json j = json::parse(run.out);
   ASSERT_TRUE(j["genome"].contains("objects")) << run.out;
-  EXPECT_EQ(j["genome"]["version"], 2);
   const int id = j["run"].get<int>();
   auto genome = cgp::fromJson(j["genome"].dump());
   ASSERT_TRUE(genome.ok()) << genome.message();
+  EXPECT_EQ(j["genome"]["version"], genome->objects.grow != 0 ? 3 : 2) << "version 3 holds a growth";
   const std::string bounds = cgp::describeObjects(genome->objects);
   {
     auto p = Project::open(project, true);

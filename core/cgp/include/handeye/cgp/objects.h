@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,13 @@ class GrowthLearner {
   std::vector<int> m_grows;                   ///< the candidates, 0 first
   std::vector<imaging::Confusion> m_counts;  ///< per candidate, pooled
 };
+
+/// Fills image i's predicted 0/255 mask and its truth (CV_8UC1, non-zero = foreground).
+using MaskSource = std::function<void(std::size_t i, cv::Mat& predicted, cv::Mat& truth)>;
+/// The whole object filter of `count` masks: ObjectLearner::learn(margin), then, when
+/// maxGrow > 0, GrowthLearner on the same masks. `mask` is called once per image for the
+/// bounds and once more for the growth, so that no mask need be kept.
+ObjectFit learnObjectFilter(std::size_t count, const MaskSource& mask, double margin, int maxGrow);
 
 /// The bounds as a user reads them, e.g. "area >= 31.5, elongation <= 1.97", "width 2.5-14",
 /// "area <= 3130" (3 significant digits, whole numbers from 100), "area >= 31.5, grown by 1
