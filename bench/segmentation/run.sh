@@ -14,6 +14,8 @@
 #   The baseline's threshold on the forest's votes is the one with the best training MCC;
 #   rf+obj is the forest's masks through the object filter handeye's final filters get
 #   (learnt the same way on the forest's training masks), so the peer has every step handeye has.
+#   rfaug is the same forest trained on brightness-augmented copies of its images as well
+#   (gains 0.8 and 1.25), a stronger peer than the issue's; rfaug+obj adds the object filter.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$(pwd)
@@ -64,6 +66,13 @@ for task in $tasks; do
     "$tool" baseline "$dir" >"$cache"
   fi
   read -r b_train b_test bo_train bo_test <"$cache"
+  # The same forest trained on brightness-augmented copies as well (gains 0.8 and 1.25): a
+  # stronger peer than the issue's, printed beside it.
+  cache_aug="$out/baseline-aug-$task.txt"
+  if [[ "${BASELINE_CACHE:-0}" != 1 || ! "$cache_aug" -nt "$tool" ]]; then
+    "$tool" baseline "$dir" 0.8 1.25 >"$cache_aug"
+  fi
+  read -r _ ba_test _ bao_test <"$cache_aug"
   for seed in $seeds; do
     # shellcheck disable=SC2086
     run_json=$("$hy" evolve run "$project" --class part --threads "$threads" --seed "$seed" \
@@ -77,7 +86,7 @@ for task in $tasks; do
     rm -rf "$applied"
     "$hy" evolve apply "$project" "$run" "$dir"/test/*.png --out "$applied" >/dev/null
     h_test=$("$tool" score "$dir/test-masks" "$applied")
-    row="$task $seed $h_train $h_test $b_train $b_test $evals ${h_val:-0} $bo_train $bo_test"
+    row="$task $seed $h_train $h_test $b_train $b_test $evals ${h_val:-0} $bo_train $bo_test $ba_test $bao_test"
     rows+=("$row")
     echo "$row" >"$out/row-$task-seed$seed.txt"
     printf '%s seed %s done: handeye test %s, baseline test %s, %s evaluations\n' "$task" "$seed" \
@@ -95,20 +104,21 @@ printf '%-12s %4s %9s %9s %9s %12s\n' task seed "cgp-train" "cgp-test" "cgp-val"
 printf '%s\n' "${rows[@]}" | awk '{ printf "%-12s %4s %9.4f %9.4f %9.4f %12d\n", $1, $2, $3, $4, $8, $7 }'
 echo
 echo "mean over the seeds (the forest is trained once per task):"
-printf '%-12s %9s %9s %17s %9s %9s %11s %12s\n' task "cgp-train" "cgp-test" "cgp-test min-max" "rf-train" "rf-test" "rf+obj-test" evaluations
+printf '%-12s %9s %9s %17s %9s %9s %11s %12s %11s %11s\n' task "cgp-train" "cgp-test" "cgp-test min-max" "rf-train" "rf-test" "rf+obj-test" evaluations "rfaug-test" "rfaug+obj"
 printf '%s\n' "${rows[@]}" | awk '
   { t = $1; if (!(t in n)) order[++tasks] = t
-    n[t] += 1; tr[t] += $3; te[t] += $4; bt[t] = $5; bs[t] = $6; ev[t] += $7; bo[t] = $10
+    n[t] += 1; tr[t] += $3; te[t] += $4; bt[t] = $5; bs[t] = $6; ev[t] += $7; bo[t] = $10; ba[t] = $11; bao[t] = $12
     if (!(t in lo) || $4 < lo[t]) lo[t] = $4
     if (!(t in hi) || $4 > hi[t]) hi[t] = $4 }
   END {
     for (i = 1; i <= tasks; ++i) {
       t = order[i]
-      printf "%-12s %9.4f %9.4f %8.4f-%-8.4f %9.4f %9.4f %11.4f %12d\n", t, tr[t] / n[t], te[t] / n[t], lo[t], hi[t], bt[t], bs[t], bo[t], ev[t] / n[t]
-      s1 += tr[t] / n[t]; s2 += te[t] / n[t]; s3 += bt[t]; s4 += bs[t]; s5 += bo[t]
+      printf "%-12s %9.4f %9.4f %8.4f-%-8.4f %9.4f %9.4f %11.4f %12d %11.4f %11.4f\n", t, tr[t] / n[t], te[t] / n[t], lo[t], hi[t], bt[t], bs[t], bo[t], ev[t] / n[t], ba[t], bao[t]
+      s1 += tr[t] / n[t]; s2 += te[t] / n[t]; s3 += bt[t]; s4 += bs[t]; s5 += bo[t]; s6 += ba[t]; s7 += bao[t]
       if (te[t] / n[t] < bs[t]) lose += 1
       if (te[t] / n[t] < bo[t]) loseO += 1
+      if (te[t] / n[t] < bao[t]) loseA += 1
     }
-    printf "%-12s %9.4f %9.4f %17s %9.4f %9.4f %11.4f\n", "mean", s1 / tasks, s2 / tasks, "", s3 / tasks, s4 / tasks, s5 / tasks
-    printf "bar: every task cgp-test >= rf-test: %s (>= rf+obj-test: %s); mean cgp-test >= 0.8: %s\n",
-           (lose ? "no" : "yes"), (loseO ? "no" : "yes"), ((s2 / tasks >= 0.8) ? "yes" : "no") }'
+    printf "%-12s %9.4f %9.4f %17s %9.4f %9.4f %11.4f %12s %11.4f %11.4f\n", "mean", s1 / tasks, s2 / tasks, "", s3 / tasks, s4 / tasks, s5 / tasks, "", s6 / tasks, s7 / tasks
+    printf "bar: every task cgp-test >= rf-test: %s (>= rf+obj-test: %s; >= rfaug+obj: %s); mean cgp-test >= 0.8: %s\n",
+           (lose ? "no" : "yes"), (loseO ? "no" : "yes"), (loseA ? "no" : "yes"), ((s2 / tasks >= 0.8) ? "yes" : "no") }'

@@ -1,7 +1,8 @@
 // The segmentation benchmark's tool (run by bench/segmentation/run.sh):
 //   handeye_segbench generate PHOTO_DIR OUT_DIR   writes the tasks (images and exact masks)
-//   handeye_segbench baseline TASK_DIR            random forest on a filter bank: train/test MCC,
-//                                                 then both with handeye's object filter
+//   handeye_segbench baseline TASK_DIR [GAIN...]  random forest on a filter bank: train/test MCC,
+//                                                 then both with handeye's object filter; with
+//                                                 gains, trained on brightness-augmented copies too
 //   handeye_segbench score TRUTH_DIR PRED_DIR     pooled MCC of predicted masks against the truth
 // Tasks are photographs (scikit-image's data images, shipped by Debian's python3-skimage) with
 // robot-hand-like parts composited into them; masks are exact (alpha >= 0.5 of the part layer,
@@ -495,9 +496,11 @@ cv::Mat foregroundVotes(const cv::Ptr<cv::ml::RTrees>& forest, const cv::Mat& bg
   cv::Mat fg = votes.rowRange(1, votes.rows).col(column).clone();
   return fg.reshape(1, bgr.rows);
 }
-int baseline(const fs::path& dir) {
+int baseline(const fs::path& dir, const std::vector<double>& gains) {
   // Trained on every labelled image the evolution sees (train and validation): kPerClass pixels
-  // of each class drawn uniformly over all those images, then the features of only those.
+  // of each class drawn uniformly over all those images, then the features of only those. With
+  // `gains` (brightness augmentation), every labelled image also enters at each gain (8-bit,
+  // saturated) with its own mask and role; without, the forest is the same as before gains.
   Rand r(7);
   constexpr int kPerClass = 8000;
   struct Labelled {
@@ -515,10 +518,18 @@ int baseline(const fs::path& dir) {
         std::fprintf(stderr, "error: %s: cannot read the image or its mask\n", p.c_str());
         return 1;
       }
-      const int k = static_cast<int>(images.size());
-      for (int i = 0; i < static_cast<int>(l.mask.total()); ++i)
-        (l.mask.data[i] ? fgPix : bgPix).emplace_back(k, i);
-      images.push_back(std::move(l));
+      std::vector<Labelled> copies{l};
+      for (const double gain : gains) {
+        Labelled g{cv::Mat(), l.mask, l.train};
+        l.img.convertTo(g.img, CV_8UC3, gain);
+        copies.push_back(std::move(g));
+      }
+      for (Labelled& c : copies) {
+        const int k = static_cast<int>(images.size());
+        for (int i = 0; i < static_cast<int>(c.mask.total()); ++i)
+          (c.mask.data[i] ? fgPix : bgPix).emplace_back(k, i);
+        images.push_back(std::move(c));
+      }
     }
   if (fgPix.empty() || bgPix.empty()) {
     std::fprintf(stderr, "error: %s: the masks need both classes\n", dir.c_str());
@@ -607,7 +618,19 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "generate" && argc == 4) return generate(argv[2], argv[3]);
     if (cmd == "score" && argc == 4) return score(argv[2], argv[3]);
-    if (cmd == "baseline" && argc == 3) return baseline(argv[2]);
+    if (cmd == "baseline" && argc >= 3) {
+      std::vector<double> gains;
+      for (int i = 3; i < argc; ++i) {
+        char* end = nullptr;
+        const double g = std::strtod(argv[i], &end);
+        if (end == argv[i] || *end != '\0' || !(g > 0.0 && g <= 10.0)) {
+          std::fprintf(stderr, "error: gain '%s' is not a number in (0, 10]\n", argv[i]);
+          return 2;
+        }
+        gains.push_back(g);
+      }
+      return baseline(argv[2], gains);
+    }
     if (cmd == "objects" && argc >= 6 && argc <= 8) {
       const handeye::cgp::EvolveParams defaults;
       char margin[32];
@@ -620,7 +643,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::fprintf(stderr,
-               "usage: handeye_segbench generate PHOTO_DIR OUT_DIR | baseline TASK_DIR | "
+               "usage: handeye_segbench generate PHOTO_DIR OUT_DIR | baseline TASK_DIR [GAIN...] | "
                "score TRUTH_DIR PRED_DIR |\n"
                "       objects TRAIN_TRUTH_DIR TRAIN_PRED_DIR TEST_TRUTH_DIR TEST_PRED_DIR [MARGIN [GROWTH]]\n");
   return 2;
