@@ -51,6 +51,16 @@ fi
 mkdir -p "$out"
 "$tool" generate "$photos" "$out/tasks" >/dev/null
 
+# baseline CACHE [GAIN...]: the forest's figures for $dir into CACHE. BASELINE_CACHE=1
+# (development only) keeps a CACHE computed by this very tool binary.
+baseline() {
+  local cache=$1
+  shift
+  if [[ "${BASELINE_CACHE:-0}" != 1 || ! "$cache" -nt "$tool" ]]; then
+    "$tool" baseline "$dir" "$@" >"$cache"
+  fi
+}
+
 rows=()
 for task in $tasks; do
   dir="$out/tasks/$task"
@@ -60,19 +70,12 @@ for task in $tasks; do
   "$hy" project import-images "$project" "$dir/train" --role train >/dev/null
   "$hy" project import-images "$project" "$dir/validation" --role validation >/dev/null
   "$hy" project import-masks "$project" "$dir/masks" --class part >/dev/null
-  # BASELINE_CACHE=1 (development only) reuses a baseline computed by this very tool binary.
-  cache="$out/baseline-$task.txt"
-  if [[ "${BASELINE_CACHE:-0}" != 1 || ! "$cache" -nt "$tool" ]]; then
-    "$tool" baseline "$dir" >"$cache"
-  fi
-  read -r b_train b_test bo_train bo_test <"$cache"
+  baseline "$out/baseline-$task.txt"
+  read -r b_train b_test bo_train bo_test <"$out/baseline-$task.txt"
   # The same forest trained on brightness-augmented copies as well (gains 0.8 and 1.25): a
   # stronger peer than the issue's, printed beside it.
-  cache_aug="$out/baseline-aug-$task.txt"
-  if [[ "${BASELINE_CACHE:-0}" != 1 || ! "$cache_aug" -nt "$tool" ]]; then
-    "$tool" baseline "$dir" 0.8 1.25 >"$cache_aug"
-  fi
-  read -r _ ba_test _ bao_test <"$cache_aug"
+  baseline "$out/baseline-aug-$task.txt" 0.8 1.25
+  read -r _ ba_test _ bao_test <"$out/baseline-aug-$task.txt"
   for seed in $seeds; do
     # shellcheck disable=SC2086
     run_json=$("$hy" evolve run "$project" --class part --threads "$threads" --seed "$seed" \
