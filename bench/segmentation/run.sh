@@ -11,6 +11,8 @@
 #   SEEDS="1 2 3" (default): one evolve run per seed and task. Test MCC varies a lot from seed to
 #   seed (0.42 to 0.58 mean test MCC over the tasks at 20,000 evaluations), so the summary is
 #   the mean over the seeds; SEEDS=1 for a quick look.
+#   EXTRA_TRAIN=N: N more training images per task (the same 8 + 4 + 12 images beside them),
+#   for a learning curve over the number of labelled images
 #   The baseline's threshold on the forest's votes is the one with the best training MCC;
 #   rf+obj is the forest's masks through the object filter handeye's final filters get
 #   (learnt the same way on the forest's training masks), so the peer has every step handeye has.
@@ -49,7 +51,7 @@ if [[ ! -f "$photos/astronaut.png" ]]; then
 fi
 
 mkdir -p "$out"
-"$tool" generate "$photos" "$out/tasks" >/dev/null
+"$tool" generate "$photos" "$out/tasks" "${EXTRA_TRAIN:-0}" >/dev/null
 
 # baseline CACHE [GAIN...]: the forest's figures for $dir into CACHE. BASELINE_CACHE=1
 # (development only) keeps a CACHE computed by this very tool binary.
@@ -98,10 +100,12 @@ for task in $tasks; do
 done
 
 echo
+more=""
+[[ "${EXTRA_TRAIN:-0}" != 0 ]] && more=", $((8 + EXTRA_TRAIN)) training images"
 if [[ -n "${EVALUATIONS:-}" ]]; then
-  echo "segmentation benchmark: ${EVALUATIONS} evaluations per evolve run on ${threads} threads, seeds ${seeds}${extra:+, $extra}"
+  echo "segmentation benchmark: ${EVALUATIONS} evaluations per evolve run on ${threads} threads, seeds ${seeds}${more}${extra:+, $extra}"
 else
-  echo "segmentation benchmark: ${seconds} s per evolve run on ${threads} threads, seeds ${seeds}${extra:+, $extra}"
+  echo "segmentation benchmark: ${seconds} s per evolve run on ${threads} threads, seeds ${seeds}${more}${extra:+, $extra}"
 fi
 printf '%-12s %4s %9s %9s %9s %12s\n' task seed "cgp-train" "cgp-test" "cgp-val" evaluations
 printf '%s\n' "${rows[@]}" | awk '{ printf "%-12s %4s %9.4f %9.4f %9.4f %12d\n", $1, $2, $3, $4, $8, $7 }'

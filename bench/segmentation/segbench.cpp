@@ -287,7 +287,10 @@ cv::Mat composite(cv::Mat& img, const std::vector<Part>& parts, Rand& r) {
   return mask;
 }
 
-int generate(const fs::path& photoDir, const fs::path& outDir) {
+// Writes every task's images. `extraTrain` more training images (train_08, ...) come from a
+// separate random stream after the standard ones, so the standard training, validation and test
+// images are the same whatever it is: a learning curve over the number of labelled images.
+int generate(const fs::path& photoDir, const fs::path& outDir, int extraTrain) {
   std::vector<cv::Mat> photos;
   for (const std::string& name : kPhotos) {
     cv::Mat m = cv::imread((photoDir / name).string(), cv::IMREAD_COLOR);
@@ -297,38 +300,54 @@ int generate(const fs::path& photoDir, const fs::path& outDir) {
     }
     photos.push_back(m);
   }
-  for (const Task& task : tasks()) {
-    Rand r(task.seed);
+  // One image of `task` drawn from r: background, gain, parts, blur, noise; written with its mask.
+  auto make = [&](const Task& task, Rand& r, const std::string& role, int index) {
     const fs::path dir = outDir / task.name;
-    for (const char* sub : {"train", "validation", "test", "masks", "test-masks"})
-      fs::create_directories(dir / sub);
-    const int total = kTrain + kValidation + kTest;
-    for (int i = 0; i < total; ++i) {
-      const char* role = i < kTrain ? "train" : i < kTrain + kValidation ? "validation" : "test";
-      char name[64];
-      std::snprintf(name, sizeof name, "%s_%02d.png", role == std::string("validation") ? "val" : role,
-                    i < kTrain ? i : i < kTrain + kValidation ? i - kTrain : i - kTrain - kValidation);
-      cv::Mat img = background(photos, r);
-      img *= r.uni(0.8, 1.15);
-      std::vector<Part> parts;
-      task.parts(r, parts);
-      cv::Mat mask = composite(img, parts, r);
-      const double blur = r.uni(0, 0.8);
-      if (blur > 0.2) cv::GaussianBlur(img, img, cv::Size(), blur);
-      cv::Mat noise(img.size(), CV_32FC3);
-      cv::randn(noise, 0, 2.0);  // cv::RNG is seeded per thread: deterministic here
-      img += noise;
-      cv::Mat out;
-      img.convertTo(out, CV_8UC3);
-      const bool test = std::string(role) == "test";
-      if (!cv::imwrite((dir / role / name).string(), out) ||
-          !cv::imwrite((dir / (test ? "test-masks" : "masks") / name).string(), mask)) {
-        std::fprintf(stderr, "error: %s: cannot write\n", (dir / role / name).c_str());
-        return 1;
-      }
+    char name[64];
+    std::snprintf(name, sizeof name, "%s_%02d.png", role == "validation" ? "val" : role.c_str(), index);
+    cv::Mat img = background(photos, r);
+    img *= r.uni(0.8, 1.15);
+    std::vector<Part> parts;
+    task.parts(r, parts);
+    cv::Mat mask = composite(img, parts, r);
+    const double blur = r.uni(0, 0.8);
+    if (blur > 0.2) cv::GaussianBlur(img, img, cv::Size(), blur);
+    cv::Mat noise(img.size(), CV_32FC3);
+    cv::randn(noise, 0, 2.0);  // cv::RNG is seeded per thread: deterministic here
+    img += noise;
+    cv::Mat out;
+    img.convertTo(out, CV_8UC3);
+    const bool test = role == "test";
+    if (!cv::imwrite((dir / role / name).string(), out) ||
+        !cv::imwrite((dir / (test ? "test-masks" : "masks") / name).string(), mask)) {
+      std::fprintf(stderr, "error: %s: cannot write\n", (dir / role / name).c_str());
+      return false;
     }
-    std::printf("%s: %d train, %d validation, %d test images in %s\n", task.name, kTrain, kValidation,
-                kTest, dir.c_str());
+    return true;
+  };
+  for (const Task& task : tasks()) {
+    const fs::path dir = outDir / task.name;
+    for (const char* sub : {"train", "validation", "test", "masks", "test-masks"}) {
+      fs::remove_all(dir / sub);  // no training image of an earlier, larger set stays behind
+      fs::create_directories(dir / sub);
+    }
+    Rand r(task.seed);
+    for (int i = 0; i < kTrain + kValidation + kTest; ++i) {
+      const bool ok = i < kTrain                ? make(task, r, "train", i)
+                      : i < kTrain + kValidation ? make(task, r, "validation", i - kTrain)
+                                                 : make(task, r, "test", i - kTrain - kValidation);
+      if (!ok) return 1;
+    }
+  }
+  // The extra training images come after every task's standard ones: the noise's generator
+  // (cv::theRNG) runs on from task to task, so drawing them in between would change the next
+  // task's images.
+  for (const Task& task : tasks()) {
+    Rand extra(task.seed ^ 0x5eedf00du);
+    for (int i = 0; i < extraTrain; ++i)
+      if (!make(task, extra, "train", kTrain + i)) return 1;
+    std::printf("%s: %d train, %d validation, %d test images in %s\n", task.name, kTrain + extraTrain,
+                kValidation, kTest, (outDir / task.name).c_str());
   }
   return 0;
 }
@@ -616,7 +635,19 @@ int baseline(const fs::path& dir, const std::vector<double>& gains) {
 int main(int argc, char** argv) {
   const std::string cmd = argc > 1 ? argv[1] : "";
   try {
-    if (cmd == "generate" && argc == 4) return generate(argv[2], argv[3]);
+    if (cmd == "generate" && (argc == 4 || argc == 5)) {
+      int extra = 0;
+      if (argc == 5) {
+        char* end = nullptr;
+        const long n = std::strtol(argv[4], &end, 10);
+        if (end == argv[4] || *end != '\0' || n < 0 || n > 92) {
+          std::fprintf(stderr, "error: extra training images '%s' is not an integer in [0, 92]\n", argv[4]);
+          return 2;
+        }
+        extra = static_cast<int>(n);
+      }
+      return generate(argv[2], argv[3], extra);
+    }
     if (cmd == "score" && argc == 4) return score(argv[2], argv[3]);
     if (cmd == "baseline" && argc >= 3) {
       std::vector<double> gains;
@@ -643,7 +674,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::fprintf(stderr,
-               "usage: handeye_segbench generate PHOTO_DIR OUT_DIR | baseline TASK_DIR [GAIN...] | "
+               "usage: handeye_segbench generate PHOTO_DIR OUT_DIR [EXTRA_TRAIN] | baseline TASK_DIR [GAIN...] | "
                "score TRUTH_DIR PRED_DIR |\n"
                "       objects TRAIN_TRUTH_DIR TRAIN_PRED_DIR TEST_TRUTH_DIR TEST_PRED_DIR [MARGIN [GROWTH]]\n");
   return 2;
