@@ -101,7 +101,8 @@ done
 
 echo
 more=""
-[[ "${EXTRA_TRAIN:-0}" != 0 ]] && more=", $((8 + EXTRA_TRAIN)) training images"
+[[ "${EXTRA_TRAIN:-0}" != 0 ]] &&
+  more=", $(find "$out/tasks/$task/train" -name '*.png' | wc -l) training images"
 if [[ -n "${EVALUATIONS:-}" ]]; then
   echo "segmentation benchmark: ${EVALUATIONS} evaluations per evolve run on ${threads} threads, seeds ${seeds}${more}${extra:+, $extra}"
 else
