@@ -2240,3 +2240,81 @@ TEST(Objects, TheVoteGetsItsOwnFilterButNotOnFolds) {
   ASSERT_EQ(folds.summary.finalRows.size(), 1u);
   EXPECT_FALSE(folds.summary.finalRows[0].genome.objects.active());
 }
+
+// ---- subsets of the training images (EvolveParams::subset) ---------------------------------
+
+// Islands search each epoch on a few of the training images, but every new best, and every
+// parent the islands compare at synchronisation, is scored on all of them; the subsets come from
+// the seed alone, so the run is the same for any thread count and resumes exactly.
+TEST(Subsets, SearchOnFewImagesScoresBestsOnAll) {
+  const Dataset d = dataset(6, 1, 91, {32, 24});
+  EvolveParams p = smallParams();
+  p.subset = 2;
+  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
+  auto e = Evolution::create(p, d);
+  ASSERT_TRUE(e.ok()) << e.message();
+  const RunLog log = runFor(**e, 5);
+  int bests = 0;
+  for (const Epoch& ep : log.raw)
+    for (const NewBest& b : ep.bests) {
+      Evaluator all(d.train);  // the gene threshold: the one the run wrote into the genome
+      EXPECT_EQ(all.setParent(b.genome).fitness, b.train.fitness) << "generation " << b.generation;
+      ++bests;
+    }
+  EXPECT_GT(bests, 0);
+  Evaluator all(d.train);
+  EXPECT_EQ(all.setParent(log.summary.best).fitness, log.summary.train.fitness);
+  // The islands' own statistics are on their subsets: the search differs from the full one.
+  p.subset = 0;
+  auto whole = Evolution::create(p, d);
+  ASSERT_TRUE(whole.ok());
+  EXPECT_NE(runFor(**whole, 5).epochs, log.epochs);
+}
+
+// A subset of at least the training images is the search on all of them, exactly.
+TEST(Subsets, AsManyAsTheTrainingImagesIsTheFullSearch) {
+  const Dataset d = dataset(3, 1, 91, {32, 24});
+  EvolveParams p = smallParams();
+  auto plain = Evolution::create(p, d);
+  ASSERT_TRUE(plain.ok());
+  const RunLog reference = runFor(**plain, 3);
+  for (int subset : {3, 100}) {
+    p.subset = subset;
+    auto e = Evolution::create(p, d);
+    ASSERT_TRUE(e.ok());
+    const RunLog log = runFor(**e, 3);
+    EXPECT_EQ(log.epochs, reference.epochs) << subset;
+    EXPECT_EQ(log.summary.best, reference.summary.best) << subset;
+  }
+  // Runs stored before the setting existed searched on every image.
+  p.subset = 5;
+  EXPECT_EQ(storedWithout(p, "subset").subset, 0);
+}
+
+// A subset is drawn again while it lacks foreground (or background): with one image of four
+// holding the part and subsets of one, every epoch searches on that image, so every island ends
+// every epoch with a filter that finds it (on an all-background image every MCC is 0).
+TEST(Subsets, DrawsSubsetsThatHoldBothClasses) {
+  std::vector<LabelledImage> images;
+  for (int i = 0; i < 4; ++i) {
+    std::string name = "t";
+    name.append(std::to_string(i));
+    images.push_back(scene(name, 91 + i, {32, 24}));
+    if (i != 2) images.back().mask.setTo(0);
+  }
+  auto d = makeDataset(images, {}, false);
+  ASSERT_TRUE(d.ok()) << d.message();
+  EvolveParams p = smallParams();
+  p.subset = 1;
+  auto e = Evolution::create(p, *d);
+  ASSERT_TRUE(e.ok()) << e.message();
+  const RunLog log = runFor(**e, 6);
+  int rows = 0;
+  for (const Epoch& ep : log.raw)
+    for (const IslandStat& s : ep.stats)
+      if (s.generation == ep.generation) {
+        EXPECT_LT(s.bestFitness, 0.9) << "island " << s.island << " generation " << s.generation;
+        ++rows;
+      }
+  EXPECT_EQ(rows, 6 * p.islands);
+}

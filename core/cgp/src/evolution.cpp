@@ -72,7 +72,11 @@ std::int64_t peakMemoryBytes() {
 
 struct Island {
   Rng rng;
-  std::unique_ptr<Evaluator> evaluator;
+  std::unique_ptr<Evaluator> evaluator;  ///< on the group's training images, or on `samples`
+  /// With EvolveParams::subset: this epoch's training images (the evaluator's), and an
+  /// evaluator on all of the group's training images that scores the parent between epochs.
+  std::vector<Sample> samples;
+  std::unique_ptr<Evaluator> full;
   Genome parent;
   Score score;
   std::int64_t skipped = 0;  ///< skipped offspring of the current epoch
@@ -168,9 +172,17 @@ class EvolutionImpl final : public Evolution {
     for (size_t i = 0; i < m_islands.size(); ++i) {
       m_islands[i].rng = Rng(m_params.seed, i);
       m_islands[i].local = int(i) >= first && int(i) < last;
-      if (m_islands[i].local)
-        m_islands[i].evaluator = std::make_unique<Evaluator>(m_groups[groupOf(i)].train, islandOptions());
+      if (!m_islands[i].local) continue;
+      const std::vector<Sample>& train = m_groups[groupOf(i)].train;
+      if (searchesSubsets(groupOf(i)))  // the island's evaluator is built at each epoch's start
+        m_islands[i].full = std::make_unique<Evaluator>(train, fullOptions());
+      else
+        m_islands[i].evaluator = std::make_unique<Evaluator>(train, islandOptions());
     }
+    m_foreground.resize(m_groups.size());
+    m_weights.resize(m_groups.size());
+    for (size_t g = 0; g < m_groups.size(); ++g)
+      for (const Sample& s : m_groups[g].train) m_foreground[g].push_back(cv::countNonZero(s.mask));
     // Validation only scores new bests: it keeps no node images (a budget of one byte). The
     // groups share one evaluator when they share the validation images.
     m_validation.resize(m_groups.size());
@@ -192,6 +204,91 @@ class EvolutionImpl final : public Evolution {
     return o;
   }
 
+  /// Whether group g's islands search on subsets of its training images (EvolveParams::subset).
+  bool searchesSubsets(size_t g) const {
+    return m_params.subset > 0 && static_cast<size_t>(m_params.subset) < m_groups[g].train.size();
+  }
+
+  /// Options of an island's scorer on all its training images between subset epochs: the
+  /// island's threshold rule, no screening, no node images kept.
+  EvaluatorOptions fullOptions() const {
+    EvaluatorOptions o = scoringOptions();
+    o.autoThreshold = m_params.threshold == "auto";
+    return o;
+  }
+
+  /// What scores island `is`'s parent on all of its group's training images.
+  static Evaluator& scorer(Island& is) { return is.full ? *is.full : *is.evaluator; }
+
+  /// Island i's training images for the epoch that starts at generation m_generation: `subset`
+  /// of its group's, drawn without replacement from the seed, the epoch and the island alone
+  /// (the same on resume, whatever the threads), redrawn (up to 64 times) while they lack
+  /// foreground or background; its evaluator is rebuilt on them and the parent scored there
+  /// (not an evaluation).
+  void beginSubsetEpoch(Island& is, size_t i) {
+    const size_t g = groupOf(i);
+    const std::vector<Sample>& all = m_groups[g].train;
+    const int n = static_cast<int>(all.size()), k = m_params.subset;
+    const std::uint64_t epoch = static_cast<std::uint64_t>(m_generation / m_params.syncInterval);
+    Rng rng(m_params.seed, (epoch + 1) * m_islands.size() + i);  // streams 0..islands-1 are the islands'
+    std::vector<int> order(static_cast<size_t>(n));
+    const std::vector<double>& weight = m_weights[g];
+    for (int attempt = 0; attempt < 64; ++attempt) {
+      for (int j = 0; j < n; ++j) order[size_t(j)] = j;
+      for (int j = 0; j < k; ++j) {
+        int pick = j;
+        if (weight.empty()) {
+          pick = rng.uniformInt(j, n - 1);
+        } else {  // in proportion to the weights of the images not drawn yet
+          double sum = 0;
+          for (int q = j; q < n; ++q) sum += weight[size_t(order[size_t(q)])];
+          double r = rng.uniform01() * sum;
+          for (pick = j; pick + 1 < n; ++pick) {
+            r -= weight[size_t(order[size_t(pick)])];
+            if (r < 0) break;
+          }
+        }
+        std::swap(order[size_t(j)], order[size_t(pick)]);
+      }
+      std::sort(order.begin(), order.begin() + k);
+      std::int64_t foreground = 0, pixels = 0;
+      for (int j = 0; j < k; ++j) {
+        foreground += m_foreground[g][size_t(order[size_t(j)])];
+        pixels += static_cast<std::int64_t>(all[size_t(order[size_t(j)])].mask.total());
+      }
+      if (foreground > 0 && foreground < pixels) break;
+    }
+    is.evaluator.reset();  // it refers to the samples it was built on
+    is.samples.clear();
+    for (int j = 0; j < k; ++j) is.samples.push_back(all[size_t(order[size_t(j)])]);
+    is.evaluator = std::make_unique<Evaluator>(is.samples, islandOptions());
+    is.adoptPending = false;
+    setParentScore(is, is.evaluator->setParent(is.parent));
+  }
+
+  /// With subsets drawn by difficulty: group g's images weighted by how badly its shared best
+  /// does on each (1.1 - its MCC there, at least 0.1), from a scoring of the best on all of
+  /// them (not an evaluation); empty (uniform) before the group has a best.
+  void updateWeights(size_t g) {
+    m_weights[g].clear();
+    if (!searchesSubsets(g) || m_params.subsetDraw != "hard" || !m_best[g].valid) return;
+    EvaluatorOptions o = scoringOptions();
+    o.perImage = false;
+    Evaluator e(m_groups[g].train, o);
+    e.setParent(m_best[g].genome);
+    for (const imaging::Confusion& c : e.parentConfusions()) {
+      const double mcc = (m_best[g].genome.inverted ? -1.0 : 1.0) * imageScore(c);
+      m_weights[g].push_back(1.1 - std::max(0.0, mcc));
+    }
+  }
+
+  /// The island's parent takes the threshold and polarity `s` was scored with.
+  static void setParentScore(Island& is, const Score& s) {
+    is.score = s;
+    is.parent.inverted = s.inverted;
+    is.parent.threshold = s.threshold;
+  }
+
   /// Evaluator options of an island: screening as set, memoryLimit shared by the islands.
   EvaluatorOptions islandOptions() const {
     EvaluatorOptions o;
@@ -209,9 +306,7 @@ class EvolutionImpl final : public Evolution {
     for (Island& is : m_islands) {
       if (!is.local) continue;  // its state arrives with the first exchange
       is.parent = randomGenome(m_spec, is.rng);
-      is.score = is.evaluator->setParent(is.parent);
-      is.parent.inverted = is.score.inverted;
-      is.parent.threshold = is.score.threshold;
+      setParentScore(is, scorer(is).setParent(is.parent));
     }
     m_distinctParents = distinctParents();
   }
@@ -242,9 +337,7 @@ class EvolutionImpl final : public Evolution {
           continue;
         }
         // Rebuilding the parent cache is not an evaluation.
-        is.score = is.evaluator->setParent(is.parent);
-        is.parent.inverted = is.score.inverted;
-        is.parent.threshold = is.score.threshold;
+        setParentScore(is, scorer(is).setParent(is.parent));
         if (stored != is.score.fitness)
           return fail(what + "'s parent scores " + std::to_string(is.score.fitness) +
                       " on this dataset but " + std::to_string(stored) +
@@ -272,6 +365,7 @@ class EvolutionImpl final : public Evolution {
           m_final[g] = *f;
         }
       }
+      for (size_t g = 0; g < m_best.size(); ++g) updateWeights(g);
       m_distinctParents = distinctParents();
     } catch (const nlohmann::json::exception& e) {
       return fail("checkpoint is malformed (" + std::string(e.what()) + ")");
@@ -436,11 +530,15 @@ class EvolutionImpl final : public Evolution {
 
   void runIslandEpoch(Island& is) {
     try {
-      if (is.adoptPending) {  // the migrant's cache, on this island's thread (see adoptInto)
+      if (is.full) {  // this epoch's images (a migrant included), on this island's thread
+        beginSubsetEpoch(is, static_cast<size_t>(&is - m_islands.data()));
+      } else if (is.adoptPending) {  // the migrant's cache, on this island's thread (see adoptInto)
         is.adoptPending = false;
         adoptNow(is, Genome(is.parent));
       }
       for (int g = 1; g <= m_params.syncInterval; ++g) generation(is, m_generation + g);
+      // Synchronisation compares islands on all their training images (not an evaluation).
+      if (is.full) setParentScore(is, is.full->setParent(is.parent));
     } catch (const cv::Exception& e) {
       is.error = std::string("an OpenCV function failed: ") + e.what();
     } catch (const std::exception& e) {
@@ -668,6 +766,7 @@ class EvolutionImpl final : public Evolution {
   /// best, validated now); then the migration of the run's island model (see evolution.h),
   /// within each group.
   void synchronise(std::vector<NewBest>& bests, double now) {
+    std::vector<bool> changed(m_best.size(), false);
     for (size_t i = 0; i < m_islands.size(); ++i) {
       Island& is = m_islands[i];
       SharedBest& best = m_best[groupOf(i)];
@@ -678,6 +777,7 @@ class EvolutionImpl final : public Evolution {
         best.genome = is.parent;
         best.train = is.score;
         best.validation = scoreValidation(is.parent, groupOf(i));
+        changed[groupOf(i)] = true;
         NewBest nb;
         nb.generation = m_generation;
         nb.evaluations = m_evaluations;
@@ -691,6 +791,8 @@ class EvolutionImpl final : public Evolution {
         if (!final.valid || best.validation.mcc >= final.validation.mcc) final = best;
       }
     }
+    for (size_t g = 0; g < m_best.size(); ++g)
+      if (changed[g]) updateWeights(g);
     const double margin = m_params.migrationMargin;
     auto worse = [&](const Island& is, double fitness) { return is.score.fitness > fitness + margin; };
     for (size_t g = 0; g < m_best.size(); ++g) {
@@ -795,6 +897,8 @@ class EvolutionImpl final : public Evolution {
   Dataset m_data;
   std::vector<Dataset> m_groups;      ///< per group: what it trains and validates on
   std::vector<Sample> m_voteTrain;    ///< what the vote is trained on: the groups' training images
+  std::vector<std::vector<std::int64_t>> m_foreground;  ///< [group][training image] foreground pixels
+  std::vector<std::vector<double>> m_weights;  ///< [group][training image] see updateWeights()
   IslandTransport* m_transport = nullptr;
   std::vector<Island> m_islands;
   std::vector<std::unique_ptr<Evaluator>> m_validation;  ///< per group with folds, else [0] for all

@@ -79,6 +79,11 @@ const std::vector<Setting>& settings() {
       {"objectGrowth", "object-growth", "Object growth", &P::objectGrowth, 0, 16, {},
        "the object filter then grows or shrinks what it keeps by up to this many pixels, the "
        "growth with the best training MCC (0 = never)", ""},
+      {"subset", "subset", "Image subset", &P::subset, 0, 1000000, {},
+       "each island searches each epoch on this many training images, drawn afresh per island and "
+       "epoch; new bests are scored on all (0 = all images)", ""},
+      {"subsetDraw", "subset-draw", "Subset draw", &P::subsetDraw, 0, 0, {"hard", "uniform"},
+       "hard: images drawn in proportion to the shared best's error on them; uniform: alike", ""},
       {"syncInterval", "sync-interval", "Sync interval", &P::syncInterval, 1, 1000000, {},
        "generations between island synchronisations", "10"},
       {"seed", "seed", "Seed", &P::seed, 0, kBig, {}, "random seed: the same seed and settings give the same run",

@@ -148,7 +148,7 @@ TEST(EvolveCli, EveryCommandAnswersHelp) {
                           "--functions", "--allow-no-validation", "--offspring", "--sync-interval",
                           "--mutation", "--mutation-rate", "--threshold", "--threshold-mutation-rate",
                           "--p0-redraw-rate", "--migration", "--migration-margin", "--memory-limit",
-                          "--ensemble", "--group-data", "--objects"})
+                          "--ensemble", "--group-data", "--objects", "--subset"})
     EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
   // Help derived from the settings table: the default and the paper's value of each setting
   // (the help wraps lines, so whitespace is collapsed first).

@@ -111,6 +111,9 @@ class Evaluator {
   const Genome& parentGenome() const { return m_parent.genome; }
   /// The parent's score (valid after setParent / adopt / acceptKept).
   const Score& parentScore() const { return m_parent.score; }
+  /// The parent's confusion on each sample at its threshold (before any inversion); known
+  /// (tp >= 0) for every sample with the gene threshold and no screening.
+  const std::vector<imaging::Confusion>& parentConfusions() const { return m_parent.confusions; }
   /// The output image (CV_32FC1) of the last evaluated child for sample `i` (the parent's when
   /// the child was skipped); valid until the next call. Empty for a sample the child was not
   /// run on (screened) or whose images did not fit the memory budget.

@@ -122,6 +122,17 @@ struct EvolveParams {
   /// where they disagree on a boundary; a filter that stops short of its objects' edges is
   /// corrected here. Runs stored before this setting existed read as 0.
   int objectGrowth = 2;
+  /// Dynamic subset selection: each island searches each epoch on this many of its group's
+  /// training images, drawn afresh for every island and epoch from the seed alone (so runs stay
+  /// reproducible and resume exactly); at the epoch's end its parent is scored again on all of
+  /// them, and the shared bests, migration and the final filter use those full scores only.
+  /// 0, or at least the number of training images: every epoch searches on all of them (the
+  /// paper). Not from the paper; runs stored before this setting existed read as 0.
+  int subset = 0;
+  /// How the subsets are drawn: "hard": in proportion to how badly the group's shared best does
+  /// on each image (1.1 - its MCC there, at least 0.1; uniform before the first best);
+  /// "uniform": every image alike.
+  std::string subsetDraw = "hard";
 };
 
 /// The island number of the stored row that holds a run's final filter when it is no new best:
