@@ -2275,10 +2275,11 @@ TEST(Subsets, SearchOnFewImagesScoresBestsOnAll) {
 TEST(Subsets, AsManyAsTheTrainingImagesIsTheFullSearch) {
   const Dataset d = dataset(3, 1, 91, {32, 24});
   EvolveParams p = smallParams();
+  p.subset = 0;
   auto plain = Evolution::create(p, d);
   ASSERT_TRUE(plain.ok());
   const RunLog reference = runFor(**plain, 3);
-  for (int subset : {3, 100}) {
+  for (int subset : {3, 8, 100}) {
     p.subset = subset;
     auto e = Evolution::create(p, d);
     ASSERT_TRUE(e.ok());
@@ -2317,4 +2318,83 @@ TEST(Subsets, DrawsSubsetsThatHoldBothClasses) {
         ++rows;
       }
   EXPECT_EQ(rows, 6 * p.islands);
+}
+
+// The draw: k distinct images, ascending; uniform without weights; with weights, each image in
+// proportion to its weight (one image weighted 1.1 among three of 0.1, subsets of one: drawn
+// 1.1 / 1.4 of the time).
+TEST(Subsets, DrawsInProportionToTheWeights) {
+  Rng rng(7, 3);
+  std::vector<int> counts(4, 0);
+  for (int t = 0; t < 4000; ++t) {
+    const std::vector<int> s = drawSubset({}, 4, 2, rng);
+    ASSERT_EQ(s.size(), 2u);
+    EXPECT_LT(s[0], s[1]);
+    for (int i : s) ++counts[size_t(i)];
+  }
+  for (int c : counts) EXPECT_NEAR(c / 8000.0, 0.25, 0.02);
+  counts.assign(4, 0);
+  for (int t = 0; t < 4000; ++t) ++counts[size_t(drawSubset({0.1, 0.1, 1.1, 0.1}, 0, 1, rng).at(0))];
+  EXPECT_NEAR(counts[2] / 4000.0, 1.1 / 1.4, 0.02);
+  EXPECT_NEAR(counts[0] / 4000.0, 0.1 / 1.4, 0.02);
+  EXPECT_EQ(drawSubset({0.1, 0.1, 1.1, 0.1}, 0, 9, rng), (std::vector<int>{0, 1, 2, 3}));
+}
+
+// "hard" weights the draw by the shared best's errors: a different run from "uniform", just as
+// reproducible, and its bests still scored on every training image.
+TEST(Subsets, HardDrawIsItsOwnReproducibleRun) {
+  const Dataset d = dataset(6, 1, 91, {32, 24});
+  EvolveParams p = smallParams();
+  p.subset = 2;
+  p.subsetDraw = "uniform";
+  auto u = Evolution::create(p, d);
+  p.subsetDraw = "hard";
+  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
+  auto h = Evolution::create(p, d);
+  ASSERT_TRUE(u.ok() && h.ok());
+  const RunLog lu = runFor(**u, 5), lh = runFor(**h, 5);
+  EXPECT_NE(lu.epochs, lh.epochs);
+  Evaluator all(d.train);
+  EXPECT_EQ(all.setParent(lh.summary.best).fitness, lh.summary.train.fitness);
+}
+
+// An evaluator on other samples of the same size takes over another's node buffers: it
+// allocates no new ones while it needs no more, keeps within its budget, and scores exactly as a
+// fresh evaluator (what the subset epochs rely on).
+TEST(Subsets, EvaluatorsHandOverTheirBuffers) {
+  const Dataset d = dataset(6, 0, 61, {32, 24});
+  const std::vector<Sample> first(d.train.begin(), d.train.begin() + 3);
+  const std::vector<Sample> second(d.train.begin() + 3, d.train.end());
+  EvolveParams p;
+  p.nodes = 30;
+  auto spec = mutationSpec(p);
+  EvaluatorOptions screened;
+  screened.screen = true;
+  screened.autoThreshold = true;
+  Rng rng(71);
+  Genome parent = randomGenome(*spec, rng);
+  Evaluator a(first, screened);
+  a.setParent(parent);
+  for (int k = 0; k < 40; ++k) a.evaluate(mutate(parent, *spec, rng));
+  const std::size_t owned = a.bufferCount();
+  ASSERT_GT(owned, 0u);
+  std::vector<cv::Mat> buffers = a.releaseBuffers();
+  EXPECT_EQ(a.bufferCount(), 0u);
+  EXPECT_GE(buffers.size(), owned);
+  Evaluator b(second, screened), fresh(second, screened);
+  b.takeBuffers(std::move(buffers));
+  EXPECT_EQ(b.bufferCount(), owned);
+  EXPECT_EQ(b.setParent(parent).fitness, fresh.setParent(parent).fitness);
+  for (int k = 0; k < 40; ++k) {
+    const Genome child = mutate(parent, *spec, rng);
+    const Score x = b.evaluate(child), y = fresh.evaluate(child);
+    ASSERT_EQ(x.fitness, y.fitness) << k;
+    ASSERT_TRUE(sameConfusion(x.confusion, y.confusion)) << k;
+  }
+  // A budget smaller than what it is handed: the rest are transient, the pool stays within it.
+  screened.memoryLimitBytes = 4 * 32 * 24 * sizeof(float);
+  Evaluator c(second, screened);
+  c.takeBuffers(b.releaseBuffers());
+  EXPECT_EQ(c.bufferCount(), 4u);
+  EXPECT_EQ(c.setParent(parent).fitness, fresh.setParent(parent).fitness);
 }

@@ -63,6 +63,8 @@ Result<EvolveParams> paramsFromObject(const nlohmann::json& j) {
   if (!j.contains("objectMargin")) p.objectMargin = 0.0;
   // ... and never grew what they kept.
   if (!j.contains("objectGrowth")) p.objectGrowth = 0;
+  // ... and searched on every training image.
+  if (!j.contains("subset")) p.subset = 0;
   return p;
 }
 

@@ -364,6 +364,39 @@ Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions option
                          : options.memoryLimitBytes / m_imageBytes;
 }
 
+std::vector<cv::Mat> Evaluator::releaseBuffers() {
+  for (State* state : {&m_parent, &m_kept, &m_child}) {
+    for (std::vector<cv::Mat>& images : state->out) images.clear();
+    state->valid = false;
+  }
+  std::vector<cv::Mat> out;
+  auto take = [&](std::vector<cv::Mat>& from) {
+    for (cv::Mat& m : from)
+      if (m.u != nullptr && m.u->refcount == 1) out.push_back(std::move(m));
+    from.clear();
+  };
+  for (std::vector<cv::Mat>& pool : m_pool) take(pool);
+  take(m_spare);
+  take(m_transient);
+  m_transientNodes.clear();
+  m_poolBuffers = 0;
+  return out;
+}
+
+void Evaluator::takeBuffers(std::vector<cv::Mat> buffers) {
+  if (m_samples.empty()) return;
+  const cv::Size size = m_samples.front().mask.size();
+  for (cv::Mat& m : buffers) {
+    if (m.size() != size || m.type() != CV_32FC1 || m.u == nullptr || m.u->refcount != 1) continue;
+    if (m_poolBuffers < m_maxPoolBuffers) {
+      m_spare.push_back(std::move(m));
+      ++m_poolBuffers;
+    } else {
+      m_transient.push_back(std::move(m));
+    }
+  }
+}
+
 void Evaluator::reorder() {
   // Screening stops an offspring once its errors so far exceed what the parent's score allows
   // on every image: offspring mostly err where their parent errs, so the parent's worst images

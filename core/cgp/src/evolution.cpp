@@ -73,10 +73,10 @@ std::int64_t peakMemoryBytes() {
 struct Island {
   Rng rng;
   std::unique_ptr<Evaluator> evaluator;  ///< on the group's training images, or on `samples`
-  /// With EvolveParams::subset: this epoch's training images (the evaluator's), and an
-  /// evaluator on all of the group's training images that scores the parent between epochs.
+  /// With EvolveParams::subset: whether the island searches on subsets, and this epoch's
+  /// training images (the evaluator's).
+  bool subsets = false;
   std::vector<Sample> samples;
-  std::unique_ptr<Evaluator> full;
   Genome parent;
   Score score;
   std::int64_t skipped = 0;  ///< skipped offspring of the current epoch
@@ -174,11 +174,11 @@ class EvolutionImpl final : public Evolution {
       m_islands[i].local = int(i) >= first && int(i) < last;
       if (!m_islands[i].local) continue;
       const std::vector<Sample>& train = m_groups[groupOf(i)].train;
-      if (searchesSubsets(groupOf(i)))  // the island's evaluator is built at each epoch's start
-        m_islands[i].full = std::make_unique<Evaluator>(train, fullOptions());
-      else
+      m_islands[i].subsets = searchesSubsets(groupOf(i));
+      if (!m_islands[i].subsets)  // otherwise built at each epoch's start
         m_islands[i].evaluator = std::make_unique<Evaluator>(train, islandOptions());
     }
+    m_scorers.resize(m_groups.size());
     m_foreground.resize(m_groups.size());
     m_weights.resize(m_groups.size());
     for (size_t g = 0; g < m_groups.size(); ++g)
@@ -217,8 +217,31 @@ class EvolutionImpl final : public Evolution {
     return o;
   }
 
-  /// What scores island `is`'s parent on all of its group's training images.
-  static Evaluator& scorer(Island& is) { return is.full ? *is.full : *is.evaluator; }
+  /// `genome` scored on all of group g's training images (not an evaluation), by a scorer of
+  /// the pool of those images: islands ending an epoch on several threads take one each, so
+  /// there are as many as threads ever used them at once, not one per island.
+  Score scoreOnAll(size_t g, const Genome& genome) {
+    if (!folds()) g = 0;  // the groups share the training images, and so the scorers
+    std::unique_ptr<Evaluator> e;
+    {
+      const std::lock_guard<std::mutex> lock(m_scorerMutex);
+      if (!m_scorers[g].empty()) {
+        e = std::move(m_scorers[g].back());
+        m_scorers[g].pop_back();
+      }
+    }
+    if (!e) e = std::make_unique<Evaluator>(m_groups[g].train, fullOptions());
+    const Score s = e->setParent(genome);  // from scratch: the same whichever scorer
+    const std::lock_guard<std::mutex> lock(m_scorerMutex);
+    m_scorers[g].push_back(std::move(e));
+    return s;
+  }
+
+  /// Island i's parent scored on all of its training images (its own evaluator's when it
+  /// searches on all of them).
+  Score scoreParent(Island& is, size_t i) {
+    return is.subsets ? scoreOnAll(groupOf(i), is.parent) : is.evaluator->setParent(is.parent);
+  }
 
   /// Island i's training images for the epoch that starts at generation m_generation: `subset`
   /// of its group's, drawn without replacement from the seed, the epoch and the island alone
@@ -231,37 +254,25 @@ class EvolutionImpl final : public Evolution {
     const int n = static_cast<int>(all.size()), k = m_params.subset;
     const std::uint64_t epoch = static_cast<std::uint64_t>(m_generation / m_params.syncInterval);
     Rng rng(m_params.seed, (epoch + 1) * m_islands.size() + i);  // streams 0..islands-1 are the islands'
-    std::vector<int> order(static_cast<size_t>(n));
-    const std::vector<double>& weight = m_weights[g];
+    std::vector<int> chosen;
     for (int attempt = 0; attempt < 64; ++attempt) {
-      for (int j = 0; j < n; ++j) order[size_t(j)] = j;
-      for (int j = 0; j < k; ++j) {
-        int pick = j;
-        if (weight.empty()) {
-          pick = rng.uniformInt(j, n - 1);
-        } else {  // in proportion to the weights of the images not drawn yet
-          double sum = 0;
-          for (int q = j; q < n; ++q) sum += weight[size_t(order[size_t(q)])];
-          double r = rng.uniform01() * sum;
-          for (pick = j; pick + 1 < n; ++pick) {
-            r -= weight[size_t(order[size_t(pick)])];
-            if (r < 0) break;
-          }
-        }
-        std::swap(order[size_t(j)], order[size_t(pick)]);
-      }
-      std::sort(order.begin(), order.begin() + k);
+      chosen = drawSubset(m_weights[g], n, k, rng);
       std::int64_t foreground = 0, pixels = 0;
-      for (int j = 0; j < k; ++j) {
-        foreground += m_foreground[g][size_t(order[size_t(j)])];
-        pixels += static_cast<std::int64_t>(all[size_t(order[size_t(j)])].mask.total());
+      for (int j : chosen) {
+        foreground += m_foreground[g][size_t(j)];
+        pixels += static_cast<std::int64_t>(all[size_t(j)].mask.total());
       }
       if (foreground > 0 && foreground < pixels) break;
     }
+    // The node buffers move on to the new evaluator: allocating and freeing the same memory
+    // every epoch would fragment the heap (a run on 100 images of 640x480 grew by 230 MB).
+    std::vector<cv::Mat> buffers;
+    if (is.evaluator) buffers = is.evaluator->releaseBuffers();
     is.evaluator.reset();  // it refers to the samples it was built on
     is.samples.clear();
-    for (int j = 0; j < k; ++j) is.samples.push_back(all[size_t(order[size_t(j)])]);
+    for (int j : chosen) is.samples.push_back(all[size_t(j)]);
     is.evaluator = std::make_unique<Evaluator>(is.samples, islandOptions());
+    is.evaluator->takeBuffers(std::move(buffers));
     is.adoptPending = false;
     setParentScore(is, is.evaluator->setParent(is.parent));
   }
@@ -272,9 +283,15 @@ class EvolutionImpl final : public Evolution {
   void updateWeights(size_t g) {
     m_weights[g].clear();
     if (!searchesSubsets(g) || m_params.subsetDraw != "hard" || !m_best[g].valid) return;
-    EvaluatorOptions o = scoringOptions();
-    o.perImage = false;
-    Evaluator e(m_groups[g].train, o);
+    // One persistent evaluator per training set (its buffers are not allocated again per best).
+    const size_t pool = folds() ? g : 0;
+    if (m_weightScorers.size() <= pool) m_weightScorers.resize(pool + 1);
+    if (!m_weightScorers[pool]) {
+      EvaluatorOptions o = scoringOptions();
+      o.perImage = false;
+      m_weightScorers[pool] = std::make_unique<Evaluator>(m_groups[g].train, o);
+    }
+    Evaluator& e = *m_weightScorers[pool];
     e.setParent(m_best[g].genome);
     for (const imaging::Confusion& c : e.parentConfusions()) {
       const double mcc = (m_best[g].genome.inverted ? -1.0 : 1.0) * imageScore(c);
@@ -306,7 +323,7 @@ class EvolutionImpl final : public Evolution {
     for (Island& is : m_islands) {
       if (!is.local) continue;  // its state arrives with the first exchange
       is.parent = randomGenome(m_spec, is.rng);
-      setParentScore(is, scorer(is).setParent(is.parent));
+      setParentScore(is, scoreParent(is, static_cast<size_t>(&is - m_islands.data())));
     }
     m_distinctParents = distinctParents();
   }
@@ -337,7 +354,7 @@ class EvolutionImpl final : public Evolution {
           continue;
         }
         // Rebuilding the parent cache is not an evaluation.
-        setParentScore(is, scorer(is).setParent(is.parent));
+        setParentScore(is, scoreParent(is, i));
         if (stored != is.score.fitness)
           return fail(what + "'s parent scores " + std::to_string(is.score.fitness) +
                       " on this dataset but " + std::to_string(stored) +
@@ -530,15 +547,16 @@ class EvolutionImpl final : public Evolution {
 
   void runIslandEpoch(Island& is) {
     try {
-      if (is.full) {  // this epoch's images (a migrant included), on this island's thread
-        beginSubsetEpoch(is, static_cast<size_t>(&is - m_islands.data()));
+      const size_t i = static_cast<size_t>(&is - m_islands.data());
+      if (is.subsets) {  // this epoch's images (a migrant included), on this island's thread
+        beginSubsetEpoch(is, i);
       } else if (is.adoptPending) {  // the migrant's cache, on this island's thread (see adoptInto)
         is.adoptPending = false;
         adoptNow(is, Genome(is.parent));
       }
       for (int g = 1; g <= m_params.syncInterval; ++g) generation(is, m_generation + g);
       // Synchronisation compares islands on all their training images (not an evaluation).
-      if (is.full) setParentScore(is, is.full->setParent(is.parent));
+      if (is.subsets) setParentScore(is, scoreOnAll(groupOf(i), is.parent));
     } catch (const cv::Exception& e) {
       is.error = std::string("an OpenCV function failed: ") + e.what();
     } catch (const std::exception& e) {
@@ -899,6 +917,9 @@ class EvolutionImpl final : public Evolution {
   std::vector<Sample> m_voteTrain;    ///< what the vote is trained on: the groups' training images
   std::vector<std::vector<std::int64_t>> m_foreground;  ///< [group][training image] foreground pixels
   std::vector<std::vector<double>> m_weights;  ///< [group][training image] see updateWeights()
+  std::vector<std::vector<std::unique_ptr<Evaluator>>> m_scorers;  ///< [group] see scoreOnAll()
+  std::mutex m_scorerMutex;
+  std::vector<std::unique_ptr<Evaluator>> m_weightScorers;  ///< see updateWeights()
   IslandTransport* m_transport = nullptr;
   std::vector<Island> m_islands;
   std::vector<std::unique_ptr<Evaluator>> m_validation;  ///< per group with folds, else [0] for all
@@ -980,6 +1001,31 @@ std::size_t finalRowIndexOfRun(const std::vector<double>& validationMccs, const 
                                const std::string& settingsJson) {
   auto params = paramsFromJson(settingsJson);
   return finalRowIndex(validationMccs, islands, params.ok() && params->selection == "validation");
+}
+
+std::vector<int> drawSubset(const std::vector<double>& weights, int n, int k, Rng& rng) {
+  if (!weights.empty()) n = static_cast<int>(weights.size());
+  k = std::clamp(k, 0, n);
+  std::vector<int> order(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) order[size_t(j)] = j;
+  for (int j = 0; j < k; ++j) {
+    int pick = j;
+    if (weights.empty()) {
+      pick = rng.uniformInt(j, n - 1);
+    } else {
+      double sum = 0;
+      for (int q = j; q < n; ++q) sum += weights[size_t(order[size_t(q)])];
+      double r = rng.uniform01() * sum;
+      for (; pick + 1 < n; ++pick) {
+        r -= weights[size_t(order[size_t(pick)])];
+        if (r < 0) break;
+      }
+    }
+    std::swap(order[size_t(j)], order[size_t(pick)]);
+  }
+  order.resize(size_t(k));
+  std::sort(order.begin(), order.end());
+  return order;
 }
 
 std::pair<int, int> islandsOf(int rank, int size, int islands) {

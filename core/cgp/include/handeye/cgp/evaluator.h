@@ -128,6 +128,13 @@ class Evaluator {
   std::size_t bufferCount() const { return m_poolBuffers; }
   /// Bytes of node images this evaluator owns (pool and transient buffers).
   std::size_t memoryBytes() const { return (m_poolBuffers + m_transient.size()) * m_imageBytes; }
+  /// Hands over every node buffer this evaluator owns and forgets every state (it then has no
+  /// parent), so that an evaluator on other samples of the same size can reuse them
+  /// (takeBuffers) instead of allocating, and freeing, the same memory again.
+  std::vector<cv::Mat> releaseBuffers();
+  /// Owns `buffers` (images of its samples' size, from releaseBuffers): up to its budget as
+  /// pool buffers, the rest as transient ones; others are dropped. Scores do not change.
+  void takeBuffers(std::vector<cv::Mat> buffers);
 
  private:
   struct State {

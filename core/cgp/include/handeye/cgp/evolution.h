@@ -127,8 +127,12 @@ struct EvolveParams {
   /// reproducible and resume exactly); at the epoch's end its parent is scored again on all of
   /// them, and the shared bests, migration and the final filter use those full scores only.
   /// 0, or at least the number of training images: every epoch searches on all of them (the
-  /// paper). Not from the paper; runs stored before this setting existed read as 0.
-  int subset = 0;
+  /// paper). An epoch then costs the same however many images are labelled. bench/segmentation
+  /// with 24 training images per task (EXTRA_TRAIN=16, 120 s, seeds 1-3): mean test MCC 0.642
+  /// against 0.625 on all images, with about 2.6x the evaluations (thin-parts 0.446 against 0.376);
+  /// with its standard 8 images the run is the same. Not from the paper; runs stored before
+  /// this setting existed read as 0.
+  int subset = 8;
   /// How the subsets are drawn: "hard": in proportion to how badly the group's shared best does
   /// on each image (1.1 - its MCC there, at least 0.1; uniform before the first best);
   /// "uniform": every image alike.
@@ -328,6 +332,10 @@ class IslandTransport {
   /// every process.
   virtual Result<std::string> decide(const std::string& decision, std::int64_t generation) = 0;
 };
+/// EvolveParams::subset: `k` of the images 0..weights.size()-1 without replacement, each draw
+/// in proportion to the weights (all > 0) of the images not drawn yet, ascending. Empty
+/// weights: `n` images alike.
+std::vector<int> drawSubset(const std::vector<double>& weights, int n, int k, Rng& rng);
 /// The islands [first, last) that process `rank` of `size` evolves: contiguous blocks, the
 /// first (islands mod size) ranks one island more.
 std::pair<int, int> islandsOf(int rank, int size, int islands);
