@@ -73,9 +73,7 @@ std::int64_t peakMemoryBytes() {
 struct Island {
   Rng rng;
   std::unique_ptr<Evaluator> evaluator;  ///< on the group's training images, or on `samples`
-  /// With EvolveParams::subset: whether the island searches on subsets, and this epoch's
-  /// training images (the evaluator's).
-  bool subsets = false;
+  /// With EvolveParams::subset (searchesSubsets()): this epoch's training images (the evaluator's).
   std::vector<Sample> samples;
   Genome parent;
   Score score;
@@ -174,11 +172,11 @@ class EvolutionImpl final : public Evolution {
       m_islands[i].local = int(i) >= first && int(i) < last;
       if (!m_islands[i].local) continue;
       const std::vector<Sample>& train = m_groups[groupOf(i)].train;
-      m_islands[i].subsets = searchesSubsets(groupOf(i));
-      if (!m_islands[i].subsets)  // otherwise built at each epoch's start
+      if (!searchesSubsets(groupOf(i)))  // otherwise built at each epoch's start
         m_islands[i].evaluator = std::make_unique<Evaluator>(train, islandOptions());
     }
     m_scorers.resize(m_groups.size());
+    m_weightScorers.resize(m_groups.size());
     m_foreground.resize(m_groups.size());
     m_weights.resize(m_groups.size());
     for (size_t g = 0; g < m_groups.size(); ++g)
@@ -240,7 +238,8 @@ class EvolutionImpl final : public Evolution {
   /// Island i's parent scored on all of its training images (its own evaluator's when it
   /// searches on all of them).
   Score scoreParent(Island& is, size_t i) {
-    return is.subsets ? scoreOnAll(groupOf(i), is.parent) : is.evaluator->setParent(is.parent);
+    return searchesSubsets(groupOf(i)) ? scoreOnAll(groupOf(i), is.parent)
+                                       : is.evaluator->setParent(is.parent);
   }
 
   /// Island i's training images for the epoch that starts at generation m_generation: `subset`
@@ -285,7 +284,6 @@ class EvolutionImpl final : public Evolution {
     if (!searchesSubsets(g) || m_params.subsetDraw != "hard" || !m_best[g].valid) return;
     // One persistent evaluator per training set (its buffers are not allocated again per best).
     const size_t pool = folds() ? g : 0;
-    if (m_weightScorers.size() <= pool) m_weightScorers.resize(pool + 1);
     if (!m_weightScorers[pool]) {
       EvaluatorOptions o = scoringOptions();
       o.perImage = false;
@@ -548,7 +546,8 @@ class EvolutionImpl final : public Evolution {
   void runIslandEpoch(Island& is) {
     try {
       const size_t i = static_cast<size_t>(&is - m_islands.data());
-      if (is.subsets) {  // this epoch's images (a migrant included), on this island's thread
+      const bool subsets = searchesSubsets(groupOf(i));
+      if (subsets) {  // this epoch's images (a migrant included), on this island's thread
         beginSubsetEpoch(is, i);
       } else if (is.adoptPending) {  // the migrant's cache, on this island's thread (see adoptInto)
         is.adoptPending = false;
@@ -556,7 +555,7 @@ class EvolutionImpl final : public Evolution {
       }
       for (int g = 1; g <= m_params.syncInterval; ++g) generation(is, m_generation + g);
       // Synchronisation compares islands on all their training images (not an evaluation).
-      if (is.subsets) setParentScore(is, scoreOnAll(groupOf(i), is.parent));
+      if (subsets) setParentScore(is, scoreOnAll(groupOf(i), is.parent));
     } catch (const cv::Exception& e) {
       is.error = std::string("an OpenCV function failed: ") + e.what();
     } catch (const std::exception& e) {
@@ -919,7 +918,7 @@ class EvolutionImpl final : public Evolution {
   std::vector<std::vector<double>> m_weights;  ///< [group][training image] see updateWeights()
   std::vector<std::vector<std::unique_ptr<Evaluator>>> m_scorers;  ///< [group] see scoreOnAll()
   std::mutex m_scorerMutex;
-  std::vector<std::unique_ptr<Evaluator>> m_weightScorers;  ///< see updateWeights()
+  std::vector<std::unique_ptr<Evaluator>> m_weightScorers;  ///< [group, or 0 when shared] see updateWeights()
   IslandTransport* m_transport = nullptr;
   std::vector<Island> m_islands;
   std::vector<std::unique_ptr<Evaluator>> m_validation;  ///< per group with folds, else [0] for all
