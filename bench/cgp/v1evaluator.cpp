@@ -168,6 +168,7 @@ Score scoreConfusion(const imaging::Confusion& confusion) {
 
 Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions options)
     : m_samples(samples), m_options(options) {
+  for (Sample& s : m_samples) s.inputs = floatInputs(s.inputs);
   const size_t n = samples.size();
   m_pool.resize(n);
   m_parent.out.resize(n);

@@ -45,7 +45,8 @@ void decode(const Genome& g, Plan& plan);
 /// nodes the parent, the kept candidate and the current child hold; then nothing is allocated.
 class Evaluator {
  public:
-  /// `samples` must outlive the evaluator and must not be empty.
+  /// `samples` must not be empty. v1 kept every input plane as CV_32FC1: the evaluator holds
+  /// its own float copy of compact planes (cgp::floatInputs), as v1's datasets did.
   explicit Evaluator(const std::vector<Sample>& samples, EvaluatorOptions options = {});
 
   /// Evaluates `g` from scratch and makes it the parent (not an offspring evaluation).
@@ -89,7 +90,7 @@ class Evaluator {
   cv::Mat& freeBuffer(int sample);
   Score scoreOutputs(const State& s, double threshold) const;
 
-  const std::vector<Sample>& m_samples;
+  std::vector<Sample> m_samples;  ///< with float input planes
   EvaluatorOptions m_options;
   State m_parent, m_kept, m_child;
   std::vector<std::vector<cv::Mat>> m_pool;  ///< [sample] owned node buffers

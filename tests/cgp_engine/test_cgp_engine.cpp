@@ -153,8 +153,23 @@ TEST(Dataset, BuildsSevenPlanesAndBinaryMasks) {
   ASSERT_EQ(d->validation.size(), 1u);
   EXPECT_EQ(d->validation[0].name, "c");
   for (const cv::Mat& m : d->train[0].inputs) {
-    EXPECT_EQ(m.type(), CV_32FC1);
+    EXPECT_EQ(m.type(), CV_8UC1);  // compact: a quarter of the float planes' memory
     EXPECT_EQ(m.size(), cv::Size(40, 30));
+  }
+  // Their float form is the paper's inputs exactly: grey, R, G, B, H scaled to [0, 255), S, V.
+  const cv::Mat bgr = scene("a", 1).image;
+  cv::Mat grey, hsv, ch[3], bgrPlanes[3];
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
+  cv::split(hsv, ch);
+  cv::split(bgr, bgrPlanes);
+  const cv::Mat expected8[7] = {grey, bgrPlanes[2], bgrPlanes[1], bgrPlanes[0], ch[0], ch[1], ch[2]};
+  const std::array<cv::Mat, kInputCount> f = floatInputs(d->train[0].inputs);
+  for (int k = 0; k < kInputCount; ++k) {
+    cv::Mat expected;
+    expected8[k].convertTo(expected, CV_32F, k == 4 ? 255.0 / 180.0 : 1.0);
+    EXPECT_EQ(f[static_cast<size_t>(k)].type(), CV_32FC1);
+    EXPECT_TRUE(identical(f[static_cast<size_t>(k)], expected)) << "plane " << k;
   }
   cv::Mat notBinary = (d->train[0].mask != 0) & (d->train[0].mask != 255);
   EXPECT_EQ(cv::countNonZero(notBinary), 0);
@@ -365,6 +380,63 @@ TEST(Evaluator, DecodeAgreesWithActiveNodes) {
     decode(g, plan);
     EXPECT_EQ(plan.active, activeNodes(g));
   }
+}
+
+// Compact (CV_8UC1) input planes are converted per image as the evaluator needs them: scores,
+// thresholds and node outputs are those of the same samples with float planes, bit for bit,
+// with and without a memory budget (transient buffers), and when the output node is an input.
+TEST(Evaluator, CompactPlanesScoreAsFloatPlanes) {
+  const Dataset d = dataset(2, 0, 5, {32, 24});
+  ASSERT_EQ(d.train[0].inputs[4].type(), CV_8UC1);
+  std::vector<Sample> floats = d.train;
+  for (Sample& s : floats) s.inputs = floatInputs(s.inputs);
+  ASSERT_EQ(floats[0].inputs[4].type(), CV_32FC1);
+  EvolveParams p;
+  p.nodes = 20;
+  auto spec = mutationSpec(p);
+  ASSERT_TRUE(spec.ok());
+  const int inp = cgprt::findFunction("INP");
+  ASSERT_GE(inp, 0);
+  int inputOutputs = 0, checked = 0;
+  for (int variant = 0; variant < 3; ++variant) {
+    EvaluatorOptions o;
+    o.autoThreshold = variant >= 1;
+    o.screen = variant == 1;
+    if (variant == 2) o.memoryLimitBytes = 3 * 32 * 24 * sizeof(float);  // mostly transient
+    Rng rng(700 + variant);
+    Evaluator compact(d.train, o), plain(floats, o);
+    Genome parent = randomGenome(*spec, rng);
+    ASSERT_EQ(compact.setParent(parent).fitness, plain.setParent(parent).fitness);
+    for (int gen = 0; gen < 60; ++gen) {
+      Genome child = mutate(parent, *spec, rng);
+      if (gen % 5 == 0) child.nodes.back().function = inp;  // the output is an input plane
+      bool skipped = false, skippedPlain = false, screened = false, screenedPlain = false;
+      const Score a = compact.evaluate(child, &skipped, &screened);
+      const Score b = plain.evaluate(child, &skippedPlain, &screenedPlain);
+      ASSERT_EQ(skipped, skippedPlain);
+      ASSERT_EQ(screened, screenedPlain);
+      ASSERT_EQ(a.fitness, b.fitness) << "variant " << variant << " gen " << gen;
+      ASSERT_EQ(a.threshold, b.threshold);
+      ASSERT_EQ(a.inverted, b.inverted);
+      ASSERT_TRUE(sameConfusion(a.confusion, b.confusion));
+      const bool outputIsInput = cgprt::functions()[child.nodes.back().function].uses & cgprt::kInputSelect;
+      inputOutputs += outputIsInput && !skipped;
+      if (!screened)
+        for (int i = 0; i < static_cast<int>(d.train.size()); ++i)
+          ASSERT_TRUE(identical(compact.lastOutput(i), plain.lastOutput(i)))
+              << "variant " << variant << " gen " << gen << " image " << i;
+      ++checked;
+      if (a.fitness <= compact.parentScore().fitness && !screened) {
+        compact.keepLast();
+        plain.keepLast();
+        compact.acceptKept();
+        plain.acceptKept();
+        parent = child;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 180);
+  EXPECT_GT(inputOutputs, 10);
 }
 
 // The core guarantee: the fast path gives bit-identical node outputs and confusion to the plain

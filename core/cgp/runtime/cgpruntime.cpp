@@ -1357,7 +1357,7 @@ bool selectInput(int index, const Params& p, int& ptr, int& selected) {
   return true;
 }
 
-void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out) {
+void splitInputs8(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out) {
   for (auto& m : out) m.release();
   if (image8u.empty()) return;
   try {
@@ -1365,33 +1365,47 @@ void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7
     if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
     if (!working.empty() && working != img.size())
       cv::resize(img, img, working, 0, 0, cv::INTER_AREA);
-    cv::Mat grey;
     if (img.channels() == 1) {
-      img.convertTo(out[0], CV_32F);
-      out[1] = out[0].clone();
-      out[2] = out[0].clone();
-      out[3] = out[0].clone();
-      out[4] = cv::Mat::zeros(img.size(), CV_32FC1);
-      out[5] = cv::Mat::zeros(img.size(), CV_32FC1);
-      out[6] = out[0].clone();
+      const cv::Mat grey = img.clone();  // never the caller's pixels
+      const cv::Mat zeros = cv::Mat::zeros(img.size(), CV_8UC1);
+      out = {grey, grey, grey, grey, zeros, zeros, grey};
       return;
     }
     if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2BGR);
     if (img.channels() != 3) return;
-    cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
-    grey.convertTo(out[0], CV_32F);
+    cv::cvtColor(img, out[0], cv::COLOR_BGR2GRAY);
     cv::Mat bgr[3];
     cv::split(img, bgr);
-    bgr[2].convertTo(out[1], CV_32F);
-    bgr[1].convertTo(out[2], CV_32F);
-    bgr[0].convertTo(out[3], CV_32F);
+    out[1] = bgr[2];
+    out[2] = bgr[1];
+    out[3] = bgr[0];
     cv::Mat hsv;
     cv::cvtColor(img, hsv, cv::COLOR_BGR2HSV);
     cv::Mat ch[3];
     cv::split(hsv, ch);
-    ch[0].convertTo(out[4], CV_32F, 255.0 / 180.0);  // OpenCV hue is [0, 180)
-    ch[1].convertTo(out[5], CV_32F);
-    ch[2].convertTo(out[6], CV_32F);
+    out[4] = ch[0];
+    out[5] = ch[1];
+    out[6] = ch[2];
+  } catch (...) {
+    for (auto& m : out) m.release();
+  }
+}
+
+void inputToFloat(const cv::Mat& plane, int k, cv::Mat& out) {
+  if (plane.depth() == CV_32F) {
+    out = plane;
+    return;
+  }
+  plane.convertTo(out, CV_32F, k == 4 ? 255.0 / 180.0 : 1.0);  // OpenCV hue is [0, 180)
+}
+
+void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out) {
+  std::array<cv::Mat, 7> planes;
+  splitInputs8(image8u, working, planes);
+  for (auto& m : out) m.release();
+  if (planes[0].empty()) return;
+  try {
+    for (int k = 0; k < 7; ++k) inputToFloat(planes[static_cast<size_t>(k)], k, out[static_cast<size_t>(k)]);
   } catch (...) {
     for (auto& m : out) m.release();
   }

@@ -92,6 +92,14 @@ inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p
 /// leaves all seven outputs empty (never throws).
 void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out);
 
+/// The same seven inputs in their compact 8-bit form (CV_8UC1, a quarter of the memory):
+/// grey, R, G, B, OpenCV's hue in [0, 180), S, V; for a 1-channel image the grey planes share
+/// one buffer. inputToFloat(out[k], k, f) gives exactly splitInputs' plane k. Same failure rule.
+void splitInputs8(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out);
+/// Input plane `k` as CV_32FC1: a CV_32FC1 plane is shared as it is; a CV_8UC1 plane of
+/// splitInputs8 is converted (the hue, k = 4, scaled by 255/180), bit-identical to splitInputs.
+void inputToFloat(const cv::Mat& plane, int k, cv::Mat& out);
+
 /// Number of program inputs the input-selection functions cycle over (grey, R, G, B, H, S, V).
 inline constexpr int kInputCount = 7;
 

@@ -1,5 +1,5 @@
 // makeDataset: checks the labelled images of a run at the entry point (STYLE.md 7) and turns
-// them into the seven CGP-IP input planes at working size.
+// them into the seven CGP-IP input planes at working size (compact 8-bit planes).
 #include <handeye/cgp/evolution.h>
 
 #include <opencv2/core.hpp>
@@ -40,7 +40,7 @@ Result<Dataset> makeDataset(const std::vector<LabelledImage>& images, cv::Size w
     Sample s;
     s.name = li.name;
     try {
-      auto inputs = imaging::inputChannels(li.image, workingSize);
+      auto inputs = imaging::inputChannels8(li.image, workingSize);
       if (!inputs.ok()) return fail("image '" + li.name + "': " + inputs.message());
       s.inputs = std::move(inputs.value());
       const cv::Size size = s.inputs[0].size();

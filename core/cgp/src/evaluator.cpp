@@ -345,6 +345,7 @@ Score scoreGenome(const Genome& genome, const std::vector<Sample>& samples) {
 
 Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions options)
     : m_samples(samples), m_options(options) {
+  m_inputOf.fill(std::numeric_limits<size_t>::max());
   const size_t n = samples.size();
   m_pool.resize(n);
   m_parent.out.resize(n);
@@ -479,6 +480,17 @@ void Evaluator::evictAfter(size_t rank) {
   }
 }
 
+const cv::Mat& Evaluator::input(size_t sample, int k) {
+  const cv::Mat& plane = m_samples[sample].inputs[static_cast<size_t>(k)];
+  if (plane.depth() == CV_32F) return plane;
+  const size_t at = static_cast<size_t>(k);
+  if (m_inputOf[at] != sample) {
+    cgprt::inputToFloat(plane, k, m_inputs[at]);
+    m_inputOf[at] = sample;
+  }
+  return m_inputs[at];
+}
+
 const cv::Mat& Evaluator::lastOutput(int i) const {
   const State& s = m_lastSkipped ? m_parent : m_child;
   return s.out[static_cast<size_t>(i)][s.genome.nodes.size() - 1];
@@ -567,12 +579,26 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     m_transientNodes.clear();
     if (compare) m_here.assign(static_cast<size_t>(n), 0);
     auto image = [&](int src) -> const cv::Mat& {
-      return src >= 0 ? out[static_cast<size_t>(src)] : sample.inputs[static_cast<size_t>(-src - 1)];
+      return src >= 0 ? out[static_cast<size_t>(src)] : input(s, -src - 1);
     };
     for (int i : plan.active) {
       const size_t k = static_cast<size_t>(i);
       if (plan.selected[k] >= 0) {
-        out[k] = sample.inputs[static_cast<size_t>(plan.selected[k])];
+        // The nodes an input-selection node feeds read the input itself (Plan::srcA): only an
+        // output needs its image, a copy of the float input (compact planes are converted
+        // into one buffer per input, overwritten by the next sample).
+        if (k != outNode) {
+          out[k].release();
+          continue;
+        }
+        if (reuse && m_same[k] && !ref->out[s][k].empty()) {
+          out[k] = ref->out[s][k];
+          continue;
+        }
+        bool transient = false;
+        out[k] = freeBuffer(static_cast<int>(s), transient);
+        input(s, plan.selected[k]).copyTo(out[k]);
+        if (transient) m_transientNodes.push_back(i);
         continue;
       }
       bool same = reuse && m_same[k];
@@ -584,7 +610,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
         continue;
       }
       const Node& node = g.nodes[k];
-      const cv::Mat& a = plan.srcA[k] == Plan::kNone ? sample.inputs[0] : image(plan.srcA[k]);
+      const cv::Mat& a = plan.srcA[k] == Plan::kNone ? input(s, 0) : image(plan.srcA[k]);
       const cv::Mat& b = plan.srcB[k] == Plan::kNone ? a : image(plan.srcB[k]);
       const cgprt::Params p{node.p0, node.p1, node.p2, node.gaborFreq, node.gaborOrient};
       bool transient = false;

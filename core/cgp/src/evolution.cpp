@@ -114,8 +114,9 @@ Result<void> checkDataset(const Dataset& d) {
     if (s.mask.size() != size)
       return fail("sample '" + s.name + "' is not the size of '" + d.train.front().name + "'");
     for (const cv::Mat& m : s.inputs)
-      if (m.size() != size || m.type() != CV_32FC1)
-        return fail("sample '" + s.name + "' has an input plane that is not CV_32FC1 at mask size");
+      if (m.size() != size || (m.type() != CV_32FC1 && m.type() != CV_8UC1))
+        return fail("sample '" + s.name +
+                    "' has an input plane that is neither CV_32FC1 nor CV_8UC1 at mask size");
     return success();
   };
   for (const Sample& s : d.train) {

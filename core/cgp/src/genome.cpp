@@ -306,8 +306,16 @@ Result<Genome> fromJson(const std::string& json) {
   return g;
 }
 
-cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& inputs,
+std::array<cv::Mat, kInputCount> floatInputs(const std::array<cv::Mat, kInputCount>& planes) {
+  std::array<cv::Mat, kInputCount> out;
+  for (int k = 0; k < kInputCount; ++k)
+    cgprt::inputToFloat(planes[static_cast<std::size_t>(k)], k, out[static_cast<std::size_t>(k)]);
+  return out;
+}
+
+cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& planes,
                   std::vector<cv::Mat>* nodeOutputs) {
+  const std::array<cv::Mat, kInputCount> inputs = floatInputs(planes);
   std::vector<cv::Mat> local;
   std::vector<cv::Mat>& out = nodeOutputs ? *nodeOutputs : local;
   out.assign(g.nodes.size(), cv::Mat());

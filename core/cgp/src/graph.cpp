@@ -81,8 +81,8 @@ Result<void> checkInputs(const std::array<cv::Mat, kInputCount>& inputs) {
   for (int k = 0; k < kInputCount; ++k) {
     const cv::Mat& m = inputs[static_cast<std::size_t>(k)];
     if (m.empty()) return fail("input " + std::to_string(k) + " (" + kChannelNames[static_cast<std::size_t>(k)] + ") is empty");
-    if (m.type() != CV_32FC1)
-      return fail("input " + std::to_string(k) + " (" + kChannelNames[static_cast<std::size_t>(k)] + ") is not CV_32FC1");
+    if (m.type() != CV_32FC1 && m.type() != CV_8UC1)
+      return fail("input " + std::to_string(k) + " (" + kChannelNames[static_cast<std::size_t>(k)] + ") is neither CV_32FC1 nor CV_8UC1");
     if (m.size() != inputs[0].size())
       return fail("input " + std::to_string(k) + " is " + std::to_string(m.cols) + "x" +
                   std::to_string(m.rows) + " but input 0 is " + std::to_string(inputs[0].cols) + "x" +

@@ -1,5 +1,6 @@
-// The engine's dataset as bytes: for every sample its name, size, the seven CV_32FC1 input
-// planes and the CV_8UC1 mask, exactly as rank 0 built them from the project.
+// The engine's dataset as bytes: for every sample its name, size, the seven input planes (each
+// with its type: CV_8UC1 as makeDataset builds them, or CV_32FC1) and the CV_8UC1 mask, exactly
+// as rank 0 built them from the project.
 #include <handeye/cgpmpi/transport.h>
 
 #include <opencv2/core.hpp>
@@ -9,7 +10,7 @@
 namespace handeye::cgpmpi {
 namespace {
 
-constexpr char kMagic[8] = {'H', 'E', 'D', 'S', 'E', 'T', '0', '1'};
+constexpr char kMagic[8] = {'H', 'E', 'D', 'S', 'E', 'T', '0', '2'};
 
 void put(std::string& out, std::uint64_t v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); }
 
@@ -25,7 +26,10 @@ void putSamples(std::string& out, const std::vector<cgp::Sample>& samples) {
     out += s.name;
     put(out, static_cast<std::uint64_t>(s.mask.cols));
     put(out, static_cast<std::uint64_t>(s.mask.rows));
-    for (const cv::Mat& plane : s.inputs) putMat(out, plane);
+    for (const cv::Mat& plane : s.inputs) {
+      put(out, static_cast<std::uint64_t>(plane.type()));
+      putMat(out, plane);
+    }
     putMat(out, s.mask);
   }
 }
@@ -60,7 +64,9 @@ Result<void> getSamples(Reader& in, std::vector<cgp::Sample>& samples) {
     if (!in.get(w) || !in.get(h) || w == 0 || h == 0 || w > 1u << 16 || h > 1u << 16) return fail(bad);
     const cv::Size size(static_cast<int>(w), static_cast<int>(h));
     for (cv::Mat& plane : s.inputs) {
-      plane.create(size, CV_32FC1);
+      std::uint64_t type = 0;
+      if (!in.get(type) || (type != CV_8UC1 && type != CV_32FC1)) return fail(bad);
+      plane.create(size, static_cast<int>(type));
       if (!in.take(plane.data, plane.total() * plane.elemSize())) return fail(bad);
     }
     s.mask.create(size, CV_8UC1);

@@ -62,7 +62,11 @@ const char* channelName(Channel c) {
   return "unknown";
 }
 
-Result<std::array<cv::Mat, kChannelCount>> inputChannels(const cv::Mat& image, cv::Size working) {
+namespace {
+
+using Split = void (*)(const cv::Mat&, cv::Size, std::array<cv::Mat, 7>&);
+
+Result<std::array<cv::Mat, kChannelCount>> split(const cv::Mat& image, cv::Size working, Split how) {
   if (image.empty()) return fail("image is empty");
   if (image.depth() != CV_8U) return fail("image must be 8-bit, got depth " +
                                           std::to_string(image.depth()));
@@ -74,13 +78,23 @@ Result<std::array<cv::Mat, kChannelCount>> inputChannels(const cv::Mat& image, c
   }
   // The CGP runtime's own split, so that exported filters see exactly these inputs.
   std::array<cv::Mat, kChannelCount> out;
-  cgprt::splitInputs(image, working, out);
+  how(image, working, out);
   for (const cv::Mat& m : out) {
     if (m.empty()) {
       return fail("cannot split image " + sizeText(image.cols, image.rows) + " into channels");
     }
   }
   return out;
+}
+
+}  // namespace
+
+Result<std::array<cv::Mat, kChannelCount>> inputChannels(const cv::Mat& image, cv::Size working) {
+  return split(image, working, &cgprt::splitInputs);
+}
+
+Result<std::array<cv::Mat, kChannelCount>> inputChannels8(const cv::Mat& image, cv::Size working) {
+  return split(image, working, &cgprt::splitInputs8);
 }
 
 cv::Mat resizeMask(const cv::Mat& mask, cv::Size size) {

@@ -178,7 +178,10 @@ std::size_t finalRowIndexOfRun(const std::vector<Row>& rows, const std::string& 
 std::string toJson(const EvolveParams& p);
 Result<EvolveParams> paramsFromJson(const std::string& json);
 
-/// One image of a dataset: the seven input planes at working size and its 0/255 mask.
+/// One image of a dataset: the seven input planes at working size and its 0/255 mask. The
+/// planes are CV_8UC1 as makeDataset builds them (cgprt::splitInputs8: a quarter of the memory
+/// of float planes; the evaluator converts them per image as it needs them), or CV_32FC1
+/// (cgprt::splitInputs); both give the same scores bit for bit.
 struct Sample {
   std::string name;
   std::array<cv::Mat, kInputCount> inputs;
@@ -203,7 +206,7 @@ struct LabelledImage {
 Result<std::vector<Dataset>> groupDatasets(const EvolveParams& params, const Dataset& all);
 /// Builds a dataset, checking: at least one training image, masks not all background or all
 /// foreground (over the training set), every mask the size of its image, all images one size,
-/// a non-empty validation set when requireValidation.
+/// a non-empty validation set when requireValidation. The samples hold compact planes.
 Result<Dataset> makeDataset(const std::vector<LabelledImage>& images, cv::Size workingSize = {},
                             bool requireValidation = true);
 

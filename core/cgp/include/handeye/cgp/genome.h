@@ -112,8 +112,12 @@ Result<Genome> fromJson(const std::string& json);
 ///   carries the size, e.g. for "const"); b = source of con1 when f reads b (kUsesB), else a;
 ///   the node's image is cgprt::apply(f, a, b, params) with a fresh dst and Scratch;
 /// - the returned image is never shared with an input (an input-selection output is cloned).
+/// `inputs` are CV_32FC1 planes (cgprt::splitInputs) or compact CV_8UC1 ones
+/// (cgprt::splitInputs8, as Sample holds them), converted here with cgprt::inputToFloat.
 cv::Mat runFilter(const Genome& g, const std::array<cv::Mat, kInputCount>& inputs,
                   std::vector<cv::Mat>* nodeOutputs = nullptr);
+/// The CV_32FC1 form of input planes (cgprt::inputToFloat on each: float planes are shared).
+std::array<cv::Mat, kInputCount> floatInputs(const std::array<cv::Mat, kInputCount>& planes);
 /// Thresholds a filter output with the genome's threshold / inversion into a 0/255 CV_8UC1 mask:
 /// pixel v is foreground (255) when double(v) > threshold, or double(v) <= threshold when
 /// inverted; then the genome's object filter clears the components it does not keep

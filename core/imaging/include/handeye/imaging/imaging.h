@@ -23,6 +23,10 @@ const char* channelName(Channel c);
 /// image is first resized to it (INTER_AREA). A grey image gives R = G = B = V = grey, H = S = 0.
 Result<std::array<cv::Mat, kChannelCount>> inputChannels(const cv::Mat& image,
                                                          cv::Size working = {});
+/// The same inputs in their compact form (cgprt::splitInputs8): CV_8UC1 planes, the hue in
+/// OpenCV's [0, 180); cgprt::inputToFloat turns plane k into inputChannels' plane k exactly.
+Result<std::array<cv::Mat, kChannelCount>> inputChannels8(const cv::Mat& image,
+                                                          cv::Size working = {});
 
 /// Resizes a binary mask (non-zero = foreground) to `size` with nearest neighbour; result 0/255.
 cv::Mat resizeMask(const cv::Mat& mask, cv::Size size);
