@@ -343,11 +343,14 @@ const RealWorkload& realWorkload() {
     }
     w.ten = std::move(ten.value());
     w.hundred = std::move(hundred.value());
-    // The engine's own run (8 islands synchronised every 10 generations, as the trace was first
-    // recorded) to generation kWarmGenerations; its shared best then continues as one island.
+    // The engine's own run (one group of 8 islands synchronised every 10 generations, on all
+    // training images, as the trace was first recorded) to generation kWarmGenerations; its
+    // largest island parent then continues as one island.
     EvolveParams params;
     params.islands = 8;
     params.syncInterval = 10;
+    params.ensemble = 1;  // one group, all training images per epoch: the run first recorded
+    params.subset = 0;
     params.seed = realSeed();
     params.maxEvaluations = 0;
     params.targetFitness = -1.0;
@@ -363,7 +366,8 @@ const RealWorkload& realWorkload() {
     });
     const nlohmann::json cp = nlohmann::json::parse(checkpoint, nullptr, false);
     if (!ran.ok() || cp.is_discarded() || !cp.contains("best")) {
-      w.error = "the warm-up run failed";
+      w.error = "the warm-up run failed: " +
+                (!ran.ok() ? ran.message() : cp.is_discarded() ? "unreadable checkpoint" : "no best in the checkpoint");
       return w;
     }
     // The checkpoint stores nodes as [function, c0, c1, p0, p1, p2, gf, go].

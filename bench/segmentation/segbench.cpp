@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -29,6 +30,22 @@
 namespace fs = std::filesystem;
 
 namespace {
+
+// A whole command-line argument as an integer in [lo, hi], or nothing.
+std::optional<long> integerIn(const char* text, long lo, long hi) {
+  char* end = nullptr;
+  const long v = std::strtol(text, &end, 10);
+  if (end == text || *end != '\0' || v < lo || v > hi) return std::nullopt;
+  return v;
+}
+
+// A whole command-line argument as a finite number, or nothing.
+std::optional<double> numberOf(const char* text) {
+  char* end = nullptr;
+  const double v = std::strtod(text, &end);
+  if (end == text || *end != '\0' || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
 
 constexpr int kWidth = 320, kHeight = 240;
 constexpr int kSuper = 4;  // parts are drawn at 4x and box-filtered: anti-aliased, exact alpha
@@ -400,17 +417,18 @@ int score(const fs::path& truthDir, const fs::path& predDir) {
 // test MCC before and after, and the filter. Any tool's masks can be measured with it.
 int objects(const fs::path& truthDir, const fs::path& predDir, const fs::path& testTruthDir,
             const fs::path& testPredDir, const std::string& marginText, const std::string& growthText) {
-  char* end = nullptr;
-  const double margin = std::strtod(marginText.c_str(), &end);
-  if (end == marginText.c_str() || *end != '\0' || !(margin == 0.0 || margin >= 1.0)) {
+  const std::optional<double> marginValue = numberOf(marginText.c_str());
+  if (!marginValue || !(*marginValue == 0.0 || *marginValue >= 1.0)) {
     std::fprintf(stderr, "error: margin '%s' is not 0 or a number of at least 1\n", marginText.c_str());
     return 2;
   }
-  const long growth = std::strtol(growthText.c_str(), &end, 10);
-  if (end == growthText.c_str() || *end != '\0' || growth < 0 || growth > 16) {
+  const double margin = *marginValue;
+  const std::optional<long> growthValue = integerIn(growthText.c_str(), 0, 16);
+  if (!growthValue) {
     std::fprintf(stderr, "error: growth '%s' is not an integer in [0, 16]\n", growthText.c_str());
     return 2;
   }
+  const long growth = *growthValue;
   // The masks of predDir with a truth in truthDir, as (prediction, truth); false when one
   // cannot be read or there is none.
   using Pairs = std::vector<std::pair<cv::Mat, cv::Mat>>;
@@ -638,13 +656,12 @@ int main(int argc, char** argv) {
     if (cmd == "generate" && (argc == 4 || argc == 5)) {
       int extra = 0;
       if (argc == 5) {
-        char* end = nullptr;
-        const long n = std::strtol(argv[4], &end, 10);
-        if (end == argv[4] || *end != '\0' || n < 0 || n > 92) {
+        const std::optional<long> n = integerIn(argv[4], 0, 92);
+        if (!n) {
           std::fprintf(stderr, "error: extra training images '%s' is not an integer in [0, 92]\n", argv[4]);
           return 2;
         }
-        extra = static_cast<int>(n);
+        extra = static_cast<int>(*n);
       }
       return generate(argv[2], argv[3], extra);
     }
@@ -652,13 +669,12 @@ int main(int argc, char** argv) {
     if (cmd == "baseline" && argc >= 3) {
       std::vector<double> gains;
       for (int i = 3; i < argc; ++i) {
-        char* end = nullptr;
-        const double g = std::strtod(argv[i], &end);
-        if (end == argv[i] || *end != '\0' || !(g > 0.0 && g <= 10.0)) {
+        const std::optional<double> g = numberOf(argv[i]);
+        if (!g || !(*g > 0.0 && *g <= 10.0)) {
           std::fprintf(stderr, "error: gain '%s' is not a number in (0, 10]\n", argv[i]);
           return 2;
         }
-        gains.push_back(g);
+        gains.push_back(*g);
       }
       return baseline(argv[2], gains);
     }
