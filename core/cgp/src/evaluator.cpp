@@ -345,7 +345,6 @@ Score scoreGenome(const Genome& genome, const std::vector<Sample>& samples) {
 
 Evaluator::Evaluator(const std::vector<Sample>& samples, EvaluatorOptions options)
     : m_samples(samples), m_options(options) {
-  m_inputOf.fill(std::numeric_limits<size_t>::max());
   const size_t n = samples.size();
   m_pool.resize(n);
   m_parent.out.resize(n);
@@ -480,15 +479,33 @@ void Evaluator::evictAfter(size_t rank) {
   }
 }
 
+namespace {
+
+// The float forms of compact input planes, one per input and thread: every evaluator on the
+// thread shares them (the islands of one image set convert an image's plane once between them),
+// and only the threads at work hold any. `source` keeps the converted plane alive, so that no
+// other plane can take its buffer while it is cached.
+struct InputCache {
+  std::array<cv::Mat, kInputCount> source, converted;
+};
+InputCache& inputCache() {
+  thread_local InputCache cache;
+  return cache;
+}
+
+}  // namespace
+
 const cv::Mat& Evaluator::input(size_t sample, int k) {
   const cv::Mat& plane = m_samples[sample].inputs[static_cast<size_t>(k)];
   if (plane.depth() == CV_32F) return plane;
+  InputCache& cache = inputCache();
   const size_t at = static_cast<size_t>(k);
-  if (m_inputOf[at] != sample) {
-    cgprt::inputToFloat(plane, k, m_inputs[at]);
-    m_inputOf[at] = sample;
+  cv::Mat& held = cache.source[at];
+  if (held.u != plane.u || held.data != plane.data || held.size() != plane.size()) {
+    cgprt::inputToFloat(plane, k, cache.converted[at]);
+    held = plane;
   }
-  return m_inputs[at];
+  return cache.converted[at];
 }
 
 const cv::Mat& Evaluator::lastOutput(int i) const {
@@ -585,8 +602,8 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
       const size_t k = static_cast<size_t>(i);
       if (plan.selected[k] >= 0) {
         // The nodes an input-selection node feeds read the input itself (Plan::srcA): only an
-        // output needs its image, a copy of the float input (compact planes are converted
-        // into one buffer per input, overwritten by the next sample).
+        // output needs its image, a copy of the float input (a compact plane's float form is
+        // the thread's, overwritten when another image's plane is needed).
         if (k != outNode) {
           out[k].release();
           continue;

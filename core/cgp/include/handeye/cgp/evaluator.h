@@ -126,13 +126,9 @@ class Evaluator {
   const EvaluatorOptions& options() const { return m_options; }
   /// Node image buffers owned over all samples (grows only while new nodes become active).
   std::size_t bufferCount() const { return m_poolBuffers; }
-  /// Bytes of node images this evaluator owns (pool and transient buffers, and the float
-  /// forms of the compact input planes).
-  std::size_t memoryBytes() const {
-    std::size_t inputs = 0;
-    for (const cv::Mat& m : m_inputs) inputs += m.empty() ? 0 : 1;
-    return (m_poolBuffers + m_transient.size() + inputs) * m_imageBytes;
-  }
+  /// Bytes of node images this evaluator owns (pool and transient buffers; the float forms of
+  /// compact input planes belong to the thread, seven images at most, see input()).
+  std::size_t memoryBytes() const { return (m_poolBuffers + m_transient.size()) * m_imageBytes; }
   /// Hands over every node buffer this evaluator owns and forgets every state (it then has no
   /// parent), so that an evaluator on other samples of the same size can reuse them
   /// (takeBuffers) instead of allocating, and freeing, the same memory again.
@@ -161,7 +157,8 @@ class Evaluator {
   /// m_spare (nothing when there is none).
   void evictAfter(size_t rank);
   /// Input plane k of `sample` as CV_32FC1: the plane itself, or (a compact CV_8UC1 plane) its
-  /// conversion, kept in one buffer per input until another sample needs that input.
+  /// conversion, kept in one buffer per input and thread (shared by the thread's evaluators)
+  /// until another plane needs it. Valid until the next input() call for input k.
   const cv::Mat& input(size_t sample, int k);
 
   const std::vector<Sample>& m_samples;
@@ -170,9 +167,6 @@ class Evaluator {
   std::vector<std::vector<cv::Mat>> m_pool;  ///< [sample] owned node buffers
   std::vector<cv::Mat> m_transient;          ///< buffers beyond the budget, reused per sample
   std::vector<cv::Mat> m_spare;              ///< owned buffers of no sample (taken by eviction)
-  std::array<cv::Mat, kInputCount> m_inputs;  ///< float forms of compact input planes (input())
-  /// [input] the sample m_inputs holds, or none
-  std::array<size_t, kInputCount> m_inputOf{};
   std::size_t m_poolBuffers = 0, m_maxPoolBuffers = 0, m_imageBytes = 0;
   std::vector<std::uint8_t> m_same;          ///< per node: equals the reference's output
   /// per node: same function and read genes as the reference's active node (sources aside)
