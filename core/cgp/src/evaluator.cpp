@@ -482,9 +482,9 @@ void Evaluator::evictAfter(size_t rank) {
 namespace {
 
 // The float forms of compact input planes, one per input and thread: every evaluator on the
-// thread shares them (the islands of one image set convert an image's plane once between them),
-// and only the threads at work hold any. `source` keeps the converted plane alive, so that no
-// other plane can take its buffer while it is cached.
+// thread shares them (the islands of one image set convert an image's plane once between them).
+// `source` keeps the converted plane alive, so that no other plane can take its buffer while it
+// is cached; a thread keeps its last conversions (seven planes) until it ends.
 struct InputCache {
   std::array<cv::Mat, kInputCount> source, converted;
 };
