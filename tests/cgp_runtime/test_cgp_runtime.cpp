@@ -1094,12 +1094,47 @@ TEST(CgpSplitInputs, BgraAndSixteenBitAreAccepted) {
   EXPECT_EQ(in[1].at<float>(0, 0), 50.0f);
 }
 
+// The compact planes hold the same information: their float forms are splitInputs' planes bit
+// for bit, and they never share the caller's pixels.
+TEST(CgpSplitInputs, CompactPlanesConvertToTheFloatPlanes) {
+  cv::Mat bgr(24, 32, CV_8UC3), grey(24, 32, CV_8UC1);
+  cv::RNG(5).fill(bgr, cv::RNG::UNIFORM, 0, 256);
+  cv::RNG(6).fill(grey, cv::RNG::UNIFORM, 0, 256);
+  for (const cv::Mat& image : {bgr, grey}) {
+    for (const cv::Size working : {cv::Size(), cv::Size(16, 12)}) {
+      std::array<cv::Mat, 7> f, c;
+      cgprt::splitInputs(image, working, f);
+      cgprt::splitInputs8(image, working, c);
+      for (int k = 0; k < 7; ++k) {
+        const size_t at = static_cast<size_t>(k);
+        ASSERT_EQ(c[at].type(), CV_8UC1) << "plane " << k;
+        EXPECT_NE(c[at].data, image.data);
+        cv::Mat converted;
+        cgprt::inputToFloat(c[at], k, converted);
+        EXPECT_TRUE(bitIdentical(converted, f[at])) << "plane " << k << " of " << image.channels();
+      }
+      if (image.channels() == 3) {
+        double maxHue = 0;
+        cv::minMaxLoc(c[4], nullptr, &maxHue);
+        EXPECT_LT(maxHue, 180.0);  // OpenCV's hue, scaled only when converted
+      }
+    }
+  }
+  // A float plane is shared as it is.
+  cv::Mat plane(4, 4, CV_32FC1, 3.5f), out;
+  cgprt::inputToFloat(plane, 4, out);
+  EXPECT_EQ(out.data, plane.data);
+}
+
 TEST(CgpSplitInputs, EmptyOrUnusableImagesLeaveOutputsEmpty) {
   std::array<cv::Mat, 7> in;
   in[0] = cv::Mat(3, 3, CV_32FC1, 1.0f);
   cgprt::splitInputs(cv::Mat(), {}, in);
   for (const auto& m : in) EXPECT_TRUE(m.empty());
   cgprt::splitInputs(cv::Mat(3, 3, CV_8UC2, cv::Scalar::all(1)), {}, in);
+  for (const auto& m : in) EXPECT_TRUE(m.empty());
+  in[0] = cv::Mat(3, 3, CV_8UC1, cv::Scalar(1));
+  cgprt::splitInputs8(cv::Mat(3, 3, CV_8UC2, cv::Scalar::all(1)), {}, in);
   for (const auto& m : in) EXPECT_TRUE(m.empty());
 }
 
