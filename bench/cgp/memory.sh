@@ -29,4 +29,4 @@ evals=$(sed -n 's/.*"evaluations":\([0-9]*\).*/\1/p' "$out/run.json" | tail -n 1
 peak=$(sed -n 's/.*"peakMemoryBytes":\([0-9]*\).*/\1/p' "$out/run.json" | tail -n 1)
 printf 'memory benchmark: %s scenes of %s, 8 islands, %s s%s\n' "$count" "$size" "$seconds" "${extra:+, $extra}"
 awk -v rss="$rss_kb" -v peak="${peak:-0}" -v evals="$evals" 'BEGIN {
-  printf "peak RSS (time -v) %.0f MB, peak reported by the run %.0f MB, %s evaluations\n", rss / 1024, peak / 1048576, evals }'
+  printf "peak RSS (time -v) %.0f MiB, peak reported by the run %.0f MiB, %s evaluations\n", rss / 1024, peak / 1048576, evals }'
