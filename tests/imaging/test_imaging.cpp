@@ -199,6 +199,81 @@ TEST(Metrics, IouPrecisionRecall) {
   EXPECT_DOUBLE_EQ(recall(Confusion{0, 5, 10, 0}), 0.0);
 }
 
+TEST(Metrics, ObjectErrorsHandWorkedExample) {
+  cv::Mat t(12, 20, CV_8UC1, cv::Scalar(0)), p(12, 20, CV_8UC1, cv::Scalar(0));
+  t(cv::Rect(1, 1, 4, 4)).setTo(255);  // A: found, overlapping by 3x3
+  t(cv::Rect(8, 1, 3, 3)).setTo(1);    // B: missed (any non-zero value is foreground)
+  t.at<std::uint8_t>(1, 15) = t.at<std::uint8_t>(2, 16) = 255;  // C: one object (diagonal)
+  p(cv::Rect(2, 2, 4, 4)).setTo(255);  // on A: 9 true, 7 false positives
+  p.at<std::uint8_t>(1, 15) = 7;       // on C: 1 of its 2 pixels
+  p(cv::Rect(14, 8, 4, 2)).setTo(255); // F: false, 8 pixels ...
+  p.at<std::uint8_t>(10, 18) = 255;    // ... and a ninth touching it diagonally
+  const ObjectErrors e = objectErrors(p, t);
+  EXPECT_EQ(e.truthObjects, 3);
+  EXPECT_EQ(e.missedObjects, 1);
+  EXPECT_EQ(e.predictedObjects, 3);
+  EXPECT_EQ(e.falseObjects, 1);
+  auto same = [](const Confusion& c, std::int64_t tp, std::int64_t fp, std::int64_t tn, std::int64_t fn) {
+    return c.tp == tp && c.fp == fp && c.tn == tn && c.fn == fn;
+  };
+  EXPECT_TRUE(same(e.pixels, 10, 16, 197, 17));
+  EXPECT_TRUE(same(e.withoutFalse, 10, 7, 206, 17));     // F's 9 pixels gone
+  EXPECT_TRUE(same(e.boundariesOnly, 19, 7, 206, 8));    // B's 9 pixels found
+  ObjectErrors sum;
+  sum += e;
+  sum += e;
+  EXPECT_EQ(sum.missedObjects, 2);
+  EXPECT_EQ(sum.falseObjects, 2);
+  EXPECT_EQ(sum.boundariesOnly.tp, 38);
+  // A perfect prediction has no error of any kind; an empty one misses every object.
+  const ObjectErrors perfect = objectErrors(t, t);
+  EXPECT_EQ(perfect.missedObjects + perfect.falseObjects, 0);
+  EXPECT_EQ(perfect.predictedObjects, 3);
+  EXPECT_DOUBLE_EQ(mcc(perfect.pixels), 1.0);
+  const ObjectErrors none = objectErrors(cv::Mat::zeros(t.size(), CV_8UC1), t);
+  EXPECT_EQ(none.missedObjects, 3);
+  EXPECT_EQ(none.predictedObjects, 0);
+  EXPECT_DOUBLE_EQ(mcc(none.boundariesOnly), 1.0);  // every object added: the truth itself
+}
+
+TEST(Metrics, ObjectErrorsOnRandomMasks) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 40; ++trial) {
+    const cv::Mat t = randomBlobs(rng, {64, 48}, 1 + trial % 6, false);
+    // Every other prediction is sparse noise: many one- and few-pixel objects.
+    const cv::Mat p = trial % 2 ? randomNoise(rng, {64, 48}, 0.03)
+                                : randomBlobs(rng, {64, 48}, 1 + trial % 5, trial % 3 == 0);
+    const ObjectErrors e = objectErrors(p, t);
+    // Recounted another way: a truth object is missed when masking the prediction with it
+    // leaves nothing, a predicted object false when masking the truth with it does.
+    auto count = [](const cv::Mat& of, const cv::Mat& other, int& objects) {
+      cv::Mat labels;
+      objects = cv::connectedComponents(of != 0, labels, 8, CV_32S) - 1;
+      int without = 0;
+      for (int l = 1; l <= objects; ++l) without += cv::countNonZero((labels == l) & (other != 0)) == 0;
+      return without;
+    };
+    int truthObjects = 0, predictedObjects = 0;
+    EXPECT_EQ(e.missedObjects, count(t, p, truthObjects));
+    EXPECT_EQ(e.falseObjects, count(p, t, predictedObjects));
+    EXPECT_EQ(e.truthObjects, truthObjects);
+    EXPECT_EQ(e.predictedObjects, predictedObjects);
+    const Confusion c = confusion(p, t);
+    EXPECT_EQ(e.pixels.tp, c.tp);
+    EXPECT_EQ(e.pixels.fp, c.fp);
+    // Removing false objects only removes false positives; adding missed ones only true positives.
+    EXPECT_EQ(e.withoutFalse.tp, c.tp);
+    EXPECT_EQ(e.withoutFalse.fn, c.fn);
+    EXPECT_LE(e.withoutFalse.fp, c.fp);
+    EXPECT_EQ(e.boundariesOnly.fp, e.withoutFalse.fp);
+    EXPECT_EQ(e.boundariesOnly.tp + e.boundariesOnly.fn, c.tp + c.fn);
+    EXPECT_EQ(e.falseObjects == 0, e.withoutFalse.fp == c.fp);
+    EXPECT_EQ(e.missedObjects == 0, e.boundariesOnly.tp == c.tp);
+    EXPECT_LE(mcc(e.pixels), mcc(e.withoutFalse) + 1e-12);
+    EXPECT_LE(mcc(e.withoutFalse), mcc(e.boundariesOnly) + 1e-12);
+  }
+}
+
 TEST(Overlay, ConfusionColours) {
   cv::Mat img(1, 4, CV_8UC1, cv::Scalar(100));
   cv::Mat p = (cv::Mat_<std::uint8_t>(1, 4) << 255, 255, 0, 0);

@@ -156,6 +156,55 @@ double recall(const Confusion& c) {
   return d <= 0 ? 0.0 : static_cast<double>(c.tp / d);
 }
 
+ObjectErrors& ObjectErrors::operator+=(const ObjectErrors& o) {
+  truthObjects += o.truthObjects;
+  missedObjects += o.missedObjects;
+  predictedObjects += o.predictedObjects;
+  falseObjects += o.falseObjects;
+  pixels += o.pixels;
+  withoutFalse += o.withoutFalse;
+  boundariesOnly += o.boundariesOnly;
+  return *this;
+}
+
+ObjectErrors objectErrors(const cv::Mat& predicted, const cv::Mat& truth) {
+  CV_Assert(predicted.size() == truth.size() && predicted.type() == CV_8UC1 &&
+            truth.type() == CV_8UC1);
+  const cv::Mat p = predicted != 0, t = truth != 0;
+  cv::Mat pl, tl;
+  const int np = cv::connectedComponents(p, pl, 8, CV_32S);
+  const int nt = cv::connectedComponents(t, tl, 8, CV_32S);
+  // touchesTruth[l]: predicted component l has a truth pixel; found[l]: truth component l has a
+  // predicted pixel (index 0, the background, is never read).
+  std::vector<char> touchesTruth(np, 0), found(nt, 0);
+  for (int y = 0; y < p.rows; ++y) {
+    const int* a = pl.ptr<int>(y);
+    const int* b = tl.ptr<int>(y);
+    for (int x = 0; x < p.cols; ++x)
+      if (a[x] && b[x]) touchesTruth[a[x]] = found[b[x]] = 1;
+  }
+  ObjectErrors e;
+  e.predictedObjects = np - 1;
+  e.truthObjects = nt - 1;
+  for (int l = 1; l < np; ++l) e.falseObjects += !touchesTruth[l];
+  for (int l = 1; l < nt; ++l) e.missedObjects += !found[l];
+  cv::Mat kept(p.size(), CV_8UC1), completed(p.size(), CV_8UC1);
+  for (int y = 0; y < p.rows; ++y) {
+    const int* a = pl.ptr<int>(y);
+    const int* b = tl.ptr<int>(y);
+    std::uint8_t* k = kept.ptr<std::uint8_t>(y);
+    std::uint8_t* c = completed.ptr<std::uint8_t>(y);
+    for (int x = 0; x < p.cols; ++x) {
+      k[x] = a[x] && touchesTruth[a[x]] ? 255 : 0;
+      c[x] = k[x] || (b[x] && !found[b[x]]) ? 255 : 0;
+    }
+  }
+  e.pixels = confusion(p, t);
+  e.withoutFalse = confusion(kept, t);
+  e.boundariesOnly = confusion(completed, t);
+  return e;
+}
+
 namespace {
 
 cv::Mat greyBgr(const cv::Mat& image) {

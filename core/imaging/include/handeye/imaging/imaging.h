@@ -50,6 +50,26 @@ double precision(const Confusion& c);
 /// TP / (TP + FN); 0 when nothing is true.
 double recall(const Confusion& c);
 
+/// What a prediction's errors are made of, object by object (objects: 8-connected components).
+/// A truth object is missed when no predicted pixel touches it; a predicted object is false when
+/// it touches no truth pixel. `withoutFalse` is the confusion with the false objects removed,
+/// `boundariesOnly` with the missed objects added as well: what is left there is error at the
+/// edges of the objects that were found. mcc(pixels) <= mcc(withoutFalse) <= mcc(boundariesOnly)
+/// (each step only removes false positives or adds true positives): the first gap is what a
+/// perfect choice of objects could gain, the second what finding every missed object could.
+struct ObjectErrors {
+  int truthObjects = 0;      ///< components of the truth
+  int missedObjects = 0;     ///< truth components without a predicted pixel
+  int predictedObjects = 0;  ///< components of the prediction
+  int falseObjects = 0;      ///< predicted components without a truth pixel
+  Confusion pixels;          ///< the prediction as it is
+  Confusion withoutFalse;    ///< the false objects removed
+  Confusion boundariesOnly;  ///< the false objects removed and the missed objects added
+  ObjectErrors& operator+=(const ObjectErrors& o);
+};
+/// Counts them for one image; both CV_8UC1 (non-zero = foreground), same size (asserts).
+ObjectErrors objectErrors(const cv::Mat& predicted, const cv::Mat& truth);
+
 /// Fig. 5 overlay on the grey version of `image`: green true positive, red false negative,
 /// blue false positive. Returns CV_8UC3 BGR. `truth` may be empty (then prediction in green).
 cv::Mat confusionOverlay(const cv::Mat& image, const cv::Mat& predicted, const cv::Mat& truth);
