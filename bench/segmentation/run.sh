@@ -90,8 +90,12 @@ for task in $tasks; do
     applied="$out/applied/$task-seed$seed"
     rm -rf "$applied"
     "$hy" evolve apply "$project" "$run" "$dir"/test/*.png --out "$applied" >/dev/null
-    h_test=$("$tool" score "$dir/test-masks" "$applied")
+    # The test MCC pooled, then what its errors are made of: the MCC without the false objects,
+    # with the missed objects found too, and the objects of the truth, missed, predicted, false.
+    read -r h_test h_nofalse h_bound n_truth n_missed n_pred n_false < <("$tool" errors "$dir/test-masks" "$applied")
+    [[ -n "$n_false" ]] || { echo "error: $task: scoring $applied failed" >&2; exit 1; }
     row="$task $seed $h_train $h_test $b_train $b_test $evals ${h_val:-0} $bo_train $bo_test $ba_test $bao_test"
+    row+=" $n_truth $n_missed $n_pred $n_false $h_nofalse $h_bound"
     rows+=("$row")
     echo "$row" >"$out/row-$task-seed$seed.txt"
     printf '%s seed %s done: handeye test %s, baseline test %s, %s evaluations\n' "$task" "$seed" \
@@ -108,8 +112,10 @@ if [[ -n "${EVALUATIONS:-}" ]]; then
 else
   echo "segmentation benchmark: ${seconds} s per evolve run on ${threads} threads, seeds ${seeds}${more}${extra:+, $extra}"
 fi
-printf '%-12s %4s %9s %9s %9s %12s\n' task seed "cgp-train" "cgp-test" "cgp-val" evaluations
-printf '%s\n' "${rows[@]}" | awk '{ printf "%-12s %4s %9.4f %9.4f %9.4f %12d\n", $1, $2, $3, $4, $8, $7 }'
+printf '%-12s %4s %9s %9s %9s %12s %7s %7s %9s %9s\n' task seed "cgp-train" "cgp-test" "cgp-val" evaluations \
+  found false "no-false" "all-found"
+printf '%s\n' "${rows[@]}" | awk '{ printf "%-12s %4s %9.4f %9.4f %9.4f %12d %7s %7s %9.4f %9.4f\n",
+  $1, $2, $3, $4, $8, $7, ($13 - $14) "/" $13, $16 "/" $15, $17, $18 }'
 echo
 echo "mean over the seeds (the forest is trained once per task):"
 printf '%-12s %9s %9s %17s %9s %9s %11s %12s %11s %11s\n' task "cgp-train" "cgp-test" "cgp-test min-max" "rf-train" "rf-test" "rf+obj-test" evaluations "rfaug-test" "rfaug+obj"

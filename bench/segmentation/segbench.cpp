@@ -4,6 +4,8 @@
 //                                                 then both with handeye's object filter; with
 //                                                 gains, trained on brightness-augmented copies too
 //   handeye_segbench score TRUTH_DIR PRED_DIR     pooled MCC of predicted masks against the truth
+//   handeye_segbench errors TRUTH_DIR PRED_DIR    the same, object by object: missed and false
+//                                                 objects and the MCC without them
 // Tasks are photographs (scikit-image's data images, shipped by Debian's python3-skimage) with
 // robot-hand-like parts composited into them; masks are exact (alpha >= 0.5 of the part layer,
 // rendered at 4x and box-filtered, the same alpha that blends the part into the photo). Every
@@ -394,19 +396,44 @@ std::vector<fs::path> pngs(const fs::path& dir) {
   return out;
 }
 
-int score(const fs::path& truthDir, const fs::path& predDir) {
-  Confusion c;
+// Calls `use(prediction, truth)` for every truth mask of truthDir and the mask of the same name in
+// predDir (both CV_8UC1 as read); false, with the error printed, when one is missing or unreadable.
+bool forEachMask(const fs::path& truthDir, const fs::path& predDir,
+                 const std::function<void(const cv::Mat&, const cv::Mat&)>& use) {
   for (const fs::path& t : pngs(truthDir)) {
     const cv::Mat truth = cv::imread(t.string(), cv::IMREAD_GRAYSCALE);
     const cv::Mat pred = cv::imread((predDir / t.filename()).string(), cv::IMREAD_GRAYSCALE);
-    if (pred.empty() || pred.size() != truth.size()) {
+    if (truth.empty() || pred.empty() || pred.size() != truth.size()) {
       std::fprintf(stderr, "error: %s: missing or not the size of its truth\n",
                    (predDir / t.filename()).c_str());
-      return 1;
+      return false;
     }
-    c.add(pred, truth);
+    use(pred, truth);
   }
+  return true;
+}
+
+int score(const fs::path& truthDir, const fs::path& predDir) {
+  Confusion c;
+  if (!forEachMask(truthDir, predDir, [&](const cv::Mat& pred, const cv::Mat& truth) { c.add(pred, truth); }))
+    return 1;
   std::printf("%.4f\n", c.mcc());
+  return 0;
+}
+
+// What the errors of PRED_DIR's masks are made of (handeye::imaging::objectErrors, pooled over
+// the images): the pooled MCC, the MCC with the false objects removed, the MCC with the missed
+// objects added as well (what is left is boundary error), then the objects of the truth, those
+// missed, the predicted objects and the false ones.
+int errors(const fs::path& truthDir, const fs::path& predDir) {
+  handeye::imaging::ObjectErrors all;
+  if (!forEachMask(truthDir, predDir, [&](const cv::Mat& pred, const cv::Mat& truth) {
+        all += handeye::imaging::objectErrors(pred, truth);
+      }))
+    return 1;
+  using handeye::imaging::mcc;
+  std::printf("%.4f %.4f %.4f %d %d %d %d\n", mcc(all.pixels), mcc(all.withoutFalse), mcc(all.boundariesOnly),
+              all.truthObjects, all.missedObjects, all.predictedObjects, all.falseObjects);
   return 0;
 }
 
@@ -666,6 +693,7 @@ int main(int argc, char** argv) {
       return generate(argv[2], argv[3], extra);
     }
     if (cmd == "score" && argc == 4) return score(argv[2], argv[3]);
+    if (cmd == "errors" && argc == 4) return errors(argv[2], argv[3]);
     if (cmd == "baseline" && argc >= 3) {
       std::vector<double> gains;
       for (int i = 3; i < argc; ++i) {
@@ -691,7 +719,7 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr,
                "usage: handeye_segbench generate PHOTO_DIR OUT_DIR [EXTRA_TRAIN] | baseline TASK_DIR [GAIN...] | "
-               "score TRUTH_DIR PRED_DIR |\n"
+               "score TRUTH_DIR PRED_DIR | errors TRUTH_DIR PRED_DIR |\n"
                "       objects TRAIN_TRUTH_DIR TRAIN_PRED_DIR TEST_TRUTH_DIR TEST_PRED_DIR [MARGIN [GROWTH]]\n");
   return 2;
 }

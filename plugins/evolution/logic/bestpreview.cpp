@@ -68,6 +68,7 @@ PreviewRow previewRow(const std::string& name, bool validation, bool hasTruth, c
   row.overlay = imaging::maskOverlay(grey, applied.mask, cv::Scalar(0, 220, 255), 0.55);
   row.confusion = applied.overlay;
   row.mcc = hasTruth ? imaging::mcc(applied.confusion) : 0.0;
+  if (hasTruth) row.objects = imaging::objectErrors(applied.mask, truth);
   return row;
 }
 

@@ -5,6 +5,7 @@
 
 #include <handeye/cgp/genome.h>
 #include <handeye/common/result.h>
+#include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
 
 #include <opencv2/core.hpp>
@@ -27,6 +28,7 @@ struct PreviewRow {
   cv::Mat confusion;    ///< Fig. 5 overlay: green TP, red FN, blue FP
   double mcc = 0.0;     ///< of this image
   bool hasTruth = true; ///< false for a project image without a mask of the class (truth black)
+  imaging::ObjectErrors objects;  ///< missed and false objects (when hasTruth)
 };
 
 /// Everything the page shows of one best genome.

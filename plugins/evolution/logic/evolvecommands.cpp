@@ -590,7 +590,8 @@ int graphCommand(const QStringList& args, api::CommandIO& io) {
 int applyCommand(const QStringList& args, api::CommandIO& io) {
   Invocation inv(io, "apply", "Applies a run's best filter (or a genome JSON file) to images; "
                               "writes <stem>.png masks and <stem>_overlay.png (Fig. 5 colours) "
-                              "where a ground truth exists.");
+                              "where a ground truth exists, and prints the MCC and the objects "
+                              "found and false, per image and pooled.");
   inv.positional("project", "The project file (*.handeye).", "PROJECT");
   inv.positional("source", "A run id or a genome JSON file.", "RUN|GENOME.json");
   inv.positional("images", "Image files or project image names.", "IMAGES...");
@@ -614,6 +615,16 @@ int applyCommand(const QStringList& args, api::CommandIO& io) {
   }
   auto r = applyToImages(**opened, src, images, s(inv.parser.value("out")));
   if (!r.ok()) return inv.error(r.message());
+  // The images with a ground truth together: pixels pooled (as evolution's fitness counts them)
+  // and their objects, to tell missed objects from false ones from boundaries.
+  imaging::ObjectErrors all;
+  int withTruth = 0;
+  for (const auto& it : *r)
+    if (!it.overlayFile.empty()) {
+      all += it.objects;
+      ++withTruth;
+    }
+  auto f4 = [](double v) { return QString::number(v, 'f', 4); };
   if (io.json) {
     json items = json::array();
     for (const auto& it : *r) {
@@ -622,18 +633,40 @@ int applyCommand(const QStringList& args, api::CommandIO& io) {
         j["overlay"] = it.overlayFile.string();
         j["mcc"] = it.mcc;
         j["iou"] = it.iou;
+        j["objects"] = {{"truth", it.objects.truthObjects}, {"missed", it.objects.missedObjects},
+                        {"predicted", it.objects.predictedObjects}, {"false", it.objects.falseObjects}};
       }
       items.push_back(j);
     }
-    io.out << q(json{{"ok", true}, {"images", items}}.dump()) << '\n';
+    json out{{"ok", true}, {"images", items}};
+    if (withTruth > 0)
+      out["withTruth"] = {{"images", withTruth},
+                          {"mcc", imaging::mcc(all.pixels)},
+                          {"iou", imaging::iou(all.pixels)},
+                          {"truthObjects", all.truthObjects},
+                          {"missedObjects", all.missedObjects},
+                          {"predictedObjects", all.predictedObjects},
+                          {"falseObjects", all.falseObjects},
+                          {"mccWithoutFalseObjects", imaging::mcc(all.withoutFalse)},
+                          {"mccBoundariesOnly", imaging::mcc(all.boundariesOnly)}};
+    io.out << q(out.dump()) << '\n';
   } else {
     for (const auto& it : *r) {
       io.out << q(it.image) << " -> " << q(it.maskFile.string());
       if (!it.overlayFile.empty())
-        io.out << ", " << q(it.overlayFile.string()) << "  MCC " << QString::number(it.mcc, 'f', 4)
-               << "  IoU " << QString::number(it.iou, 'f', 4);
+        io.out << ", " << q(it.overlayFile.string()) << "  MCC " << f4(it.mcc) << "  IoU " << f4(it.iou)
+               << "  objects found " << (it.objects.truthObjects - it.objects.missedObjects) << "/"
+               << it.objects.truthObjects << ", false " << it.objects.falseObjects;
       io.out << '\n';
     }
+    if (withTruth > 0)
+      io.out << withTruth << (withTruth == 1 ? " image" : " images") << " with a ground truth, pooled: MCC "
+             << f4(imaging::mcc(all.pixels)) << "  IoU " << f4(imaging::iou(all.pixels)) << "  objects found "
+             << (all.truthObjects - all.missedObjects) << "/" << all.truthObjects << ", false "
+             << all.falseObjects << " of " << all.predictedObjects << "\n"
+             << "  MCC without the false objects " << f4(imaging::mcc(all.withoutFalse))
+             << ", with the missed objects found too " << f4(imaging::mcc(all.boundariesOnly))
+             << " (what is left: the objects' boundaries)\n";
   }
   io.out.flush();
   return 0;

@@ -224,6 +224,7 @@ Result<std::vector<ApplyItem>> applyToImages(project::Project& project, const Ap
     if (applied->hasTruth) {
       item.mcc = imaging::mcc(applied->confusion);
       item.iou = imaging::iou(applied->confusion);
+      item.objects = imaging::objectErrors(applied->mask, j.truth);
       item.overlayFile = outDir / (j.stem + "_overlay.png");
       HANDEYE_TRY(wo, imaging::writePng(item.overlayFile.string(), applied->overlay));
       (void)wo;

@@ -4,6 +4,7 @@
 
 #include <handeye/cgp/genome.h>
 #include <handeye/common/result.h>
+#include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
 
 #include <opencv2/core.hpp>
@@ -54,6 +55,7 @@ struct ApplyItem {
   int foreground = 0;                ///< foreground pixels of the mask
   double mcc = 0.0;                  ///< against the ground truth (when there is one)
   double iou = 0.0;
+  imaging::ObjectErrors objects;     ///< missed and false objects (when there is a truth)
 };
 /// Applies the filter to every image (a file path, or the name of a project image) and writes
 /// `<stem>.png` masks plus `<stem>_overlay.png` (Fig. 5: green TP, red FN, blue FP) for project

@@ -886,17 +886,23 @@ Result<int> EvolutionPage::applyToProjectImages(const std::vector<Id>& images) {
   m_tabs->setCurrentWidget(m_appliedTab);
   int withTruth = 0;
   double sum = 0;
+  imaging::ObjectErrors objects;
   for (const auto& r : *rows)
     if (r.hasTruth) {
       ++withTruth;
       sum += r.mcc;
+      objects += r.objects;
     }
   if (m_host)
-    m_host->showStatus(withTruth > 0 ? tr("applied run %1's best to %2 images (mean MCC %3 on the %4 with a mask)")
+    m_host->showStatus(withTruth > 0 ? tr("applied run %1's best to %2 images (mean MCC %3 on the %4 with a mask; "
+                                          "%5 of %6 objects found, %7 false)")
                                            .arg(m_watchRun)
                                            .arg(rows->size())
                                            .arg(sum / withTruth, 0, 'f', 3)
                                            .arg(withTruth)
+                                           .arg(objects.truthObjects - objects.missedObjects)
+                                           .arg(objects.truthObjects)
+                                           .arg(objects.falseObjects)
                                      : tr("applied run %1's best to %2 images").arg(m_watchRun).arg(rows->size()));
   return static_cast<int>(rows->size());
 }

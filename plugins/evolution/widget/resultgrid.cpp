@@ -105,9 +105,14 @@ void ResultGrid::rebuild() {
                                       : QStringLiteral("QFrame#gridRow%1 { border: 3px solid transparent; }").arg(i));
     frame->setCursor(Qt::PointingHandCursor);
     const QString score = r.hasTruth ? tr("MCC %1").arg(r.mcc, 0, 'f', 3) : tr("no mask");
-    frame->setToolTip(tr("%1 (%2) — %3. Click to enlarge.")
+    const QString objects = r.hasTruth ? tr(", %1 of %2 objects found, %3 false")
+                                             .arg(r.objects.truthObjects - r.objects.missedObjects)
+                                             .arg(r.objects.truthObjects)
+                                             .arg(r.objects.falseObjects)
+                                       : QString();
+    frame->setToolTip(tr("%1 (%2) — %3%4. Click to enlarge.")
                           .arg(QString::fromStdString(r.name),
-                               r.validation ? tr("validation") : tr("training"), score));
+                               r.validation ? tr("validation") : tr("training"), score, objects));
     auto* rl = new QHBoxLayout(frame);
     rl->setContentsMargins(3, 3, 3, 3);
     auto* name = new QLabel(QStringLiteral("%1\n%2\n%3")

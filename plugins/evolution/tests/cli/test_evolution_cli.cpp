@@ -394,6 +394,7 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
     const auto cls = (*p)->classByName("icub-fingertips").value();
     ASSERT_TRUE(cls.has_value());
     int index = 0;
+    imaging::ObjectErrors pooled;
     for (const char* name : {"icub_01", "icub_12"}) {
       SCOPED_TRACE(name);
       const auto info = (*p)->imageByName(name).value();
@@ -414,8 +415,27 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
       EXPECT_EQ(cv::norm(overlay, engine->overlay, cv::NORM_INF), 0.0);
       EXPECT_DOUBLE_EQ(aj["images"][index]["mcc"].get<double>(), imaging::mcc(engine->confusion));
       EXPECT_EQ(aj["images"][index]["foreground"].get<int>(), cv::countNonZero(engine->mask));
+      // Its objects: found, missed and false fingertips, as imaging::objectErrors counts them.
+      const imaging::ObjectErrors objects = imaging::objectErrors(engine->mask, *truth);
+      const json& jo = aj["images"][index]["objects"];
+      EXPECT_EQ(jo["truth"].get<int>(), objects.truthObjects);
+      EXPECT_GT(objects.truthObjects, 0);
+      EXPECT_EQ(jo["missed"].get<int>(), objects.missedObjects);
+      EXPECT_EQ(jo["predicted"].get<int>(), objects.predictedObjects);
+      EXPECT_EQ(jo["false"].get<int>(), objects.falseObjects);
+      pooled += objects;
       ++index;
     }
+    // The two images pooled: one confusion over both, not the mean of their MCCs.
+    const json& w = aj["withTruth"];
+    EXPECT_EQ(w["images"].get<int>(), 2);
+    EXPECT_DOUBLE_EQ(w["mcc"].get<double>(), imaging::mcc(pooled.pixels));
+    EXPECT_EQ(w["truthObjects"].get<int>(), pooled.truthObjects);
+    EXPECT_EQ(w["missedObjects"].get<int>(), pooled.missedObjects);
+    EXPECT_EQ(w["falseObjects"].get<int>(), pooled.falseObjects);
+    EXPECT_DOUBLE_EQ(w["mccWithoutFalseObjects"].get<double>(), imaging::mcc(pooled.withoutFalse));
+    EXPECT_DOUBLE_EQ(w["mccBoundariesOnly"].get<double>(), imaging::mcc(pooled.boundariesOnly));
+    EXPECT_GE(w["mccBoundariesOnly"].get<double>(), w["mcc"].get<double>());
   }
 
   // A genome file exported with the run applies too.
@@ -423,6 +443,19 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
                               "icub_01", "--out", q(dir.path() / "masks2")}));
   ASSERT_EQ(ag.exitCode, 0) << ag.err;
   EXPECT_TRUE(fs::exists(dir.path() / "masks2" / "icub_01.png"));
+  // A genome file has no class, so no ground truth: no MCC, no objects, no pooled line.
+  EXPECT_EQ(ag.out.find("objects found"), std::string::npos) << ag.out;
+  EXPECT_EQ(ag.out.find("with a ground truth"), std::string::npos) << ag.out;
+  // The run's filter without --json: each image's line, then the images with a truth pooled.
+  Output at = runHandeye(evolve({"apply", q(project), QString::number(id), "icub_01", "icub_12", "--out",
+                              q(dir.path() / "masks3")}));
+  ASSERT_EQ(at.exitCode, 0) << at.err;
+  EXPECT_NE(at.out.find("objects found "), std::string::npos) << at.out;
+  char pooledLine[96];
+  std::snprintf(pooledLine, sizeof pooledLine, "2 images with a ground truth, pooled: MCC %.4f",
+                aj["withTruth"]["mcc"].get<double>());
+  EXPECT_NE(at.out.find(pooledLine), std::string::npos) << at.out;
+  EXPECT_NE(at.out.find("MCC without the false objects "), std::string::npos) << at.out;
 }
 
 TEST(EvolveCli, ResumeAfterSigkillEqualsUninterruptedRun) {

@@ -273,6 +273,31 @@ class TestEvolutionPage : public QObject {
     cv::split(first.thresholded, channels);
     QCOMPARE(cv::countNonZero(channels[0] != direct->mask), 0);
     QVERIFY(!host.statuses.isEmpty() && host.statuses.last().contains(QStringLiteral("applied")));
+    // Each row with a mask counts its objects against that mask; the status line pools them.
+    imaging::ObjectErrors pooled;
+    for (const PreviewRow& row : page.appliedGrid()->rows()) {
+      if (!row.hasTruth) continue;
+      auto info = (*p)->imageByName(row.name);
+      QVERIFY(info && info->has_value());
+      auto image = (*p)->loadImage((*info)->id);
+      auto cls = (*p)->classByName(kClass);
+      QVERIFY(image && cls && cls->has_value());
+      auto truth = (*p)->loadMask((*info)->id, (*cls)->id);
+      QVERIFY(truth && truth->has_value());
+      auto applied = cgp::applyFilter(*genome, *image, cv::Size(80, 60));
+      QVERIFY(applied);
+      const imaging::ObjectErrors expected = imaging::objectErrors(applied->mask, **truth);
+      QCOMPARE(row.objects.truthObjects, expected.truthObjects);
+      QCOMPARE(row.objects.missedObjects, expected.missedObjects);
+      QCOMPARE(row.objects.falseObjects, expected.falseObjects);
+      pooled += row.objects;
+    }
+    QVERIFY(pooled.truthObjects > 0);
+    const QString counts = QStringLiteral("%1 of %2 objects found, %3 false")
+                               .arg(pooled.truthObjects - pooled.missedObjects)
+                               .arg(pooled.truthObjects)
+                               .arg(pooled.falseObjects);
+    QVERIFY2(host.statuses.last().contains(counts), qPrintable(host.statuses.last() + " / " + counts));
   }
 
   void gridThumbnailsGrowWithTheWindow() {
