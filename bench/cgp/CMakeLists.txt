@@ -17,3 +17,18 @@ if(TARGET handeye_cgpmpi)
                         benchmark::benchmark opencv_core Threads::Threads)
   handeye_warnings(bench_cgp_mpi)
 endif()
+
+# The real workload's replays check that every evaluator (v1, and v2 with and without screening,
+# output comparison or a memory budget, with the gene and the automatic threshold) reaches the
+# decisions recorded on the trace: the "same answers" the throughput ratio is measured on. Run as
+# a test (the 10 images' rows, from generation 500) so that an evaluator that starts answering
+# differently fails; its timings are not checked.
+if(BUILD_TESTING)
+  add_test(NAME bench_cgp_same_answers
+           COMMAND bench_cgp "--benchmark_filter=BM_Real/engine:[1-5]/images:10/")
+  set_tests_properties(bench_cgp_same_answers PROPERTIES
+                       ENVIRONMENT HANDEYE_BENCH_WARM=500
+                       FAIL_REGULAR_EXPRESSION "ERROR OCCURRED"
+                       PASS_REGULAR_EXPRESSION "v2 auto threshold, screening \\(the defaults\\)"
+                       TIMEOUT 1200)
+endif()
