@@ -792,76 +792,6 @@ TEST(PerImage, ScreeningDecidesAsFullEvaluation) {
   EXPECT_GT(screenedSeen, 0);
 }
 
-// The object fitness scores a genome's masks after the object filter that is best for them: the
-// same cut and polarity as the pooled fitness, then ObjectLearner on the genome's own masks.
-TEST(ObjectFitness, ScoresTheMasksAfterTheirBestObjectFilter) {
-  const Dataset d = dataset(4, 0, 31, {48, 36});
-  EvolveParams p;
-  p.nodes = 30;
-  auto spec = mutationSpec(p);
-  ASSERT_TRUE(spec.ok());
-  EvaluatorOptions objects, pooled;
-  objects.autoThreshold = pooled.autoThreshold = true;
-  objects.objectFitness = true;
-  // A budget of 6 node images for 4 samples: outputs go through transient buffers too.
-  objects.memoryLimitBytes = 6 * 48 * 36 * sizeof(float);
-  Rng rng(960);
-  int raised = 0;
-  for (int k = 0; k < 40; ++k) {
-    const Genome g = randomGenome(*spec, rng);
-    Evaluator a(d.train, objects), b(d.train, pooled);
-    const Score s = a.setParent(g);
-    const Score q = b.setParent(g);
-    ASSERT_EQ(s.threshold, q.threshold) << k;  // the pixels' cut
-    ASSERT_EQ(s.inverted, q.inverted) << k;    // and polarity
-    Genome plain = g;
-    plain.threshold = q.threshold;
-    plain.inverted = q.inverted;
-    ObjectLearner learner;
-    for (const Sample& sample : d.train)
-      learner.add(thresholdOutput(plain, runFilter(plain, sample.inputs)), sample.mask);
-    const ObjectFit fit = learner.learn(0.0, kObjectFitnessCuts);
-    ASSERT_NEAR(s.mcc, std::fabs(imaging::mcc(fit.after)), 1e-12) << k;
-    ASSERT_NEAR(s.fitness, 1.0 - s.mcc, 1e-12) << k;
-    // Inactive bounds keep every component: never below the pixels' own MCC.
-    ASSERT_GE(s.mcc, q.mcc - 1e-12) << k;
-    raised += s.mcc > q.mcc + 1e-6;
-  }
-  EXPECT_GT(raised, 5);
-}
-
-// Offspring scored with reuse, skipping and a small budget score exactly as a fresh scoring of
-// each, and are never screened (dropping components breaks the screening bound).
-TEST(ObjectFitness, OffspringScoreAsFreshScoringAndAreNeverScreened) {
-  const Dataset d = dataset(5, 0, 37, {40, 30});
-  EvolveParams p;
-  p.nodes = 30;
-  auto spec = mutationSpec(p);
-  ASSERT_TRUE(spec.ok());
-  EvaluatorOptions fast, plain;
-  fast.autoThreshold = plain.autoThreshold = true;
-  fast.objectFitness = plain.objectFitness = true;
-  fast.screen = true;  // asked for, and not done
-  fast.memoryLimitBytes = 7 * 40 * 30 * sizeof(float);
-  plain.skipUnchanged = plain.reuse = false;
-  int compared = 0;
-  for (int trace = 0; trace < 3; ++trace) {
-    Rng rng(970 + trace);
-    Evaluator a(d.train, fast), b(d.train, plain);
-    const Genome parent = randomGenome(*spec, rng);
-    a.setParent(parent);
-    b.setParent(parent);
-    lockstepTrace(a, b, b, *spec, rng, parent, 40, [&](const Scored& x, const Scored& y) {
-      ASSERT_FALSE(x.screened);
-      ASSERT_EQ(x.score.fitness, y.score.fitness);
-      ASSERT_EQ(x.score.threshold, y.score.threshold);
-      ++compared;
-    });
-    if (HasFatalFailure()) return;
-  }
-  EXPECT_EQ(compared, 3 * 40 * 4);
-}
-
 // Steady state allocates no node images: re-evaluating the same offspring reuses the pool.
 TEST(Evaluator, SteadyStateReusesBuffers) {
   const Dataset d = dataset(2, 0, 13, {32, 24});
@@ -1739,36 +1669,6 @@ TEST(Evolution, PaperSettingsStayReproducibleAndResumable) {
   p.p0RedrawRate = 0.0;
   p.migration = "best-to-all";
   EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
-}
-
-// With the object fitness, runs stay reproducible whatever the threads and resume exactly (a
-// restored best is scored as the islands score it), with one group and with a vote. The fitness
-// needs the automatic threshold.
-TEST(ObjectFitness, RunsStayReproducibleAndResumable) {
-  const Dataset d = dataset(3, 2, 93, {40, 30});
-  EvolveParams p = smallParams();
-  p.fitness = "objects";
-  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
-  // The new bests' training figure is their masks after their best object filter.
-  auto run = Evolution::create(p, d);
-  ASSERT_TRUE(run.ok()) << run.message();
-  const RunLog log = runFor(**run, 2);
-  int bests = 0;
-  for (const Epoch& e : log.raw)
-    for (const NewBest& b : e.bests) {
-      ObjectLearner learner;
-      for (const Sample& s : d.train) learner.add(thresholdOutput(b.genome, runFilter(b.genome, s.inputs)), s.mask);
-      const double after = imaging::mcc(learner.learn(0.0, kObjectFitnessCuts).after);
-      EXPECT_NEAR(b.train.mcc, after, 1e-12);
-      EXPECT_GE(b.train.mcc, scoreMasks(b.genome, d.train).mcc - 1e-12);
-      ++bests;
-    }
-  EXPECT_GT(bests, 0);
-  p.ensemble = 2;
-  p.objects = "shape";
-  EXPECT_FALSE(expectReproducibleAndResumable(p, d).empty());
-  p.threshold = "gene";
-  EXPECT_EQ(Evolution::create(p, d).message(), "fitness 'objects' needs the automatic threshold (threshold 'auto')");
 }
 
 TEST(Evolution, ChecksTheSearchSettings) {

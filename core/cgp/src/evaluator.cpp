@@ -5,7 +5,6 @@
 // input-select nodes), so they are resolved to that input at decode time. A node is "same" as in
 // the reference (the parent) when all of this is equal and its node sources are "same" too.
 #include <handeye/cgp/evaluator.h>
-#include <handeye/cgp/objects.h>
 #include <handeye/cgp/threshold.h>
 
 #include <opencv2/core/hal/intrin.hpp>
@@ -585,10 +584,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
   // With the automatic threshold the bound is taken over every cut still possible.
   const bool autoThreshold = m_options.autoThreshold;
   const bool perImage = m_options.perImage;
-  const bool objectFitness = m_options.objectFitness && autoThreshold;
-  // Fitnesses counted again at the chosen cut keep every output until then.
-  const bool holdOutputs = (perImage || objectFitness) && autoThreshold;
-  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid && !holdOutputs;
+  const bool screen = m_options.screen && ref == &m_parent && m_parent.valid && !(perImage && autoThreshold);
   double signedSum = 0.0;  // of imageScore() over the samples scored (per-image fitness)
   if (autoThreshold) m_thresholds.reset();
   const double parentFitness = screen ? m_parent.score.fitness : 0.0;
@@ -671,7 +667,7 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     // The per-image fitness with the automatic threshold counts every output again at the cut
     // chosen at the end: transient outputs stay until then (one extra buffer per sample).
     for (int i : m_transientNodes) {
-      if (holdOutputs && static_cast<size_t>(i) == outNode) {
+      if (perImage && autoThreshold && static_cast<size_t>(i) == outNode) {
         m_heldOutputs.push_back(s);
         continue;
       }
@@ -714,28 +710,11 @@ void Evaluator::run(const Genome& g, State& dst, const State* ref) {
     const ThresholdSearch::Best cut = m_thresholds.best();
     dst.genome.threshold = cut.threshold;
     total = cut.confusion;
-    if (perImage)
+    if (perImage) {
       for (size_t s = 0; s < m_samples.size(); ++s)
         dst.confusions[s] = confusionAbove(dst.out[s][outNode], cut.threshold, m_samples[s].mask);
-    if (objectFitness) {
-      // The masks as the final filter would cut them (the pixels' MCC decides the polarity),
-      // then the object filter that is best for them.
-      Genome masking;  // thresholdOutput's exact rule (double(v) > t), no object filter
-      masking.threshold = cut.threshold;
-      masking.inverted = imaging::mcc(total) < 0;
-      const bool inverted = masking.inverted;
-      ObjectLearner learner;
-      for (size_t s = 0; s < m_samples.size(); ++s)
-        learner.add(thresholdOutput(masking, dst.out[s][outNode]), m_samples[s].mask);
-      const ObjectFit fit = learner.learn(0.0, kObjectFitnessCuts);
       for (size_t s : m_heldOutputs) dst.out[s][outNode].release();
-      dst.score = scoreConfusion(fit.after);
-      dst.score.inverted = inverted;
-      dst.score.threshold = dst.genome.threshold;
-      dst.valid = true;
-      return;
     }
-    for (size_t s : m_heldOutputs) dst.out[s][outNode].release();
   }
   dst.score = perImage ? scorePerImage(dst.confusions) : scoreConfusion(total);
   dst.score.threshold = dst.genome.threshold;

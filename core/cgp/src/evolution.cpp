@@ -102,10 +102,6 @@ Result<void> checkParams(const EvolveParams& p) {
     std::snprintf(text, sizeof text, "%g", p.objectMargin);
     return fail(std::string("objectMargin ") + text + " is below 1 (0 = no margin)");
   }
-  // The object fitness cuts each output where the pixels' MCC is best: there is no cut to learn
-  // with an evolved threshold gene.
-  if (p.fitness == "objects" && p.threshold != "auto")
-    return fail("fitness 'objects' needs the automatic threshold (threshold 'auto')");
   return success();
 }
 
@@ -217,7 +213,6 @@ class EvolutionImpl final : public Evolution {
   EvaluatorOptions fullOptions() const {
     EvaluatorOptions o = scoringOptions();
     o.autoThreshold = m_params.threshold == "auto";
-    o.objectFitness = m_params.fitness == "objects";
     return o;
   }
 
@@ -314,7 +309,6 @@ class EvolutionImpl final : public Evolution {
   EvaluatorOptions islandOptions() const {
     EvaluatorOptions o;
     o.perImage = m_params.fitness == "per-image";
-    o.objectFitness = m_params.fitness == "objects";
     o.screen = m_params.screening == "exact";  // with the gene or the automatic threshold
     o.autoThreshold = m_params.threshold == "auto";
     o.memoryLimitBytes = m_params.memoryLimit == 0
@@ -404,8 +398,7 @@ class EvolutionImpl final : public Evolution {
     b.valid = true;
     b.island = o.at("island").get<int>();
     b.genome = g.value();
-    // Scored as the islands score (the object fitness learns its object filter at the cut).
-    Evaluator e(m_groups[group].train, m_params.fitness == "objects" ? fullOptions() : scoringOptions());
+    Evaluator e(m_groups[group].train, scoringOptions());
     b.train = e.setParent(b.genome);
     b.genome.inverted = b.train.inverted;
     b.validation = scoreValidation(b.genome, group);
@@ -722,9 +715,7 @@ class EvolutionImpl final : public Evolution {
     return byValidation() && m_final[g].valid ? m_final[g] : m_best[g];
   }
 
-  /// A genome's score on group `group`'s validation images (none: a default Score). With the
-  /// object fitness too, on its pixels: through the object filter learnt on the training masks
-  /// it chose worse (20,000 evaluations: bright-hand 0.698 against 0.774, bench/segmentation).
+  /// A genome's score on group `group`'s validation images (none: a default Score).
   Score scoreValidation(const Genome& g, size_t group) {
     const auto& e = m_validation[folds() ? group : 0];
     if (!e) return Score{};

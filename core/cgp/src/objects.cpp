@@ -11,6 +11,7 @@ namespace handeye::cgp {
 namespace {
 
 constexpr int kFeatures = 3;
+constexpr std::size_t kMaxCuts = 512;
 /// The smallest area, width and elongation a component can have (one pixel: area 1, width 2;
 /// every shape: elongation 1).
 constexpr std::array<double, kFeatures> kSmallest{1.0, 2.0, 1.0};
@@ -69,7 +70,7 @@ imaging::Confusion ObjectLearner::confusionOf(const cgprt::ObjectBounds& b) cons
   return c;
 }
 
-ObjectFit ObjectLearner::learn(double margin, std::size_t maxCuts) const {
+ObjectFit ObjectLearner::learn(double margin) const {
   ObjectFit fit;
   fit.before = confusionOf(fit.bounds);
   fit.after = fit.before;
@@ -90,7 +91,7 @@ ObjectFit ObjectLearner::learn(double margin, std::size_t maxCuts) const {
     // Groups of equal values, merged into at most kMaxCuts runs of neighbouring values.
     std::vector<double> lo, hi;           // each group's lowest and highest value
     std::vector<std::int64_t> tp{0}, fp{0};  // prefix sums over the groups
-    const std::size_t per = (kept.size() + maxCuts - 1) / maxCuts;
+    const std::size_t per = (kept.size() + kMaxCuts - 1) / kMaxCuts;
     for (std::size_t i = 0; i < kept.size();) {
       std::size_t j = std::min(kept.size(), i + per);
       while (j < kept.size() && feature(kept[j]->shape, f) == feature(kept[j - 1]->shape, f)) ++j;

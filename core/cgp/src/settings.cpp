@@ -59,11 +59,9 @@ const std::vector<Setting>& settings() {
       {"selection", "selection", "Final filter", &P::selection, 0, 0, {"validation", "train"},
        "validation: of the new bests, the one with the best validation MCC; train: the last "
        "(best training fitness)", "train"},
-      {"fitness", "fitness", "Fitness", &P::fitness, 0, 0, {"pooled", "per-image", "objects"},
+      {"fitness", "fitness", "Fitness", &P::fitness, 0, 0, {"pooled", "per-image"},
        "pooled: 1 - |MCC| of all pixels together; per-image: 1 - |mean of each image's MCC| (every "
-       "image counts the same; no screening with the automatic threshold); objects: 1 - |MCC| of "
-       "the masks after the object filter best for them (with the automatic threshold; no "
-       "screening)", "pooled"},
+       "image counts the same; no screening with the automatic threshold)", "pooled"},
       {"ensemble", "ensemble", "Ensemble", &P::ensemble, 1, 64, {},
        "independent groups of islands (at most one per island); the final filter is the majority "
        "vote of their filters (1 = one group: the final filter is a new best)", "1"},

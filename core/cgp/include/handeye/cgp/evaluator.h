@@ -54,14 +54,7 @@ struct EvaluatorOptions {
   /// one-pass search is pooled by construction) and screening is off: no bound over every cut
   /// of each image's MCC is known without a histogram per image.
   bool perImage = false;
-  /// With the automatic threshold: the fitness is 1 - |MCC| of the masks after the object filter
-  /// that is best for them (ObjectLearner on this genome's own training masks, no margin, at most
-  /// kObjectFitnessCuts cuts per feature), so that the search scores what the final filter's
-  /// object filter will make of an output. No screening (dropping components breaks the bound).
-  bool objectFitness = false;
 };
-/// The cuts per feature of the object filter learnt inside the object fitness.
-inline constexpr std::size_t kObjectFitnessCuts = 24;
 
 /// The genes of `node` as the kernel of its function reads them: two nodes of one function with
 /// equal canonical genes compute identical images (a test checks it on every function).

@@ -77,11 +77,7 @@ struct EvolveParams {
   /// "pooled" (paper): fitness 1 - |MCC| of all training pixels together; "per-image": 1 - |the
   /// mean of each image's MCC| (scorePerImage), so that every image counts the same, for the
   /// training and the validation images alike. With the automatic threshold the cut still
-  /// maximises the pooled MCC, and screening is off. "objects": 1 - |MCC| of the training masks
-  /// (the automatic threshold's cut) after the object filter that is best for them
-  /// (EvaluatorOptions::objectFitness), so that the search scores what the final filter's object
-  /// filter makes of an output; validation images are scored on their pixels. Needs threshold
-  /// "auto"; screening is off.
+  /// maximises the pooled MCC, and screening is off.
   std::string fitness = "pooled";
   /// Independent groups of islands whose final filters vote: the islands are split into
   /// groupCount() contiguous groups (islandsOf(g, groups, islands); at most one per island); each

@@ -47,7 +47,7 @@ class ObjectLearner {
   /// the filter kept are then dropped, where the training images had no such component to
   /// learn from. Without a margin, bounds that do not raise the MCC are not set: a filter that
   /// gains nothing stays inactive.
-  ObjectFit learn(double margin, std::size_t maxCuts = 512) const;
+  ObjectFit learn(double margin) const;
   std::size_t components() const { return m_parts.size(); }
 
  private:
