@@ -655,14 +655,14 @@ int applyCommand(const QStringList& args, api::CommandIO& io) {
       io.out << q(it.image) << " -> " << q(it.maskFile.string());
       if (!it.overlayFile.empty())
         io.out << ", " << q(it.overlayFile.string()) << "  MCC " << f4(it.mcc) << "  IoU " << f4(it.iou)
-               << "  objects found " << (it.objects.truthObjects - it.objects.missedObjects) << "/"
+               << "  objects found " << it.objects.foundObjects() << "/"
                << it.objects.truthObjects << ", false " << it.objects.falseObjects;
       io.out << '\n';
     }
     if (withTruth > 0)
       io.out << withTruth << (withTruth == 1 ? " image" : " images") << " with a ground truth, pooled: MCC "
              << f4(imaging::mcc(all.pixels)) << "  IoU " << f4(imaging::iou(all.pixels)) << "  objects found "
-             << (all.truthObjects - all.missedObjects) << "/" << all.truthObjects << ", false "
+             << all.foundObjects() << "/" << all.truthObjects << ", false "
              << all.falseObjects << " of " << all.predictedObjects << "\n"
              << "  MCC without the false objects " << f4(imaging::mcc(all.withoutFalse))
              << ", with the missed objects found too " << f4(imaging::mcc(all.boundariesOnly))

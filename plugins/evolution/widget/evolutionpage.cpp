@@ -900,7 +900,7 @@ Result<int> EvolutionPage::applyToProjectImages(const std::vector<Id>& images) {
                                            .arg(rows->size())
                                            .arg(sum / withTruth, 0, 'f', 3)
                                            .arg(withTruth)
-                                           .arg(objects.truthObjects - objects.missedObjects)
+                                           .arg(objects.foundObjects())
                                            .arg(objects.truthObjects)
                                            .arg(objects.falseObjects)
                                      : tr("applied run %1's best to %2 images").arg(m_watchRun).arg(rows->size()));

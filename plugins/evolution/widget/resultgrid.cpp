@@ -106,7 +106,7 @@ void ResultGrid::rebuild() {
     frame->setCursor(Qt::PointingHandCursor);
     const QString score = r.hasTruth ? tr("MCC %1").arg(r.mcc, 0, 'f', 3) : tr("no mask");
     const QString objects = r.hasTruth ? tr(", %1 of %2 objects found, %3 false")
-                                             .arg(r.objects.truthObjects - r.objects.missedObjects)
+                                             .arg(r.objects.foundObjects())
                                              .arg(r.objects.truthObjects)
                                              .arg(r.objects.falseObjects)
                                        : QString();

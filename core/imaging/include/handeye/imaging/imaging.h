@@ -65,6 +65,8 @@ struct ObjectErrors {
   Confusion pixels;          ///< the prediction as it is
   Confusion withoutFalse;    ///< the false objects removed
   Confusion boundariesOnly;  ///< the false objects removed and the missed objects added
+  /// Truth components with at least one predicted pixel.
+  int foundObjects() const { return truthObjects - missedObjects; }
   ObjectErrors& operator+=(const ObjectErrors& o);
 };
 /// Counts them for one image; both CV_8UC1 (non-zero = foreground), same size (asserts).
