@@ -16,7 +16,9 @@ cat > "$tmp/images.cpp" <<'CPP'
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <fstream>
 #include <string>
+#include <vector>
 int main(int, char** argv) {
   const std::string dir = argv[1];
   cv::Mat img(24, 32, CV_8UC3);
@@ -42,6 +44,13 @@ int main(int, char** argv) {
   cv::imwrite(dir + "/mask.bmp", mask);
   cv::imwrite(dir + "/mask_rgba.png", [&] { cv::Mat m; cv::cvtColor(mask, m, cv::COLOR_GRAY2BGRA); return m; }());
   cv::imwrite(dir + "/mask_bilevel.png", mask, {cv::IMWRITE_PNG_BILEVEL, 1});
+  // A JPEG whose EXIF says "turn 90 degrees clockwise" (Orientation 6), as cameras write them.
+  std::vector<unsigned char> jpeg, exif = {0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0, 'I', 'I',
+                                           0x2A, 0, 8, 0, 0, 0, 1, 0, 0x12, 0x01, 3, 0, 1, 0, 0, 0,
+                                           6, 0, 0, 0, 0, 0, 0, 0};
+  cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 50});
+  jpeg.insert(jpeg.begin() + 2, exif.begin(), exif.end());
+  std::ofstream(dir + "/exif6.jpg", std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()), jpeg.size());
   return 0;
 }
 CPP
@@ -54,7 +63,7 @@ mkdir -p "$corpus"/{project_open,genome_json,coco_json,labelme_json,mask_import,
 
 # image_import: first byte selects the extension (0 png, 1 jpg, 2 bmp, 3 tif).
 i=0
-for f in img.png grey.png img16.png rgba.png:0 img.jpg:1 grey.jpg:1 img.bmp:2 img.tif:3 grey.tif:3; do
+for f in img.png grey.png img16.png rgba.png:0 img.jpg:1 grey.jpg:1 img.bmp:2 img.tif:3 grey.tif:3 exif6.jpg:1; do
   name=${f%%:*}; sel=${f#*:}; [[ $sel == "$f" ]] && sel=0
   { printf "\\x0$sel"; cat "$tmp/img/$name"; } > "$corpus/image_import/seed$i"; i=$((i + 1))
 done
@@ -104,7 +113,7 @@ printf '{"images":[{"id":1,"file_name":"img.png","width":1e12,"height":24}],"cat
 printf '{"images":[{"id":1e30,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":1e20,"name":"hand"}],"annotations":[{"id":1,"image_id":1e30,"category_id":1e20,"segmentation":{"size":[24,32],"counts":[1e15]}}]}' > "$corpus/coco_json/huge_ids.json"
 # labelme_json: every shape type.
 cat > "$corpus/labelme_json/shapes.json" <<'J'
-{"version":"5.2.1","imagePath":"..\\images\\img.jpg","imageWidth":32,"imageHeight":24,"imageData":null,"shapes":[{"label":"hand","shape_type":"rectangle","points":[[1,2],[9,9]]},{"label":"hand","shape_type":"polygon","points":[[10,10],[20,10],[20,20],[10,20]]},{"label":"cup","shape_type":"circle","points":[[25,12],[28,12]]},{"label":"hand","shape_type":"point","points":[[5,5]]},{"label":"hand","points":[[3,3],[6,3],[6,6]]}]}
+{"version":"5.2.1","imagePath":"..\\images\\img.jpg","imageWidth":32,"imageHeight":24,"imageData":null,"shapes":[{"label":"hand","shape_type":"rectangle","points":[[1,2],[9,9]]},{"label":"hand","shape_type":"polygon","points":[[10,10],[20,10],[20,20],[10,20]]},{"label":"cup","shape_type":"circle","points":[[25,12],[28,12]]},{"label":"hand","shape_type":"point","points":[[5,5]]},{"label":"hand","points":[[3,3],[6,3],[6,6]]},{"label":"hand","shape_type":null,"points":[[1,20],[4,20],[4,23]]},{"label":"cup","shape_type":"mask","points":[[28,2],[30,3]],"mask":"iVBORw0KGgoAAAANSUhEUgAAAAMAAAACCAAAAAC4HznGAAAAEElEQVR42mNkYGRgYGRkAAAAGwAFMTkHXgAAAABJRU5ErkJggg=="}]}
 J
 cat > "$corpus/labelme_json/grey.json" <<'J'
 {"imagePath":"grey.png","imageWidth":16,"imageHeight":16,"shapes":[{"label":"hand","shape_type":"polygon","points":[[0,0],[15,0],[15,15]]}]}

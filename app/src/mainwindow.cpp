@@ -3,6 +3,7 @@
 #include "hostcontextimpl.h"
 #include "pluginmanager.h"
 
+#include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
 #ifdef HANDEYE_HAVE_INTERCHANGE
 #include <handeye/interchange/interchange.h>
@@ -37,6 +38,7 @@
 #include <QToolButton>
 #include <QVBoxLayout>
 
+#include <algorithm>
 #include <exception>
 #include <filesystem>
 #include <memory>
@@ -47,6 +49,11 @@ namespace {
 constexpr int kMaxRecent = 8;
 const char* kRecentKey = "recentProjects";
 const QString kWelcomeId = QStringLiteral("welcome");
+
+bool isImageSuffix(const QString& lowerSuffix) {
+  const auto& known = imaging::imageExtensions();
+  return std::find(known.begin(), known.end(), lowerSuffix.toStdString()) != known.end();
+}
 }  // namespace
 
 MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* parent)
@@ -440,7 +447,7 @@ QString MainWindow::dropPaths(const QStringList& paths) {
     if (info.isDir()) folders << info.absoluteFilePath();
     else if (suffix == QLatin1String("handeye")) projects << info.absoluteFilePath();
     else if (suffix == QLatin1String("json")) jsons << info.absoluteFilePath();
-    else if (QStringList{"png", "jpg", "jpeg", "bmp", "tif", "tiff"}.contains(suffix)) images << info.absoluteFilePath();
+    else if (isImageSuffix(suffix)) images << info.absoluteFilePath();
     else other << info.fileName();
   }
   QString message;

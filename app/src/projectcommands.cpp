@@ -4,6 +4,7 @@
 #include "cli.h"
 
 #include <handeye/demo/demo.h>
+#include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
 #ifdef HANDEYE_HAVE_INTERCHANGE
 #include <handeye/interchange/interchange.h>
@@ -185,10 +186,12 @@ interchange::Progress progressTo(api::ProgressPrinter& printer) {
 
 int projectImportImages(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
-  p.setApplicationDescription("Import every image (png, jpg, jpeg, bmp, tif, tiff) of a folder under its "
-                              "file stem. All files are decoded and checked first; on any error nothing "
-                              "is written. Each image is then committed on its own and reported as "
-                              "'imported <name>' (a JSON line each with --json).");
+  p.setApplicationDescription(
+      QStringLiteral("Import every image (%1) of a folder under its file stem, turned upright by its "
+                     "EXIF orientation. All files are decoded and checked first; on any error nothing "
+                     "is written. Each image is then committed on its own and reported as "
+                     "'imported <name>' (a JSON line each with --json).")
+          .arg(QString::fromStdString(imaging::imageExtensionsText())));
   p.addPositionalArgument("PROJECT", "the .handeye file");
   p.addPositionalArgument("DIR", "folder of images");
   const QCommandLineOption roleOpt("role", "train (default), validation or unused", "ROLE", "train");
@@ -293,8 +296,8 @@ int projectImportCoco(const QStringList& args, api::CommandIO& io) {
 
 int projectImportLabelme(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
-  p.setApplicationDescription("Import labelme JSON (one file or a folder of them): polygon, rectangle and "
-                              "circle shapes are filled into the mask of their label.");
+  p.setApplicationDescription("Import labelme JSON (one file or a folder of them): polygon, rectangle, "
+                              "circle and mask shapes are filled into the mask of their label.");
   p.addPositionalArgument("PROJECT", "the .handeye file");
   p.addPositionalArgument("PATH", "labelme JSON file or folder");
   const QCommandLineOption classOpt("class", "only this label", "NAME");

@@ -409,7 +409,7 @@ class CliTest : public QObject {
     QVERIFY(QDir().mkpath(dir));
     const QByteArray before = fileBytes(file);
     Run r = runHandeye({"project", "import-images", file, dir});
-    EXPECT_ONE_LINE_ERROR(r, "nothing-here", "has no images (png, jpg, jpeg, bmp, tif, tiff)");
+    EXPECT_ONE_LINE_ERROR(r, "nothing-here", "has no images (png, jpg, jpeg, bmp, tif, tiff, webp, pgm, ppm, pnm)");
     QCOMPARE(fileBytes(file), before);
     Run missing = runHandeye({"project", "import-images", file, path("no-such-folder")});
     EXPECT_ONE_LINE_ERROR(missing, "no-such-folder", "folder '" + path("no-such-folder") + "' does not exist");

@@ -464,6 +464,65 @@ TEST(Files, ReadWriteRoundTrip) {
   fs::remove_all(dir);
 }
 
+// A camera's JPEG stores its pixels as the sensor saw them and says in EXIF how to turn them
+// upright. readImage turns them, as labelme, CVAT and the exported filters' IMREAD_COLOR do:
+// upside down (3), masks drawn in another tool would fit the image's size and lie on the wrong
+// pixels.
+TEST(Files, ReadImageTurnsByExifOrientation) {
+  const fs::path dir = tempDir("exif");
+  cv::Mat img(24, 40, CV_8UC3);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) img.at<cv::Vec3b>(y, x) = cv::Vec3b(x * 6, y * 10, 128);
+  std::vector<std::uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 95}));
+  ASSERT_GT(jpeg.size(), 2u);
+  // The pixels as stored, whatever the tag says.
+  const cv::Mat stored = cv::imdecode(jpeg, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+  ASSERT_EQ(stored.size(), img.size());
+
+  // An APP1 segment right after SOI: "Exif\0\0", a little-endian TIFF header and one IFD entry,
+  // Orientation (0x0112, SHORT, count 1).
+  auto withOrientation = [&](std::uint8_t value) {
+    const std::vector<std::uint8_t> app1 = {
+        0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0,            // marker, length 34
+        'I', 'I', 0x2A, 0x00, 0x08, 0x00, 0x00, 0x00,              // TIFF header, IFD at 8
+        0x01, 0x00,                                                // one entry
+        0x12, 0x01, 0x03, 0x00, 0x01, 0x00, 0x00, 0x00, value, 0x00, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x00};                                   // no next IFD
+    std::vector<std::uint8_t> out(jpeg.begin(), jpeg.begin() + 2);
+    out.insert(out.end(), app1.begin(), app1.end());
+    out.insert(out.end(), jpeg.begin() + 2, jpeg.end());
+    return out;
+  };
+  auto read = [&](std::uint8_t value) {
+    const std::string file = (dir / std::to_string(value)).string() + ".jpg";
+    const std::vector<std::uint8_t> bytes = withOrientation(value);
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                 static_cast<std::streamsize>(bytes.size()));
+    return readImage(file);
+  };
+  auto upright = read(1);
+  ASSERT_TRUE(upright.ok()) << upright.message();
+  EXPECT_TRUE(samePixels(upright.value(), stored));
+
+  cv::Mat expected;
+  auto upsideDown = read(3);
+  ASSERT_TRUE(upsideDown.ok()) << upsideDown.message();
+  cv::rotate(stored, expected, cv::ROTATE_180);
+  EXPECT_TRUE(samePixels(upsideDown.value(), expected));
+  EXPECT_FALSE(samePixels(upsideDown.value(), stored));
+
+  auto onItsSide = read(6);  // the 0th row is the right-hand side: turn 90 degrees clockwise
+  ASSERT_TRUE(onItsSide.ok()) << onItsSide.message();
+  ASSERT_EQ(onItsSide.value().size(), cv::Size(24, 40));
+  cv::rotate(stored, expected, cv::ROTATE_90_CLOCKWISE);
+  EXPECT_TRUE(samePixels(onItsSide.value(), expected));
+  // The exported filters read their images with IMREAD_COLOR: the same pixels.
+  EXPECT_TRUE(samePixels(onItsSide.value(),
+                         cv::imread((dir / "6.jpg").string(), cv::IMREAD_COLOR)));
+  fs::remove_all(dir);
+}
+
 TEST(Files, Errors) {
   const fs::path dir = tempDir("errors");
   const std::string bad = (dir / "b.png").string();

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <random>
 
@@ -142,14 +143,22 @@ cv::Mat maskOf(Project& p, const std::string& image, const std::string& cls) {
 
 TEST_F(Interchange, ListImageFilesSortsAndFilters) {
   cv::Mat img(4, 4, CV_8UC3, cv::Scalar(1, 2, 3));
-  for (const char* n : {"c.png", "a.JPG", "b.bmp", "d.tiff"}) cv::imwrite((m_dir / n).string(), img);
+  for (const char* n : {"c.png", "a.JPG", "b.bmp", "d.tiff", "e.webp", "f.ppm"}) {
+    ASSERT_TRUE(cv::imwrite((m_dir / n).string(), img)) << n;
+  }
   writeText(m_dir / "notes.txt", "x");
   fs::create_directories(m_dir / "sub.png");  // a folder with an image-like name
   auto files = ix::listImageFiles(m_dir);
   ASSERT_TRUE(files.ok()) << files.message();
-  ASSERT_EQ(files.value().size(), 4u);
+  ASSERT_EQ(files.value().size(), 6u);
   EXPECT_EQ(files.value()[0].filename(), "a.JPG");
   EXPECT_EQ(files.value()[3].filename(), "d.tiff");
+  EXPECT_EQ(files.value()[5].filename(), "f.ppm");
+  // Every listed file decodes (imgcodecs of Debian 12 reads WebP and PNM).
+  for (const fs::path& f : files.value()) {
+    auto pixels = handeye::imaging::readImage(f.string());
+    EXPECT_TRUE(pixels.ok()) << pixels.message();
+  }
   EXPECT_TRUE(ix::isImageFile("x.Jpeg"));
   EXPECT_FALSE(ix::isImageFile("x.gif"));
 }
@@ -162,7 +171,8 @@ TEST_F(Interchange, ListImageFilesErrors) {
   fs::create_directories(empty);
   writeText(empty / "readme.md", "x");
   EXPECT_EQ(ix::listImageFiles(empty).message(),
-            "folder '" + empty.string() + "' has no images (png, jpg, jpeg, bmp, tif, tiff)");
+            "folder '" + empty.string() +
+                "' has no images (png, jpg, jpeg, bmp, tif, tiff, webp, pgm, ppm, pnm)");
   writeText(m_dir / "file.txt", "x");
   EXPECT_EQ(ix::listImageFiles(m_dir / "file.txt").message(),
             "'" + (m_dir / "file.txt").string() + "' is not a folder");
@@ -631,6 +641,85 @@ TEST_F(Interchange, LabelmeErrorsSaveNothing) {
   EXPECT_EQ(r.value().imported, 1);
   EXPECT_EQ(r.value().skipped, (std::vector<std::string>{"2.json"}));
   EXPECT_EQ(revisionCount(*p), 1);
+}
+
+std::string base64(const std::vector<std::uint8_t>& bytes) {
+  static const char* kDigits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::uint32_t n = (std::uint32_t(bytes[i]) << 16) |
+                            (i + 1 < bytes.size() ? std::uint32_t(bytes[i + 1]) << 8 : 0) |
+                            (i + 2 < bytes.size() ? std::uint32_t(bytes[i + 2]) : 0);
+    out += kDigits[(n >> 18) & 63];
+    out += kDigits[(n >> 12) & 63];
+    out += i + 1 < bytes.size() ? kDigits[(n >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kDigits[n & 63] : '=';
+  }
+  return out;
+}
+
+// labelme 5.3 on saves masks (its AI masks, or a polygon converted to a mask) as shape_type
+// "mask": the box's inclusive corners and a base64 PNG of 0/1 over exactly that box.
+TEST_F(Interchange, LabelmeMaskShapes) {
+  auto p = newProject("a");
+  ASSERT_TRUE(p->addImage("a", cv::Mat(48, 64, CV_8UC3, cv::Scalar(5, 5, 5))).ok());
+  std::mt19937 rng(7);
+  cv::Mat box(9, 13, CV_8UC1);  // 13 wide, 9 high: corners (20, 30) and (32, 38)
+  for (int y = 0; y < box.rows; ++y)
+    for (int x = 0; x < box.cols; ++x) box.at<std::uint8_t>(y, x) = rng() % 2;
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", box, png));
+  json doc = {{"version", "5.5.0"},
+              {"imagePath", "a.jpg"},
+              {"imageWidth", 64},
+              {"imageHeight", 48},
+              {"shapes",
+               {{{"label", "hand"},
+                 {"shape_type", "mask"},
+                 {"points", {{32.0, 38.0}, {20.0, 30.0}}},  // any two opposite corners
+                 {"mask", base64(png)}},
+                // Old labelme files: shape_type null is a polygon.
+                {{"label", "hand"}, {"shape_type", nullptr}, {"points", {{0, 0}, {4, 0}, {4, 4}, {0, 4}}}}}}};
+  const fs::path file = m_dir / "a.json";
+  writeText(file, doc.dump());
+  auto r = ix::importLabelme(*p, file);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 1);
+  EXPECT_TRUE(r.value().warnings.empty());
+  const cv::Mat hand = maskOf(*p, "a", "hand");
+  ASSERT_EQ(hand.size(), cv::Size(64, 48));
+  cv::Mat expected(48, 64, CV_8UC1, cv::Scalar(0));
+  expected(cv::Rect(20, 30, 13, 9)).setTo(255, box);
+  // The polygon as every labelme polygon: pixel centres shifted to pixel corners.
+  auto polygon = handeye::imaging::rasterisePolygons({64, 48}, {{0.5, 0.5, 4.5, 0.5, 4.5, 4.5, 0.5, 4.5}});
+  ASSERT_TRUE(polygon.ok());
+  ASSERT_GT(cv::countNonZero(polygon.value()), 0);
+  cv::bitwise_or(expected, polygon.value(), expected);
+  EXPECT_TRUE(same(hand, expected));
+
+  // Each broken mask shape names the file and the shape, and nothing is saved.
+  const int before = revisionCount(*p);
+  auto refused = [&](const std::function<void(json&)>& edit) {
+    json bad = doc;
+    edit(bad["shapes"][0]);
+    writeText(file, bad.dump());
+    auto res = ix::importLabelme(*p, file);
+    EXPECT_EQ(revisionCount(*p), before);
+    return res.ok() ? std::string("ok") : res.message();
+  };
+  const std::string name = "labelme '" + file.string() + "': mask 1 ";
+  EXPECT_EQ(refused([](json& s) { s.erase("mask"); }), name + "has no \"mask\" (a base64 PNG)");
+  EXPECT_EQ(refused([](json& s) { s["points"] = {{20, 30}, {33, 38}}; }),
+            name + "has a 13x9 mask for its 14x9 box");
+  EXPECT_EQ(refused([](json& s) { s["points"] = {{20, 30}, {64, 38}}; }),
+            name + "has its box's corner (64, 38) outside the 64x48 image");
+  EXPECT_EQ(refused([](json& s) { s["points"] = {{20, 30}}; }), name + "needs 2 points (the box's corners)");
+  EXPECT_EQ(refused([](json& s) { s["mask"] = "iVBO%w0K"; }),
+            name + "has a \"mask\" that is not base64: character '%' at 4 is not base64");
+  EXPECT_EQ(refused([](json& s) { s["mask"] = "aGVsbG8gd29ybGQ="; }),  // "hello world"
+            name + "has a \"mask\" that is not a PNG image");
+  EXPECT_EQ(refused([&](json& s) { s["mask"] = base64(png).substr(0, 9); }),
+            name + "has a \"mask\" that is not base64: base64 of 9 digits and 0 '=' is cut short");
 }
 
 TEST_F(Interchange, AtomicWritesLeaveNoHalfFile) {

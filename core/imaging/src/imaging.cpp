@@ -513,7 +513,7 @@ Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<d
 
 namespace {
 
-Result<cv::Mat> readAny(const std::string& path, const char* what) {
+Result<cv::Mat> readAny(const std::string& path, const char* what, int flags) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
     return fail(std::string(what) + " '" + path + "' does not exist");
@@ -523,7 +523,7 @@ Result<cv::Mat> readAny(const std::string& path, const char* what) {
   }
   cv::Mat m;
   try {
-    m = cv::imread(path, cv::IMREAD_UNCHANGED);
+    m = cv::imread(path, flags);
   } catch (const cv::Exception& e) {
     return fail(std::string(what) + " '" + path + "' does not decode: " + e.what());
   }
@@ -536,8 +536,25 @@ Result<cv::Mat> readAny(const std::string& path, const char* what) {
 
 }  // namespace
 
+const std::vector<std::string>& imageExtensions() {
+  static const std::vector<std::string> kExtensions = {"png", "jpg", "jpeg", "bmp", "tif",
+                                                       "tiff", "webp", "pgm", "ppm", "pnm"};
+  return kExtensions;
+}
+
+std::string imageExtensionsText() {
+  std::string out;
+  for (const std::string& e : imageExtensions()) out += (out.empty() ? "" : ", ") + e;
+  return out;
+}
+
 Result<cv::Mat> readImage(const std::string& path) {
-  HANDEYE_TRY(raw, readAny(path, "image"));
+  // Not IMREAD_UNCHANGED: that flag ignores the EXIF orientation, and a camera's JPEG would be
+  // stored on its side (or upside down, where masks drawn in labelme or CVAT still fit its size)
+  // while every other tool, and the exported filters (IMREAD_COLOR), show it upright. Any depth
+  // and any colour keep 16-bit and grey files as they are; an alpha channel is dropped, as
+  // toEightBit does.
+  HANDEYE_TRY(raw, readAny(path, "image", cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR));
   try {
     return toEightBit(raw.value());
   } catch (const cv::Exception& e) {
@@ -546,7 +563,7 @@ Result<cv::Mat> readImage(const std::string& path) {
 }
 
 Result<cv::Mat> readMask(const std::string& path) {
-  HANDEYE_TRY(raw, readAny(path, "mask"));
+  HANDEYE_TRY(raw, readAny(path, "mask", cv::IMREAD_UNCHANGED));  // keeps the alpha channel
   try {
     const cv::Mat& m = raw.value();
     std::vector<cv::Mat> planes;

@@ -43,9 +43,9 @@ struct PendingImage {
 }  // namespace
 
 bool isImageFile(const fs::path& file) {
-  static const std::set<std::string> kExtensions = {".png", ".jpg",  ".jpeg", ".bmp",
-                                                    ".tif", ".tiff"};
-  return kExtensions.count(lower(file.extension().string())) > 0;
+  const std::string ext = lower(file.extension().string());
+  const auto& known = imaging::imageExtensions();
+  return ext.size() > 1 && std::find(known.begin(), known.end(), ext.substr(1)) != known.end();
 }
 
 Result<std::vector<fs::path>> listImageFiles(const fs::path& dir) {
@@ -62,7 +62,7 @@ Result<std::vector<fs::path>> listImageFiles(const fs::path& dir) {
     }
   }
   if (files.empty()) {
-    return fail("folder " + quoted(dir) + " has no images (png, jpg, jpeg, bmp, tif, tiff)");
+    return fail("folder " + quoted(dir) + " has no images (" + imaging::imageExtensionsText() + ")");
   }
   std::sort(files.begin(), files.end(),
             [](const fs::path& a, const fs::path& b) { return a.filename() < b.filename(); });

@@ -1,10 +1,11 @@
-// labelme JSON import (polygon, rectangle and circle shapes).
+// labelme JSON import (polygon, rectangle, circle and mask shapes).
 
 #include "shared.h"
 
 #include <handeye/imaging/imaging.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -30,6 +31,45 @@ std::string numberText(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
+}
+
+// A "mask" shape (labelme 5.3 on, e.g. from its AI masks): points are the inclusive pixel
+// corners (x1, y1), (x2, y2) of a box, truncated to integers as labelme does, and "mask" is a
+// base64 PNG of exactly that box (labelme writes 0/1; any non-zero pixel is foreground).
+Result<cv::Mat> maskShape(const json& shape, const std::vector<cv::Point2d>& pts, cv::Size size) {
+  if (pts.size() != 2) return fail("needs 2 points (the box's corners)");
+  if (!shape.contains("mask") || !shape["mask"].is_string()) {
+    return fail("has no \"mask\" (a base64 PNG)");
+  }
+  const int x1 = static_cast<int>(std::min(pts[0].x, pts[1].x));
+  const int y1 = static_cast<int>(std::min(pts[0].y, pts[1].y));
+  const int x2 = static_cast<int>(std::max(pts[0].x, pts[1].x));
+  const int y2 = static_cast<int>(std::max(pts[0].y, pts[1].y));
+  if (x2 >= size.width || y2 >= size.height) {
+    return fail("has its box's corner (" + std::to_string(x2) + ", " + std::to_string(y2) +
+                ") outside the " + sizeText(size.width, size.height) + " image");
+  }
+  auto bytes = detail::decodeBase64(shape["mask"].get<std::string>());
+  if (!bytes) return fail("has a \"mask\" that is not base64: " + bytes.message());
+  cv::Mat decoded;
+  if (!bytes.value().empty()) decoded = cv::imdecode(bytes.value(), cv::IMREAD_UNCHANGED);
+  if (decoded.empty()) return fail("has a \"mask\" that is not a PNG image");
+  const cv::Size box(x2 - x1 + 1, y2 - y1 + 1);
+  if (decoded.size() != box) {
+    return fail("has a " + sizeText(decoded.cols, decoded.rows) + " mask for its " +
+                sizeText(box.width, box.height) + " box");
+  }
+  std::vector<cv::Mat> planes;
+  cv::split(decoded, planes);
+  cv::Mat inside(box, CV_8UC1, cv::Scalar(0));
+  for (const cv::Mat& plane : planes) {
+    cv::Mat nz;
+    cv::compare(plane, 0, nz, cv::CMP_NE);
+    cv::bitwise_or(inside, nz, inside);
+  }
+  cv::Mat out(size, CV_8UC1, cv::Scalar(0));
+  inside.copyTo(out(cv::Rect(cv::Point(x1, y1), box)));
+  return out;
 }
 
 // One labelme file, parsed and rasterised but not saved.
@@ -88,7 +128,10 @@ Result<void> readLabelmeFile(const fs::path& file, const std::map<std::string, p
     int index = 0;
     for (const json& shape : doc["shapes"]) {
       ++index;
-      const std::string type = shape.value("shape_type", std::string("polygon"));
+      // Files of old labelme versions have no shape_type, or null: a polygon.
+      const std::string type = shape.contains("shape_type") && !shape["shape_type"].is_null()
+                                   ? shape["shape_type"].get<std::string>()
+                                   : std::string("polygon");
       const std::string label = shape.at("label").get<std::string>();
       const std::string what = type + " " + std::to_string(index);
       if (label.empty()) return fail(name + ": " + what + " has an empty label");
@@ -137,13 +180,17 @@ Result<void> readLabelmeFile(const fs::path& file, const std::map<std::string, p
           const double t = 2 * kPi * k / n;
           add(pts[0].x + (r + 0.5) * std::cos(t), pts[0].y + (r + 0.5) * std::sin(t));
         }
-      } else {
+      } else if (type != "mask") {
         report.warnings.push_back(file.filename().string() + ": " + what + " ignored (" +
                                   type + " has no area)");
         continue;
       }
-      auto filled = imaging::rasterisePolygons(size, {flat});
-      if (!filled) return fail(name + ": " + what + ": " + filled.message());
+      auto filled = type == "mask" ? maskShape(shape, pts, size)
+                                   : imaging::rasterisePolygons(size, {flat});
+      // maskShape says what the shape lacks; rasterisePolygons names its polygon itself.
+      if (!filled) {
+        return fail(name + ": " + what + (type == "mask" ? " " : ": ") + filled.message());
+      }
       auto it = byLabel.find(label);
       if (it == byLabel.end()) {
         byLabel.emplace(label, filled.value());

@@ -27,6 +27,43 @@ Result<std::map<std::string, project::ImageInfo>> imagesByName(project::Project&
   return out;
 }
 
+Result<std::vector<std::uint8_t>> decodeBase64(const std::string& text) {
+  std::vector<std::uint8_t> out;
+  out.reserve(text.size() / 4 * 3);
+  std::uint32_t bits = 0;
+  int have = 0, digits = 0, padding = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == ' ' || c == '\n' || c == '\r' || c == '\t') continue;
+    int v = -1;
+    if (c >= 'A' && c <= 'Z') v = c - 'A';
+    else if (c >= 'a' && c <= 'z') v = c - 'a' + 26;
+    else if (c >= '0' && c <= '9') v = c - '0' + 52;
+    else if (c == '+') v = 62;
+    else if (c == '/') v = 63;
+    else if (c == '=') {
+      ++padding;
+      continue;
+    }
+    if (v < 0 || padding > 0) {
+      std::string what = v < 0 ? "character '" + std::string(1, c) + "'" : "data after '='";
+      return fail(what + " at " + std::to_string(i) + " is not base64");
+    }
+    ++digits;
+    bits = (bits << 6) | static_cast<std::uint32_t>(v);
+    have += 6;
+    if (have >= 8) {
+      have -= 8;
+      out.push_back(static_cast<std::uint8_t>((bits >> have) & 0xFF));
+    }
+  }
+  if (digits % 4 == 1 || padding > 2 || (padding > 0 && (digits + padding) % 4 != 0)) {
+    return fail("base64 of " + std::to_string(digits) + " digits and " + std::to_string(padding) +
+                " '=' is cut short");
+  }
+  return out;
+}
+
 Result<std::string> readFile(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) return fail("cannot read " + quoted(file) + ": " + std::strerror(errno));

@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -32,6 +33,10 @@ Result<int> saveMasks(project::Project& project, const std::vector<PendingMask>&
 
 /// Project images by name.
 Result<std::map<std::string, project::ImageInfo>> imagesByName(project::Project& project);
+
+/// Standard base64 (RFC 4648, "+/", padding optional, whitespace skipped), as Python's
+/// b64encode writes it; "character '%' at 12 is not base64" and the like.
+Result<std::vector<std::uint8_t>> decodeBase64(const std::string& text);
 
 /// Reads a whole file; "cannot read 'x': reason".
 Result<std::string> readFile(const std::filesystem::path& file);

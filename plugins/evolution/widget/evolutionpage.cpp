@@ -9,6 +9,7 @@
 #include <handeye/cgp/genome.h>
 #include <handeye/cgp/objects.h>
 #include <handeye/cgp/settings.h>
+#include <handeye/imaging/imaging.h>
 
 #include <cgpruntime.h>
 
@@ -923,8 +924,10 @@ void EvolutionPage::applyToImages() {
     if (!r) setMessage(tr("Apply: %1").arg(qs(r.error().message)), true);
     return;
   }
-  const QStringList files = QFileDialog::getOpenFileNames(
-      this, tr("Images to apply the filter to"), {}, tr("Images (*.png *.jpg *.jpeg *.bmp *.tif *.tiff)"));
+  QStringList patterns;
+  for (const std::string& e : imaging::imageExtensions()) patterns << QStringLiteral("*.") + qs(e);
+  const QStringList files = QFileDialog::getOpenFileNames(this, tr("Images to apply the filter to"), {},
+                                                          tr("Images (%1)").arg(patterns.join(' ')));
   if (files.isEmpty()) return;
   const QString dir = QFileDialog::getExistingDirectory(this, tr("Write masks into"));
   if (dir.isEmpty()) return;

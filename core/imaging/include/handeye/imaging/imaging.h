@@ -105,7 +105,14 @@ std::vector<std::vector<double>> maskPolygons(const cv::Mat& mask);
 /// Fails when a polygon has fewer than 3 points or a point lies outside the image.
 Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys);
 
-/// Reads an image file (PNG, JPEG, BMP, TIFF) with imgcodecs as 8-bit grey or BGR.
+/// The image files handeye reads, by extension (lower case, no dot): png, jpg, jpeg, bmp,
+/// tif, tiff, webp, pgm, ppm, pnm. Folder imports, drops and file dialogs take these.
+const std::vector<std::string>& imageExtensions();
+/// "png, jpg, jpeg, ..." for messages and help texts.
+std::string imageExtensionsText();
+
+/// Reads an image file (PNG, JPEG, BMP, TIFF, WebP, PNM) with imgcodecs as 8-bit grey or BGR, turned
+/// upright by its EXIF orientation as other tools and imread(IMREAD_COLOR) show it.
 /// "image 'a.png' does not decode" / "image 'a.png' is 0x0".
 Result<cv::Mat> readImage(const std::string& path);
 /// Reads a mask file as CV_8UC1 (any non-zero = foreground, colour files: any channel non-zero).

@@ -27,12 +27,12 @@ namespace handeye::interchange {
 /// Called after each item is committed: its name, how many are done, how many in total.
 using Progress = std::function<void(const std::string& name, int done, int total)>;
 
-/// True when the extension is one of png, jpg, jpeg, bmp, tif, tiff (any case).
+/// True when the extension (any case) is one of imaging::imageExtensions().
 bool isImageFile(const std::filesystem::path& file);
 
 /// Image files (by extension) directly in `dir`, sorted by file name. Fails with
 /// "folder 'x' does not exist", "'x' is not a folder" or
-/// "folder 'x' has no images (png, jpg, jpeg, bmp, tif, tiff)".
+/// "folder 'x' has no images (png, jpg, jpeg, bmp, tif, tiff, webp, pgm, ppm, pnm)".
 Result<std::vector<std::filesystem::path>> listImageFiles(const std::filesystem::path& dir);
 
 /// An image of an import whose pixels the project already stores under another name: the
@@ -95,7 +95,8 @@ Result<MaskImport> importCoco(project::Project& project, const std::filesystem::
                               const std::string& className = {}, Progress onImported = {});
 
 /// Reads labelme JSON (one file or every *.json in a folder): shapes of type polygon,
-/// rectangle and circle are filled into the mask of their `label` (only `className` when it is
+/// rectangle and circle are filled, and mask shapes (a base64 PNG over a box, labelme 5.3 on)
+/// copied, into the mask of their `label` (only `className` when it is
 /// non-empty; classes are created if missing); `imagePath` is matched to a project image by
 /// stem. Errors name the file: "labelme 'a.json': polygon 2 has point (700, 20) outside the
 /// 640x480 image", "labelme 'a.json' is not valid JSON: <parser message>". Nothing is saved on
