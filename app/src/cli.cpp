@@ -13,6 +13,7 @@
 
 #include <unistd.h>
 
+#include <clocale>
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -245,6 +246,11 @@ int runMain(int argc, char** argv) {
     app = std::make_unique<QApplication>(argc, argv);
   else
     app = std::make_unique<QCoreApplication>(argc, argv);
+  // QCoreApplication applies the user's locale to the C library (setlocale(LC_ALL, "")). Under
+  // de_DE, fr_FR and most other locales strtod() would then stop at the '.' of "0.5" and
+  // printf() write "0,5": every CSV, formula and number file read or written by the core would
+  // break. Numbers in files are always C; the widgets format for the user through QLocale.
+  std::setlocale(LC_NUMERIC, "C");
   QCoreApplication::setOrganizationName("handeye");
   QCoreApplication::setApplicationName("handeye");
   QCoreApplication::setApplicationVersion(HANDEYE_VERSION);

@@ -108,7 +108,9 @@ int importCommand(const QStringList& args, api::CommandIO& io) {
   Invocation inv(io, "import",
                  "Imports a dataset from CSV: a header row naming v0..v12 (pixels, degrees) and "
                  "p0..p2 (metres) in any order, optional 'split' (train/test) and 'point' columns. "
-                 "Every row is checked first; nothing is stored when one is bad.");
+                 "Columns are separated by commas, or by semicolons or tabs (then a decimal comma "
+                 "is read too, as spreadsheets of many locales save). Every row is checked first; "
+                 "nothing is stored when one is bad.");
   inv.positional("project", "The project file (*.handeye).", "PROJECT");
   inv.positional("csv", "The CSV file.", "CSV");
   inv.parser.addOption({"name", "Name of the stored dataset (default: the file name).", "NAME"});

@@ -21,6 +21,10 @@
 #include <handeye/localize/ann.h>
 #include <sstream>
 
+#include <langinfo.h>
+#include <locale.h>
+
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -317,6 +321,101 @@ TEST(LocateCli, ImportChecksEverythingFirst) {
   expectRefused(f, {"locate", "train", q(f), "--model", "svm"}, "--model 'svm' is not ann, ann3 or gp", 2);
   expectRefused(f, {"locate", "train", q(f), "--dataset", "nope"}, "no localization dataset 'nope' (have: good)");
   expectRefused(dir / "none.handeye", {"locate", "evaluate", q(dir / "none.handeye")}, "does not exist");
+}
+
+// A locale whose decimal separator is a comma, for the child process: an installed one, or one
+// compiled into `dir` (LOCPATH) when the locale sources are there; empty when neither.
+QProcessEnvironment commaLocale(const TempDir& dir) {
+  QProcessEnvironment env;
+  for (const char* name : {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8", "fr_FR.utf8", "it_IT.UTF-8",
+                           "es_ES.UTF-8", "nl_NL.UTF-8", "pt_BR.UTF-8", "ru_RU.UTF-8"}) {
+    locale_t l = newlocale(LC_NUMERIC_MASK, name, static_cast<locale_t>(nullptr));
+    if (l == nullptr) continue;
+    const bool comma = std::string(nl_langinfo_l(RADIXCHAR, l)) == ",";
+    freelocale(l);
+    if (comma) {
+      env.insert("LC_ALL", name);
+      return env;
+    }
+  }
+  if (fs::exists("/usr/share/i18n/locales/de_DE") && fs::exists("/usr/bin/localedef")) {
+    Output made = testsupport::runProcess("/usr/bin/localedef",
+                                          {"-i", "de_DE", "-f", "UTF-8", q(dir / "de_DE.UTF-8")});
+    if (made.exitCode == 0 || fs::exists(dir / "de_DE.UTF-8" / "LC_NUMERIC")) {
+      env.insert("LOCPATH", q(dir.path()));
+      env.insert("LC_ALL", "de_DE.UTF-8");
+    }
+  }
+  return env;
+}
+
+// QCoreApplication hands the user's locale to the C library; under de_DE strtod() stopped at
+// the '.' of every CSV number ("v0 '48.9656' is not a number") and printf() wrote "0,5". The
+// same CSV must import to the same rows, and the exported formulas and JSON must keep '.'.
+TEST(LocateCli, NumbersInFilesIgnoreTheUsersLocale) {
+  TempDir dir;
+  const QProcessEnvironment env = commaLocale(dir);
+  if (env.isEmpty()) GTEST_SKIP() << "no locale with a decimal comma (localedef -i de_DE -f UTF-8 de_DE.UTF-8)";
+  writeCsv(dir / "rows.csv", 60, 5, false);
+  const fs::path c = newProject(dir, "c.handeye"), comma = newProject(dir, "comma.handeye");
+  Output inC = run({"locate", "import", q(c), q(dir / "rows.csv")});
+  ASSERT_EQ(inC.exitCode, 0) << inC.err;
+  Output inComma = testsupport::runProcess(QStringLiteral(HANDEYE_BIN),
+                                           {"locate", "import", q(comma), q(dir / "rows.csv")}, 60000, env);
+  ASSERT_EQ(inComma.exitCode, 0) << inComma.err;
+  EXPECT_EQ(inComma.out, inC.out);
+  auto rowsOf = [](const fs::path& f, const std::string& name = "rows") {
+    auto p = project::Project::open(f, true);
+    EXPECT_TRUE(p.ok()) << p.message();
+    auto d = (*p)->locStore().dataset(name);
+    EXPECT_TRUE(d.ok()) << d.message();
+    auto rows = (*p)->locStore().rows(d->id);
+    EXPECT_TRUE(rows.ok()) << rows.message();
+    std::vector<double> out;
+    for (const auto& r : *rows) {
+      for (double v : r.v) out.push_back(v);
+      for (double v : r.p) out.push_back(v);
+    }
+    return out;
+  };
+  const std::vector<double> a = rowsOf(c), b = rowsOf(comma);
+  ASSERT_EQ(a.size(), 60u * 16u);
+  EXPECT_EQ(a, b);
+  // The same rows as a spreadsheet of such a locale saves them: ';' between the columns and a
+  // decimal comma.
+  {
+    std::ifstream in(dir / "rows.csv");
+    std::string all((std::istreambuf_iterator<char>(in)), {});
+    std::replace(all.begin(), all.end(), ',', ';');
+    std::replace(all.begin(), all.end(), '.', ',');
+    std::ofstream(dir / "semi.csv") << all;
+  }
+  Output semi = run({"locate", "import", q(c), q(dir / "semi.csv")});
+  ASSERT_EQ(semi.exitCode, 0) << semi.err;
+  EXPECT_EQ(rowsOf(c, "semi"), a);
+  // A symbolic-regression model trained and exported under each: the same files, byte for
+  // byte (under de_DE the formulas said "0,0008539*v7", and the C++ header compiled that as
+  // the comma operator).
+  auto trainAndExport = [&](const fs::path& project, const QProcessEnvironment& e, const std::string& out) {
+    Output t = testsupport::runProcess(QStringLiteral(HANDEYE_BIN),
+                                       {"locate", "train", q(project), "--model", "gp", "--generations", "5", "--dataset", "rows"}, 120000, e);
+    EXPECT_EQ(t.exitCode, 0) << t.err;
+    Output x = testsupport::runProcess(QStringLiteral(HANDEYE_BIN),
+                                       {"locate", "export", q(project), "gp", "--dataset", "rows", "--out", q(dir / out)}, 60000, e);
+    EXPECT_EQ(x.exitCode, 0) << x.err;
+    return t.out;
+  };
+  EXPECT_EQ(trainAndExport(comma, env, "comma"), trainAndExport(c, {}, "c"));
+  auto text = [](const fs::path& f) {
+    std::ifstream in(f);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  for (const char* file : {"gp.txt", "gp.h", "gp.json"}) {
+    const std::string inC = text(dir / "c" / file);
+    ASSERT_FALSE(inC.empty()) << file;
+    EXPECT_EQ(text(dir / "comma" / file), inC) << file;
+  }
+  EXPECT_NE(text(dir / "c" / "gp.txt").find("0."), std::string::npos);
 }
 
 TEST(LocateCli, CaptureFromSimulatorAndReplay) {
