@@ -431,6 +431,21 @@ TEST_F(Interchange, CocoUncompressedRleAndUnionOfAnnotations) {
   EXPECT_EQ(r.value().skipped, (std::vector<std::string>{"unknown.png"}));
   const cv::Mat expected = (cv::Mat_<std::uint8_t>(2, 3) << 0, 255, 0, 255, 0, 255);
   EXPECT_TRUE(same(maskOf(*p, "pic", "cup"), expected));
+
+  // A box-only annotation (segmentation [], as CVAT writes rectangles) is reported and left
+  // out: an empty mask would say the boxed object is background.
+  ASSERT_TRUE(p->addImage("boxed", cv::Mat(2, 3, CV_8UC3, cv::Scalar(1, 2, 3))).ok());
+  doc["images"].push_back({{"id", 9}, {"file_name", "boxed.png"}, {"width", 3}, {"height", 2}});
+  doc["annotations"].push_back({{"id", 4}, {"image_id", 9}, {"category_id", 1},
+                                {"segmentation", json::array()}, {"bbox", {0, 0, 2, 2}}});
+  writeText(m_dir / "c.json", doc.dump());
+  r = ix::importCoco(*p, m_dir / "c.json");
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 1);  // pic again
+  EXPECT_EQ(r.value().warnings,
+            (std::vector<std::string>{
+                "annotation 4 (image 'boxed') has a box but no segmentation: not imported"}));
+  EXPECT_TRUE(maskOf(*p, "boxed", "cup").empty());
 }
 
 TEST_F(Interchange, CocoNumbersOutOfRangeAreRefusedNotConverted) {

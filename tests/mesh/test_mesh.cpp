@@ -541,6 +541,17 @@ TEST(Recording, BadFoldersAreOneLine) {
   nan.replace(nan.find('\n') + 1, 1, "x");
   writeCsv(nan);
   EXPECT_NE(readRecording(dir).message().find("view 'x' is not a number"), std::string::npos);
+  // A byte-order mark and CRLF line ends (a spreadsheet's "CSV UTF-8") read as the plain file.
+  {
+    std::string crlf = "\xEF\xBB\xBF";
+    for (char c : good) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+    writeCsv(crlf);
+    auto withBom = readRecording(dir);
+    ASSERT_TRUE(withBom.ok()) << withBom.message();
+    ASSERT_EQ(withBom->views.size(), rec->views.size());
+    EXPECT_TRUE(withBom->views[0].orientation.isApprox(rec->views[0].orientation, 1e-8));
+    EXPECT_NEAR(withBom->views.back().depth[63], rec->views.back().depth[63], 0.006);
+  }
   // Depth NaN is accepted (an invalid zone).
   std::string d = good;
   d.replace(d.rfind(','), std::string::npos, ",nan\n");

@@ -281,6 +281,13 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
         return fail(where + " has unknown image_id " + std::to_string(imageId));
       }
       if (!a.contains("segmentation")) return fail(where + " has no segmentation");
+      if (a["segmentation"].is_array() && a["segmentation"].empty()) {
+        // A box-only annotation (CVAT writes rectangles so): an empty mask would label the
+        // object in the box as background.
+        report.warnings.push_back("annotation " + std::to_string(index) + " (image '" +
+                                  image->second.name + "') has a box but no segmentation: not imported");
+        continue;
+      }
       HANDEYE_TRY(mask, decodeSegmentation(a["segmentation"], image->second.width,
                                            image->second.height, where));
       const auto key = std::make_pair(imageId, category->second.first);

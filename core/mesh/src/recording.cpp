@@ -67,6 +67,8 @@ Result<std::vector<std::vector<double>>> readTable(const fs::path& file,
   if (!in) return fail(quoted(file) + " cannot be opened");
   std::string line;
   if (!std::getline(in, line)) return fail(quoted(file) + " is empty (no header)");
+  // Spreadsheets and Windows tools begin UTF-8 files with a byte-order mark.
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
   const auto header = splitCsv(line);
   std::map<std::string, int> where;
   for (int i = 0; i < int(header.size()); ++i) where[header[i]] = i;
