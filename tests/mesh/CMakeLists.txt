@@ -1,5 +1,6 @@
 add_executable(test_mesh test_mesh.cpp)
-target_link_libraries(test_mesh PRIVATE handeye::mesh opencv_imgproc GTest::gtest_main)
+target_link_libraries(test_mesh PRIVATE handeye::mesh handeye::test_support nlohmann_json::nlohmann_json opencv_imgproc
+                      GTest::gtest_main)
 handeye_warnings(test_mesh)
 add_test(NAME mesh COMMAND test_mesh)
 

@@ -1,18 +1,24 @@
 // core/mesh: every step of the pipeline, the fusion methods, the metrics, the grasp controller,
 // the simulator and the recording layout, with their error paths.
 
+#include <handeye/common/numbers.h>
 #include <handeye/mesh/fusion.h>
 #include <handeye/mesh/grasp.h>
 #include <handeye/mesh/metrics.h>
 #include <handeye/mesh/recording.h>
 #include <handeye/mesh/simulator.h>
 #include <handeye/mesh/view.h>
+#include <handeye/testsupport/commalocale.h>
+#include <handeye/testsupport/tempdir.h>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <clocale>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -566,4 +572,48 @@ TEST(Recording, BadFoldersAreOneLine) {
   fs::remove(dir / "views.csv");
   EXPECT_NE(readRecording(dir).message().find("has no views.csv"), std::string::npos);
   fs::remove_all(root);
+}
+
+// A Qt application runs the C library in the user's locale. Under a decimal comma, printf()
+// writes "0,5" and strtod() stops at '.': the recording files and the simulator's metadata
+// must keep their '.' and read back the same (the metadata was invalid JSON under de_DE).
+TEST(Numbers, FilesKeepTheirDecimalPointUnderACommaLocale) {
+  handeye::testsupport::TempDir dir("handeye_mesh_locale");
+  const handeye::testsupport::CommaLocale comma = handeye::testsupport::findCommaLocale(dir.path());
+  if (!comma.found()) GTEST_SKIP() << "no locale with a decimal comma (localedef -i de_DE -f UTF-8 de_DE.UTF-8)";
+  if (!comma.locPath.empty()) ::setenv("LOCPATH", comma.locPath.c_str(), 1);
+  ASSERT_NE(std::setlocale(LC_ALL, comma.name.c_str()), nullptr);
+  struct Restore {
+    ~Restore() { std::setlocale(LC_ALL, "C"); }
+  } restore;
+  char printed[32];
+  std::snprintf(printed, sizeof printed, "%.2f", 0.5);
+  ASSERT_EQ(std::string(printed), "0,50");  // the locale is in effect
+  EXPECT_EQ(handeye::numbers::fixed(0.5, 2), "0.50");
+  EXPECT_EQ(handeye::numbers::general(0.000123456789, 4), "0.0001235");
+  EXPECT_EQ(handeye::numbers::general(2.5e-7), "2.5e-07");
+  char* end = nullptr;
+  const char* text = "0.125";
+  EXPECT_EQ(handeye::numbers::strtod(text, &end), 0.125);
+  EXPECT_EQ(end, text + 5);
+
+  SimParams sp;
+  sp.object = "spam";
+  sp.width = 88, sp.height = 72;
+  sp.groundTruthPoints = 50;
+  auto rec = simulate(sp, "spam-01");
+  ASSERT_TRUE(rec.ok()) << rec.message();
+  const auto meta = nlohmann::json::parse(rec->metaJson);  // throws on "0,03"
+  EXPECT_EQ(meta["noise"]["tof_sigma_rel"].get<double>(), 0.03);
+  ASSERT_TRUE(writeRecording(*rec, dir / "spam-01").ok());
+  std::ifstream csv(dir / "spam-01" / "views.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_NE(row.find('.'), std::string::npos) << row;
+  auto back = readRecording(dir / "spam-01");
+  ASSERT_TRUE(back.ok()) << back.message();
+  ASSERT_EQ(back->views.size(), rec->views.size());
+  EXPECT_TRUE(back->views[0].orientation.isApprox(rec->views[0].orientation, 1e-8));
+  EXPECT_NEAR(back->views[0].depth[10], rec->views[0].depth[10], 0.006);
 }

@@ -7,6 +7,7 @@
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgp/objects.h>
 #include <handeye/cgp/settings.h>
+#include <handeye/common/numbers.h>
 
 #include "engineio.h"
 
@@ -98,9 +99,7 @@ Result<void> checkParams(const EvolveParams& p) {
   if (!std::isfinite(p.maxSeconds)) return fail("maxSeconds must be finite");
   if (!std::isfinite(p.targetFitness)) return fail("targetFitness must be finite");
   if (p.objectMargin > 0.0 && p.objectMargin < 1.0) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%g", p.objectMargin);
-    return fail(std::string("objectMargin ") + text + " is below 1 (0 = no margin)");
+    return fail("objectMargin " + numbers::general(p.objectMargin) + " is below 1 (0 = no margin)");
   }
   return success();
 }

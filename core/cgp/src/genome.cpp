@@ -1,5 +1,7 @@
 #include <handeye/cgp/genome.h>
 
+#include <handeye/common/numbers.h>
+
 #include <cgpruntime.h>
 
 #include <nlohmann/json.hpp>
@@ -84,11 +86,7 @@ std::vector<int> pointerWalk(const Genome& g, const std::vector<int>& active) {
 }
 
 // A bound as a user reads it: "31", "1.97", "inf".
-std::string shortText(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+std::string shortText(double v) { return numbers::general(v); }
 
 std::string rangeMessage(int node, const char* gene, long long value, long long lo, long long hi) {
   return "node " + std::to_string(node) + ": " + gene + " = " + std::to_string(value) +

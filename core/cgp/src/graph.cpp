@@ -1,5 +1,6 @@
 #include <handeye/cgp/graph.h>
 #include <handeye/cgp/objects.h>
+#include <handeye/common/numbers.h>
 
 #include <cgpruntime.h>
 
@@ -49,11 +50,7 @@ std::string escapeHtml(const std::string& s) {
   return r;
 }
 
-std::string shortNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
+std::string shortNumber(double v) { return numbers::general(v, 4); }
 
 // The genes a function reads, as shown in its box ("p1=7 p2=-7").
 std::string paramLine(const Node& n, unsigned uses) {

@@ -1,5 +1,7 @@
 #include <handeye/cgp/objects.h>
 
+#include <handeye/common/numbers.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -217,11 +219,7 @@ ObjectFit GrowthLearner::choose(ObjectFit fit) const {
 
 std::string describeObjects(const cgprt::ObjectBounds& b) {
   if (!b.active()) return "every component";
-  auto number = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, v >= 100.0 ? "%.0f" : "%.3g", v);
-    return std::string(buf);
-  };
+  auto number = [](double v) { return v >= 100.0 ? numbers::fixed(v, 0) : numbers::general(v, 3); };
   std::string s;
   auto add = [&](const char* name, double lo, double hi) {
     const bool hasLo = lo > 0.0, hasHi = hi < cgprt::ObjectBounds::kNone;

@@ -1,6 +1,8 @@
 // The settings table. A new setting is one line here plus its field in EvolveParams.
 #include <handeye/cgp/settings.h>
 
+#include <handeye/common/numbers.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -15,15 +17,12 @@ using P = EvolveParams;
 constexpr double kBig = 1.8446744073709552e19;  // what an uint64 seed can hold
 
 std::string number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
   // The shortest text that reads back to v.
   for (int digits = 1; digits <= 17; ++digits) {
-    char shortBuf[64];
-    std::snprintf(shortBuf, sizeof shortBuf, "%.*g", digits, v);
-    if (std::strtod(shortBuf, nullptr) == v) return shortBuf;
+    const std::string shortText = numbers::general(v, digits);
+    if (numbers::strtod(shortText.c_str(), nullptr) == v) return shortText;
   }
-  return buf;
+  return numbers::general(v, 17);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 // A message is an 8-byte length followed by chunks of at most kChunk bytes (MPI counts are int).
 #include <handeye/cgpmpi/transport.h>
 
+#include <handeye/common/numbers.h>
+
 #include <mpi.h>
 
 #include <algorithm>
@@ -65,11 +67,7 @@ std::string rankList(const std::vector<int>& ranks) {
   return s;
 }
 
-std::string secondsText(double s) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f", s);
-  return b;
-}
+std::string secondsText(double s) { return numbers::fixed(s, 1); }
 
 /// Polls until every request completed (0), the deadline passed (1) or MPI failed (2, `error`).
 int waitAll(std::vector<MPI_Request>& requests, std::chrono::steady_clock::time_point deadline,

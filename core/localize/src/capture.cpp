@@ -1,5 +1,7 @@
 #include <handeye/localize/capture.h>
 
+#include <handeye/common/numbers.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -96,7 +98,7 @@ Result<std::unique_ptr<ReplaySource>> ReplaySource::open(const std::filesystem::
     auto number = [&](const std::string& name, double& out) -> Result<void> {
       const std::string& t = f[col.at(name)];
       char* end = nullptr;
-      out = std::strtod(t.c_str(), &end);
+      out = numbers::strtod(t.c_str(), &end);
       if (t.empty() || end != t.c_str() + t.size() || !std::isfinite(out))
         return fail(where + ": " + name + " '" + t + "' is not a finite number");
       return success();

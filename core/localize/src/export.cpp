@@ -3,6 +3,8 @@
 // the last, so a robot feeds raw encoder and pixel values and reads metres.
 #include <handeye/localize/export.h>
 
+#include <handeye/common/numbers.h>
+
 #include <onnx/onnx_pb.h>
 
 #include <cstdio>
@@ -13,11 +15,7 @@ namespace handeye::localize {
 
 namespace {
 
-std::string num(double x) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
+std::string num(double x) { return numbers::general(x, 17); }
 
 const char* axisName(int k) { return k == 0 ? "x" : k == 1 ? "y" : "z"; }
 

@@ -4,6 +4,8 @@
 // scale; the trees' own constants are evolved.
 #include <handeye/localize/symreg.h>
 
+#include <handeye/common/numbers.h>
+
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
@@ -87,11 +89,7 @@ Col evalCols(const GpTree& t, std::size_t& i, const std::vector<Col>& cols, std:
   return a;
 }
 
-std::string fmt(double x, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x + 0.0);  // + 0.0: no "-0"
-  return buf;
-}
+std::string fmt(double x, int digits) { return numbers::general(x + 0.0, digits); }  // + 0.0: no "-0"
 
 std::string treeText(const GpTree& t, std::size_t& i, int digits, bool cpp) {
   const GpNode& n = t[i++];

@@ -2,6 +2,8 @@
 
 #include <handeye/mesh/recording.h>
 
+#include <handeye/common/numbers.h>
+
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -38,15 +40,11 @@ std::vector<std::string> splitCsv(const std::string& line) {
 bool parseNumber(const std::string& s, double& v) {
   if (s.empty()) return false;
   char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
+  v = numbers::strtod(s.c_str(), &end);
   return end == s.c_str() + s.size();
 }
 
-std::string fmt(double v, int digits) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+std::string fmt(double v, int digits) { return numbers::fixed(v, digits); }
 
 Result<cv::Mat> readPng(const fs::path& file, int flags, const std::string& what) {
   if (!fs::exists(file)) return fail(what + " " + quoted(file) + " does not exist");
@@ -236,11 +234,7 @@ Result<void> writeRecording(const Recording& rec, const fs::path& dir) {
   const auto cols = viewsCsvColumns();
   for (std::size_t i = 0; i < cols.size(); ++i) csv << (i ? "," : "") << cols[i];
   csv << "\n";
-  char b[64];
-  auto num = [&](double v, int digits) {
-    std::snprintf(b, sizeof b, "%.*f", digits, v);
-    return std::string(b);
-  };
+  auto num = [](double v, int digits) { return numbers::fixed(v, digits); };
   bool anyGt = false;
   for (const auto& v : rec.views) {
     const auto& q = v.orientation;

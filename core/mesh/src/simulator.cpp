@@ -6,6 +6,7 @@
 
 #include <handeye/mesh/simulator.h>
 
+#include <handeye/common/numbers.h>
 #include <handeye/mesh/view.h>
 
 #include <opencv2/imgproc.hpp>
@@ -395,14 +396,14 @@ Result<Recording> simulate(const SimParams& sp, const std::string& name) {
       if (std::abs(o.sdf(p)) < 0.2) rec.groundTruth.push_back(localToWorld * p);
     }
   }
-  char meta[512];
-  std::snprintf(meta, sizeof meta,
-                "{\"source\":\"simulated\",\"object\":\"%s\",\"dimensions\":\"%s\",\"seed\":%llu,"
-                "\"views\":%d,\"size\":\"%dx%d\",\"hfov_deg\":%.1f,\"yaw_rad\":%.4f,\"noise\":{\"tof_sigma_mm\":%.2f,"
-                "\"tof_sigma_rel\":%.3f,\"imu_sigma_deg\":%.2f,\"mask_jitter_px\":%.2f}}",
-                sp.object.c_str(), object->dimensions.c_str(), (unsigned long long)sp.seed, sp.views, sp.width,
-                sp.height, sp.hfovDeg, yaw, sp.tofSigmaMm, sp.tofSigmaRel, sp.imuSigmaDeg, sp.maskJitterPx);
-  rec.metaJson = meta;
+  using numbers::fixed;
+  rec.metaJson = "{\"source\":\"simulated\",\"object\":\"" + sp.object + "\",\"dimensions\":\"" +
+                 object->dimensions + "\",\"seed\":" + std::to_string(sp.seed) +
+                 ",\"views\":" + std::to_string(sp.views) + ",\"size\":\"" + std::to_string(sp.width) + "x" +
+                 std::to_string(sp.height) + "\",\"hfov_deg\":" + fixed(sp.hfovDeg, 1) +
+                 ",\"yaw_rad\":" + fixed(yaw, 4) + ",\"noise\":{\"tof_sigma_mm\":" + fixed(sp.tofSigmaMm, 2) +
+                 ",\"tof_sigma_rel\":" + fixed(sp.tofSigmaRel, 3) + ",\"imu_sigma_deg\":" +
+                 fixed(sp.imuSigmaDeg, 2) + ",\"mask_jitter_px\":" + fixed(sp.maskJitterPx, 2) + "}}";
   return rec;
 }
 

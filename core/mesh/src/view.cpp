@@ -6,6 +6,8 @@
 
 #include <handeye/mesh/view.h>
 
+#include <handeye/common/numbers.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -18,11 +20,7 @@ namespace handeye::mesh {
 
 namespace {
 
-std::string fmt(double v, int digits = 2) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+std::string fmt(double v, int digits = 2) { return numbers::fixed(v, digits); }
 
 bool validDepth(double d) { return std::isfinite(d) && d > 0.0; }
 

@@ -1,5 +1,6 @@
 #include "loclogic.h"
 
+#include <handeye/common/numbers.h>
 #include <handeye/localize/export.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -123,7 +124,7 @@ Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path
       // A file separated by ';' or tabs may write "0,25" (a decimal comma), never a thousands one.
       if (separator != ',' && std::count(t.begin(), t.end(), ',') == 1) std::replace(t.begin(), t.end(), ',', '.');
       char* end = nullptr;
-      out = std::strtod(t.c_str(), &end);
+      out = numbers::strtod(t.c_str(), &end);
       if (t.empty() || end != t.c_str() + t.size())
         return fail(where + ": " + colName + " '" + t + "' is not a number");
       if (!std::isfinite(out)) return fail(where + ": " + colName + " is not a finite number ('" + t + "')");

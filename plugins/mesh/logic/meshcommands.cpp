@@ -3,6 +3,8 @@
 
 #include "meshcommands.h"
 
+#include <handeye/common/numbers.h>
+
 #include "boxplot.h"
 #include "meshlogic.h"
 
@@ -40,11 +42,7 @@ using nlohmann::json;
 QString q(const std::string& s) { return QString::fromStdString(s); }
 std::string s(const QString& t) { return t.toStdString(); }
 
-std::string fmt(double v, int digits = 1) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+std::string fmt(double v, int digits = 1) { return numbers::fixed(v, digits); }
 
 // A mesh command's run: api::Invocation (usage errors exit 2) and its JSON result line.
 struct Invocation : api::Invocation {

@@ -3,6 +3,7 @@
 // result, and every bad input (message, exit code, no stored row changed).
 #include <handeye/cgp/evolution.h>
 #include <handeye/cgp/objects.h>
+#include <handeye/common/numbers.h>
 #include <handeye/demo/demo.h>
 #include <handeye/project/project.h>
 
@@ -451,9 +452,8 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
                               q(dir.path() / "masks3")}));
   ASSERT_EQ(at.exitCode, 0) << at.err;
   EXPECT_NE(at.out.find("objects found "), std::string::npos) << at.out;
-  char pooledLine[96];
-  std::snprintf(pooledLine, sizeof pooledLine, "2 images with a ground truth, pooled: MCC %.4f",
-                aj["withTruth"]["mcc"].get<double>());
+  const std::string pooledLine = "2 images with a ground truth, pooled: MCC " +
+                                 numbers::fixed(aj["withTruth"]["mcc"].get<double>(), 4);
   EXPECT_NE(at.out.find(pooledLine), std::string::npos) << at.out;
   EXPECT_NE(at.out.find("MCC without the false objects "), std::string::npos) << at.out;
 }

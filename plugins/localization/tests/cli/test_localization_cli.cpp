@@ -6,6 +6,7 @@
 #include <handeye/localize/simulator.h>
 #include <handeye/project/project.h>
 
+#include <handeye/testsupport/commalocale.h>
 #include <handeye/testsupport/process.h>
 #include <handeye/testsupport/tempdir.h>
 
@@ -20,9 +21,6 @@
 
 #include <handeye/localize/ann.h>
 #include <sstream>
-
-#include <langinfo.h>
-#include <locale.h>
 
 #include <algorithm>
 #include <chrono>
@@ -323,29 +321,13 @@ TEST(LocateCli, ImportChecksEverythingFirst) {
   expectRefused(dir / "none.handeye", {"locate", "evaluate", q(dir / "none.handeye")}, "does not exist");
 }
 
-// A locale whose decimal separator is a comma, for the child process: an installed one, or one
-// compiled into `dir` (LOCPATH) when the locale sources are there; empty when neither.
+// The child process's environment for a locale with a decimal comma; empty when there is none.
 QProcessEnvironment commaLocale(const TempDir& dir) {
   QProcessEnvironment env;
-  for (const char* name : {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8", "fr_FR.utf8", "it_IT.UTF-8",
-                           "es_ES.UTF-8", "nl_NL.UTF-8", "pt_BR.UTF-8", "ru_RU.UTF-8"}) {
-    locale_t l = newlocale(LC_NUMERIC_MASK, name, static_cast<locale_t>(nullptr));
-    if (l == nullptr) continue;
-    const bool comma = std::string(nl_langinfo_l(RADIXCHAR, l)) == ",";
-    freelocale(l);
-    if (comma) {
-      env.insert("LC_ALL", name);
-      return env;
-    }
-  }
-  if (fs::exists("/usr/share/i18n/locales/de_DE") && fs::exists("/usr/bin/localedef")) {
-    Output made = testsupport::runProcess("/usr/bin/localedef",
-                                          {"-i", "de_DE", "-f", "UTF-8", q(dir / "de_DE.UTF-8")});
-    if (made.exitCode == 0 || fs::exists(dir / "de_DE.UTF-8" / "LC_NUMERIC")) {
-      env.insert("LOCPATH", q(dir.path()));
-      env.insert("LC_ALL", "de_DE.UTF-8");
-    }
-  }
+  const testsupport::CommaLocale l = testsupport::findCommaLocale(dir.path());
+  if (!l.found()) return env;
+  if (!l.locPath.empty()) env.insert("LOCPATH", QString::fromStdString(l.locPath));
+  env.insert("LC_ALL", QString::fromStdString(l.name));
   return env;
 }
 
