@@ -249,7 +249,8 @@ int projectImportImages(const QStringList& args, api::CommandIO& io) {
 
 int projectImportMasks(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
-  p.setApplicationDescription("Import mask files (any non-zero pixel is foreground) named like their "
+  p.setApplicationDescription("Import mask files (any non-zero pixel is foreground; in JPEG files, whose compression rings "
+                              "around edges, above half range) named like their "
                               "images, as one class (created if missing). All masks are checked first; "
                               "on any error nothing is written.");
   p.addPositionalArgument("PROJECT", "the .handeye file");

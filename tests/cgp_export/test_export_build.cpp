@@ -7,6 +7,7 @@
 #include <handeye/cgp/ensemble.h>
 #include <handeye/cgp/export.h>
 #include <handeye/demo/demo.h>
+#include <handeye/imaging/imaging.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -47,7 +48,8 @@ int run(const std::string& command, const fs::path& log) {
   return rc == -1 ? -1 : WEXITSTATUS(rc);
 }
 
-// The test images: synthetic BGR scenes at two sizes, a grey one and two demo iCub scenes.
+// The test images: synthetic BGR scenes at two sizes, a grey one, two demo iCub scenes, and the
+// files cameras and other tools write: 16-bit, float, BGRA and a JPEG on its side by EXIF.
 std::vector<fs::path> writeImages(const fs::path& dir) {
   fs::create_directories(dir);
   std::vector<fs::path> paths;
@@ -66,6 +68,27 @@ std::vector<fs::path> writeImages(const fs::path& dir) {
     paths.push_back(dir / (icub[i].name + ".png"));
     cv::imwrite(paths.back().string(), icub[i].image);
   }
+  const cv::Mat scene = syntheticImage({72, 56}, 25);
+  cv::Mat deep, unit, bgra;
+  scene.convertTo(deep, CV_16UC3, 250.0, 97.0);  // not multiples of 257: the 8-bit cut matters
+  paths.push_back(dir / "deep_16bit.png");
+  cv::imwrite(paths.back().string(), deep);
+  scene.convertTo(unit, CV_32FC3, 1.0 / 255.0);
+  paths.push_back(dir / "unit_float.tif");
+  cv::imwrite(paths.back().string(), unit);
+  cv::cvtColor(scene, bgra, cv::COLOR_BGR2BGRA);
+  bgra.forEach<cv::Vec4b>([](cv::Vec4b& p, const int* at) { p[3] = static_cast<std::uint8_t>(at[1] * 3); });
+  paths.push_back(dir / "alpha.png");
+  cv::imwrite(paths.back().string(), bgra);
+  // Orientation 6 (turn 90 degrees clockwise) in an APP1 segment right after SOI.
+  std::vector<std::uint8_t> jpeg;
+  cv::imencode(".jpg", scene, jpeg);
+  const std::vector<std::uint8_t> exif = {0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0, 'I', 'I', 0x2A, 0, 8, 0,
+                                          0, 0, 1, 0, 0x12, 0x01, 3, 0, 1, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0};
+  jpeg.insert(jpeg.begin() + 2, exif.begin(), exif.end());
+  paths.push_back(dir / "on_its_side.jpg");
+  std::ofstream(paths.back(), std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()),
+                                                      static_cast<std::streamsize>(jpeg.size()));
   return paths;
 }
 
@@ -136,7 +159,15 @@ void buildAndCompare(const Genome& g, const ExportOptions& options, const std::s
 
   for (const fs::path& p : images) {
     SCOPED_TRACE(p.filename().string());
-    const cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
+    // The pixels `handeye evolve apply` and the import read from this file.
+    auto read = handeye::imaging::readImage(p.string());
+    ASSERT_TRUE(read.ok()) << read.message();
+    const cv::Mat image = read.value();
+    if (p.stem() == "deep_16bit" || p.stem() == "unit_float") {
+      // IMREAD_COLOR (what exports read before) cuts these to 8 bits otherwise.
+      const cv::Mat plain = cv::imread(p.string(), cv::IMREAD_COLOR);
+      EXPECT_FALSE(plain.size() == image.size() && cv::norm(plain, image, cv::NORM_INF) == 0);
+    }
     const auto expected = applyFilter(g, image, options.working);
     ASSERT_TRUE(expected) << expected.message();
     const std::string stem = p.stem().string();

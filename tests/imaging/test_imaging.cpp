@@ -523,6 +523,32 @@ TEST(Files, ReadImageTurnsByExifOrientation) {
   fs::remove_all(dir);
 }
 
+// Hand masks of several public datasets come as JPEG. Its compression rings around every edge,
+// and "any non-zero" grew each object by a halo; a JPEG mask is cut at half range instead,
+// while a PNG keeps every non-zero value (0/1 label images).
+TEST(Files, JpegMasksAreCutAtHalfRange) {
+  const fs::path dir = tempDir("jpegmask");
+  cv::Mat truth(120, 160, CV_8UC1, cv::Scalar(0));
+  cv::ellipse(truth, {75, 60}, {35, 30}, 0, 0, 360, 255, cv::FILLED);
+  cv::rectangle(truth, {120, 10}, {150, 30}, 255, cv::FILLED);
+  const int area = cv::countNonZero(truth);
+  ASSERT_TRUE(cv::imwrite((dir / "m.jpg").string(), truth, {cv::IMWRITE_JPEG_QUALITY, 90}));
+  const cv::Mat decoded = cv::imread((dir / "m.jpg").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_GT(cv::countNonZero(decoded), area + area / 20);  // the halo "any non-zero" took in
+  auto jpeg = readMask((dir / "m.jpg").string());
+  ASSERT_TRUE(jpeg.ok()) << jpeg.message();
+  cv::Mat wrong;
+  cv::bitwise_xor(jpeg.value(), truth, wrong);
+  EXPECT_LT(cv::countNonZero(wrong), area / 100) << cv::countNonZero(wrong) << " of " << area;
+
+  cv::Mat labels = truth / 255;  // 0/1
+  ASSERT_TRUE(cv::imwrite((dir / "m.png").string(), labels));
+  auto png = readMask((dir / "m.png").string());
+  ASSERT_TRUE(png.ok()) << png.message();
+  EXPECT_TRUE(samePixels(png.value(), truth));
+  fs::remove_all(dir);
+}
+
 TEST(Files, Errors) {
   const fs::path dir = tempDir("errors");
   const std::string bad = (dir / "b.png").string();

@@ -1399,6 +1399,26 @@ void inputToFloat(const cv::Mat& plane, int k, cv::Mat& out) {
   plane.convertTo(out, CV_32F, k == 4 ? 255.0 / 180.0 : 1.0);  // OpenCV hue is [0, 180)
 }
 
+cv::Mat toEightBit(const cv::Mat& in) {
+  cv::Mat m = in;
+  if (m.depth() == CV_16U) {
+    m.convertTo(m, CV_8U, 1.0 / 257.0);
+  } else if (m.depth() == CV_32F || m.depth() == CV_64F) {
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(m.reshape(1), &lo, &hi);
+    const double scale = hi <= 1.0 ? 255.0 : 1.0;  // [0, 1] float files are common
+    m.convertTo(m, CV_8U, scale);
+  } else if (m.depth() != CV_8U) {
+    m.convertTo(m, CV_8U);
+  }
+  if (m.channels() == 4) {
+    cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
+  } else if (m.channels() == 2) {
+    cv::extractChannel(m, m, 0);
+  }
+  return m;
+}
+
 void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out) {
   std::array<cv::Mat, 7> planes;
   splitInputs8(image8u, working, planes);

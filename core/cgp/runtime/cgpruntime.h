@@ -84,6 +84,13 @@ inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p
 
 // ---- Additions (functions engineer): input channels and named wrappers for exported code ----
 
+/// Brings any imgcodecs result (8/16-bit, float; 1 to 4 channels) to 8-bit grey or BGR as
+/// handeye imports image files: 16-bit values / 257 rounded, float files in [0, 1] times 255
+/// (other floats saturated), BGRA to BGR (the alpha dropped), 2 channels to the first. Read
+/// with cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR), which also turns a camera
+/// JPEG upright by its EXIF orientation, and pass the result here: the pixels handeye stores.
+cv::Mat toEightBit(const cv::Mat& image);
+
 /// Splits an 8-bit image into the 7 program inputs grey, R, G, B, H, S, V as CV_32FC1 in
 /// [0, 255] (grey via COLOR_BGR2GRAY, HSV via COLOR_BGR2HSV with H scaled by 255/180). A
 /// 3-channel image is BGR, a 4-channel one BGRA; a 1-channel image gives R = G = B = V = grey

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -26,26 +27,6 @@ std::string numberText(double v) {
   return s.str();
 }
 
-// Brings any imgcodecs result (8/16-bit, float, 1-4 channels) to 8-bit grey or BGR.
-cv::Mat toEightBit(const cv::Mat& in) {
-  cv::Mat m = in;
-  if (m.depth() == CV_16U) {
-    m.convertTo(m, CV_8U, 1.0 / 257.0);
-  } else if (m.depth() == CV_32F || m.depth() == CV_64F) {
-    double lo = 0, hi = 0;
-    cv::minMaxLoc(m.reshape(1), &lo, &hi);
-    const double scale = hi <= 1.0 ? 255.0 : 1.0;  // [0, 1] float files are common
-    m.convertTo(m, CV_8U, scale);
-  } else if (m.depth() != CV_8U) {
-    m.convertTo(m, CV_8U);
-  }
-  if (m.channels() == 4) {
-    cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
-  } else if (m.channels() == 2) {
-    cv::extractChannel(m, m, 0);
-  }
-  return m;
-}
 
 }  // namespace
 
@@ -208,7 +189,7 @@ ObjectErrors objectErrors(const cv::Mat& predicted, const cv::Mat& truth) {
 namespace {
 
 cv::Mat greyBgr(const cv::Mat& image) {
-  cv::Mat eight = toEightBit(image);
+  cv::Mat eight = cgprt::toEightBit(image);
   cv::Mat grey;
   if (eight.channels() == 3) {
     cv::cvtColor(eight, grey, cv::COLOR_BGR2GRAY);
@@ -261,7 +242,7 @@ cv::Mat confusionOverlay(const cv::Mat& image, const cv::Mat& predicted, const c
 cv::Mat maskOverlay(const cv::Mat& image, const cv::Mat& mask, const cv::Scalar& color,
                     double alpha) {
   if (image.empty()) return cv::Mat();
-  cv::Mat out = toEightBit(image);
+  cv::Mat out = cgprt::toEightBit(image);
   if (out.channels() == 1) {
     cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
   } else {
@@ -553,10 +534,10 @@ Result<cv::Mat> readImage(const std::string& path) {
   // stored on its side (or upside down, where masks drawn in labelme or CVAT still fit its size)
   // while every other tool, and the exported filters (IMREAD_COLOR), show it upright. Any depth
   // and any colour keep 16-bit and grey files as they are; an alpha channel is dropped, as
-  // toEightBit does.
+  // cgprt::toEightBit does.
   HANDEYE_TRY(raw, readAny(path, "image", cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR));
   try {
-    return toEightBit(raw.value());
+    return cgprt::toEightBit(raw.value());
   } catch (const cv::Exception& e) {
     return fail("image '" + path + "' cannot be converted to 8 bits: " + e.what());
   }
@@ -573,11 +554,17 @@ Result<cv::Mat> readMask(const std::string& path) {
       alpha = planes[3];
       planes.pop_back();
     }
+    // JPEG rings around every edge: "any non-zero" would grow each object by its artefacts
+    // (11 % more pixels on a 70x60 ellipse at quality 90). Such masks are cut at half range.
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const bool lossy = ext == ".jpg" || ext == ".jpeg" || ext == ".jpe" || ext == ".jfif";
+    const double cut = lossy ? (m.depth() == CV_16U ? 32767.5 : 127.5) : 0.0;
     cv::Mat out(m.size(), CV_8UC1, cv::Scalar(0));
     for (const cv::Mat& p : planes) {
-      cv::Mat nz;
-      cv::compare(p, 0, nz, cv::CMP_NE);
-      cv::bitwise_or(out, nz, out);
+      cv::Mat on;
+      cv::compare(p, cut, on, lossy ? cv::CMP_GT : cv::CMP_NE);
+      cv::bitwise_or(out, on, out);
     }
     if (!alpha.empty()) {
       // A transparent pixel is background whatever its colour.
