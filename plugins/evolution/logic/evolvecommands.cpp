@@ -553,8 +553,18 @@ int exportCommand(const QStringList& args, api::CommandIO& io) {
   } else {
     io.out << "exported run " << *id << " to " << q(r->dir.string()) << " (" << r->files.size()
            << " files, artefact " << r->artefactId << ")\n";
-    io.out << "build it with: cmake -S " << q(r->dir.string()) << " -B " << q(r->dir.string())
-           << "/build && cmake --build " << q(r->dir.string()) << "/build\n";
+    // Quoted for the shell when needed, so the line can be pasted as it is.
+    auto shell = [](const std::string& path) {
+      if (path.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789/._-+") ==
+          std::string::npos)
+        return q(path);
+      std::string quoted = "'";
+      for (char c : path) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      return q(quoted + "'");
+    };
+    const std::string dir = r->dir.string(), build = (r->dir / "build").string();
+    io.out << "build it with: cmake -S " << shell(dir) << " -B " << shell(build) << " && cmake --build "
+           << shell(build) << "\n";
   }
   io.out.flush();
   return 0;

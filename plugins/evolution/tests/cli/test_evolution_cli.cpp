@@ -351,6 +351,22 @@ TEST(EvolveCli, RunStatusExportGraphApply) {
   EXPECT_TRUE(fs::exists(dir.path() / "export" / "filter.cpp"));
   EXPECT_TRUE(fs::exists(dir.path() / "export" / "CMakeLists.txt"));
   EXPECT_EQ(countRows(project).artefacts, beforeExport.artefacts + 1);
+  // Into a folder with a space and a quote: the printed build line pastes into a shell as it is
+  // (run here with cmake replaced by printf, one argument per line).
+  const fs::path odd = dir.path() / "robot's export";
+  Output ex2 = runHandeye(evolve({"export", q(project), QString::number(id), "--out", q(odd)}));
+  ASSERT_EQ(ex2.exitCode, 0) << ex2.err;
+  const std::string marker = "build it with: ";
+  const auto hint = ex2.out.find(marker);
+  ASSERT_NE(hint, std::string::npos) << ex2.out;
+  std::string line = ex2.out.substr(hint + marker.size());
+  line = line.substr(0, line.find('\n'));
+  for (std::string::size_type p = 0; (p = line.find("cmake ", p)) != std::string::npos;) line.replace(p, 6, "printf '%s\\n' ");
+  Output args = testsupport::runProcess("/bin/sh", {"-c", QString::fromStdString(line)});
+  ASSERT_EQ(args.exitCode, 0) << line << "\n" << args.err;
+  EXPECT_EQ(args.out, "-S\n" + odd.string() + "\n-B\n" + (odd / "build").string() + "\n--build\n" +
+                          (odd / "build").string() + "\n")
+      << line;
 
   Output dot = runHandeye(evolve({"graph", q(project), QString::number(id), "--out",
                                q(dir.path() / "graph.dot")}));
