@@ -731,6 +731,10 @@ TEST_F(Interchange, LabelmeMaskShapes) {
   EXPECT_EQ(refused([](json& s) { s["points"] = {{20, 30}}; }), name + "needs 2 points (the box's corners)");
   EXPECT_EQ(refused([](json& s) { s["mask"] = "iVBO%w0K"; }),
             name + "has a \"mask\" that is not base64: character '%' at 4 is not base64");
+  // A header that claims a huge image is refused before anything is decoded.
+  std::vector<std::uint8_t> huge = png;
+  huge[17] = 0x01, huge[18] = 0x86, huge[19] = 0xA0;  // width 100000
+  EXPECT_EQ(refused([&](json& s) { s["mask"] = base64(huge); }), name + "has a 100000x9 mask for its 13x9 box");
   EXPECT_EQ(refused([](json& s) { s["mask"] = "aGVsbG8gd29ybGQ="; }),  // "hello world"
             name + "has a \"mask\" that is not a PNG image");
   EXPECT_EQ(refused([&](json& s) { s["mask"] = base64(png).substr(0, 9); }),
