@@ -251,8 +251,9 @@ int projectImportMasks(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
   p.setApplicationDescription("Import mask files (any non-zero pixel is foreground; in JPEG files, whose compression rings "
                               "around edges, above half range) named like their "
-                              "images, as one class (created if missing). All masks are checked first; "
-                              "on any error nothing is written.");
+                              "images, or like them plus _mask, _label, _gt, _seg or _segmentation, as one "
+                              "class (created if missing). All masks are checked first; on any error, or "
+                              "when no file names an image, nothing is written.");
   p.addPositionalArgument("PROJECT", "the .handeye file");
   p.addPositionalArgument("DIR", "folder of mask images");
   const QCommandLineOption classOpt("class", "label class (default: hand)", "NAME", "hand");

@@ -299,6 +299,38 @@ TEST_F(Interchange, ImportMasksMatchesByStem) {
   auto revs = p->maskRevisions(id.value(), cls.value()->id);
   ASSERT_TRUE(revs.ok());
   EXPECT_EQ(revs.value().back().note, "import");
+
+  // A dataset's "<image>_mask" and "<image>_segmentation" names match once the suffix is
+  // dropped, and say so; an exact name wins over a suffix.
+  ASSERT_TRUE(p->addImage("ISIC_0001", randomImage(rng, {32, 24})).ok());
+  ASSERT_TRUE(p->addImage("x_mask", randomImage(rng, {32, 24})).ok());
+  const fs::path sfx = m_dir / "suffixes";
+  fs::create_directories(sfx);
+  const cv::Mat a = randomMask(rng, {32, 24}), b = randomMask(rng, {32, 24}), c = randomMask(rng, {32, 24});
+  cv::imwrite((sfx / "img_004_MASK.png").string(), a);
+  cv::imwrite((sfx / "ISIC_0001_segmentation.png").string(), b);
+  cv::imwrite((sfx / "x_mask.png").string(), c);
+  r = ix::importMasks(*p, sfx, "lesion");
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 3);
+  EXPECT_TRUE(r.value().skipped.empty());
+  EXPECT_EQ(r.value().warnings, (std::vector<std::string>{
+                                    "1 mask(s) matched their image without the suffix '_mask'",
+                                    "1 mask(s) matched their image without the suffix '_segmentation'"}));
+  EXPECT_TRUE(same(maskOf(*p, "img_004", "lesion"), a));
+  EXPECT_TRUE(same(maskOf(*p, "ISIC_0001", "lesion"), b));
+  EXPECT_TRUE(same(maskOf(*p, "x_mask", "lesion"), c));
+
+  // A folder where no file names an image is an error, not "imported 0".
+  const fs::path none = m_dir / "none";
+  fs::create_directories(none);
+  cv::imwrite((none / "frame_17.png").string(), a);
+  const int before = revisionCount(*p);
+  EXPECT_EQ(ix::importMasks(*p, none, "lesion").message(),
+            "none of the 1 files in '" + none.string() +
+                "' is named like a project image (masks are matched by file stem, as 'frame_17.png' "
+                "would be to an image 'frame_17')");
+  EXPECT_EQ(revisionCount(*p), before);
 }
 
 TEST_F(Interchange, ImportMasksSizeMismatchWritesNothing) {

@@ -138,9 +138,25 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
   MaskImport report;
   std::vector<detail::PendingMask> pending;
   std::set<std::string> seen;
+  // Datasets often name a mask after its image plus a suffix ("img_004_mask.png", ISIC's
+  // "_segmentation"): the exact stem first, then the stem without one of these.
+  static const char* kSuffixes[] = {"_mask", "-mask", ".mask", "_masks", "_label", "-label", "_labels",
+                                    "_gt", "-gt", "_seg", "-seg", "_segmentation"};
+  std::map<std::string, int> bySuffix;
   for (const fs::path& file : files.value()) {
-    const std::string stem = file.stem().string();
+    std::string stem = file.stem().string();
     auto image = known.value().find(stem);
+    for (const char* suffix : kSuffixes) {
+      if (image != known.value().end()) break;
+      const std::string sfx = suffix;
+      if (stem.size() > sfx.size() && lower(stem.substr(stem.size() - sfx.size())) == sfx) {
+        image = known.value().find(stem.substr(0, stem.size() - sfx.size()));
+        if (image != known.value().end()) {
+          ++bySuffix[sfx];
+          stem = image->first;
+        }
+      }
+    }
     if (image == known.value().end()) {
       report.skipped.push_back(file.filename().string());
       continue;
@@ -156,6 +172,16 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
                   " but its image '" + stem + "' is " + sizeText(info.width, info.height));
     }
     pending.push_back({info.id, info.name, className, mask.value()});
+  }
+  if (pending.empty()) {
+    return fail("none of the " + std::to_string(files.value().size()) + " files in " + quoted(dir) +
+                " is named like a project image (masks are matched by file stem, as '" +
+                files.value().front().filename().string() + "' would be to an image '" +
+                files.value().front().stem().string() + "')");
+  }
+  for (const auto& [suffix, count] : bySuffix) {
+    report.warnings.push_back(std::to_string(count) + " mask(s) matched their image without the suffix '" +
+                              suffix + "'");
   }
   HANDEYE_TRY(saved, detail::saveMasks(project, pending, {}, "import", onImported));
   report.imported = saved.value();
