@@ -10,6 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <onnx/checker.h>
+#include <onnx/onnx_pb.h>
+#include <onnx/shape_inference/implementation.h>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -294,6 +297,20 @@ TEST(Export, OnnxLoadsInOpenCvDnnWithTheSameOutputs) {
     const AnnModel& m = runs->front().model;
     const fs::path dir = tempDir("onnx");
     ASSERT_TRUE(writeOnnx(m, dir / "m.onnx").ok());
+    // What ONNX Runtime, TensorRT and the other readers check first: the reference checker and
+    // strict shape inference (type and shape errors throw).
+    {
+      onnx::ModelProto proto;
+      std::ifstream in(dir / "m.onnx", std::ios::binary);
+      ASSERT_TRUE(proto.ParseFromIstream(&in)) << kind;
+      EXPECT_NO_THROW(onnx::checker::check_model(proto)) << kind;
+      onnx::ShapeInferenceOptions strict{true, 1, false};
+      EXPECT_NO_THROW(onnx::shape_inference::InferShapes(proto, onnx::OpSchemaRegistry::Instance(), strict)) << kind;
+      ASSERT_EQ(proto.graph().output_size(), 1) << kind;
+      const auto& shape = proto.graph().output(0).type().tensor_type().shape();
+      ASSERT_EQ(shape.dim_size(), 2) << kind;
+      EXPECT_EQ(shape.dim(1).dim_value(), 2) << kind;  // x and y
+    }
     cv::dnn::Net net = cv::dnn::readNetFromONNX((dir / "m.onnx").string());
     ASSERT_FALSE(net.empty());
     const int n = 64;
