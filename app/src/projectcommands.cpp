@@ -250,7 +250,7 @@ int projectImportImages(const QStringList& args, api::CommandIO& io) {
 int projectImportMasks(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
   p.setApplicationDescription("Import mask files (any non-zero pixel is foreground; in JPEG files, whose compression rings "
-                              "around edges, above half range) named like their "
+                              "around edges, above half the brightest value) named like their "
                               "images, or like them plus _mask, _label, _gt, _seg or _segmentation, as one "
                               "class (created if missing). All masks are checked first; on any error, or "
                               "when no file names an image, nothing is written.");

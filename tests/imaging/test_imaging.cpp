@@ -524,9 +524,9 @@ TEST(Files, ReadImageTurnsByExifOrientation) {
 }
 
 // Hand masks of several public datasets come as JPEG. Its compression rings around every edge,
-// and "any non-zero" grew each object by a halo; a JPEG mask is cut at half range instead,
+// and "any non-zero" grew each object by a halo; a JPEG mask is cut at half its brightest,
 // while a PNG keeps every non-zero value (0/1 label images).
-TEST(Files, JpegMasksAreCutAtHalfRange) {
+TEST(Files, JpegMasksAreCutAtHalfTheirBrightest) {
   const fs::path dir = tempDir("jpegmask");
   cv::Mat truth(120, 160, CV_8UC1, cv::Scalar(0));
   cv::ellipse(truth, {75, 60}, {35, 30}, 0, 0, 360, 255, cv::FILLED);
@@ -540,6 +540,13 @@ TEST(Files, JpegMasksAreCutAtHalfRange) {
   cv::Mat wrong;
   cv::bitwise_xor(jpeg.value(), truth, wrong);
   EXPECT_LT(cv::countNonZero(wrong), area / 100) << cv::countNonZero(wrong) << " of " << area;
+
+  // A 0/1 label image saved as JPEG is cut at half its brightest value, not emptied.
+  ASSERT_TRUE(cv::imwrite((dir / "labels.jpg").string(), truth / 255, {cv::IMWRITE_JPEG_QUALITY, 100}));
+  auto small = readMask((dir / "labels.jpg").string());
+  ASSERT_TRUE(small.ok()) << small.message();
+  cv::bitwise_xor(small.value(), truth, wrong);
+  EXPECT_LT(cv::countNonZero(wrong), area / 10) << cv::countNonZero(wrong) << " of " << area;
 
   cv::Mat labels = truth / 255;  // 0/1
   ASSERT_TRUE(cv::imwrite((dir / "m.png").string(), labels));

@@ -555,11 +555,19 @@ Result<cv::Mat> readMask(const std::string& path) {
       planes.pop_back();
     }
     // JPEG rings around every edge: "any non-zero" would grow each object by its artefacts
-    // (11 % more pixels on a 70x60 ellipse at quality 90). Such masks are cut at half range.
+    // (11 % more pixels on a 70x60 ellipse at quality 90). Such masks are cut at about half
+    // their brightest value (above 127 in 0/255 masks; a 0/1 label image saved as JPEG keeps
+    // its ones).
     std::string ext = std::filesystem::path(path).extension().string();
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     const bool lossy = ext == ".jpg" || ext == ".jpeg" || ext == ".jpe" || ext == ".jfif";
-    const double cut = lossy ? (m.depth() == CV_16U ? 32767.5 : 127.5) : 0.0;
+    double cut = 0.0;
+    for (const cv::Mat& p : planes) {
+      if (!lossy) break;
+      double brightest = 0.0;
+      cv::minMaxLoc(p, nullptr, &brightest);
+      cut = std::max(cut, (brightest - 1.0) / 2.0);  // 255: above 127; 1 or 2 (a 0/1 image): above 0
+    }
     cv::Mat out(m.size(), CV_8UC1, cv::Scalar(0));
     for (const cv::Mat& p : planes) {
       cv::Mat on;

@@ -116,7 +116,7 @@ std::string imageExtensionsText();
 /// "image 'a.png' does not decode" / "image 'a.png' is 0x0".
 Result<cv::Mat> readImage(const std::string& path);
 /// Reads a mask file as CV_8UC1 (any non-zero = foreground, colour files: any channel non-zero;
-/// JPEG files, whose compression rings around edges, any channel above half range; a
+/// JPEG files, whose compression rings around edges, any channel above half the brightest; a
 /// transparent pixel is background).
 Result<cv::Mat> readMask(const std::string& path);
 /// Writes a PNG; "cannot write 'x.png': ..." on failure.
