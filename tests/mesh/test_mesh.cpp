@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <clocale>
 #include <cmath>
 #include <cstdio>
@@ -557,6 +558,16 @@ TEST(Recording, BadFoldersAreOneLine) {
     ASSERT_EQ(withBom->views.size(), rec->views.size());
     EXPECT_TRUE(withBom->views[0].orientation.isApprox(rec->views[0].orientation, 1e-8));
     EXPECT_NEAR(withBom->views.back().depth[63], rec->views.back().depth[63], 0.006);
+    // And as a spreadsheet of a decimal-comma locale saves it: ';' between columns, "0,5".
+    std::string semi = good;
+    std::replace(semi.begin(), semi.end(), ',', ';');
+    std::replace(semi.begin(), semi.end(), '.', ',');
+    writeCsv(semi);
+    auto fromSheet = readRecording(dir);
+    ASSERT_TRUE(fromSheet.ok()) << fromSheet.message();
+    ASSERT_EQ(fromSheet->views.size(), rec->views.size());
+    EXPECT_TRUE(fromSheet->views[0].orientation.isApprox(withBom->views[0].orientation, 1e-12));
+    EXPECT_EQ(fromSheet->views.back().depth[63], withBom->views.back().depth[63]);
   }
   // Depth NaN is accepted (an invalid zone).
   std::string d = good;

@@ -1,6 +1,6 @@
 #include <handeye/localize/capture.h>
 
-#include <handeye/common/numbers.h>
+#include <handeye/common/csv.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -11,22 +11,6 @@
 #include <sstream>
 
 namespace handeye::localize {
-
-namespace {
-
-std::vector<std::string> splitLine(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, ',')) {
-    const auto b = f.find_first_not_of(" \t\r"), e = f.find_last_not_of(" \t\r");
-    out.push_back(b == std::string::npos ? std::string() : f.substr(b, e - b + 1));
-  }
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-}  // namespace
 
 SimulatorSource::SimulatorSource(const Simulator& sim, int posesPerPoint, std::uint64_t seed)
     : m_sim(sim), m_poses(posesPerPoint), m_rng(seed * 0x9E3779B97F4A7C15ull + 11) {
@@ -77,7 +61,9 @@ Result<std::unique_ptr<ReplaySource>> ReplaySource::open(const std::filesystem::
   if (!in) return fail("replay folder '" + dir.string() + "' has no readable frames.csv");
   std::string line;
   if (!std::getline(in, line)) return fail("'" + csv.string() + "' is empty");
-  const auto header = splitLine(line);
+  csv::dropBom(line);
+  const char separator = csv::separatorOf(line);
+  const auto header = csv::split(line, separator);
   std::map<std::string, int> col;
   for (int i = 0; i < int(header.size()); ++i) col[header[i]] = i;
   std::string missing;
@@ -92,14 +78,12 @@ Result<std::unique_ptr<ReplaySource>> ReplaySource::open(const std::filesystem::
   while (std::getline(in, line)) {
     ++lineNo;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto f = splitLine(line);
+    const auto f = csv::split(line, separator);
     const std::string where = "'" + csv.string() + "' line " + std::to_string(lineNo);
     if (f.size() != header.size()) return fail(where + " has " + std::to_string(f.size()) + " fields, the header " + std::to_string(header.size()));
     auto number = [&](const std::string& name, double& out) -> Result<void> {
       const std::string& t = f[col.at(name)];
-      char* end = nullptr;
-      out = numbers::strtod(t.c_str(), &end);
-      if (t.empty() || end != t.c_str() + t.size() || !std::isfinite(out))
+      if (!csv::number(t, out, separator) || !std::isfinite(out))
         return fail(where + ": " + name + " '" + t + "' is not a finite number");
       return success();
     };

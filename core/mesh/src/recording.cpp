@@ -2,6 +2,7 @@
 
 #include <handeye/mesh/recording.h>
 
+#include <handeye/common/csv.h>
 #include <handeye/common/numbers.h>
 
 #include <nlohmann/json.hpp>
@@ -23,26 +24,7 @@ namespace {
 
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::stringstream ss(line);
-  while (std::getline(ss, cell, ',')) {
-    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
-    while (!cell.empty() && cell.front() == ' ') cell.erase(cell.begin());
-    out.push_back(cell);
-  }
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
 
-// strtod accepts "nan"; we accept exactly what it parses whole.
-bool parseNumber(const std::string& s, double& v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  v = numbers::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size();
-}
 
 std::string fmt(double v, int digits) { return numbers::fixed(v, digits); }
 
@@ -65,9 +47,9 @@ Result<std::vector<std::vector<double>>> readTable(const fs::path& file,
   if (!in) return fail(quoted(file) + " cannot be opened");
   std::string line;
   if (!std::getline(in, line)) return fail(quoted(file) + " is empty (no header)");
-  // Spreadsheets and Windows tools begin UTF-8 files with a byte-order mark.
-  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
-  const auto header = splitCsv(line);
+  csv::dropBom(line);
+  const char separator = csv::separatorOf(line);
+  const auto header = csv::split(line, separator);
   std::map<std::string, int> where;
   for (int i = 0; i < int(header.size()); ++i) where[header[i]] = i;
   std::string missing;
@@ -86,14 +68,14 @@ Result<std::vector<std::vector<double>>> readTable(const fs::path& file,
   while (std::getline(in, line)) {
     ++lineNo;
     if (line.find_first_not_of(" \r\t") == std::string::npos) continue;
-    const auto cells = splitCsv(line);
+    const auto cells = csv::split(line, separator);
     std::vector<double> row(columns.size());
     for (std::size_t c = 0; c < columns.size(); ++c) {
       const int at = where[columns[c]];
       if (at >= int(cells.size()))
         return fail(quoted(file) + " line " + std::to_string(lineNo) + " has " +
                     std::to_string(cells.size()) + " fields, the header " + std::to_string(header.size()));
-      if (!parseNumber(cells[at], row[c]))
+      if (!csv::number(cells[at], row[c], separator))
         return fail(quoted(file) + " line " + std::to_string(lineNo) + ": " + columns[c] + " '" +
                     cells[at] + "' is not a number");
     }

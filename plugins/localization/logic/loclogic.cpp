@@ -1,6 +1,6 @@
 #include "loclogic.h"
 
-#include <handeye/common/numbers.h>
+#include <handeye/common/csv.h>
 #include <handeye/localize/export.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -42,34 +42,6 @@ Result<void> writeFile(const std::filesystem::path& f, const std::string& text) 
   return success();
 }
 
-// The separator of a CSV file, from its header: ',' unless the header has none and has ';'
-// (spreadsheets of locales with a decimal comma save so) or tabs.
-char csvSeparator(const std::string& header) {
-  if (header.find(',') != std::string::npos) return ',';
-  if (header.find(';') != std::string::npos) return ';';
-  if (header.find('\t') != std::string::npos) return '\t';
-  return ',';
-}
-
-std::vector<std::string> splitCsvLine(const std::string& line, char separator) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false;
-  for (char c : line) {
-    if (c == '"') quoted = !quoted;
-    else if (c == separator && !quoted) {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') cur += c;
-  }
-  out.push_back(cur);
-  for (auto& f : out) {
-    const auto b = f.find_first_not_of(" \t"), e = f.find_last_not_of(" \t");
-    f = b == std::string::npos ? std::string() : f.substr(b, e - b + 1);
-  }
-  return out;
-}
-
 const std::vector<std::string> kKinds = {"ann", "ann3", "gp"};
 
 }  // namespace
@@ -90,9 +62,9 @@ Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path
   if (!in) return fail("cannot read " + file);
   std::string line;
   if (!std::getline(in, line)) return fail(file + " is empty: it needs a header row naming v0..v12, p0..p2");
-  if (line.size() >= 3 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
-  const char separator = csvSeparator(line);
-  const auto header = splitCsvLine(line, separator);
+  csv::dropBom(line);
+  const char separator = csv::separatorOf(line);
+  const auto header = csv::split(line, separator);
   std::map<std::string, int> col;
   for (int i = 0; i < int(header.size()); ++i) {
     if (col.count(header[i])) return fail(file + ": column '" + header[i] + "' appears twice");
@@ -115,18 +87,13 @@ Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path
   while (std::getline(in, line)) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     ++number;
-    const auto f = splitCsvLine(line, separator);
+    const auto f = csv::split(line, separator);
     const std::string where = file + " row " + std::to_string(number) + " (line " + std::to_string(number + 1) + ")";
     if (f.size() != header.size())
       return fail(where + " has " + std::to_string(f.size()) + " fields, the header " + std::to_string(header.size()));
     auto number_ = [&](const std::string& colName, double& out) -> Result<void> {
-      std::string t = f[col.at(colName)];
-      // A file separated by ';' or tabs may write "0,25" (a decimal comma), never a thousands one.
-      if (separator != ',' && std::count(t.begin(), t.end(), ',') == 1) std::replace(t.begin(), t.end(), ',', '.');
-      char* end = nullptr;
-      out = numbers::strtod(t.c_str(), &end);
-      if (t.empty() || end != t.c_str() + t.size())
-        return fail(where + ": " + colName + " '" + t + "' is not a number");
+      const std::string& t = f[col.at(colName)];
+      if (!csv::number(t, out, separator)) return fail(where + ": " + colName + " '" + t + "' is not a number");
       if (!std::isfinite(out)) return fail(where + ": " + colName + " is not a finite number ('" + t + "')");
       return success();
     };
