@@ -13,6 +13,7 @@ trap 'rm -rf "$tmp"' EXIT
 # Small images and masks in every format the importers read, matching the fuzz fixture
 # (image "img" 32x24 BGR, "grey" 16x16).
 cat > "$tmp/images.cpp" <<'CPP'
+#include <handeye/testsupport/exifjpeg.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -45,16 +46,14 @@ int main(int, char** argv) {
   cv::imwrite(dir + "/mask_rgba.png", [&] { cv::Mat m; cv::cvtColor(mask, m, cv::COLOR_GRAY2BGRA); return m; }());
   cv::imwrite(dir + "/mask_bilevel.png", mask, {cv::IMWRITE_PNG_BILEVEL, 1});
   // A JPEG whose EXIF says "turn 90 degrees clockwise" (Orientation 6), as cameras write them.
-  std::vector<unsigned char> jpeg, exif = {0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0, 'I', 'I',
-                                           0x2A, 0, 8, 0, 0, 0, 1, 0, 0x12, 0x01, 3, 0, 1, 0, 0, 0,
-                                           6, 0, 0, 0, 0, 0, 0, 0};
+  std::vector<unsigned char> jpeg;
   cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 50});
-  jpeg.insert(jpeg.begin() + 2, exif.begin(), exif.end());
+  jpeg = handeye::testsupport::withExifOrientation(jpeg, 6);
   std::ofstream(dir + "/exif6.jpg", std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()), jpeg.size());
   return 0;
 }
 CPP
-g++ -std=c++17 -O1 "$tmp/images.cpp" -o "$tmp/images" $(pkg-config --cflags --libs opencv4)
+g++ -std=c++17 -O1 -I "$root/tests/support/include" "$tmp/images.cpp" -o "$tmp/images" $(pkg-config --cflags --libs opencv4)
 mkdir -p "$tmp/img"
 "$tmp/images" "$tmp/img"
 

@@ -38,7 +38,6 @@
 #include <QToolButton>
 #include <QVBoxLayout>
 
-#include <algorithm>
 #include <exception>
 #include <filesystem>
 #include <memory>
@@ -49,11 +48,6 @@ namespace {
 constexpr int kMaxRecent = 8;
 const char* kRecentKey = "recentProjects";
 const QString kWelcomeId = QStringLiteral("welcome");
-
-bool isImageSuffix(const QString& lowerSuffix) {
-  const auto& known = imaging::imageExtensions();
-  return std::find(known.begin(), known.end(), lowerSuffix.toStdString()) != known.end();
-}
 }  // namespace
 
 MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* parent)
@@ -447,7 +441,7 @@ QString MainWindow::dropPaths(const QStringList& paths) {
     if (info.isDir()) folders << info.absoluteFilePath();
     else if (suffix == QLatin1String("handeye")) projects << info.absoluteFilePath();
     else if (suffix == QLatin1String("json")) jsons << info.absoluteFilePath();
-    else if (isImageSuffix(suffix)) images << info.absoluteFilePath();
+    else if (imaging::isImageExtension(suffix.toStdString())) images << info.absoluteFilePath();
     else other << info.fileName();
   }
   QString message;

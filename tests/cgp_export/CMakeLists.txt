@@ -1,7 +1,7 @@
 # Tests of genome (JSON, activeNodes, runFilter), export, apply and graph.
 add_executable(test_cgp_export
   test_genome.cpp test_apply.cpp test_graph.cpp test_export.cpp test_export_build.cpp)
-target_link_libraries(test_cgp_export PRIVATE handeye::cgp handeye::demo GTest::gtest_main
+target_link_libraries(test_cgp_export PRIVATE handeye::cgp handeye::demo handeye::test_support GTest::gtest_main
   opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cgp_export PRIVATE
   HANDEYE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."

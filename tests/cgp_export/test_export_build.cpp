@@ -8,6 +8,7 @@
 #include <handeye/cgp/export.h>
 #include <handeye/demo/demo.h>
 #include <handeye/imaging/imaging.h>
+#include <handeye/testsupport/exifjpeg.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -80,12 +81,10 @@ std::vector<fs::path> writeImages(const fs::path& dir) {
   bgra.forEach<cv::Vec4b>([](cv::Vec4b& p, const int* at) { p[3] = static_cast<std::uint8_t>(at[1] * 3); });
   paths.push_back(dir / "alpha.png");
   cv::imwrite(paths.back().string(), bgra);
-  // Orientation 6 (turn 90 degrees clockwise) in an APP1 segment right after SOI.
+  // Orientation 6: turn 90 degrees clockwise.
   std::vector<std::uint8_t> jpeg;
   cv::imencode(".jpg", scene, jpeg);
-  const std::vector<std::uint8_t> exif = {0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0, 'I', 'I', 0x2A, 0, 8, 0,
-                                          0, 0, 1, 0, 0x12, 0x01, 3, 0, 1, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0};
-  jpeg.insert(jpeg.begin() + 2, exif.begin(), exif.end());
+  jpeg = handeye::testsupport::withExifOrientation(jpeg, 6);
   paths.push_back(dir / "on_its_side.jpg");
   std::ofstream(paths.back(), std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()),
                                                       static_cast<std::streamsize>(jpeg.size()));

@@ -1,6 +1,7 @@
 // Tests of core/imaging: channels, metrics, overlays, COCO RLE, polygons, file I/O.
 
 #include <handeye/imaging/imaging.h>
+#include <handeye/testsupport/exifjpeg.h>
 
 #include <cgpruntime.h>
 #include <gtest/gtest.h>
@@ -480,23 +481,9 @@ TEST(Files, ReadImageTurnsByExifOrientation) {
   const cv::Mat stored = cv::imdecode(jpeg, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
   ASSERT_EQ(stored.size(), img.size());
 
-  // An APP1 segment right after SOI: "Exif\0\0", a little-endian TIFF header and one IFD entry,
-  // Orientation (0x0112, SHORT, count 1).
-  auto withOrientation = [&](std::uint8_t value) {
-    const std::vector<std::uint8_t> app1 = {
-        0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0,            // marker, length 34
-        'I', 'I', 0x2A, 0x00, 0x08, 0x00, 0x00, 0x00,              // TIFF header, IFD at 8
-        0x01, 0x00,                                                // one entry
-        0x12, 0x01, 0x03, 0x00, 0x01, 0x00, 0x00, 0x00, value, 0x00, 0x00, 0x00,
-        0x00, 0x00, 0x00, 0x00};                                   // no next IFD
-    std::vector<std::uint8_t> out(jpeg.begin(), jpeg.begin() + 2);
-    out.insert(out.end(), app1.begin(), app1.end());
-    out.insert(out.end(), jpeg.begin() + 2, jpeg.end());
-    return out;
-  };
   auto read = [&](std::uint8_t value) {
     const std::string file = (dir / std::to_string(value)).string() + ".jpg";
-    const std::vector<std::uint8_t> bytes = withOrientation(value);
+    const std::vector<std::uint8_t> bytes = handeye::testsupport::withExifOrientation(jpeg, value);
     std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
                                                  static_cast<std::streamsize>(bytes.size()));
     return readImage(file);

@@ -529,6 +529,13 @@ std::string imageExtensionsText() {
   return out;
 }
 
+bool isImageExtension(std::string extension) {
+  if (!extension.empty() && extension.front() == '.') extension.erase(0, 1);
+  for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  const auto& known = imageExtensions();
+  return std::find(known.begin(), known.end(), extension) != known.end();
+}
+
 Result<cv::Mat> readImage(const std::string& path) {
   // Not IMREAD_UNCHANGED: that flag ignores the EXIF orientation, and a camera's JPEG would be
   // stored on its side (or upside down, where masks drawn in labelme or CVAT still fit its size)
@@ -543,44 +550,47 @@ Result<cv::Mat> readImage(const std::string& path) {
   }
 }
 
+cv::Mat maskFromPixels(const cv::Mat& decoded, double cut) {
+  std::vector<cv::Mat> planes;
+  cv::split(decoded, planes);
+  cv::Mat alpha;
+  if (planes.size() == 4) {
+    alpha = planes[3];
+    planes.pop_back();
+  }
+  cv::Mat out(decoded.size(), CV_8UC1, cv::Scalar(0));
+  for (const cv::Mat& p : planes) {
+    cv::Mat on;
+    cv::compare(p, cut, on, cut == 0.0 ? cv::CMP_NE : cv::CMP_GT);
+    cv::bitwise_or(out, on, out);
+  }
+  if (!alpha.empty()) {
+    // A transparent pixel is background whatever its colour.
+    cv::Mat opaque;
+    cv::compare(alpha, 0, opaque, cv::CMP_NE);
+    cv::bitwise_and(out, opaque, out);
+  }
+  return out;
+}
+
 Result<cv::Mat> readMask(const std::string& path) {
   HANDEYE_TRY(raw, readAny(path, "mask", cv::IMREAD_UNCHANGED));  // keeps the alpha channel
   try {
     const cv::Mat& m = raw.value();
-    std::vector<cv::Mat> planes;
-    cv::split(m, planes);
-    cv::Mat alpha;
-    if (planes.size() == 4) {
-      alpha = planes[3];
-      planes.pop_back();
-    }
     // JPEG rings around every edge: "any non-zero" would grow each object by its artefacts
     // (11 % more pixels on a 70x60 ellipse at quality 90). Such masks are cut at about half
-    // their brightest value (above 127 in 0/255 masks; a 0/1 label image saved as JPEG keeps
-    // its ones).
+    // their brightest colour value (above 127 in 0/255 masks; a 0/1 label image saved as JPEG
+    // keeps its ones).
     std::string ext = std::filesystem::path(path).extension().string();
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     const bool lossy = ext == ".jpg" || ext == ".jpeg" || ext == ".jpe" || ext == ".jfif";
     double cut = 0.0;
-    for (const cv::Mat& p : planes) {
-      if (!lossy) break;
+    if (lossy) {
       double brightest = 0.0;
-      cv::minMaxLoc(p, nullptr, &brightest);
-      cut = std::max(cut, (brightest - 1.0) / 2.0);  // 255: above 127; 1 or 2 (a 0/1 image): above 0
+      cv::minMaxLoc(m.reshape(1), nullptr, &brightest);  // JPEG has no alpha channel
+      cut = std::max(0.0, (brightest - 1.0) / 2.0);     // 255: above 127; 1 or 2: above 0
     }
-    cv::Mat out(m.size(), CV_8UC1, cv::Scalar(0));
-    for (const cv::Mat& p : planes) {
-      cv::Mat on;
-      cv::compare(p, cut, on, lossy ? cv::CMP_GT : cv::CMP_NE);
-      cv::bitwise_or(out, on, out);
-    }
-    if (!alpha.empty()) {
-      // A transparent pixel is background whatever its colour.
-      cv::Mat opaque;
-      cv::compare(alpha, 0, opaque, cv::CMP_NE);
-      cv::bitwise_and(out, opaque, out);
-    }
-    return out;
+    return maskFromPixels(m, cut);
   } catch (const cv::Exception& e) {
     return fail("mask '" + path + "' cannot be read as a mask: " + e.what());
   }

@@ -43,9 +43,7 @@ struct PendingImage {
 }  // namespace
 
 bool isImageFile(const fs::path& file) {
-  const std::string ext = lower(file.extension().string());
-  const auto& known = imaging::imageExtensions();
-  return ext.size() > 1 && std::find(known.begin(), known.end(), ext.substr(1)) != known.end();
+  return imaging::isImageExtension(file.extension().string());
 }
 
 Result<std::vector<fs::path>> listImageFiles(const fs::path& dir) {

@@ -74,16 +74,8 @@ Result<cv::Mat> maskShape(const json& shape, const std::vector<cv::Point2d>& pts
   if (decoded.empty() || decoded.size() != box) {
     return fail("has a \"mask\" that is not a readable PNG image");
   }
-  std::vector<cv::Mat> planes;
-  cv::split(decoded, planes);
-  cv::Mat inside(box, CV_8UC1, cv::Scalar(0));
-  for (const cv::Mat& plane : planes) {
-    cv::Mat nz;
-    cv::compare(plane, 0, nz, cv::CMP_NE);
-    cv::bitwise_or(inside, nz, inside);
-  }
   cv::Mat out(size, CV_8UC1, cv::Scalar(0));
-  inside.copyTo(out(cv::Rect(cv::Point(x1, y1), box)));
+  imaging::maskFromPixels(decoded).copyTo(out(cv::Rect(cv::Point(x1, y1), box)));
   return out;
 }
 

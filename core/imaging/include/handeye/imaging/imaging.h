@@ -110,6 +110,8 @@ Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<d
 const std::vector<std::string>& imageExtensions();
 /// "png, jpg, jpeg, ..." for messages and help texts.
 std::string imageExtensionsText();
+/// True when `extension` (any case, with or without the dot: "PNG", ".webp") is one of them.
+bool isImageExtension(std::string extension);
 
 /// Reads an image file (PNG, JPEG, BMP, TIFF, WebP, PNM) with imgcodecs as 8-bit grey or BGR, turned
 /// upright by its EXIF orientation as other tools and imread(IMREAD_COLOR) show it.
@@ -119,6 +121,10 @@ Result<cv::Mat> readImage(const std::string& path);
 /// JPEG files, whose compression rings around edges, any channel above half the brightest; a
 /// transparent pixel is background).
 Result<cv::Mat> readMask(const std::string& path);
+/// A decoded mask image (1 to 4 channels, any depth) as CV_8UC1 0/255: foreground where any
+/// colour channel is above `cut` (0: any non-zero, negative values too), background where a
+/// 4th (alpha) channel is 0.
+cv::Mat maskFromPixels(const cv::Mat& decoded, double cut = 0.0);
 /// Writes a PNG; "cannot write 'x.png': ..." on failure.
 Result<void> writePng(const std::string& path, const cv::Mat& image);
 
