@@ -107,6 +107,14 @@ J
 cat > "$corpus/coco_json/polygons.json" <<'J'
 {"images":[{"id":7,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":3,"name":"hand"}],"annotations":[{"id":1,"image_id":7,"category_id":3,"iscrowd":0,"bbox":[2,2,10,8],"area":80,"segmentation":[[2,2,12,2,12,10,2,10],[20.5,3.5,30,3.5,25,20]]},{"id":2,"image_id":7,"category_id":3,"segmentation":[[0,0,32,0,32,24]]}]}
 J
+# This version's export: one object per annotation, the labelled categories per image (an
+# empty mask for category 2), and an earlier version's even-odd polygons with a hole.
+cat > "$corpus/coco_json/labelled.json" <<'J'
+{"info":{"description":"exported by handeye","handeye_objects":true},"images":[{"id":1,"file_name":"img.png","width":32,"height":24,"handeye_labelled_category_ids":[1,2]}],"categories":[{"id":1,"name":"hand"},{"id":2,"name":"cup"}],"annotations":[{"id":1,"image_id":1,"category_id":1,"iscrowd":0,"segmentation":[[2,2,12,2,12,10,2,10]]}]}
+J
+cat > "$corpus/coco_json/old_holes.json" <<'J'
+{"info":{"description":"exported by handeye"},"images":[{"id":1,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":1,"name":"hand"}],"annotations":[{"id":1,"image_id":1,"category_id":1,"iscrowd":0,"segmentation":[[2,2,20,2,20,20,2,20],[5,5,9,5,9,9,5,9]]}]}
+J
 # Numbers out of range (get<int>() of them was undefined behaviour before the checks).
 printf '{"images":[{"id":1,"file_name":"img.png","width":1e12,"height":24}],"categories":[{"id":1,"name":"hand"}],"annotations":[]}' > "$corpus/coco_json/huge_width.json"
 printf '{"images":[{"id":1e30,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":1e20,"name":"hand"}],"annotations":[{"id":1,"image_id":1e30,"category_id":1e20,"segmentation":{"size":[24,32],"counts":[1e15]}}]}' > "$corpus/coco_json/huge_ids.json"

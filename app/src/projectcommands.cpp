@@ -443,12 +443,13 @@ class ExportStage {
 int projectExportMasks(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
   p.setApplicationDescription("Write the latest mask of every image as DIR/<class>/<image>.png (0/255), "
-                              "optionally also a COCO instances JSON (RLE, or polygons with --polygons).");
+                              "optionally also a COCO instances JSON: one object (iscrowd 0) per connected part of a "
+                              "mask, as RLE, or as polygons with --polygons (which cannot hold holes).");
   p.addPositionalArgument("PROJECT", "the .handeye file");
   p.addPositionalArgument("DIR", "output folder (created)");
   const QCommandLineOption classOpt("class", "only this class (default: all)", "NAME");
   const QCommandLineOption cocoOpt("coco", "also write a COCO instances JSON", "FILE");
-  const QCommandLineOption polyOpt("polygons", "COCO segmentations as polygons instead of RLE");
+  const QCommandLineOption polyOpt("polygons", "COCO segmentations as polygons instead of RLE (holes are filled)");
   const QCommandLineOption imagesOpt("images", "also write the images as DIR/images/<image>.png");
   p.addOptions({classOpt, cocoOpt, polyOpt, imagesOpt});
   if (int rc = parseCommandLine(p, "project export-masks PROJECT DIR [--class NAME] [--coco FILE] [--polygons]",
@@ -476,21 +477,34 @@ int projectExportMasks(const QStringList& args, api::CommandIO& io) {
     if (!w) return reportError(io, stage.fail(w.message()));
     images = w.value();
   }
+  interchange::CocoExport coco;
   if (p.isSet(cocoOpt)) {
-    if (auto c = interchange::exportCoco(*opened.value(), stage.cocoFile(), className, p.isSet(polyOpt)); !c)
-      return reportError(io, stage.fail(c.message()));
+    auto c = interchange::exportCoco(*opened.value(), stage.cocoFile(), className, p.isSet(polyOpt));
+    if (!c) return reportError(io, stage.fail(c.message()));
+    coco = c.value();
   }
   if (auto problem = stage.commit()) return reportError(io, *problem);
   if (io.json) {
     QJsonObject o{{"ok", true}, {"project", QFileInfo(file).absoluteFilePath()},
                   {"dir", QFileInfo(dir).absoluteFilePath()}, {"masks", written.value()}};
     if (p.isSet(imagesOpt)) o.insert("images", images);
-    if (p.isSet(cocoOpt)) o.insert("coco", QFileInfo(p.value(cocoOpt)).absoluteFilePath());
+    if (p.isSet(cocoOpt)) {
+      o.insert("coco", QFileInfo(p.value(cocoOpt)).absoluteFilePath());
+      o.insert("coco_objects", coco.objects);
+      if (p.isSet(polyOpt)) o.insert("coco_filled_holes", coco.filledHoles);
+    }
     printJson(io, o);
   } else {
     io.out << "wrote " << written.value() << " mask(s) to " << dir << '\n';
     if (p.isSet(imagesOpt)) io.out << "wrote " << images << " image(s) to " << dir << "/images\n";
-    if (p.isSet(cocoOpt)) io.out << "wrote COCO " << p.value(cocoOpt) << (p.isSet(polyOpt) ? " (polygons)\n" : " (RLE)\n");
+    if (p.isSet(cocoOpt)) {
+      io.out << "wrote COCO " << p.value(cocoOpt) << ": " << coco.objects << " object(s) in "
+             << coco.images << " image(s), " << (p.isSet(polyOpt) ? "polygons\n" : "RLE\n");
+      if (coco.filledHoles > 0)
+        io.out << "note: " << coco.filledHoles << " object(s) in " << coco.holeImages
+               << " image(s) have holes, which COCO polygons cannot hold: they are written filled "
+                  "(leave out --polygons to keep them)\n";
+    }
   }
   return kExitOk;
 }

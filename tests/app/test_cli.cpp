@@ -264,6 +264,9 @@ class CliTest : public QObject {
     const QJsonObject cocoJson = QJsonDocument::fromJson(fileBytes(coco)).object();
     QCOMPARE(cocoJson.value("images").toArray().size(), 4);
     QCOMPARE(cocoJson.value("annotations").toArray().size(), 4);
+    QCOMPARE(ex.json().value("coco_objects").toInt(), 4);
+    for (const QJsonValue& a : cocoJson.value("annotations").toArray())
+      QCOMPARE(a.toObject().value("iscrowd").toInt(-1), 0);  // objects readers train on
   }
 
   void demoCreate() {

@@ -424,6 +424,18 @@ TEST(Polygons, RasteriseConventionAndErrors) {
   auto xorred = rasterisePolygons({4, 4}, {{0, 0, 4, 0, 4, 4, 0, 4}, {0, 0, 2, 0, 2, 2, 0, 2}});
   ASSERT_TRUE(xorred.ok());
   EXPECT_EQ(cv::countNonZero(xorred.value()), 12);
+  // United, the square inside the other is no hole, and two crossing bars make a plus.
+  auto united = rasterisePolygons({4, 4}, {{0, 0, 4, 0, 4, 4, 0, 4}, {0, 0, 2, 0, 2, 2, 0, 2}},
+                                  PolygonFill::Union);
+  ASSERT_TRUE(united.ok());
+  EXPECT_EQ(cv::countNonZero(united.value()), 16);
+  auto plus = rasterisePolygons({5, 5}, {{2, 0, 3, 0, 3, 5, 2, 5}, {0, 2, 5, 2, 5, 3, 0, 3}},
+                                PolygonFill::Union);
+  ASSERT_TRUE(plus.ok());
+  EXPECT_EQ(cv::countNonZero(plus.value()), 9);
+  EXPECT_EQ(plus.value().at<std::uint8_t>(2, 2), 255);
+  EXPECT_EQ(rasterisePolygons({5, 5}, {{2, 0, 3, 0, 3, 5, 2, 5}, {0, 2, 5, 2, 5, 3, 0, 3}})
+                .value().at<std::uint8_t>(2, 2), 0);  // even-odd: the crossing cancels
   EXPECT_EQ(rasterisePolygons({640, 480}, {{0, 0, 1, 1, 2, 0}, {10, 10, 700, 20, 30, 30}})
                 .message(),
             "polygon 2 has point (700, 20) outside the 640x480 image");

@@ -16,6 +16,7 @@
 #include <functional>
 #include <fstream>
 #include <random>
+#include <set>
 
 namespace fs = std::filesystem;
 namespace ix = handeye::interchange;
@@ -382,9 +383,75 @@ TEST_F(Interchange, ExportMasksRoundTripsPixels) {
   EXPECT_EQ(ix::exportMasks(*a, m_dir / "out", "nope").message(), "class 'nope' does not exist");
 }
 
+namespace {
+
+// The mask with its holes filled: the background parts (4-connected) of each object
+// (8-connected) that do not reach the image's border join the object.
+cv::Mat holesFilled(const cv::Mat& mask) {
+  cv::Mat out = mask.clone();
+  cv::Mat objects;
+  const int n = cv::connectedComponents(mask, objects, 8, CV_32S);
+  for (int l = 1; l < n; ++l) {
+    cv::Mat outside, parts;
+    cv::compare(objects, l, outside, cv::CMP_NE);
+    const int k = cv::connectedComponents(outside, parts, 4, CV_32S);
+    for (int q = 1; q < k; ++q) {
+      cv::Mat part;
+      cv::compare(parts, q, part, cv::CMP_EQ);
+      cv::Mat border = part.clone();
+      border(cv::Rect(1, 1, part.cols - 2, part.rows - 2)).setTo(0);
+      if (cv::countNonZero(border) == 0) out.setTo(255, part);
+    }
+  }
+  return out;
+}
+
+// Every annotation of `doc` for `imageId` is one 8-connected part of `mask` with its own bbox
+// and area, iscrowd 0, and together they are the whole mask: returns how many there are.
+int checkObjects(const json& doc, long long imageId, const cv::Mat& mask) {
+  cv::Mat united = cv::Mat::zeros(mask.size(), CV_8UC1);
+  int count = 0;
+  for (const json& a : doc["annotations"]) {
+    if (a["image_id"] != imageId) continue;
+    ++count;
+    EXPECT_EQ(a["iscrowd"], 0);
+    cv::Mat one;
+    if (a["segmentation"].is_object()) {
+      auto rle = handeye::imaging::rleFromString(a["segmentation"]["counts"].get<std::string>(),
+                                                 mask.rows, mask.cols);
+      EXPECT_TRUE(rle.ok()) << rle.message();
+      if (!rle.ok()) return -1;
+      one = handeye::imaging::decodeRle(rle.value()).value();
+    } else {
+      auto polys = a["segmentation"].get<std::vector<std::vector<double>>>();
+      one = handeye::imaging::rasterisePolygons(mask.size(), polys,
+                                                handeye::imaging::PolygonFill::Union).value();
+    }
+    cv::Mat labels;
+    EXPECT_EQ(cv::connectedComponents(one, labels, 8), 2) << "annotation " << a["id"];
+    std::vector<cv::Point> pts;
+    cv::findNonZero(one, pts);
+    const cv::Rect box = cv::boundingRect(pts);
+    EXPECT_EQ(a["bbox"], json::array({box.x, box.y, box.width, box.height}));
+    EXPECT_EQ(a["area"], cv::countNonZero(one));
+    cv::Mat overlap;
+    cv::bitwise_and(united, one, overlap);
+    EXPECT_EQ(cv::countNonZero(overlap), 0) << "annotation " << a["id"] << " overlaps another";
+    cv::bitwise_or(united, one, united);
+  }
+  EXPECT_EQ(cv::norm(united, mask, cv::NORM_INF), 0.0) << "image " << imageId;
+  return count;
+}
+
+}  // namespace
+
 TEST_F(Interchange, CocoRleRoundTripIsExact) {
   auto a = newProject("a");
   const Fixture f = populate(*a, 5, 20);
+  // An image labelled as holding no hand keeps its empty mask through the file.
+  ASSERT_TRUE(a->saveMask(f.ids[2], f.cls, cv::Mat::zeros(f.masks[2].size(), CV_8UC1), "none").ok());
+  std::vector<cv::Mat> masks = f.masks;
+  masks[2] = cv::Mat::zeros(f.masks[2].size(), CV_8UC1);
   const fs::path file = m_dir / "coco.json";
   auto w = ix::exportCoco(*a, file, "hand", false);
   ASSERT_TRUE(w.ok()) << w.message();
@@ -392,17 +459,20 @@ TEST_F(Interchange, CocoRleRoundTripIsExact) {
   ASSERT_EQ(doc["images"].size(), 5u);
   ASSERT_EQ(doc["categories"].size(), 1u);
   EXPECT_EQ(doc["categories"][0]["name"], "hand");
-  ASSERT_EQ(doc["annotations"].size(), 5u);
-  const json& ann = doc["annotations"][0];
-  EXPECT_EQ(ann["iscrowd"], 1);
-  ASSERT_TRUE(ann["segmentation"]["counts"].is_string());
-  EXPECT_EQ(ann["segmentation"]["size"][0], f.masks[0].rows);
-  EXPECT_EQ(ann["segmentation"]["size"][1], f.masks[0].cols);
-  EXPECT_EQ(ann["area"], cv::countNonZero(f.masks[0]));
-  std::vector<cv::Point> pts;
-  cv::findNonZero(f.masks[0], pts);
-  const cv::Rect box = cv::boundingRect(pts);
-  EXPECT_EQ(ann["bbox"], json::array({box.x, box.y, box.width, box.height}));
+  int objects = 0;
+  for (int i = 0; i < 5; ++i) {
+    const int n = checkObjects(doc, f.ids[i], masks[i]);
+    cv::Mat labels;
+    EXPECT_EQ(n, cv::connectedComponents(masks[i], labels, 8) - 1) << "image " << i;
+    objects += n;
+  }
+  EXPECT_EQ(static_cast<int>(doc["annotations"].size()), objects);
+  EXPECT_EQ(w.value().objects, objects);
+  EXPECT_GT(objects, 5);  // the fixture's masks have several parts
+  EXPECT_EQ(w.value().images, 5);
+  ASSERT_TRUE(doc["annotations"][0]["segmentation"]["counts"].is_string());
+  EXPECT_EQ(doc["annotations"][0]["segmentation"]["size"][0], f.masks[0].rows);
+  EXPECT_EQ(doc["annotations"][0]["segmentation"]["size"][1], f.masks[0].cols);
 
   auto b = newProject("b");
   copyImages(*a, *b, m_dir / "images");
@@ -412,22 +482,41 @@ TEST_F(Interchange, CocoRleRoundTripIsExact) {
   for (int i = 0; i < 5; ++i) {
     char name[16];
     std::snprintf(name, sizeof name, "img_%03d", i + 1);
-    EXPECT_TRUE(same(maskOf(*b, name, "hand"), f.masks[i])) << name;
+    EXPECT_TRUE(same(maskOf(*b, name, "hand"), masks[i])) << name;
   }
   auto cls = b->classByName("hand");
   ASSERT_TRUE(cls.ok() && cls.value());
   EXPECT_EQ(cls.value()->color, "#00ff00");  // colour travels in the category
 }
 
-TEST_F(Interchange, CocoPolygonRoundTripIsExact) {
+TEST_F(Interchange, CocoPolygonsHoldEveryObjectWithoutItsHoles) {
   auto a = newProject("a");
   const Fixture f = populate(*a, 4, 30);
   const fs::path file = m_dir / "coco_poly.json";
-  ASSERT_TRUE(ix::exportCoco(*a, file, {}, true).ok());
+  auto w = ix::exportCoco(*a, file, {}, true);
+  ASSERT_TRUE(w.ok()) << w.message();
   const json doc = json::parse(std::ifstream(file));
   ASSERT_FALSE(doc["annotations"].empty());
-  EXPECT_EQ(doc["annotations"][0]["iscrowd"], 0);
   EXPECT_TRUE(doc["annotations"][0]["segmentation"].is_array());
+  int holed = 0, holedImages = 0;
+  for (int i = 0; i < 4; ++i) {
+    const cv::Mat filled = holesFilled(f.masks[i]);
+    checkObjects(doc, f.ids[i], filled);
+    // Objects with holes: the parts of the filled mask that differ from the mask.
+    cv::Mat labels, diff;
+    const int n = cv::connectedComponents(filled, labels, 8, CV_32S);
+    cv::compare(filled, f.masks[i], diff, cv::CMP_NE);
+    std::set<int> withHoles;
+    for (int y = 0; y < diff.rows; ++y)
+      for (int x = 0; x < diff.cols; ++x)
+        if (diff.at<std::uint8_t>(y, x)) withHoles.insert(labels.at<int>(y, x));
+    EXPECT_LT(static_cast<int>(withHoles.size()), n);
+    holed += static_cast<int>(withHoles.size());
+    holedImages += withHoles.empty() ? 0 : 1;
+  }
+  EXPECT_GT(holed, 0);  // the fixture punches holes
+  EXPECT_EQ(w.value().filledHoles, holed);
+  EXPECT_EQ(w.value().holeImages, holedImages);
   auto b = newProject("b");
   copyImages(*a, *b, m_dir / "images");
   auto r = ix::importCoco(*b, file);
@@ -435,8 +524,42 @@ TEST_F(Interchange, CocoPolygonRoundTripIsExact) {
   for (int i = 0; i < 4; ++i) {
     char name[16];
     std::snprintf(name, sizeof name, "img_%03d", i + 1);
-    EXPECT_TRUE(same(maskOf(*b, name, "hand"), f.masks[i])) << name;
+    EXPECT_TRUE(same(maskOf(*b, name, "hand"), holesFilled(f.masks[i]))) << name;
   }
+}
+
+TEST_F(Interchange, CocoPolygonsOfOneObjectAreUnitedAsPycocotoolsDoes) {
+  auto p = newProject("a");
+  ASSERT_TRUE(p->addImage("a", cv::Mat(20, 30, CV_8UC3, cv::Scalar(5, 5, 5))).ok());
+  // Two overlapping squares in one annotation (an object drawn in two strokes) and, in a file
+  // of an earlier handeye version, a square with a hole written as a polygon of its own.
+  const std::vector<double> big = {2, 2, 12, 2, 12, 12, 2, 12};
+  const std::vector<double> inner = {5, 5, 9, 5, 9, 9, 5, 9};
+  json doc = {{"images", {{{"id", 1}, {"file_name", "a.jpg"}, {"width", 30}, {"height", 20}}}},
+              {"categories", {{{"id", 1}, {"name", "part"}}}},
+              {"annotations", {{{"id", 1}, {"image_id", 1}, {"category_id", 1}, {"iscrowd", 0},
+                                {"segmentation", {big, inner}}}}}};
+  const fs::path file = m_dir / "other.json";
+  writeText(file, doc.dump());
+  auto r = ix::importCoco(*p, file);
+  ASSERT_TRUE(r.ok()) << r.message();
+  cv::Mat expected = cv::Mat::zeros(20, 30, CV_8UC1);
+  expected(cv::Rect(2, 2, 10, 10)).setTo(255);
+  EXPECT_TRUE(same(maskOf(*p, "a", "part"), expected));
+
+  doc["info"] = {{"description", "exported by handeye"}, {"version", "1.0"}};
+  writeText(file, doc.dump());
+  ASSERT_TRUE(ix::importCoco(*p, file).ok());
+  expected(cv::Rect(5, 5, 4, 4)).setTo(0);
+  EXPECT_TRUE(same(maskOf(*p, "a", "part"), expected));
+
+  // A labelled category that is not in the file is an error, and nothing is saved.
+  const int before = revisionCount(*p);
+  doc["images"][0]["handeye_labelled_category_ids"] = {1, 7};
+  writeText(file, doc.dump());
+  EXPECT_EQ(ix::importCoco(*p, file).message(),
+            "coco '" + file.string() + "': image 'a' is labelled for unknown category_id 7");
+  EXPECT_EQ(revisionCount(*p), before);
 }
 
 TEST_F(Interchange, CocoUncompressedRleAndUnionOfAnnotations) {

@@ -438,7 +438,8 @@ std::vector<std::vector<double>> maskPolygons(const cv::Mat& mask) {
   return polys;
 }
 
-Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys) {
+Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys,
+                                  PolygonFill fill) {
   if (size.width <= 0 || size.height <= 0) {
     return fail("cannot rasterise polygons into an empty " + sizeText(size.width, size.height) +
                 " image");
@@ -465,26 +466,33 @@ Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<d
   }
   cv::Mat out(size, CV_8UC1, cv::Scalar(0));
   std::vector<double> xs;
-  for (int y = 0; y < size.height; ++y) {
-    const double yc = y + 0.5;
-    xs.clear();
-    for (const auto& p : polys) {
-      const std::size_t n = p.size() / 2;
-      for (std::size_t k = 0; k < n; ++k) {
-        const double x1 = p[2 * k], y1 = p[2 * k + 1];
-        const double x2 = p[2 * ((k + 1) % n)], y2 = p[2 * ((k + 1) % n) + 1];
-        // Half-open rule: an edge counts when the scanline separates its end points.
-        if ((y1 <= yc) == (y2 <= yc)) continue;
-        xs.push_back(x1 + (yc - y1) * (x2 - x1) / (y2 - y1));
+  // Even-odd fills every polygon in one pass; a union fills each polygon in a pass of its own.
+  const std::size_t passes = fill == PolygonFill::Union ? polys.size() : 1;
+  for (std::size_t pass = 0; pass < passes; ++pass) {
+    const std::size_t first = fill == PolygonFill::Union ? pass : 0;
+    const std::size_t last = fill == PolygonFill::Union ? pass + 1 : polys.size();
+    for (int y = 0; y < size.height; ++y) {
+      const double yc = y + 0.5;
+      xs.clear();
+      for (std::size_t i = first; i < last; ++i) {
+        const auto& p = polys[i];
+        const std::size_t n = p.size() / 2;
+        for (std::size_t k = 0; k < n; ++k) {
+          const double x1 = p[2 * k], y1 = p[2 * k + 1];
+          const double x2 = p[2 * ((k + 1) % n)], y2 = p[2 * ((k + 1) % n) + 1];
+          // Half-open rule: an edge counts when the scanline separates its end points.
+          if ((y1 <= yc) == (y2 <= yc)) continue;
+          xs.push_back(x1 + (yc - y1) * (x2 - x1) / (y2 - y1));
+        }
       }
-    }
-    std::sort(xs.begin(), xs.end());
-    std::uint8_t* row = out.ptr<std::uint8_t>(y);
-    for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
-      // Pixel x is inside when xa < x + 0.5 <= xb.
-      const int from = std::max(0, static_cast<int>(std::floor(xs[k] - 0.5)) + 1);
-      const int to = std::min(size.width - 1, static_cast<int>(std::floor(xs[k + 1] - 0.5)));
-      for (int x = from; x <= to; ++x) row[x] = 255;
+      std::sort(xs.begin(), xs.end());
+      std::uint8_t* row = out.ptr<std::uint8_t>(y);
+      for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+        // Pixel x is inside when xa < x + 0.5 <= xb.
+        const int from = std::max(0, static_cast<int>(std::floor(xs[k] - 0.5)) + 1);
+        const int to = std::min(size.width - 1, static_cast<int>(std::floor(xs[k + 1] - 0.5)));
+        for (int x = from; x <= to; ++x) row[x] = 255;
+      }
     }
   }
   return out;

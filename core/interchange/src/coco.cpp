@@ -32,18 +32,47 @@ std::string nowUtc() {
   return buf;
 }
 
-json bboxOf(const cv::Mat& mask) {
-  std::vector<cv::Point> points;
-  cv::findNonZero(mask, points);
-  if (points.empty()) return json::array({0, 0, 0, 0});
-  const cv::Rect r = cv::boundingRect(points);
-  return json::array({r.x, r.y, r.width, r.height});
+// The marker of the files this version writes: one object per annotation, and each image's
+// labelled categories listed (so an image labelled "nothing here" keeps its empty mask).
+constexpr const char* kObjectsKey = "handeye_objects";
+constexpr const char* kLabelledKey = "handeye_labelled_category_ids";
+
+/// One 8-connected component of a mask: a COCO object.
+struct Component {
+  cv::Rect box;
+  int area = 0;
+  cv::Mat mask;  ///< CV_8UC1 0/255 over `box`
+};
+
+std::vector<Component> componentsOf(const cv::Mat& mask) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<Component> out;
+  for (int l = 1; l < n; ++l) {
+    Component c;
+    c.box = {stats.at<int>(l, cv::CC_STAT_LEFT), stats.at<int>(l, cv::CC_STAT_TOP),
+             stats.at<int>(l, cv::CC_STAT_WIDTH), stats.at<int>(l, cv::CC_STAT_HEIGHT)};
+    c.area = stats.at<int>(l, cv::CC_STAT_AREA);
+    cv::compare(labels(c.box), l, c.mask, cv::CMP_EQ);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+/// The component with its holes (background not 4-connected to the outside) filled.
+cv::Mat withoutHoles(const cv::Mat& component) {
+  cv::Mat padded;
+  cv::copyMakeBorder(component, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(0), cv::Scalar(0), 4);
+  cv::Mat filled;
+  cv::compare(padded(cv::Rect(1, 1, component.cols, component.rows)), 128, filled, cv::CMP_NE);
+  return filled;
 }
 
 }  // namespace
 
-Result<void> exportCoco(project::Project& project, const fs::path& file,
-                        const std::string& className, bool polygons) {
+Result<CocoExport> exportCoco(project::Project& project, const fs::path& file,
+                              const std::string& className, bool polygons) {
   try {
     HANDEYE_TRY(classes, project.classes());
     std::vector<project::LabelClass> chosen;
@@ -57,20 +86,14 @@ Result<void> exportCoco(project::Project& project, const fs::path& file,
     json doc;
     doc["info"] = {{"description", "exported by handeye"},
                    {"date_created", nowUtc()},
-                   {"version", "1.0"}};
+                   {"version", "1.0"},
+                   {kObjectsKey, true}};
     doc["licenses"] = json::array();
-    json jsonImages = json::array();
-    for (const auto& i : images.value()) {
-      jsonImages.push_back({{"id", i.id},
-                            {"file_name", i.name + ".png"},
-                            {"width", i.width},
-                            {"height", i.height},
-                            {"handeye_role", project::roleName(i.role)}});
-    }
-    doc["images"] = jsonImages;
     json categories = json::array();
     json annotations = json::array();
-    std::int64_t annotationId = 1;
+    std::map<project::Id, std::vector<project::Id>> labelled;  // image -> category ids
+    CocoExport report;
+    std::set<project::Id> holeImages;
     for (const auto& c : chosen) {
       categories.push_back({{"id", c.id}, {"name", c.name}, {"supercategory", ""},
                             {"color", c.color}});
@@ -78,30 +101,69 @@ Result<void> exportCoco(project::Project& project, const fs::path& file,
       for (const auto& info : latest.value()) {
         HANDEYE_TRY(loaded, project.loadMask(info.imageId, c.id, info.revision));
         if (!loaded.value()) continue;
+        labelled[info.imageId].push_back(c.id);
         const cv::Mat mask = imaging::resizeMask(*loaded.value(), loaded.value()->size());
-        const int area = cv::countNonZero(mask);
-        json a = {{"id", annotationId},
-                  {"image_id", info.imageId},
-                  {"category_id", c.id},
-                  {"area", area},
-                  {"bbox", bboxOf(mask)}};
-        if (polygons) {
-          if (area == 0) continue;  // a polygon list cannot say "empty"
-          a["segmentation"] = imaging::maskPolygons(mask);
-          a["iscrowd"] = 0;
-        } else {
-          const imaging::Rle rle = imaging::encodeRle(mask);
-          a["segmentation"] = {{"size", {rle.height, rle.width}},
-                               {"counts", imaging::rleToString(rle)}};
-          a["iscrowd"] = 1;
+        // Each object its own annotation with iscrowd 0: detectron2, MMDetection, the YOLO
+        // converters and COCOeval skip or ignore iscrowd-1 annotations, and an instance is one
+        // object, not the union of a class's objects in an image.
+        cv::Mat whole;
+        if (!polygons) whole = cv::Mat::zeros(mask.size(), CV_8UC1);
+        for (const Component& k : componentsOf(mask)) {
+          json a = {{"id", report.objects + 1},
+                    {"image_id", info.imageId},
+                    {"category_id", c.id},
+                    {"area", k.area},
+                    {"bbox", json::array({k.box.x, k.box.y, k.box.width, k.box.height})},
+                    {"iscrowd", 0}};
+          if (polygons) {
+            // COCO polygons cannot hold holes (pycocotools unions an object's polygons), so
+            // an object's outer boundary is written and its holes are reported.
+            const cv::Mat outer = withoutHoles(k.mask);
+            const int filledArea = cv::countNonZero(outer);
+            if (filledArea != k.area) {
+              ++report.filledHoles;
+              holeImages.insert(info.imageId);
+              a["area"] = filledArea;  // the area of what the polygons hold
+            }
+            json polys = json::array();
+            for (auto poly : imaging::maskPolygons(outer)) {
+              for (std::size_t i = 0; i < poly.size(); i += 2) {
+                poly[i] += k.box.x;
+                poly[i + 1] += k.box.y;
+              }
+              polys.push_back(std::move(poly));
+            }
+            a["segmentation"] = std::move(polys);
+          } else {
+            whole(k.box).setTo(255, k.mask);
+            const imaging::Rle rle = imaging::encodeRle(whole);
+            whole(k.box).setTo(0);
+            a["segmentation"] = {{"size", {rle.height, rle.width}},
+                                 {"counts", imaging::rleToString(rle)}};
+          }
+          annotations.push_back(std::move(a));
+          ++report.objects;
         }
-        annotations.push_back(std::move(a));
-        ++annotationId;
       }
     }
+    json jsonImages = json::array();
+    for (const auto& i : images.value()) {
+      json entry = {{"id", i.id},
+                    {"file_name", i.name + ".png"},
+                    {"width", i.width},
+                    {"height", i.height},
+                    {"handeye_role", project::roleName(i.role)}};
+      auto l = labelled.find(i.id);
+      entry[kLabelledKey] = l == labelled.end() ? json::array() : json(l->second);
+      jsonImages.push_back(std::move(entry));
+    }
+    report.images = static_cast<int>(jsonImages.size());
+    report.holeImages = static_cast<int>(holeImages.size());
+    doc["images"] = jsonImages;
     doc["categories"] = categories;
     doc["annotations"] = annotations;
-    return writeFileAtomically(file, doc.dump(1));
+    HANDEYE_TRY(written, writeFileAtomically(file, doc.dump(1)));
+    return report;
   } catch (const std::exception& e) {
     return fail("cannot export coco " + quoted(file) + ": " + e.what());
   }
@@ -150,9 +212,11 @@ int sideNumber(const json& v, const std::string& what) {
 }
 long long idNumber(const json& v, const std::string& what) { return wholeNumber(v, what, -kMaxId, kMaxId); }
 
-// Decodes one annotation's segmentation into a mask of the image's size.
+// Decodes one annotation's segmentation into a mask of the image's size. Its polygons are
+// united as pycocotools unites them (each filled on its own), or with `evenOdd` filled together
+// (the holes of earlier handeye files are polygons of their own).
 Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
-                                   const std::string& where) {
+                                   const std::string& where, bool evenOdd) {
   if (seg.is_object()) {
     if (!seg.contains("size") || !seg["size"].is_array() || seg["size"].size() != 2 ||
         !seg.contains("counts")) {
@@ -197,7 +261,8 @@ Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
       }
       polys.push_back(std::move(flat));
     }
-    auto mask = imaging::rasterisePolygons({width, height}, polys);
+    auto mask = imaging::rasterisePolygons(
+        {width, height}, polys, evenOdd ? imaging::PolygonFill::EvenOdd : imaging::PolygonFill::Union);
     if (!mask) return fail(where + ": " + mask.message());
     return mask.value();
   }
@@ -224,6 +289,9 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
     }
     HANDEYE_TRY(known, detail::imagesByName(project));
     MaskImport report;
+    const json* info = doc.contains("info") && doc["info"].is_object() ? &doc["info"] : nullptr;
+    const bool evenOdd = info && info->value("description", json()) == "exported by handeye" &&
+                         !info->value(kObjectsKey, false);
     // COCO image id -> project image (matched by file stem).
     std::map<long long, project::ImageInfo> imageOf;
     std::set<long long> unmatched;
@@ -289,7 +357,7 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
         continue;
       }
       HANDEYE_TRY(mask, decodeSegmentation(a["segmentation"], image->second.width,
-                                           image->second.height, where));
+                                           image->second.height, where, evenOdd));
       const auto key = std::make_pair(imageId, category->second.first);
       auto s = slot.find(key);
       if (s == slot.end()) {
@@ -298,6 +366,30 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
                            mask.value()});
       } else {
         cv::bitwise_or(pending[s->second].mask, mask.value(), pending[s->second].mask);
+      }
+    }
+    // Categories an image was labelled for that have no object there: an empty mask.
+    for (const json& i : doc["images"]) {
+      if (!i.contains(kLabelledKey)) continue;
+      const long long imageId = idNumber(i.at("id"), "image id");
+      auto image = imageOf.find(imageId);
+      if (image == imageOf.end()) continue;
+      if (!i[kLabelledKey].is_array()) {
+        return fail(name + ": image '" + image->second.name + "': " + kLabelledKey + " must be a list of category ids");
+      }
+      for (const json& c : i[kLabelledKey]) {
+        const long long categoryId = idNumber(c, "image '" + image->second.name + "': labelled category id");
+        auto category = categoryOf.find(categoryId);
+        if (category == categoryOf.end()) {
+          return fail(name + ": image '" + image->second.name + "' is labelled for unknown category_id " +
+                      std::to_string(categoryId));
+        }
+        if (!className.empty() && category->second.first != className) continue;
+        const auto key = std::make_pair(imageId, category->second.first);
+        if (slot.count(key)) continue;
+        slot.emplace(key, pending.size());
+        pending.push_back({image->second.id, image->second.name, category->second.first,
+                           cv::Mat::zeros(image->second.height, image->second.width, CV_8UC1)});
       }
     }
     HANDEYE_TRY(saved, detail::saveMasks(project, pending, colors, "import coco", onImported));

@@ -27,7 +27,7 @@ Result<ImportSummary> importMaskFolder(project::Project& p, project::Id cls, con
 Result<ImportSummary> importCocoFile(project::Project& p, project::Id cls, const std::string& path);
 /// Writes the latest mask of every image of `cls` as <image>.png into `dir`.
 Result<int> exportMaskFolder(project::Project& p, project::Id cls, const std::string& dir);
-/// Writes the latest masks of `cls` as COCO JSON (RLE).
+/// Writes the latest masks of `cls` as COCO JSON (RLE, one object per connected part).
 Result<int> exportCocoFile(project::Project& p, project::Id cls, const std::string& path);
 
 }  // namespace handeye::labeler

@@ -99,11 +99,17 @@ Result<Rle> rleFromString(const std::string& s, int height, int width);
 /// vertices lie on pixel corners (the crack boundary between foreground and background), so
 /// rasterisePolygons(size, maskPolygons(m)) gives back exactly m, holes and 1-px parts included.
 std::vector<std::vector<double>> maskPolygons(const cv::Mat& mask);
-/// Fills polygons (even-odd over all of them) into a CV_8UC1 0/255 mask of `size`: pixel
-/// (x, y) is set when its centre (x + 0.5, y + 0.5) is inside (pixel-corner coordinates, as
-/// COCO bboxes; a point may lie anywhere in [0, width] x [0, height]).
+/// How rasterisePolygons combines several polygons.
+enum class PolygonFill {
+  EvenOdd,  ///< all together under the even-odd rule: a polygon inside another is a hole
+  Union,    ///< each filled on its own, then united (pycocotools' rule for one COCO object)
+};
+/// Fills polygons into a CV_8UC1 0/255 mask of `size`: pixel (x, y) is set when its centre
+/// (x + 0.5, y + 0.5) is inside (pixel-corner coordinates, as COCO bboxes; a point may lie
+/// anywhere in [0, width] x [0, height]). Each polygon is filled under the even-odd rule.
 /// Fails when a polygon has fewer than 3 points or a point lies outside the image.
-Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys);
+Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<double>>& polys,
+                                  PolygonFill fill = PolygonFill::EvenOdd);
 
 /// The image files handeye reads, by extension (lower case, no dot): png, jpg, jpeg, bmp,
 /// tif, tiff, webp, pgm, ppm, pnm. Folder imports, drops and file dialogs take these.

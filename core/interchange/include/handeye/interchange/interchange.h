@@ -10,9 +10,8 @@
 //
 // Coordinates: COCO polygons and bboxes use pixel corners (pixel (x, y) covers [x, x+1) x
 // [y, y+1)); labelme points are pixel centres (as labelme draws them) and are shifted by half a
-// pixel on import. RLE is the exact format; polygon export is exact for handeye's own importer
-// (even-odd filling of the crack boundary, holes included), while pycocotools unions polygons
-// and so fills holes.
+// pixel on import. RLE is the exact format; polygons are exact for objects without holes (their
+// vertices lie on the crack boundary, which pycocotools and handeye fill to the same pixels).
 
 #include <handeye/common/result.h>
 #include <handeye/project/project.h>
@@ -78,19 +77,35 @@ Result<int> exportMasks(project::Project& project, const std::filesystem::path& 
 /// Writes every project image as `dir/<image>.png` (lossless). Returns the number written.
 Result<int> exportImages(project::Project& project, const std::filesystem::path& dir);
 
+/// What a COCO export wrote.
+struct CocoExport {
+  int images = 0;       ///< entries in "images" (every project image)
+  int objects = 0;      ///< annotations: one per 8-connected component of a latest mask
+  int filledHoles = 0;  ///< polygons only: objects written without their holes
+  int holeImages = 0;   ///< polygons only: the images those objects are in
+};
+
 /// Writes a COCO instances JSON: images (file_name "<image>.png"), categories (one per class,
-/// or only `className`), and one annotation per latest mask with bbox [x, y, w, h], area and
-/// either an RLE segmentation {"size": [h, w], "counts": "<pycocotools string>"} with
-/// iscrowd 1, or polygons (iscrowd 0; empty masks are left out).
-Result<void> exportCoco(project::Project& project, const std::filesystem::path& file,
-                        const std::string& className = {}, bool polygons = false);
+/// or only `className`), and one annotation per object (8-connected component) of each latest
+/// mask, with iscrowd 0, bbox [x, y, w, h], area and either an RLE segmentation {"size": [h, w],
+/// "counts": "<pycocotools string>"} or, with `polygons`, the object's outer boundary (COCO
+/// polygons cannot hold holes: pycocotools unions an object's polygons; the objects whose holes
+/// were filled are counted in the result). Each image lists the categories it has a mask for in
+/// "handeye_labelled_category_ids", so that an image labelled as holding none of a class keeps
+/// its empty mask through importCoco (other readers ignore the field).
+Result<CocoExport> exportCoco(project::Project& project, const std::filesystem::path& file,
+                              const std::string& className = {}, bool polygons = false);
 
 /// Reads a COCO instances JSON back: images are matched to project images by file stem
 /// (unmatched ones are listed in `skipped`), categories become classes (created if missing;
 /// only `className` when it is non-empty), RLE (compressed string or uncompressed list) and
-/// polygon segmentations are decoded and the annotations of one (image, category) united.
-/// Sizes are checked against the project images. Nothing is written on any error; otherwise
-/// all masks are saved in one transaction with note "import coco".
+/// polygon segmentations are decoded and the annotations of one (image, category) united. An
+/// annotation's polygons are united as pycocotools does (each filled on its own), except in
+/// files of earlier handeye versions, whose holes were polygons of their own (even-odd). An
+/// image's "handeye_labelled_category_ids" (written by exportCoco) gives the categories with no
+/// annotation there an empty mask. Sizes are checked against the project images. Nothing is
+/// written on any error; otherwise all masks are saved in one transaction with note
+/// "import coco".
 Result<MaskImport> importCoco(project::Project& project, const std::filesystem::path& file,
                               const std::string& className = {}, Progress onImported = {});
 
