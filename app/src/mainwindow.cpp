@@ -347,6 +347,7 @@ void MainWindow::importDialog(ImportKind kind) {
   if (m_host.projectPath().isEmpty()) return;
   QString path;
   QString className;
+  QString labels;
   switch (kind) {
     case ImportKind::Images:
       path = QFileDialog::getExistingDirectory(this, tr("Import the images of a folder"));
@@ -363,6 +364,14 @@ void MainWindow::importDialog(ImportKind kind) {
       className = QInputDialog::getItem(this, tr("Import masks"), tr("Class (a new name creates it)"), classes, 0,
                                         true, &ok);
       if (!ok || className.trimmed().isEmpty()) return;
+      labels = QInputDialog::getText(
+          this, tr("Import masks"),
+          tr("Which pixels are '%1'?\nEmpty: every non-zero pixel of 0/non-zero masks.\nLabel images "
+             "(ilastik, CVAT, Pascal VOC): the class's values (1 or 1,2), palette indices or colours "
+             "(#fa3253); any: every non-zero pixel.")
+              .arg(className.trimmed()),
+          QLineEdit::Normal, {}, &ok);
+      if (!ok) return;
       break;
     }
     case ImportKind::Coco:
@@ -374,10 +383,11 @@ void MainWindow::importDialog(ImportKind kind) {
   }
   if (path.isEmpty()) return;
   QString error;
-  if (!startImport(kind, path, className.trimmed(), &error)) QMessageBox::warning(this, tr("Import"), error);
+  if (!startImport(kind, path, className.trimmed(), labels, &error)) QMessageBox::warning(this, tr("Import"), error);
 }
 
-api::Job* MainWindow::startImport(ImportKind kind, const QString& path, const QString& className, QString* error) {
+api::Job* MainWindow::startImport(ImportKind kind, const QString& path, const QString& className,
+                                  const QString& labels, QString* error) {
   const QString project = m_host.projectPath();
   if (project.isEmpty()) {
     if (error) *error = tr("open or create a project first (File menu), then import into it");
@@ -391,7 +401,14 @@ api::Job* MainWindow::startImport(ImportKind kind, const QString& path, const QS
   auto warnings = std::make_shared<QStringList>();  // logged on the GUI thread afterwards
   const std::filesystem::path source = path.toStdString();
   const std::string cls = className.toStdString();
-  api::Job* job = m_host.jobs()->start(title, [kind, project, source, cls, summary, warnings](api::Job& job) -> QString {
+  auto values = imaging::parseMaskValues(labels.toStdString());
+  if (!values) {
+    if (error) *error = QString::fromStdString(values.message());
+    statusBar()->showMessage(QString::fromStdString(values.message()), 8000);
+    return nullptr;
+  }
+  api::Job* job = m_host.jobs()->start(title, [kind, project, source, cls, values = values.value(), summary,
+                                               warnings](api::Job& job) -> QString {
     auto opened = project::Project::open(project.toStdString());
     if (!opened) return QString::fromStdString(opened.error().message);
     project::Project& p = **opened;
@@ -407,7 +424,7 @@ api::Job* MainWindow::startImport(ImportKind kind, const QString& path, const QS
                                         int(same.size()));
       return {};
     }
-    Result<interchange::MaskImport> done = kind == ImportKind::Masks ? interchange::importMasks(p, source, cls, progress)
+    Result<interchange::MaskImport> done = kind == ImportKind::Masks ? interchange::importMasks(p, source, cls, progress, values)
                                            : kind == ImportKind::Coco ? interchange::importCoco(p, source, cls, progress)
                                                                       : interchange::importLabelme(p, source, cls, progress);
     if (!done) return QString::fromStdString(done.error().message);

@@ -53,10 +53,12 @@ class MainWindow : public QMainWindow {
   /// Imports `path` (a folder of images or masks, a COCO or labelme JSON file or folder) into
   /// the open project as a job (progress in the status bar) through core/interchange, as the
   /// CLI's `project import-*` does. `className`: masks' class (Masks), only this category /
-  /// label (Coco, Labelme; empty = all). Returns the job, nullptr with `error` set when
-  /// nothing was started (no project open).
+  /// label (Coco, Labelme; empty = all). `labels` (Masks): which pixels are the class, as
+  /// `project import-masks --values` reads it (empty: 0/non-zero masks). Returns the job,
+  /// nullptr with `error` set when nothing was started (no project open, labels that do not
+  /// parse).
   api::Job* startImport(ImportKind kind, const QString& path, const QString& className = {},
-                        QString* error = nullptr);
+                        const QString& labels = {}, QString* error = nullptr);
   /// What a drop of these local paths does: a .handeye file opens, a folder or image files
   /// import as images, a COCO or labelme JSON imports masks. Returns the status line shown.
   QString dropPaths(const QStringList& paths);

@@ -249,24 +249,33 @@ int projectImportImages(const QStringList& args, api::CommandIO& io) {
 
 int projectImportMasks(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
-  p.setApplicationDescription("Import mask files (any non-zero pixel is foreground; in JPEG files, whose compression rings "
-                              "around edges, above half the brightest value) named like their "
-                              "images, or like them plus _mask, _label, _gt, _seg or _segmentation, as one "
-                              "class (created if missing). All masks are checked first; on any error, or "
-                              "when no file names an image, nothing is written.");
+  p.setApplicationDescription("Import mask files named like their images, or like them plus _mask, _label, _gt, _seg "
+                              "or _segmentation, as one class (created if missing). By default any non-zero pixel "
+                              "is foreground (in JPEG files, whose compression rings around edges, above half the "
+                              "brightest value), and a label image that holds several labels (ilastik, CVAT, "
+                              "Pascal VOC, labelme2voc) is refused until --values names the class's own. All "
+                              "masks are checked first; on any error, or when no file names an image, nothing is "
+                              "written.");
   p.addPositionalArgument("PROJECT", "the .handeye file");
   p.addPositionalArgument("DIR", "folder of mask images");
   const QCommandLineOption classOpt("class", "label class (default: hand)", "NAME", "hand");
-  p.addOption(classOpt);
-  if (int rc = parseCommandLine(p, "project import-masks PROJECT DIR [--class NAME]", args, io, 2, 2); rc >= 0)
+  const QCommandLineOption valuesOpt("values",
+                                     "which pixels are the class: grey values or palette indices (1 or 1,2), "
+                                     "colours (#fa3253 or #fa3253,#33ddff), or any (every non-zero pixel)",
+                                     "LABELS");
+  p.addOptions({classOpt, valuesOpt});
+  if (int rc = parseCommandLine(p, "project import-masks PROJECT DIR [--class NAME] [--values LABELS]", args, io, 2, 2);
+      rc >= 0)
     return rc;
+  auto values = imaging::parseMaskValues(p.value(valuesOpt).toStdString());
+  if (!values) return reportError(io, "--values: " + fromStd(values.message()), kExitUsage);
   const QString file = p.positionalArguments().at(0);
   auto opened = openProject(file, false);
   if (!opened) return reportError(io, fromStd(opened.message()));
   std::optional<ThirdPartyStderrFilter> quiet(std::in_place);
   api::ProgressPrinter printer(io, QStringLiteral("importing masks"));
   auto done = interchange::importMasks(*opened.value(), toPath(p.positionalArguments().at(1)),
-                                       p.value(classOpt).toStdString(), progressTo(printer));
+                                       p.value(classOpt).toStdString(), progressTo(printer), values.value());
   printer.finish();
   quiet.reset();
   if (!done) return reportError(io, fromStd(done.message()));

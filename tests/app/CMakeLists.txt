@@ -36,7 +36,7 @@ handeye_app_test(test_app_cli SOURCES test_cli.cpp testutil.h
         unknownCommandAndUsage createInfoImportExportRoundTrip demoCreate
         missingProjectFile fileThatIsNotSqlite truncatedProject corruptProject
         projectFromNewerSchema readOnlyLocation createRefusesExistingFile imageThatDoesNotDecode
-        maskOfDifferentSize emptyFolder badRole labelmeHugeWidthAndEmptyLabel
+        maskOfDifferentSize labelImageMasks emptyFolder badRole labelmeHugeWidthAndEmptyLabel
         exportMasksFailureLeavesNothing imageWithSamePixelsIsReportedApart guiWithoutDisplay pluginDirectoryThatDoesNotExist)
 # The two loops over every command start about 50 processes each.
 set_tests_properties(test_app_cli.everyCommandAndGroupAnswersHelp test_app_cli.everyCommandErrorStartsWithError

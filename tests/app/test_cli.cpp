@@ -406,6 +406,35 @@ class CliTest : public QObject {
     QCOMPARE(fileBytes(file), before);
   }
 
+  // An ilastik-style label image (1 and 2, no zeros): refused, nothing written, until
+  // --values names the class's label; a --values that does not parse is a usage error.
+  void labelImageMasks() {
+    const QString file = makeProject("labelimage.handeye", 1);
+    const QString dir = path("labelimage-masks");
+    QDir().mkpath(dir);
+    cv::Mat labels(48, 64, CV_8UC1, cv::Scalar(1));
+    labels(cv::Rect(0, 0, 24, 48)).setTo(2);
+    QVERIFY(cv::imwrite((dir + "/img_000.png").toStdString(), labels));
+    const QByteArray before = fileBytes(file);
+    Run r = runHandeye({"project", "import-masks", file, dir, "--class", "hand"});
+    EXPECT_ONE_LINE_ERROR(r, "img_000.png' holds several labels: 1 (1920 px), 2 (1152 px)", "'any'");
+    QCOMPARE(fileBytes(file), before);
+    Run bad = runHandeye({"project", "import-masks", file, dir, "--values", "#12"});
+    QCOMPARE(bad.exitCode, 2);
+    QVERIFY2(bad.err.contains("--values: label '#12' is not a colour #rrggbb"), qPrintable(bad.err));
+    Run ok = runHandeye({"project", "import-masks", file, dir, "--class", "hand", "--values", "2"});
+    QVERIFY2(ok.exitCode == 0, qPrintable(ok.err));
+    auto p = handeye::project::Project::open(file.toStdString(), true);
+    QVERIFY(p);
+    auto image = (*p)->imageByName("img_000");
+    auto hand = (*p)->classByName("hand");
+    QVERIFY(image && image->has_value() && hand && hand->has_value());
+    auto stored = (*p)->loadMask((*image)->id, (*hand)->id);
+    QVERIFY(stored && stored->has_value());
+    QCOMPARE(cv::countNonZero(**stored), 24 * 48);
+    QCOMPARE(cv::countNonZero((**stored)(cv::Rect(0, 0, 24, 48))), 24 * 48);
+  }
+
   void emptyFolder() {
     const QString file = makeProject("emptyfolder.handeye", 1);
     const QString dir = path("nothing-here");

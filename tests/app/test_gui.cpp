@@ -237,6 +237,30 @@ class GuiTest : public QObject {
     m_host->jobs()->waitForAll();
     QTRY_VERIFY(window.statusBar()->currentMessage().contains("10x10"));
     QCOMPARE(int((*p)->latestMasks((*hand)->id)->size()), 2);
+    // A label image (ilastik's export: 1 on the left half, 2 on the right, no zeros) is refused
+    // until the dialog's labels name the class's own; then exactly those pixels are stored.
+    QImage labels(64, 48, QImage::Format_Grayscale8);
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 64; ++x) labels.scanLine(y)[x] = x < 40 ? 1 : 2;  // setPixel takes RGB
+    QVERIFY(tmp.mkpath("drop/labels"));
+    QVERIFY(labels.save(tmp.filePath("drop/labels/img_2.png")));
+    QVERIFY(window.startImport(MainWindow::ImportKind::Masks, tmp.filePath("drop/labels"), "hand"));
+    m_host->jobs()->waitForAll();
+    QTRY_VERIFY2(window.statusBar()->currentMessage().contains("holds several labels: 1 (1920 px), 2 (1152 px)"),
+                 qPrintable(window.statusBar()->currentMessage()));
+    QCOMPARE(int((*p)->latestMasks((*hand)->id)->size()), 2);
+    QString labelError;
+    QVERIFY(!window.startImport(MainWindow::ImportKind::Masks, tmp.filePath("drop/labels"), "hand", "#12", &labelError));
+    QVERIFY2(labelError.contains("not a colour"), qPrintable(labelError));
+    QVERIFY(window.startImport(MainWindow::ImportKind::Masks, tmp.filePath("drop/labels"), "hand", "2"));
+    QTRY_COMPARE(changed.size(), 4);
+    QCOMPARE(int((*p)->latestMasks((*hand)->id)->size()), 3);
+    auto image = (*p)->imageByName("img_2");
+    QVERIFY(image && image->has_value());
+    auto stored = (*p)->loadMask((*image)->id, (*hand)->id);
+    QVERIFY(stored && stored->has_value());
+    QCOMPARE(cv::countNonZero(**stored), 24 * 48);
+    QCOMPARE(cv::countNonZero((**stored)(cv::Rect(40, 0, 24, 48))), 24 * 48);
   }
 
   // Issue 11: Evolution -> Labeler -> click an image -> G must pick the flood fill, with the

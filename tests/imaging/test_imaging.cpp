@@ -555,6 +555,196 @@ TEST(Files, JpegMasksAreCutAtHalfTheirBrightest) {
   fs::remove_all(dir);
 }
 
+namespace {
+
+// A palette PNG (colour type 3, 8 bits), as Pascal VOC, labelme2voc and imgviz write label
+// images: zlib stored blocks (no compression) keep this free of a zlib dependency.
+std::uint32_t crc32Of(const std::string& bytes) {
+  std::uint32_t c = 0xffffffffu;
+  for (unsigned char b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xffffffffu;
+}
+std::string be32(std::uint32_t v) {
+  return {char(v >> 24), char((v >> 16) & 0xff), char((v >> 8) & 0xff), char(v & 0xff)};
+}
+std::string pngChunk(const std::string& type, const std::string& data) {
+  return be32(static_cast<std::uint32_t>(data.size())) + type + data + be32(crc32Of(type + data));
+}
+void writePalettePng(const fs::path& file, const cv::Mat& indices, const std::vector<cv::Vec3b>& rgb) {
+  std::string raw;
+  for (int y = 0; y < indices.rows; ++y) {
+    raw += '\0';  // filter type none
+    raw.append(reinterpret_cast<const char*>(indices.ptr<std::uint8_t>(y)), indices.cols);
+  }
+  std::string z = "\x78\x01";
+  for (std::size_t at = 0; at < raw.size(); at += 65535) {
+    const std::size_t n = std::min<std::size_t>(65535, raw.size() - at);
+    z += char(at + n == raw.size() ? 1 : 0);
+    z += char(n & 0xff);
+    z += char(n >> 8);
+    z += char(~n & 0xff);
+    z += char((~n >> 8) & 0xff);
+    z += raw.substr(at, n);
+  }
+  std::uint32_t a = 1, b = 0;
+  for (unsigned char ch : raw) {
+    a = (a + ch) % 65521;
+    b = (b + a) % 65521;
+  }
+  z += be32((b << 16) | a);
+  std::string ihdr = be32(static_cast<std::uint32_t>(indices.cols)) + be32(static_cast<std::uint32_t>(indices.rows));
+  ihdr += std::string{8, 3, 0, 0, 0};
+  std::string plte;
+  for (const cv::Vec3b& c : rgb) plte += std::string{char(c[0]), char(c[1]), char(c[2])};
+  std::ofstream(file, std::ios::binary) << "\x89PNG\r\n\x1a\n" + pngChunk("IHDR", ihdr) + pngChunk("PLTE", plte) +
+                                               pngChunk("IDAT", z) + pngChunk("IEND", "");
+}
+
+MaskValues labelsFrom(const std::string& text) {
+  auto v = parseMaskValues(text);
+  EXPECT_TRUE(v.ok()) << v.message();
+  return v.ok() ? v.value() : MaskValues{};
+}
+
+}  // namespace
+
+// Label images (ilastik, CVAT, Pascal VOC, labelme2voc) hold several classes in one file.
+// "Any non-zero" merged them (and, for ilastik's 1/2 export with no zeros, labelled every
+// pixel); such a file is refused until its class's labels are chosen.
+TEST(Files, LabelImagesAreReadByTheirChosenLabels) {
+  const fs::path dir = tempDir("labels");
+  cv::Mat grey(40, 60, CV_8UC1, cv::Scalar(0));
+  grey(cv::Rect(0, 0, 20, 40)).setTo(1);
+  grey(cv::Rect(20, 0, 10, 40)).setTo(2);
+  const std::string greyFile = (dir / "grey.png").string();
+  ASSERT_TRUE(cv::imwrite(greyFile, grey));
+  auto refused = readMask(greyFile);
+  EXPECT_EQ(refused.message(), "mask '" + greyFile + "' holds several labels: 1 (800 px), 2 (400 px): choose the "
+                               "class's labels ('1', '1,2' or '#rrggbb'), or 'any' to take every non-zero pixel");
+  cv::Mat expected;
+  cv::compare(grey, 2, expected, cv::CMP_EQ);
+  auto two = readMask(greyFile, labelsFrom("2"));
+  ASSERT_TRUE(two.ok()) << two.message();
+  EXPECT_TRUE(samePixels(two.value(), expected));
+  cv::compare(grey, 0, expected, cv::CMP_NE);
+  EXPECT_TRUE(samePixels(readMask(greyFile, labelsFrom("1, 2")).value(), expected));
+  EXPECT_TRUE(samePixels(readMask(greyFile, labelsFrom("any")).value(), expected));
+  EXPECT_TRUE(samePixels(readMask(greyFile, labelsFrom("#020202")).value(), two.value()));  // a grey colour
+  EXPECT_EQ(cv::countNonZero(readMask(greyFile, labelsFrom("9")).value()), 0);
+  EXPECT_EQ(readMask(greyFile, labelsFrom("#ff0000")).message(),
+            "mask '" + greyFile + "' is a grey image: name its labels as values (its largest: 1 (800 px), 2 (400 px))");
+
+  // A soft-edged 0/255 mask (a blurred brush) is one label with its edges, not a label image.
+  cv::Mat soft(120, 160, CV_8UC1, cv::Scalar(0));
+  cv::circle(soft, {80, 60}, 40, 255, cv::FILLED);
+  cv::GaussianBlur(soft, soft, {0, 0}, 2.0);
+  const std::string softFile = (dir / "soft.png").string();
+  ASSERT_TRUE(cv::imwrite(softFile, soft));
+  auto softMask = readMask(softFile);
+  ASSERT_TRUE(softMask.ok()) << softMask.message();
+  cv::compare(soft, 0, expected, cv::CMP_NE);
+  EXPECT_TRUE(samePixels(softMask.value(), expected));
+  // Nor is a 0/255 mask halved with area interpolation (edge values 64, 128, 191), nor an
+  // image of many instance ids, whose union is the class.
+  cv::Mat sharp(240, 320, CV_8UC1, cv::Scalar(0)), halved;
+  cv::circle(sharp, {150, 110}, 70, 255, cv::FILLED);
+  cv::rectangle(sharp, {10, 10}, {60, 200}, 255, cv::FILLED);
+  cv::resize(sharp, halved, {}, 0.5, 0.5, cv::INTER_AREA);
+  const std::string halvedFile = (dir / "halved.png").string();
+  ASSERT_TRUE(cv::imwrite(halvedFile, halved));
+  auto halvedMask = readMask(halvedFile);
+  ASSERT_TRUE(halvedMask.ok()) << halvedMask.message();
+  cv::compare(halved, 0, expected, cv::CMP_NE);
+  EXPECT_TRUE(samePixels(halvedMask.value(), expected));
+  cv::Mat ids(100, 100, CV_16UC1, cv::Scalar(0));
+  for (int i = 0; i < 100; ++i) ids(cv::Rect(10 * (i % 10), 10 * (i / 10), 8, 8)).setTo(i + 1);
+  const std::string idsFile = (dir / "ids.png").string();
+  ASSERT_TRUE(cv::imwrite(idsFile, ids));
+  auto idsMask = readMask(idsFile);
+  ASSERT_TRUE(idsMask.ok()) << idsMask.message();
+  EXPECT_EQ(cv::countNonZero(idsMask.value()), 100 * 64);
+
+  // 16-bit values.
+  cv::Mat deep(30, 30, CV_16UC1, cv::Scalar(0));
+  deep(cv::Rect(0, 0, 10, 30)).setTo(1000);
+  deep(cv::Rect(10, 0, 10, 30)).setTo(2000);
+  const std::string deepFile = (dir / "deep.png").string();
+  ASSERT_TRUE(cv::imwrite(deepFile, deep));
+  EXPECT_FALSE(readMask(deepFile).ok());
+  cv::compare(deep, 2000, expected, cv::CMP_EQ);
+  EXPECT_TRUE(samePixels(readMask(deepFile, labelsFrom("2000")).value(), expected));
+
+  // A colour label image (CVAT's segmentation masks): chosen by colour; a transparent pixel
+  // of that colour stays background.
+  cv::Mat colour(40, 60, CV_8UC4, cv::Scalar(0, 0, 0, 255));
+  colour(cv::Rect(0, 0, 30, 40)).setTo(cv::Scalar(83, 50, 250, 255));   // #fa3253 (BGRA)
+  colour(cv::Rect(30, 0, 30, 40)).setTo(cv::Scalar(255, 221, 51, 255)); // #33ddff
+  colour(cv::Rect(0, 0, 5, 5)).setTo(cv::Scalar(83, 50, 250, 0));
+  const std::string colourFile = (dir / "colour.png").string();
+  ASSERT_TRUE(cv::imwrite(colourFile, colour));
+  EXPECT_EQ(readMask(colourFile).message(),
+            "mask '" + colourFile + "' holds several labels: #33ddff (1200 px), #fa3253 (1175 px): choose the "
+                                    "class's labels ('1', '1,2' or '#rrggbb'), or 'any' to take every non-zero pixel");
+  auto red = readMask(colourFile, labelsFrom("#FA3253"));
+  ASSERT_TRUE(red.ok()) << red.message();
+  expected = cv::Mat::zeros(40, 60, CV_8UC1);
+  expected(cv::Rect(0, 0, 30, 40)).setTo(255);
+  expected(cv::Rect(0, 0, 5, 5)).setTo(0);
+  EXPECT_TRUE(samePixels(red.value(), expected));
+  EXPECT_EQ(readMask(colourFile, labelsFrom("1")).message(),
+            "mask '" + colourFile + "' is a colour image: name its labels as colours (its largest: #33ddff (1200 px), "
+                                    "#fa3253 (1175 px))");
+
+  // A Pascal VOC palette PNG: index 15 (person) and 255 (the void band around it).
+  cv::Mat indices(40, 60, CV_8UC1, cv::Scalar(0));
+  cv::rectangle(indices, {10, 10}, {40, 30}, 255, 3);
+  indices(cv::Rect(12, 12, 27, 17)).setTo(15);
+  std::vector<cv::Vec3b> palette(256, cv::Vec3b(0, 0, 0));
+  for (int i = 1; i < 256; ++i) palette[i] = cv::Vec3b(std::uint8_t(i), std::uint8_t(3 * i), std::uint8_t(7 * i));
+  palette[15] = cv::Vec3b(192, 128, 128);
+  palette[255] = cv::Vec3b(224, 224, 192);
+  const std::string vocFile = (dir / "voc.png").string();
+  writePalettePng(vocFile, indices, palette);
+  auto voc = readMask(vocFile);
+  ASSERT_FALSE(voc.ok());
+  EXPECT_NE(voc.message().find("15 (#c08080) (459 px)"), std::string::npos) << voc.message();
+  EXPECT_NE(voc.message().find("255 (#e0e0c0)"), std::string::npos) << voc.message();
+  auto person = readMask(vocFile, labelsFrom("15"));
+  ASSERT_TRUE(person.ok()) << person.message();
+  cv::compare(indices, 15, expected, cv::CMP_EQ);
+  EXPECT_TRUE(samePixels(person.value(), expected));
+  EXPECT_EQ(readMask(vocFile, labelsFrom("300")).message(),
+            "mask '" + vocFile + "' has no palette index 300 (its palette has 256 entries)");
+  palette[16] = palette[15];
+  writePalettePng(vocFile, indices, palette);
+  EXPECT_EQ(readMask(vocFile, labelsFrom("15")).message(),
+            "mask '" + vocFile + "': palette indices 15 and 16 have one colour (#c08080), so their pixels cannot "
+                                 "be told apart");
+
+  // Values and colours need a lossless file.
+  const std::string jpegFile = (dir / "grey.jpg").string();
+  ASSERT_TRUE(cv::imwrite(jpegFile, grey * 100));
+  EXPECT_NE(readMask(jpegFile, labelsFrom("100")).message().find("is a JPEG"), std::string::npos);
+  EXPECT_TRUE(readMask(jpegFile).ok());
+  fs::remove_all(dir);
+}
+
+TEST(Files, MaskValuesParse) {
+  EXPECT_EQ(labelsFrom("").kind, MaskValues::Kind::Auto);
+  EXPECT_EQ(labelsFrom(" Auto ").kind, MaskValues::Kind::Auto);
+  EXPECT_EQ(labelsFrom("any").kind, MaskValues::Kind::AnyNonZero);
+  EXPECT_EQ(maskValuesText(labelsFrom("1, 2,65535")), "1,2,65535");
+  EXPECT_EQ(maskValuesText(labelsFrom("#FA3253,#00ff00")), "#fa3253,#00ff00");
+  EXPECT_EQ(parseMaskValues("#12").message(), "label '#12' is not a colour #rrggbb");
+  EXPECT_EQ(parseMaskValues("1,,2").message(), "labels '1,,2' have an empty item (write '1,2' or '#800000,#00ff00')");
+  EXPECT_EQ(parseMaskValues("65536").message(), "label '65536' is neither a value in [0, 65535] nor a colour #rrggbb");
+  EXPECT_EQ(parseMaskValues("-1").message(), "label '-1' is neither a value in [0, 65535] nor a colour #rrggbb");
+  EXPECT_EQ(parseMaskValues("1,#ff0000").message(), "labels '1,#ff0000' mix values and colours: a file holds one or the other");
+}
+
 TEST(Files, Errors) {
   const fs::path dir = tempDir("errors");
   const std::string bad = (dir / "b.png").string();

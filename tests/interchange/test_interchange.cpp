@@ -334,6 +334,45 @@ TEST_F(Interchange, ImportMasksMatchesByStem) {
   EXPECT_EQ(revisionCount(*p), before);
 }
 
+// A folder of label images (one class per value, as ilastik, CVAT and Pascal VOC export):
+// refused as a whole until the class's labels are chosen, then those pixels only; masks with
+// none of them are labelled empty and counted, and a choice no mask holds is an error.
+TEST_F(Interchange, ImportMasksOfLabelImagesByTheirLabels) {
+  auto p = newProject("a");
+  std::mt19937 rng(5);
+  for (const char* name : {"a", "b", "c"}) ASSERT_TRUE(p->addImage(name, randomImage(rng, {32, 24})).ok());
+  const fs::path dir = m_dir / "labels";
+  fs::create_directories(dir);
+  cv::Mat a(24, 32, CV_8UC1, cv::Scalar(0)), b = a.clone(), c = a.clone();
+  a(cv::Rect(0, 0, 16, 24)).setTo(1);
+  a(cv::Rect(16, 0, 10, 24)).setTo(2);
+  b(cv::Rect(4, 4, 12, 12)).setTo(2);
+  c(cv::Rect(4, 4, 12, 12)).setTo(1);
+  cv::imwrite((dir / "a.png").string(), a);
+  cv::imwrite((dir / "b.png").string(), b);
+  cv::imwrite((dir / "c.png").string(), c);
+  const int before = revisionCount(*p);
+  auto refused = ix::importMasks(*p, dir, "cup");
+  EXPECT_NE(refused.message().find("a.png' holds several labels: 1 (384 px), 2 (240 px)"), std::string::npos)
+      << refused.message();
+  EXPECT_EQ(revisionCount(*p), before);
+  auto r = ix::importMasks(*p, dir, "cup", {}, handeye::imaging::parseMaskValues("2").value());
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 3);
+  EXPECT_EQ(r.value().warnings,
+            (std::vector<std::string>{"1 mask(s) hold none of the labels '2': their images are labelled as holding no 'cup'"}));
+  cv::Mat expected;
+  cv::compare(a, 2, expected, cv::CMP_EQ);
+  EXPECT_TRUE(same(maskOf(*p, "a", "cup"), expected));
+  cv::compare(b, 2, expected, cv::CMP_EQ);
+  EXPECT_TRUE(same(maskOf(*p, "b", "cup"), expected));
+  EXPECT_EQ(cv::countNonZero(maskOf(*p, "c", "cup")), 0);
+  const int after = revisionCount(*p);
+  EXPECT_EQ(ix::importMasks(*p, dir, "cup", {}, handeye::imaging::parseMaskValues("7").value()).message(),
+            "none of the 3 masks in '" + dir.string() + "' holds the labels '7': nothing was imported");
+  EXPECT_EQ(revisionCount(*p), after);
+}
+
 TEST_F(Interchange, ImportMasksSizeMismatchWritesNothing) {
   auto p = newProject("a");
   std::mt19937 rng(4);

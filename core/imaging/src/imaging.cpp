@@ -1,5 +1,7 @@
 #include <handeye/imaging/imaging.h>
 
+#include "files.h"
+
 #include <cgpruntime.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -500,7 +502,7 @@ Result<cv::Mat> rasterisePolygons(cv::Size size, const std::vector<std::vector<d
 
 // ---- files -------------------------------------------------------------------------------------
 
-namespace {
+namespace detail {
 
 Result<cv::Mat> readAny(const std::string& path, const char* what, int flags) {
   std::error_code ec;
@@ -523,7 +525,7 @@ Result<cv::Mat> readAny(const std::string& path, const char* what, int flags) {
   return m;
 }
 
-}  // namespace
+}  // namespace detail
 
 const std::vector<std::string>& imageExtensions() {
   static const std::vector<std::string> kExtensions = {"png", "jpg", "jpeg", "bmp", "tif",
@@ -550,7 +552,7 @@ Result<cv::Mat> readImage(const std::string& path) {
   // while every other tool, and the exported filters (IMREAD_COLOR), show it upright. Any depth
   // and any colour keep 16-bit and grey files as they are; an alpha channel is dropped, as
   // cgprt::toEightBit does.
-  HANDEYE_TRY(raw, readAny(path, "image", cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR));
+  HANDEYE_TRY(raw, detail::readAny(path, "image", cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR));
   try {
     return cgprt::toEightBit(raw.value());
   } catch (const cv::Exception& e) {
@@ -579,29 +581,6 @@ cv::Mat maskFromPixels(const cv::Mat& decoded, double cut) {
     cv::bitwise_and(out, opaque, out);
   }
   return out;
-}
-
-Result<cv::Mat> readMask(const std::string& path) {
-  HANDEYE_TRY(raw, readAny(path, "mask", cv::IMREAD_UNCHANGED));  // keeps the alpha channel
-  try {
-    const cv::Mat& m = raw.value();
-    // JPEG rings around every edge: "any non-zero" would grow each object by its artefacts
-    // (11 % more pixels on a 70x60 ellipse at quality 90). Such masks are cut at about half
-    // their brightest colour value (above 127 in 0/255 masks; a 0/1 label image saved as JPEG
-    // keeps its ones).
-    std::string ext = std::filesystem::path(path).extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    const bool lossy = ext == ".jpg" || ext == ".jpeg" || ext == ".jpe" || ext == ".jfif";
-    double cut = 0.0;
-    if (lossy) {
-      double brightest = 0.0;
-      cv::minMaxLoc(m.reshape(1), nullptr, &brightest);  // JPEG has no alpha channel
-      cut = std::max(0.0, (brightest - 1.0) / 2.0);     // 255: above 127; 1 or 2: above 0
-    }
-    return maskFromPixels(m, cut);
-  } catch (const cv::Exception& e) {
-    return fail("mask '" + path + "' cannot be read as a mask: " + e.what());
-  }
 }
 
 Result<void> writePng(const std::string& path, const cv::Mat& image) {

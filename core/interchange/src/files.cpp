@@ -129,7 +129,8 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
 }
 
 Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
-                               const std::string& className, Progress onImported) {
+                               const std::string& className, Progress onImported,
+                               const imaging::MaskValues& values) {
   if (className.empty()) return fail("a class name is needed to import masks");
   HANDEYE_TRY(files, listImageFiles(dir));
   HANDEYE_TRY(known, detail::imagesByName(project));
@@ -141,6 +142,7 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
   static const char* kSuffixes[] = {"_mask", "-mask", ".mask", "_masks", "_label", "-label", "_labels",
                                     "_gt", "-gt", "_seg", "-seg", "_segmentation"};
   std::map<std::string, int> bySuffix;
+  int empty = 0;  // masks with no foreground pixel
   for (const fs::path& file : files.value()) {
     std::string stem = file.stem().string();
     auto image = known.value().find(stem);
@@ -162,8 +164,9 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
     if (!seen.insert(stem).second) {
       return fail("folder " + quoted(dir) + " has two masks for image '" + stem + "'");
     }
-    auto mask = imaging::readMask(file.string());
+    auto mask = imaging::readMask(file.string(), values);
     if (!mask) return mask.error();
+    if (cv::countNonZero(mask.value()) == 0) ++empty;
     const auto& info = image->second;
     if (mask.value().cols != info.width || mask.value().rows != info.height) {
       return fail("mask " + quoted(file) + " is " + sizeText(mask.value().cols, mask.value().rows) +
@@ -176,6 +179,17 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
                 " is named like a project image (masks are matched by file stem, as '" +
                 files.value().front().filename().string() + "' would be to an image '" +
                 files.value().front().stem().string() + "')");
+  }
+  const bool chosen = values.kind == imaging::MaskValues::Kind::Values ||
+                      values.kind == imaging::MaskValues::Kind::Colors;
+  if (chosen && empty == static_cast<int>(pending.size())) {
+    return fail("none of the " + std::to_string(pending.size()) + " masks in " + quoted(dir) +
+                " holds the labels '" + imaging::maskValuesText(values) + "': nothing was imported");
+  }
+  if (chosen && empty > 0) {
+    report.warnings.push_back(std::to_string(empty) + " mask(s) hold none of the labels '" +
+                              imaging::maskValuesText(values) + "': their images are labelled as holding no '" +
+                              className + "'");
   }
   for (const auto& [suffix, count] : bySuffix) {
     report.warnings.push_back(std::to_string(count) + " mask(s) matched their image without the suffix '" +

@@ -123,10 +123,41 @@ bool isImageExtension(std::string extension);
 /// upright by its EXIF orientation as other tools and imread(IMREAD_COLOR) show it.
 /// "image 'a.png' does not decode" / "image 'a.png' is 0x0".
 Result<cv::Mat> readImage(const std::string& path);
-/// Reads a mask file as CV_8UC1 (any non-zero = foreground, colour files: any channel non-zero;
-/// JPEG files, whose compression rings around edges, any channel above half the brightest; a
-/// transparent pixel is background).
-Result<cv::Mat> readMask(const std::string& path);
+/// Which pixels of a mask file are the class: the labels of a label image (one file per image
+/// whose pixel values or colours say the class, as ilastik's, CVAT's, Pascal VOC's and
+/// labelme2voc's exports are), or every non-zero pixel of a 0/non-zero mask.
+struct MaskValues {
+  enum class Kind {
+    Auto,        ///< 0/non-zero masks; a lossless file that holds several labels is refused
+    AnyNonZero,  ///< every non-zero pixel, whatever its value
+    Values,      ///< grey values, or palette indices in a palette PNG
+    Colors,      ///< colours (RGB)
+  };
+  Kind kind = Kind::Auto;
+  std::vector<int> values;                         ///< Kind::Values
+  std::vector<std::array<std::uint8_t, 3>> colors; ///< Kind::Colors, as R, G, B
+};
+/// Parses "" or "auto", "any", values "1" / "1,2" (0 to 65535), or colours "#800000" /
+/// "#800000,#00ff00" (values and colours cannot be mixed); the error names what is wrong.
+Result<MaskValues> parseMaskValues(const std::string& text);
+/// The text parseMaskValues reads back: "auto", "any", "1,2", "#800000,#00ff00".
+std::string maskValuesText(const MaskValues& values);
+
+/// Reads a mask file as CV_8UC1 0/255; a transparent pixel is background. Which pixels are
+/// foreground follows `values`:
+/// - Auto: any non-zero pixel (colour files: any channel non-zero; JPEG files, whose
+///   compression rings around edges, any channel above half the brightest). A lossless file
+///   with two or more non-zero labels (values or colours), each on at least 16 pixels and 1 %
+///   of its non-zero pixels, is refused naming its largest labels ("mask 'a.png' holds several
+///   labels: 1 (5120 px), 2 (3004 px) ..."): taken together they would merge classes, or, in an
+///   ilastik export without zeros, label every pixel.
+/// - AnyNonZero: any non-zero pixel (JPEG: above half the brightest).
+/// - Values: pixels of one of the values (grey files, or colour files whose pixels are all
+///   grey), or of one of the palette indices of a palette PNG.
+/// - Colors: pixels of exactly one of the colours (8-bit colour files; grey files match grey
+///   colours).
+/// Values and colours need a lossless file: a JPEG is refused for them.
+Result<cv::Mat> readMask(const std::string& path, const MaskValues& values = {});
 /// A decoded mask image (1 to 4 channels, any depth) as CV_8UC1 0/255: foreground where any
 /// colour channel is above `cut` (0: any non-zero, negative values too), background where a
 /// 4th (alpha) channel is 0.

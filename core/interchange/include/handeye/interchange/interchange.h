@@ -14,6 +14,7 @@
 // vertices lie on the crack boundary, which pycocotools and handeye fill to the same pixels).
 
 #include <handeye/common/result.h>
+#include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
 
 #include <filesystem>
@@ -61,12 +62,17 @@ struct MaskImport {
 };
 
 /// Imports mask files of `dir` as the class `className` (created if missing): a mask belongs
-/// to the image with the same file stem; any non-zero pixel is foreground. Every mask is
+/// to the image with the same file stem (or that stem plus a dataset suffix such as _mask).
+/// `values` says which pixels are the class (imaging::readMask): by default any non-zero pixel
+/// of a 0/non-zero mask, with a label image refused until its labels are chosen. Every mask is
 /// checked first ("mask 'm/img_004.png' is 640x480 but its image 'img_004' is 320x240",
-/// "does not decode"); on error nothing is written. Masks are saved in one transaction with
-/// note "import"; masks without an image are listed in `skipped`.
+/// "does not decode", "holds several labels"); on error nothing is written. With chosen
+/// labels, masks that hold none of them are imported empty (a warning counts them), and a
+/// folder where no mask holds them is an error. Masks are saved in one transaction with note
+/// "import"; masks without an image are listed in `skipped`.
 Result<MaskImport> importMasks(project::Project& project, const std::filesystem::path& dir,
-                               const std::string& className, Progress onImported = {});
+                               const std::string& className, Progress onImported = {},
+                               const imaging::MaskValues& values = {});
 
 /// Writes the latest mask of each image as `dir/<class>/<image>.png` (0/255), for one class or
 /// all classes when `className` is empty. Returns the number of files written. Fails for an
