@@ -366,10 +366,9 @@ void MainWindow::importDialog(ImportKind kind) {
       if (!ok || className.trimmed().isEmpty()) return;
       labels = QInputDialog::getText(
           this, tr("Import masks"),
-          tr("Which pixels are '%1'?\nEmpty: every non-zero pixel of 0/non-zero masks.\nLabel images "
-             "(ilastik, CVAT, Pascal VOC): the class's values (1 or 1,2), palette indices or colours "
-             "(#fa3253); any: every non-zero pixel.")
-              .arg(className.trimmed()),
+          tr("Which pixels are '%1'?\nEmpty for 0/non-zero masks. For label images (ilastik, CVAT, "
+             "Pascal VOC):\n%2")
+              .arg(className.trimmed(), QString::fromLatin1(imaging::maskValuesHelp())),
           QLineEdit::Normal, {}, &ok);
       if (!ok) return;
       break;

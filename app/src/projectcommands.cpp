@@ -260,8 +260,8 @@ int projectImportMasks(const QStringList& args, api::CommandIO& io) {
   p.addPositionalArgument("DIR", "folder of mask images");
   const QCommandLineOption classOpt("class", "label class (default: hand)", "NAME", "hand");
   const QCommandLineOption valuesOpt("values",
-                                     "which pixels are the class: grey values or palette indices (1 or 1,2), "
-                                     "colours (#fa3253 or #fa3253,#33ddff), or any (every non-zero pixel)",
+                                     QStringLiteral("which pixels of a label image are the class: ") +
+                                         QString::fromLatin1(imaging::maskValuesHelp()),
                                      "LABELS");
   p.addOptions({classOpt, valuesOpt});
   if (int rc = parseCommandLine(p, "project import-masks PROJECT DIR [--class NAME] [--values LABELS]", args, io, 2, 2);

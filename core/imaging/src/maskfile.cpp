@@ -225,6 +225,11 @@ Result<MaskValues> parseMaskValues(const std::string& text) {
   return out;
 }
 
+const char* maskValuesHelp() {
+  return "grey values or palette indices (1 or 1,2), colours (#fa3253 or #fa3253,#33ddff), or any (every "
+         "non-zero pixel)";
+}
+
 std::string maskValuesText(const MaskValues& values) {
   switch (values.kind) {
     case MaskValues::Kind::Auto: return "auto";

@@ -28,9 +28,11 @@ Result<ImportSummary> importLabelmeFile(project::Project& p, project::Id cls, co
   return summary(interchange::importLabelme(p, path, name.value()));
 }
 
-Result<ImportSummary> importMaskFolder(project::Project& p, project::Id cls, const std::string& dir) {
+Result<ImportSummary> importMaskFolder(project::Project& p, project::Id cls, const std::string& dir,
+                                       const std::string& labels) {
+  HANDEYE_TRY(values, imaging::parseMaskValues(labels));
   HANDEYE_TRY(name, className(p, cls));
-  return summary(interchange::importMasks(p, dir, name.value()));
+  return summary(interchange::importMasks(p, dir, name.value(), {}, values.value()));
 }
 
 Result<ImportSummary> importCocoFile(project::Project& p, project::Id cls, const std::string& path) {
@@ -59,7 +61,7 @@ Error missing(const char* what) {
 Result<ImportSummary> importLabelmeFile(project::Project&, project::Id, const std::string&) {
   return missing("labelme import");
 }
-Result<ImportSummary> importMaskFolder(project::Project&, project::Id, const std::string&) {
+Result<ImportSummary> importMaskFolder(project::Project&, project::Id, const std::string&, const std::string&) {
   return missing("PNG mask import");
 }
 Result<ImportSummary> importCocoFile(project::Project&, project::Id, const std::string&) {

@@ -22,7 +22,9 @@ struct ImportSummary {
 /// unknown image fail and save nothing.
 Result<ImportSummary> importLabelmeFile(project::Project& p, project::Id cls, const std::string& path);
 /// Imports a folder of PNG masks matched to images by file stem; wrong sizes fail, nothing saved.
-Result<ImportSummary> importMaskFolder(project::Project& p, project::Id cls, const std::string& dir);
+/// `labels`: which pixels are the class (imaging::parseMaskValues; empty: 0/non-zero masks).
+Result<ImportSummary> importMaskFolder(project::Project& p, project::Id cls, const std::string& dir,
+                                       const std::string& labels = {});
 /// Imports COCO JSON annotations (polygons or RLE) into `cls`.
 Result<ImportSummary> importCocoFile(project::Project& p, project::Id cls, const std::string& path);
 /// Writes the latest mask of every image of `cls` as <image>.png into `dir`.

@@ -408,10 +408,10 @@ Result<int> withClass(project::Project* p, project::Id cls) {
 }
 }  // namespace
 
-Result<ImportSummary> LabelSession::importMaskFolder(const QString& dir) {
+Result<ImportSummary> LabelSession::importMaskFolder(const QString& dir, const QString& labels) {
   HANDEYE_TRY(ok, withClass(m_project.get(), m_classId));
   HANDEYE_TRY(flushed, flush());
-  HANDEYE_TRY(n, labeler::importMaskFolder(*m_project, m_classId, dir.toStdString()));
+  HANDEYE_TRY(n, labeler::importMaskFolder(*m_project, m_classId, dir.toStdString(), labels.toStdString()));
   HANDEYE_TRY(reloaded, reload());
   HANDEYE_TRY(loaded, loadCurrent());
   emit currentChanged();

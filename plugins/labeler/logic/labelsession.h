@@ -146,8 +146,9 @@ class LabelSession : public QObject {
   const cv::Mat& prediction() const { return m_prediction; }
 
   // ---- import / export (core/interchange) ----
-  /// Imports a folder of PNG masks (matched to images by name) into the current class.
-  Result<ImportSummary> importMaskFolder(const QString& dir);
+  /// Imports a folder of PNG masks (matched to images by name) into the current class;
+  /// `labels` as `project import-masks --values` reads them (empty: 0/non-zero masks).
+  Result<ImportSummary> importMaskFolder(const QString& dir, const QString& labels = {});
   /// Imports a labelme JSON file (polygons) as a mask of the image it names, current class.
   Result<ImportSummary> importLabelme(const QString& file);
   /// Imports COCO JSON annotations of the current class.

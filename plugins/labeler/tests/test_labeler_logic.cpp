@@ -749,6 +749,24 @@ TEST_F(SessionTest, MaskFolderOfTheWrongSizeSavesNothing) {
   EXPECT_EQ(m_session.images()[0].revisions, 1);
 }
 
+TEST_F(SessionTest, MaskFolderOfLabelImagesImportsTheChosenLabels) {
+  QTemporaryDir masks;
+  cv::Mat labels(120, 160, CV_8UC1, cv::Scalar(1));
+  labels(cv::Rect(0, 0, 40, 120)).setTo(2);
+  ASSERT_TRUE(cv::imwrite(masks.filePath("img_0.png").toStdString(), labels));
+  auto refused = m_session.importMaskFolder(masks.path());
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("holds several labels: 1 (14400 px), 2 (4800 px)"), std::string::npos)
+      << refused.message();
+  EXPECT_EQ(m_session.maskCountOfClass(m_session.currentClassId()).value(), 0);
+  EXPECT_FALSE(m_session.importMaskFolder(masks.path(), "1;2").ok());
+  auto ok = m_session.importMaskFolder(masks.path(), "2");
+  ASSERT_TRUE(ok.ok()) << ok.message();
+  EXPECT_EQ(ok->imported, 1);
+  EXPECT_EQ(cv::countNonZero(m_session.mask()), 40 * 120);
+  EXPECT_EQ(cv::countNonZero(m_session.mask()(cv::Rect(0, 0, 40, 120))), 40 * 120);
+}
+
 TEST_F(SessionTest, ExportThenImportCocoRoundTrips) {
   paintSegment(m_session.mask(), {40, 40}, {90, 70}, 9, false);
   const cv::Mat painted = m_session.mask().clone();

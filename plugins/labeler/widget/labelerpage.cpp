@@ -3,6 +3,8 @@
 #include "maskcommand.h"
 #include "shortcuts.h"
 
+#include <handeye/imaging/imaging.h>
+
 #include <QAction>
 #include <QActionGroup>
 #include <QCheckBox>
@@ -877,13 +879,23 @@ void LabelerPage::importMasks(int kind) {
     path = QFileDialog::getOpenFileName(this, kind == 1 ? tr("Import COCO JSON") : tr("Import labelme JSON"),
                                         QString(), tr("JSON (*.json)"));
   if (path.isEmpty()) return;
-  (void)importFrom(kind, path);
+  QString labels;
+  if (kind == 0) {
+    bool ok = false;
+    labels = QInputDialog::getText(this, tr("Import PNG mask folder"),
+                                   tr("Which pixels are the class?\nEmpty for 0/non-zero masks. For label images "
+                                      "(ilastik, CVAT, Pascal VOC):\n%1")
+                                       .arg(QString::fromLatin1(imaging::maskValuesHelp())),
+                                   QLineEdit::Normal, {}, &ok);
+    if (!ok) return;
+  }
+  (void)importFrom(kind, path, labels);
 }
 
-Result<ImportSummary> LabelerPage::importFrom(int kind, const QString& path) {
+Result<ImportSummary> LabelerPage::importFrom(int kind, const QString& path, const QString& labels) {
   auto saved = saveNow();
   if (!saved) return saved.error();
-  Result<ImportSummary> r = kind == 0   ? m_session->importMaskFolder(path)
+  Result<ImportSummary> r = kind == 0   ? m_session->importMaskFolder(path, labels)
                             : kind == 1 ? m_session->importCoco(path)
                                         : m_session->importLabelme(path);
   if (!r) {

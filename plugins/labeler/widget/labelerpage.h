@@ -54,7 +54,7 @@ class LabelerPage : public QWidget {
   Result<void> acceptPrediction();
   /// Imports masks into the current class: kind 0 = PNG folder, 1 = COCO JSON, 2 = labelme
   /// JSON. Errors are shown in the error box and nothing is saved.
-  Result<ImportSummary> importFrom(int kind, const QString& path);
+  Result<ImportSummary> importFrom(int kind, const QString& path, const QString& labels = {});
   /// Moves to the previous / next image shown by the list filter (saving first).
   void stepImage(int delta);
   /// Moves to the next image without a mask of the current class (wrapping); false when none.

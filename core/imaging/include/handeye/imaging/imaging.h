@@ -140,6 +140,8 @@ struct MaskValues {
 /// Parses "" or "auto", "any", values "1" / "1,2" (0 to 65535), or colours "#800000" /
 /// "#800000,#00ff00" (values and colours cannot be mixed); the error names what is wrong.
 Result<MaskValues> parseMaskValues(const std::string& text);
+/// One line on what parseMaskValues reads, for the CLI's option and the import dialogs.
+const char* maskValuesHelp();
 /// The text parseMaskValues reads back: "auto", "any", "1,2", "#800000,#00ff00".
 std::string maskValuesText(const MaskValues& values);
 
