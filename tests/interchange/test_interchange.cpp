@@ -373,6 +373,51 @@ TEST_F(Interchange, ImportMasksOfLabelImagesByTheirLabels) {
   EXPECT_EQ(revisionCount(*p), after);
 }
 
+// CVAT's "Segmentation mask" export (labelmap.txt beside SegmentationClass/, colours) and
+// labelme2voc's (class_names.txt, values): the class's labels are taken from the label map.
+TEST_F(Interchange, ImportMasksTakesTheLabelsTheExportsLabelMapNames) {
+  auto p = newProject("a");
+  std::mt19937 rng(6);
+  ASSERT_TRUE(p->addImage("frame_000000", randomImage(rng, {32, 24})).ok());
+  const fs::path cvat = m_dir / "cvat";
+  fs::create_directories(cvat / "SegmentationClass");
+  writeText(cvat / "labelmap.txt", "# label:color_rgb:parts:actions\r\nbackground:0,0,0::\r\ncup:51,221,255::\r\n"
+                                   "hand:250,50,83::\r\n");
+  cv::Mat colours(24, 32, CV_8UC3, cv::Scalar(0, 0, 0));
+  colours(cv::Rect(0, 0, 10, 24)).setTo(cv::Scalar(83, 50, 250));   // hand (BGR)
+  colours(cv::Rect(10, 0, 12, 24)).setTo(cv::Scalar(255, 221, 51));  // cup
+  cv::imwrite((cvat / "SegmentationClass" / "frame_000000.png").string(), colours);
+  auto r = ix::importMasks(*p, cvat / "SegmentationClass/", "Hand");
+  ASSERT_TRUE(r.ok()) << r.message();
+  ASSERT_EQ(r.value().warnings.size(), 1u);
+  EXPECT_EQ(r.value().warnings[0],
+            "the labels of 'Hand' are #fa3253, as '" + (cvat / "labelmap.txt").string() + "' names them");
+  cv::Mat expected = cv::Mat::zeros(24, 32, CV_8UC1);
+  expected(cv::Rect(0, 0, 10, 24)).setTo(255);
+  EXPECT_TRUE(same(maskOf(*p, "frame_000000", "Hand"), expected));
+  // A class the label map does not name: the file is refused as a label image.
+  EXPECT_NE(ix::importMasks(*p, cvat / "SegmentationClass", "lid").message().find("holds several labels"),
+            std::string::npos);
+
+  const fs::path voc = m_dir / "voc";
+  fs::create_directories(voc / "SegmentationClassPNG");
+  writeText(voc / "class_names.txt", "_background_\nhand\ncup\n");
+  cv::Mat indices(24, 32, CV_8UC1, cv::Scalar(0));
+  indices(cv::Rect(0, 0, 10, 24)).setTo(1);
+  indices(cv::Rect(10, 0, 12, 24)).setTo(2);
+  cv::imwrite((voc / "SegmentationClassPNG" / "frame_000000.png").string(), indices);
+  r = ix::importMasks(*p, voc / "SegmentationClassPNG", "cup");
+  ASSERT_TRUE(r.ok()) << r.message();
+  cv::compare(indices, 2, expected, cv::CMP_EQ);
+  EXPECT_TRUE(same(maskOf(*p, "frame_000000", "cup"), expected));
+  // Labels given by hand win over the label map.
+  r = ix::importMasks(*p, voc / "SegmentationClassPNG", "cup", {}, handeye::imaging::parseMaskValues("1").value());
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_TRUE(r.value().warnings.empty());
+  cv::compare(indices, 1, expected, cv::CMP_EQ);
+  EXPECT_TRUE(same(maskOf(*p, "frame_000000", "cup"), expected));
+}
+
 TEST_F(Interchange, ImportMasksSizeMismatchWritesNothing) {
   auto p = newProject("a");
   std::mt19937 rng(4);

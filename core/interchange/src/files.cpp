@@ -15,6 +15,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace fs = std::filesystem;
@@ -32,6 +33,55 @@ std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
+}
+
+// The labels of `className` named by the label map an export put beside its mask folder (or
+// one folder up): CVAT's labelmap.txt ("hand:250,50,83::", colours) or labelme2voc's
+// class_names.txt (one name per line, the line's index is the value). Names compare without
+// case. Sets `source` to the file used.
+std::optional<imaging::MaskValues> labelsFromLabelMap(const fs::path& dir, const std::string& className,
+                                                      fs::path& source) {
+  std::error_code ec;
+  fs::path here = fs::absolute(dir, ec).lexically_normal();
+  if (!here.has_filename()) here = here.parent_path();  // "masks/"
+  for (const fs::path& folder : {here, here.parent_path()}) {
+    if (folder.empty()) continue;
+    const fs::path labelmap = folder / "labelmap.txt";
+    if (fs::is_regular_file(labelmap, ec)) {
+      std::ifstream in(labelmap);
+      std::string line;
+      while (std::getline(in, line)) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (line.empty() || line[0] == '#') continue;
+        const auto colon = line.find(':');
+        if (colon == std::string::npos || lower(line.substr(0, colon)) != lower(className)) continue;
+        int r = -1, g = -1, b = -1;
+        if (std::sscanf(line.c_str() + colon + 1, "%d,%d,%d", &r, &g, &b) != 3 || r < 0 || g < 0 || b < 0 ||
+            r > 255 || g > 255 || b > 255)
+          continue;
+        imaging::MaskValues v;
+        v.kind = imaging::MaskValues::Kind::Colors;
+        v.colors.push_back({std::uint8_t(r), std::uint8_t(g), std::uint8_t(b)});
+        source = labelmap;
+        return v;
+      }
+    }
+    const fs::path names = folder / "class_names.txt";
+    if (fs::is_regular_file(names, ec)) {
+      std::ifstream in(names);
+      std::string line;
+      for (int index = 0; std::getline(in, line); ++index) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (lower(line) != lower(className)) continue;
+        imaging::MaskValues v;
+        v.kind = imaging::MaskValues::Kind::Values;
+        v.values.push_back(index);
+        source = names;
+        return v;
+      }
+    }
+  }
+  return std::nullopt;
 }
 
 // Decoded, checked image waiting to be committed.
@@ -130,11 +180,19 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
 
 Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
                                const std::string& className, Progress onImported,
-                               const imaging::MaskValues& values) {
+                               imaging::MaskValues values) {
   if (className.empty()) return fail("a class name is needed to import masks");
+  MaskImport report;
+  if (values.kind == imaging::MaskValues::Kind::Auto) {
+    fs::path source;
+    if (auto named = labelsFromLabelMap(dir, className, source)) {
+      values = *named;
+      report.warnings.push_back("the labels of '" + className + "' are " + imaging::maskValuesText(values) +
+                                ", as " + quoted(source) + " names them");
+    }
+  }
   HANDEYE_TRY(files, listImageFiles(dir));
   HANDEYE_TRY(known, detail::imagesByName(project));
-  MaskImport report;
   std::vector<detail::PendingMask> pending;
   std::set<std::string> seen;
   // Datasets often name a mask after its image plus a suffix ("img_004_mask.png", ISIC's

@@ -64,7 +64,10 @@ struct MaskImport {
 /// Imports mask files of `dir` as the class `className` (created if missing): a mask belongs
 /// to the image with the same file stem (or that stem plus a dataset suffix such as _mask).
 /// `values` says which pixels are the class (imaging::readMask): by default any non-zero pixel
-/// of a 0/non-zero mask, with a label image refused until its labels are chosen. Every mask is
+/// of a 0/non-zero mask, with a label image refused until its labels are chosen; but when the
+/// label map of an export lies in `dir` or one folder up and names the class (CVAT's
+/// labelmap.txt: its colour; labelme2voc's class_names.txt: its line's index), those labels
+/// are taken, and a warning says so. Every mask is
 /// checked first ("mask 'm/img_004.png' is 640x480 but its image 'img_004' is 320x240",
 /// "does not decode", "holds several labels"); on error nothing is written. With chosen
 /// labels, masks that hold none of them are imported empty (a warning counts them), and a
@@ -72,7 +75,7 @@ struct MaskImport {
 /// "import"; masks without an image are listed in `skipped`.
 Result<MaskImport> importMasks(project::Project& project, const std::filesystem::path& dir,
                                const std::string& className, Progress onImported = {},
-                               const imaging::MaskValues& values = {});
+                               imaging::MaskValues values = {});
 
 /// Writes the latest mask of each image as `dir/<class>/<image>.png` (0/255), for one class or
 /// all classes when `className` is empty. Returns the number of files written. Fails for an
