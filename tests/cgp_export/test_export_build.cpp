@@ -88,6 +88,9 @@ std::vector<fs::path> writeImages(const fs::path& dir) {
   paths.push_back(dir / "on_its_side.jpg");
   std::ofstream(paths.back(), std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()),
                                                       static_cast<std::streamsize>(jpeg.size()));
+  // An image stack: a multi-page TIFF, filtered page by page.
+  paths.push_back(dir / "stack.tif");
+  cv::imwritemulti(paths.back().string(), std::vector<cv::Mat>{syntheticImage({72, 56}, 26), syntheticImage({72, 56}, 27)});
   return paths;
 }
 
@@ -156,34 +159,42 @@ void buildAndCompare(const Genome& g, const ExportOptions& options, const std::s
       << readAll(work / "broken.log");
   EXPECT_TRUE(fs::exists(work / "masks_broken" / (images[0].stem().string() + ".png")));
 
+  int pages = 0;
   for (const fs::path& p : images) {
-    SCOPED_TRACE(p.filename().string());
-    // The pixels `handeye evolve apply` and the import read from this file.
-    auto read = handeye::imaging::readImage(p.string());
+    // The pixels `handeye evolve apply` and the import read from this file, page by page.
+    auto read = handeye::imaging::readImagePages(p.string());
     ASSERT_TRUE(read.ok()) << read.message();
-    const cv::Mat image = read.value();
-    if (p.stem() == "deep_16bit" || p.stem() == "unit_float") {
-      // IMREAD_COLOR (what exports read before) cuts these to 8 bits otherwise.
-      const cv::Mat plain = cv::imread(p.string(), cv::IMREAD_COLOR);
-      EXPECT_FALSE(plain.size() == image.size() && cv::norm(plain, image, cv::NORM_INF) == 0);
+    if (p.stem() == "stack") EXPECT_EQ(read.value().size(), 2u);
+    for (std::size_t page = 0; page < read.value().size(); ++page, ++pages) {
+      SCOPED_TRACE(p.filename().string() + " page " + std::to_string(page + 1));
+      const cv::Mat image = read.value()[page];
+      if (p.stem() == "deep_16bit" || p.stem() == "unit_float") {
+        // IMREAD_COLOR (what exports read before) cuts these to 8 bits otherwise.
+        const cv::Mat plain = cv::imread(p.string(), cv::IMREAD_COLOR);
+        EXPECT_FALSE(plain.size() == image.size() && cv::norm(plain, image, cv::NORM_INF) == 0);
+      }
+      const auto expected = applyFilter(g, image, options.working);
+      ASSERT_TRUE(expected) << expected.message();
+      const std::string stem = cgprt::pageName(p.stem().string(), static_cast<int>(page),
+                                               static_cast<int>(read.value().size()));
+      const cv::Mat mask = cv::imread((out / (stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+      EXPECT_TRUE(sameBytes(mask, expected->mask));
+      EXPECT_EQ(mask.size(), image.size());
+      const bool resized = expected->mask.size() != expected->maskWorking.size();
+      EXPECT_EQ(fs::exists(out / (stem + "_working.png")), resized);
+      const cv::Mat maskWorking =
+          resized ? cv::imread((out / (stem + "_working.png")).string(), cv::IMREAD_UNCHANGED) : mask;
+      EXPECT_TRUE(sameBytes(maskWorking, expected->maskWorking));
+      EXPECT_TRUE(sameBytes(readRaw(out / (stem + ".f32")), expected->output));
+      // And the plain path on the same inputs.
+      std::array<cv::Mat, 7> in;
+      cgprt::splitInputs(image, options.working.empty() ? image.size() : options.working, in);
+      EXPECT_TRUE(sameBytes(thresholdOutput(g, runFilter(g, in)), maskWorking));
     }
-    const auto expected = applyFilter(g, image, options.working);
-    ASSERT_TRUE(expected) << expected.message();
-    const std::string stem = p.stem().string();
-    const cv::Mat mask = cv::imread((out / (stem + ".png")).string(), cv::IMREAD_UNCHANGED);
-    EXPECT_TRUE(sameBytes(mask, expected->mask));
-    EXPECT_EQ(mask.size(), image.size());
-    const bool resized = expected->mask.size() != expected->maskWorking.size();
-    EXPECT_EQ(fs::exists(out / (stem + "_working.png")), resized);
-    const cv::Mat maskWorking =
-        resized ? cv::imread((out / (stem + "_working.png")).string(), cv::IMREAD_UNCHANGED) : mask;
-    EXPECT_TRUE(sameBytes(maskWorking, expected->maskWorking));
-    EXPECT_TRUE(sameBytes(readRaw(out / (stem + ".f32")), expected->output));
-    // And the plain path on the same inputs.
-    std::array<cv::Mat, 7> in;
-    cgprt::splitInputs(image, options.working.empty() ? image.size() : options.working, in);
-    EXPECT_TRUE(sameBytes(thresholdOutput(g, runFilter(g, in)), maskWorking));
   }
+  EXPECT_EQ(pages, static_cast<int>(images.size()) + 1);
+  EXPECT_TRUE(fs::exists(out / "stack_002.png"));
+  EXPECT_FALSE(fs::exists(out / "stack.png"));
 }
 
 }  // namespace

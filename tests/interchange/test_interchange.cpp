@@ -247,6 +247,64 @@ TEST_F(Interchange, ImportImagesReportsSamePixelsApart) {
   EXPECT_EQ(names, (std::vector<std::string>{"original", "new"}));  // every reported name exists
 }
 
+// An image stack (a multi-page TIFF, as napari, ilastik and ImageJ save them) imports one
+// image per page, and its mask stack one mask per page; before, only the first page came in.
+TEST_F(Interchange, ImageAndMaskStacksImportPageByPage) {
+  auto p = newProject("a");
+  std::mt19937 rng(8);
+  const fs::path dir = m_dir / "stack";
+  fs::create_directories(dir);
+  std::vector<cv::Mat> images, masks;
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat grey;
+    cv::cvtColor(randomImage(rng, {32, 24}), grey, cv::COLOR_BGR2GRAY);
+    images.push_back(grey);
+    masks.push_back(randomMask(rng, {32, 24}));
+  }
+  ASSERT_TRUE(cv::imwritemulti((dir / "scan.tif").string(), images));
+  ASSERT_EQ(cv::imcount((dir / "scan.tif").string()), 3u);
+  ASSERT_TRUE(cv::imwrite((dir / "single.png").string(), images[0] / 2));
+  std::vector<std::string> seen;
+  auto n = ix::importImages(*p, dir, Role::Train, [&](const std::string& name, int, int) { seen.push_back(name); });
+  ASSERT_TRUE(n.ok()) << n.message();
+  EXPECT_EQ(n.value(), 4);
+  EXPECT_EQ(seen, (std::vector<std::string>{"scan_001", "scan_002", "scan_003", "single"}));
+  for (int i = 0; i < 3; ++i) {
+    auto info = p->imageByName("scan_00" + std::to_string(i + 1));
+    ASSERT_TRUE(info.ok() && info.value());
+    auto stored = p->loadImage(info.value()->id);
+    ASSERT_TRUE(stored.ok());
+    cv::Mat grey = stored.value();
+    if (grey.channels() == 3) cv::cvtColor(stored.value(), grey, cv::COLOR_BGR2GRAY);
+    EXPECT_TRUE(same(grey, images[i])) << i;
+  }
+
+  const fs::path maskDir = m_dir / "stack-masks";
+  fs::create_directories(maskDir);
+  ASSERT_TRUE(cv::imwritemulti((maskDir / "scan_mask.tif").string(), masks));
+  auto r = ix::importMasks(*p, maskDir, "hand");
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 3);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(same(maskOf(*p, "scan_00" + std::to_string(i + 1), "hand"), masks[i])) << i;
+
+  // A page of the wrong size is named, and nothing is saved.
+  const int before = revisionCount(*p);
+  std::vector<cv::Mat> bad = masks;
+  bad[1] = cv::Mat::zeros(10, 10, CV_8UC1);
+  ASSERT_TRUE(cv::imwritemulti((maskDir / "scan_mask.tif").string(), bad));
+  EXPECT_EQ(ix::importMasks(*p, maskDir, "hand").message(),
+            "mask '" + (maskDir / "scan_mask.tif").string() + "' page 2 is 10x10 but its image 'scan_002' is 32x24");
+  EXPECT_EQ(revisionCount(*p), before);
+  // Pages beyond the image stack are listed as skipped.
+  std::vector<cv::Mat> longer = masks;
+  longer.push_back(masks[0]);
+  ASSERT_TRUE(cv::imwritemulti((maskDir / "scan_mask.tif").string(), longer));
+  r = ix::importMasks(*p, maskDir, "hand");
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value().imported, 3);
+  EXPECT_EQ(r.value().skipped, (std::vector<std::string>{"scan_mask.tif page 4"}));
+}
+
 TEST_F(Interchange, ImportImagesChecksEverythingFirst) {
   std::mt19937 rng(2);
   const fs::path dir = m_dir / "x";

@@ -33,6 +33,7 @@
 #include <cstring>
 #include <exception>
 #include <numbers>
+#include <string>
 #include <vector>
 
 namespace cgprt {
@@ -1417,6 +1418,13 @@ cv::Mat toEightBit(const cv::Mat& in) {
     cv::extractChannel(m, m, 0);
   }
   return m;
+}
+
+std::string pageName(const std::string& stem, int index, int count) {
+  if (count <= 1) return stem;
+  const std::string number = std::to_string(index + 1);
+  const std::size_t width = std::max<std::size_t>(3, std::to_string(count).size());
+  return stem + "_" + std::string(width > number.size() ? width - number.size() : 0, '0') + number;
 }
 
 void splitInputs(const cv::Mat& image8u, cv::Size working, std::array<cv::Mat, 7>& out) {

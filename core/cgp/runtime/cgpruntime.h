@@ -9,6 +9,7 @@
 
 #include <array>
 #include <limits>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -90,6 +91,12 @@ inline void apply(int index, const cv::Mat& a, const cv::Mat& b, const Params& p
 /// with cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR), which also turns a camera
 /// JPEG upright by its EXIF orientation, and pass the result here: the pixels handeye stores.
 cv::Mat toEightBit(const cv::Mat& image);
+
+/// The name of page `index` (from 0) of a file of `count` pages whose stem is `stem`, as
+/// handeye stores an image stack's pages and names their masks: the stem itself for a file of
+/// one page, else the stem, '_' and the page's number from 1 in at least 3 digits
+/// ("stack_001" ... "stack_040"). Read a multi-page TIFF with cv::imreadmulti.
+std::string pageName(const std::string& stem, int index, int count);
 
 /// Splits an 8-bit image into the 7 program inputs grey, R, G, B, H, S, V as CV_32FC1 in
 /// [0, 255] (grey via COLOR_BGR2GRAY, HSV via COLOR_BGR2HSV with H scaled by 255/180). A

@@ -4,6 +4,8 @@
 
 #include "files.h"
 
+#include <cgpruntime.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -248,12 +250,13 @@ std::string maskValuesText(const MaskValues& values) {
   return "auto";
 }
 
-Result<cv::Mat> readMask(const std::string& path, const MaskValues& values) {
-  HANDEYE_TRY(raw, detail::readAny(path, "mask", cv::IMREAD_UNCHANGED));  // keeps the alpha channel
-  const std::string name = "mask '" + path + "'";
+namespace {
+
+// One decoded page of a mask file (`name` for messages: "mask 'a.png'" or "mask 'a.tif' page
+// 3"; `palette`: a palette PNG's).
+Result<cv::Mat> maskOfPage(const cv::Mat& m, const std::string& name, bool lossy, const std::vector<Rgb>& palette,
+                           const MaskValues& values) {
   try {
-    const cv::Mat& m = raw.value();
-    const bool lossy = isLossy(path);
     if (values.kind == MaskValues::Kind::Auto || values.kind == MaskValues::Kind::AnyNonZero) {
       // JPEG rings around every edge: "any non-zero" would grow each object by its artefacts
       // (11 % more pixels on a 70x60 ellipse at quality 90). Such masks are cut at about half
@@ -268,7 +271,7 @@ Result<cv::Mat> readMask(const std::string& path, const MaskValues& values) {
       if (values.kind == MaskValues::Kind::Auto && !lossy) {
         // Several labels, each on a real share of the file, are classes (or ilastik's
         // label 1 and label 2, with no zero at all), not one mask's soft or noisy edges.
-        const Decoded d = split(m, pngPalette(path));
+        const Decoded d = split(m, palette);
         const std::vector<Label> labels = labelsOf(d);
         long long nonZero = 0;
         for (const Label& l : labels) nonZero += l.pixels;
@@ -291,7 +294,7 @@ Result<cv::Mat> readMask(const std::string& path, const MaskValues& values) {
       return fail(name + " is a JPEG, whose compression changes values and colours: labels can only "
                          "be chosen in lossless files (PNG, BMP, TIFF, PGM ...)");
     }
-    const Decoded d = split(m, pngPalette(path));
+    const Decoded d = split(m, palette);
     cv::Mat out(m.size(), CV_8UC1, cv::Scalar(0)), eq;
     if (values.kind == MaskValues::Kind::Values) {
       if (!d.palette.empty()) {
@@ -340,6 +343,77 @@ Result<cv::Mat> readMask(const std::string& path, const MaskValues& values) {
   } catch (const cv::Exception& e) {
     return fail(name + " cannot be read as a mask: " + e.what());
   }
+}
+
+bool isTiff(const std::string& path) {
+  const std::string ext = lower(std::filesystem::path(path).extension().string());
+  return ext == ".tif" || ext == ".tiff";
+}
+
+// The pages of a multi-page TIFF read with `flags`; an empty list for a file of one page (or
+// one imgcodecs cannot count: the one-page reader then says what is wrong).
+std::vector<cv::Mat> tiffPages(const std::string& path, int flags) {
+  if (!isTiff(path)) return {};
+  try {
+    if (cv::imcount(path, flags) < 2) return {};
+    std::vector<cv::Mat> pages;
+    if (!cv::imreadmulti(path, pages, flags)) return {};
+    return pages.size() > 1 ? pages : std::vector<cv::Mat>{};
+  } catch (const cv::Exception&) {
+    return {};
+  }
+}
+
+}  // namespace
+
+Result<cv::Mat> readMask(const std::string& path, const MaskValues& values) {
+  HANDEYE_TRY(raw, detail::readAny(path, "mask", cv::IMREAD_UNCHANGED));  // keeps the alpha channel
+  return maskOfPage(raw.value(), "mask '" + path + "'", isLossy(path), pngPalette(path), values);
+}
+
+int pageCount(const std::string& path) {
+  if (!isTiff(path)) return 1;
+  try {
+    return std::max<int>(1, static_cast<int>(cv::imcount(path, cv::IMREAD_UNCHANGED)));
+  } catch (const cv::Exception&) {
+    return 1;
+  }
+}
+
+std::string pageName(const std::string& stem, int index, int count) { return cgprt::pageName(stem, index, count); }
+
+Result<std::vector<cv::Mat>> readImagePages(const std::string& path) {
+  const std::vector<cv::Mat> pages = tiffPages(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  if (pages.empty()) {
+    HANDEYE_TRY(one, readImage(path));
+    return std::vector<cv::Mat>{one.value()};
+  }
+  std::vector<cv::Mat> out;
+  for (std::size_t i = 0; i < pages.size(); ++i) {
+    if (pages[i].empty()) return fail("image '" + path + "' page " + std::to_string(i + 1) + " does not decode");
+    try {
+      out.push_back(cgprt::toEightBit(pages[i]));
+    } catch (const cv::Exception& e) {
+      return fail("image '" + path + "' page " + std::to_string(i + 1) + " cannot be converted to 8 bits: " + e.what());
+    }
+  }
+  return out;
+}
+
+Result<std::vector<cv::Mat>> readMaskPages(const std::string& path, const MaskValues& values) {
+  const std::vector<cv::Mat> pages = tiffPages(path, cv::IMREAD_UNCHANGED);
+  if (pages.empty()) {
+    HANDEYE_TRY(one, readMask(path, values));
+    return std::vector<cv::Mat>{one.value()};
+  }
+  std::vector<cv::Mat> out;
+  for (std::size_t i = 0; i < pages.size(); ++i) {
+    const std::string name = "mask '" + path + "' page " + std::to_string(i + 1);
+    if (pages[i].empty()) return fail(name + " does not decode");
+    HANDEYE_TRY(mask, maskOfPage(pages[i], name, false, {}, values));
+    out.push_back(mask.value());
+  }
+  return out;
 }
 
 }  // namespace handeye::imaging

@@ -88,6 +88,7 @@ std::optional<imaging::MaskValues> labelsFromLabelMap(const fs::path& dir, const
 struct PendingImage {
   std::string name;
   cv::Mat pixels;
+  fs::path file;  ///< the file it comes from
 };
 
 }  // namespace
@@ -123,34 +124,39 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
   HANDEYE_TRY(known, detail::imagesByName(project));
   // Phase 1: decode and check everything; nothing is written when any file is wrong.
   std::vector<PendingImage> pending;
-  std::map<std::string, fs::path> stems;
+  std::map<std::string, std::string> names;  // stored name -> "file" or "file page N"
   for (const fs::path& file : files.value()) {
-    const std::string stem = file.stem().string();
-    auto twin = stems.find(stem);
-    if (twin != stems.end()) {
-      return fail("folder " + quoted(dir) + " has two images named '" + stem + "' (" +
-                  twin->second.filename().string() + ", " + file.filename().string() + ")");
-    }
-    stems.emplace(stem, file);
-    auto pixels = imaging::readImage(file.string());
-    if (!pixels) return pixels.error();
-    const cv::Mat& m = pixels.value();
-    if (m.cols > kMaxSide || m.rows > kMaxSide) {
-      return fail("image " + quoted(file) + " is " + sizeText(m.cols, m.rows) +
-                  ", larger than " + sizeText(kMaxSide, kMaxSide));
-    }
-    auto existing = known.value().find(stem);
-    if (existing != known.value().end()) {
-      HANDEYE_TRY(stored, project.loadImage(existing->second.id));
-      const cv::Mat& s = stored.value();
-      const bool same = s.size() == m.size() && s.type() == m.type() &&
-                        cv::norm(s, m, cv::NORM_INF) == 0.0;
-      if (!same) {
-        return fail("image " + quoted(file) + ": the project already has a different image named '" +
-                    stem + "'");
+    // A multi-page TIFF (an image stack) gives one image per page, "<stem>_001" on.
+    auto pages = imaging::readImagePages(file.string());
+    if (!pages) return pages.error();
+    const int count = static_cast<int>(pages.value().size());
+    for (int page = 0; page < count; ++page) {
+      const std::string stem = imaging::pageName(file.stem().string(), page, count);
+      const std::string what =
+          file.filename().string() + (count > 1 ? " page " + std::to_string(page + 1) : std::string());
+      auto twin = names.find(stem);
+      if (twin != names.end()) {
+        return fail("folder " + quoted(dir) + " has two images named '" + stem + "' (" + twin->second + ", " +
+                    what + ")");
       }
+      names.emplace(stem, what);
+      const cv::Mat& m = pages.value()[page];
+      if (m.cols > kMaxSide || m.rows > kMaxSide) {
+        return fail("image " + quoted(file) + (count > 1 ? " page " + std::to_string(page + 1) : std::string()) +
+                    " is " + sizeText(m.cols, m.rows) + ", larger than " + sizeText(kMaxSide, kMaxSide));
+      }
+      auto existing = known.value().find(stem);
+      if (existing != known.value().end()) {
+        HANDEYE_TRY(stored, project.loadImage(existing->second.id));
+        const cv::Mat& s = stored.value();
+        const bool same = s.size() == m.size() && s.type() == m.type() && cv::norm(s, m, cv::NORM_INF) == 0.0;
+        if (!same) {
+          return fail("image " + quoted(file) + (count > 1 ? " page " + std::to_string(page + 1) : std::string()) +
+                      ": the project already has a different image named '" + stem + "'");
+        }
+      }
+      pending.push_back({stem, m, file});
     }
-    pending.push_back({stem, m});
   }
   // Phase 2: one transaction per image, so that a killed import keeps every image it reported.
   // addImage stores each content once and returns the id of pixels it already has; when that
@@ -166,7 +172,7 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
       id = stored.value();
       return success();
     });
-    if (!added) return fail("cannot import " + quoted(files.value()[i]) + ": " + added.message());
+    if (!added) return fail("cannot import " + quoted(pending[i].file) + ": " + added.message());
     const auto named = nameOf.emplace(id, pending[i].name).first;
     if (named->second != pending[i].name) {
       if (samePixels) samePixels->push_back({pending[i].name, named->second});
@@ -202,35 +208,53 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
   std::map<std::string, int> bySuffix;
   int empty = 0;  // masks with no foreground pixel
   for (const fs::path& file : files.value()) {
-    std::string stem = file.stem().string();
-    auto image = known.value().find(stem);
+    // A multi-page TIFF holds the masks of an image stack, whose pages import as
+    // "<stem>_001" on: the file matches when its first page's name does.
+    const int count = imaging::pageCount(file.string());
+    const std::string fileStem = file.stem().string();
+    const auto matches = [&](const std::string& base) {
+      return known.value().count(imaging::pageName(base, 0, count)) > 0;
+    };
+    std::string base = matches(fileStem) ? fileStem : std::string();
     for (const char* suffix : kSuffixes) {
-      if (image != known.value().end()) break;
+      if (!base.empty()) break;
       const std::string sfx = suffix;
-      if (stem.size() > sfx.size() && lower(stem.substr(stem.size() - sfx.size())) == sfx) {
-        image = known.value().find(stem.substr(0, stem.size() - sfx.size()));
-        if (image != known.value().end()) {
-          ++bySuffix[sfx];
-          stem = image->first;
-        }
+      if (fileStem.size() > sfx.size() && lower(fileStem.substr(fileStem.size() - sfx.size())) == sfx &&
+          matches(fileStem.substr(0, fileStem.size() - sfx.size()))) {
+        base = fileStem.substr(0, fileStem.size() - sfx.size());
+        ++bySuffix[sfx];
       }
     }
-    if (image == known.value().end()) {
+    if (base.empty()) {
       report.skipped.push_back(file.filename().string());
       continue;
     }
-    if (!seen.insert(stem).second) {
-      return fail("folder " + quoted(dir) + " has two masks for image '" + stem + "'");
+    auto pages = imaging::readMaskPages(file.string(), values);
+    if (!pages) return pages.error();
+    if (static_cast<int>(pages.value().size()) != count) {
+      return fail("mask " + quoted(file) + " has " + std::to_string(count) + " pages but " +
+                  std::to_string(pages.value().size()) + " decode");
     }
-    auto mask = imaging::readMask(file.string(), values);
-    if (!mask) return mask.error();
-    if (cv::countNonZero(mask.value()) == 0) ++empty;
-    const auto& info = image->second;
-    if (mask.value().cols != info.width || mask.value().rows != info.height) {
-      return fail("mask " + quoted(file) + " is " + sizeText(mask.value().cols, mask.value().rows) +
-                  " but its image '" + stem + "' is " + sizeText(info.width, info.height));
+    for (int page = 0; page < count; ++page) {
+      const std::string stem = imaging::pageName(base, page, count);
+      const std::string where = count > 1 ? " page " + std::to_string(page + 1) : std::string();
+      auto image = known.value().find(stem);
+      if (image == known.value().end()) {
+        report.skipped.push_back(file.filename().string() + where);
+        continue;
+      }
+      if (!seen.insert(stem).second) {
+        return fail("folder " + quoted(dir) + " has two masks for image '" + stem + "'");
+      }
+      const cv::Mat& mask = pages.value()[page];
+      if (cv::countNonZero(mask) == 0) ++empty;
+      const auto& info = image->second;
+      if (mask.cols != info.width || mask.rows != info.height) {
+        return fail("mask " + quoted(file) + where + " is " + sizeText(mask.cols, mask.rows) + " but its image '" +
+                    stem + "' is " + sizeText(info.width, info.height));
+      }
+      pending.push_back({info.id, info.name, className, mask});
     }
-    pending.push_back({info.id, info.name, className, mask.value()});
   }
   if (pending.empty()) {
     return fail("none of the " + std::to_string(files.value().size()) + " files in " + quoted(dir) +

@@ -182,9 +182,22 @@ Result<std::vector<ApplyItem>> applyToImages(project::Project& project, const Ap
     j.arg = arg;
     std::error_code ec;
     if (fs::is_regular_file(arg, ec)) {
-      HANDEYE_TRY(img, imaging::readImage(arg));
-      j.image = *img;
-      j.stem = fs::path(arg).stem().string();
+      // A multi-page TIFF (an image stack): one mask per page, named as the import names the
+      // pages and the exported program names its masks.
+      HANDEYE_TRY(pages, imaging::readImagePages(arg));
+      const int count = static_cast<int>(pages->size());  // the last page goes on as j below
+      for (int page = 0; page + 1 < count; ++page) {
+        Job p;
+        p.arg = arg + " page " + std::to_string(page + 1);
+        p.image = (*pages)[static_cast<std::size_t>(page)];
+        p.stem = imaging::pageName(fs::path(arg).stem().string(), page, count);
+        if (!stems.insert(p.stem).second)
+          return fail("two images have the stem '" + p.stem + "'; their masks would overwrite");
+        jobs.push_back(std::move(p));
+      }
+      if (count > 1) j.arg = arg + " page " + std::to_string(count);
+      j.image = pages->back();
+      j.stem = imaging::pageName(fs::path(arg).stem().string(), count - 1, count);
     } else {
       HANDEYE_TRY(info, project.imageByName(arg));
       if (!info->has_value())

@@ -12,6 +12,7 @@
 #include <handeye/testsupport/tempdir.h>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <map>
 #include <nlohmann/json.hpp>
@@ -496,6 +497,27 @@ TEST(EvolutionLogic, ExportApplyAndGraphOfARun) {
   auto cls = (*p)->classByName("icub-fingertips");
   auto truth = (*p)->loadMask((**info).id, (**cls).id);
   EXPECT_DOUBLE_EQ((*applied)[0].mcc, imaging::mcc(imaging::confusion(*m0, **truth)));
+  // An image stack (a multi-page TIFF): one mask per page, <stem>_001 on, each as its page alone.
+  const fs::path stack = dir.path() / "frames.tif";
+  cv::Mat flipped;
+  cv::flip(*image, flipped, 1);
+  ASSERT_TRUE(cv::imwritemulti(stack.string(), std::vector<cv::Mat>{*image, flipped}));
+  auto pages = evolution::applyToImages(**p, {out->runId, {}}, {stack.string()}, dir.path() / "stack-masks");
+  ASSERT_TRUE(pages.ok()) << pages.message();
+  ASSERT_EQ(pages->size(), 2u);
+  EXPECT_EQ((*pages)[0].image, stack.string() + " page 1");
+  EXPECT_EQ((*pages)[1].maskFile, dir.path() / "stack-masks" / "frames_002.png");
+  auto first = imaging::readMask((*pages)[0].maskFile.string());
+  ASSERT_TRUE(first.ok()) << first.message();
+  EXPECT_EQ(cv::countNonZero(*first != *m1), 0);
+  auto second = imaging::readMask((*pages)[1].maskFile.string());
+  ASSERT_TRUE(imaging::writePng((dir.path() / "flipped.png").string(), flipped).ok());
+  auto alone = evolution::applyToImages(**p, {out->runId, {}}, {(dir.path() / "flipped.png").string()},
+                                        dir.path() / "flipped-masks");
+  ASSERT_TRUE(second.ok() && alone.ok());
+  auto aloneMask = imaging::readMask((*alone)[0].maskFile.string());
+  ASSERT_TRUE(aloneMask.ok());
+  EXPECT_EQ(cv::countNonZero(*second != *aloneMask), 0);
 
   auto missing = evolution::applyToImages(**p, {out->runId, {}}, {"no_such_image"},
                                           dir.path() / "masks2");

@@ -160,6 +160,19 @@ std::string maskValuesText(const MaskValues& values);
 ///   colours).
 /// Values and colours need a lossless file: a JPEG is refused for them.
 Result<cv::Mat> readMask(const std::string& path, const MaskValues& values = {});
+
+/// How many pages an image file holds: a multi-page TIFF (an image stack, as napari, ilastik,
+/// ImageJ and many cameras save them) its pages, any other file 1.
+int pageCount(const std::string& path);
+/// The name a file's page is stored under: the file's stem for a one-page file, else the stem
+/// and the page's number from 1, in at least 3 digits ("stack_001" ... "stack_040"); the
+/// exported filters' cgprt::pageName, which names their masks so.
+std::string pageName(const std::string& stem, int index, int count);
+/// Every page of an image file, each as readImage reads a file ("image 'a.tif' page 3 does
+/// not decode").
+Result<std::vector<cv::Mat>> readImagePages(const std::string& path);
+/// Every page of a mask file, each as readMask reads a file.
+Result<std::vector<cv::Mat>> readMaskPages(const std::string& path, const MaskValues& values = {});
 /// A decoded mask image (1 to 4 channels, any depth) as CV_8UC1 0/255: foreground where any
 /// colour channel is above `cut` (0: any non-zero, negative values too), background where a
 /// 4th (alpha) channel is 0.
