@@ -45,6 +45,14 @@ int main(int, char** argv) {
   cv::imwrite(dir + "/mask.bmp", mask);
   cv::imwrite(dir + "/mask_rgba.png", [&] { cv::Mat m; cv::cvtColor(mask, m, cv::COLOR_GRAY2BGRA); return m; }());
   cv::imwrite(dir + "/mask_bilevel.png", mask, {cv::IMWRITE_PNG_BILEVEL, 1});
+  // Label images: grey 1 and 2 with no zero (ilastik's export), colours on black (CVAT's).
+  cv::Mat labels(24, 32, CV_8UC1, cv::Scalar(1));
+  labels(cv::Rect(0, 0, 12, 24)).setTo(2);
+  cv::imwrite(dir + "/labels.png", labels);
+  cv::Mat colours(24, 32, CV_8UC3, cv::Scalar(0, 0, 0));
+  colours(cv::Rect(0, 0, 12, 24)).setTo(cv::Scalar(83, 50, 250));
+  colours(cv::Rect(12, 0, 12, 24)).setTo(cv::Scalar(255, 221, 51));
+  cv::imwrite(dir + "/colours.png", colours);
   // A JPEG whose EXIF says "turn 90 degrees clockwise" (Orientation 6), as cameras write them.
   std::vector<unsigned char> jpeg;
   cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 50});
@@ -66,7 +74,7 @@ for f in img.png grey.png img16.png rgba.png:0 img.jpg:1 grey.jpg:1 img.bmp:2 im
   name=${f%%:*}; sel=${f#*:}; [[ $sel == "$f" ]] && sel=0
   { printf "\\x0$sel"; cat "$tmp/img/$name"; } > "$corpus/image_import/seed$i"; i=$((i + 1))
 done
-for f in mask.png mask.bmp mask_rgba.png mask_bilevel.png img.jpg; do cp "$tmp/img/$f" "$corpus/mask_import/$f"; done
+for f in mask.png mask.bmp mask_rgba.png mask_bilevel.png img.jpg labels.png colours.png; do cp "$tmp/img/$f" "$corpus/mask_import/$f"; done
 
 # project_open: small page size keeps the seeds small; one WAL-mode file, one v1-schema file,
 # one with a run.
