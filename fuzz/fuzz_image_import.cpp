@@ -19,9 +19,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto before = p.images();
     auto done = interchange::importImages(p, dir);
     if (!done) return Error{done.error()};
-    // A successful import stores pixels that load at their recorded size.
+    // A successful import stores pixels that load at their recorded size: one image per page,
+    // none when the project holds the pixels already (the fixture's own images, as seeds).
     auto after = p.images();
-    if (!before || !after || *done != 1) std::abort();
+    if (!before || !after || *done < 0 || after->size() != before->size() + static_cast<std::size_t>(*done))
+      std::abort();
     for (const auto& im : *after) {
       auto pixels = p.loadImage(im.id);
       if (!pixels || pixels->cols != im.width || pixels->rows != im.height) std::abort();

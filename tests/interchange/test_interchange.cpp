@@ -695,6 +695,24 @@ TEST_F(Interchange, CocoPolygonsOfOneObjectAreUnitedAsPycocotoolsDoes) {
   expected(cv::Rect(5, 5, 4, 4)).setTo(0);
   EXPECT_TRUE(same(maskOf(*p, "a", "part"), expected));
 
+  // Points a fraction of a pixel outside the image (tools round past the edge) move onto it,
+  // counted; farther out (beyond 2 % of the side) is an error.
+  doc.erase("info");
+  doc["annotations"][0]["segmentation"] = {{-0.3, 2, 12, 2, 12, 20.2, -0.3, 20.2}};
+  writeText(file, doc.dump());
+  auto edge = ix::importCoco(*p, file);
+  ASSERT_TRUE(edge.ok()) << edge.message();
+  EXPECT_EQ(edge.value().warnings,
+            (std::vector<std::string>{"4 polygon coordinate(s) just outside their image were moved onto its edge"}));
+  expected = cv::Mat::zeros(20, 30, CV_8UC1);
+  expected(cv::Rect(0, 2, 12, 18)).setTo(255);
+  EXPECT_TRUE(same(maskOf(*p, "a", "part"), expected));
+  doc["annotations"][0]["segmentation"] = {{-1, 2, 12, 2, 12, 20, 0, 20}};
+  writeText(file, doc.dump());
+  EXPECT_EQ(ix::importCoco(*p, file).message(),
+            "coco '" + file.string() + "': annotation 1: polygon 1 has point (-1, 2) outside the 30x20 image");
+  doc["annotations"][0]["segmentation"] = {big, inner};
+
   // A labelled category that is not in the file is an error, and nothing is saved.
   const int before = revisionCount(*p);
   doc["images"][0]["handeye_labelled_category_ids"] = {1, 7};

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <map>
@@ -216,7 +217,7 @@ long long idNumber(const json& v, const std::string& what) { return wholeNumber(
 // united as pycocotools unites them (each filled on its own), or with `evenOdd` filled together
 // (the holes of earlier handeye files are polygons of their own).
 Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
-                                   const std::string& where, bool evenOdd) {
+                                   const std::string& where, bool evenOdd, int& clipped) {
   if (seg.is_object()) {
     if (!seg.contains("size") || !seg["size"].is_array() || seg["size"].size() != 2 ||
         !seg.contains("counts")) {
@@ -258,6 +259,20 @@ Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
       for (const json& v : p) {
         if (!v.is_number()) return fail(where + ": a polygon must be a list of numbers");
         flat.push_back(v.get<double>());
+      }
+      // Tools draw to the image's edge and round past it (COCO's own files have points a
+      // fraction of a pixel outside): within 2 % of a side, a point is moved onto the edge,
+      // as pycocotools clips it; farther out is an error.
+      for (std::size_t k = 0; k + 1 < flat.size(); k += 2) {
+        const double side[2] = {static_cast<double>(width), static_cast<double>(height)};
+        for (int a = 0; a < 2; ++a) {
+          double& v = flat[k + a];
+          const double slack = 0.02 * side[a];
+          if (std::isfinite(v) && ((v < 0 && v >= -slack) || (v > side[a] && v <= side[a] + slack))) {
+            v = std::clamp(v, 0.0, side[a]);
+            ++clipped;
+          }
+        }
       }
       polys.push_back(std::move(flat));
     }
@@ -333,6 +348,7 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
     std::map<std::pair<long long, std::string>, std::size_t> slot;
     std::vector<detail::PendingMask> pending;
     int index = 0;
+    int clipped = 0;  // polygon coordinates just outside their image, moved onto its edge
     for (const json& a : doc["annotations"]) {
       ++index;
       const std::string where = name + ": annotation " + std::to_string(index);
@@ -357,7 +373,7 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
         continue;
       }
       HANDEYE_TRY(mask, decodeSegmentation(a["segmentation"], image->second.width,
-                                           image->second.height, where, evenOdd));
+                                           image->second.height, where, evenOdd, clipped));
       const auto key = std::make_pair(imageId, category->second.first);
       auto s = slot.find(key);
       if (s == slot.end()) {
@@ -367,6 +383,10 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
       } else {
         cv::bitwise_or(pending[s->second].mask, mask.value(), pending[s->second].mask);
       }
+    }
+    if (clipped > 0) {
+      report.warnings.push_back(std::to_string(clipped) +
+                                " polygon coordinate(s) just outside their image were moved onto its edge");
     }
     // Categories an image was labelled for that have no object there: an empty mask.
     for (const json& i : doc["images"]) {

@@ -112,7 +112,9 @@ Result<CocoExport> exportCoco(project::Project& project, const std::filesystem::
 /// annotation's polygons are united as pycocotools does (each filled on its own), except in
 /// files of earlier handeye versions, whose holes were polygons of their own (even-odd). An
 /// image's "handeye_labelled_category_ids" (written by exportCoco) gives the categories with no
-/// annotation there an empty mask. Sizes are checked against the project images. Nothing is
+/// annotation there an empty mask. Polygon coordinates within 2 % of a side outside their
+/// image are moved onto its edge, as pycocotools clips them (a warning counts them); farther
+/// out they are an error. Sizes are checked against the project images. Nothing is
 /// written on any error; otherwise all masks are saved in one transaction with note
 /// "import coco".
 Result<MaskImport> importCoco(project::Project& project, const std::filesystem::path& file,
