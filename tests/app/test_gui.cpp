@@ -356,10 +356,12 @@ class GuiTest : public QObject {
                         "--size", "800x600", "--json"},
                        m_tmp.filePath("config"));
     QVERIFY2(r.exitCode == 0, qPrintable(r.err));
-    QCOMPARE(r.json().value("width").toInt(), 800);
+    // The window's size, in the screen's pixels (twice as many each way under QT_SCALE_FACTOR=2).
+    const qreal ratio = qApp->devicePixelRatio();
+    QCOMPARE(r.json().value("width").toInt(), qRound(800 * ratio));
     QImage image(out);
     QVERIFY(!image.isNull());
-    QCOMPARE(image.size(), QSize(800, 600));
+    QCOMPARE(image.size(), QSize(qRound(800 * ratio), qRound(600 * ratio)));
     QVERIFY(greyVariance(image) > 10.0);
 
     Run welcome = runHandeye({"screenshot", "--out", m_tmp.filePath("welcome.png")}, m_tmp.filePath("config"));

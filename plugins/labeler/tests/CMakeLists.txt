@@ -8,7 +8,7 @@ add_test(NAME test_labeler_logic COMMAND test_labeler_logic)
 set_tests_properties(test_labeler_logic PROPERTIES TIMEOUT 120)
 
 add_executable(test_labeler_page test_labeler_page.cpp testproject.h)
-target_link_libraries(test_labeler_page PRIVATE handeye::labeler_widget handeye::cgp Qt6::Test Qt6::Widgets
+target_link_libraries(test_labeler_page PRIVATE handeye::labeler_widget handeye::cgp handeye::test_support Qt6::Test Qt6::Widgets
                       opencv_core opencv_imgproc)
 target_compile_definitions(test_labeler_page PRIVATE
   HANDEYE_SCREENSHOT_PATH="${PROJECT_SOURCE_DIR}/docs/screenshot-labeler.png")

@@ -6,6 +6,7 @@
 #include "testproject.h"
 
 #include <handeye/cgp/genome.h>
+#include <handeye/testsupport/grab.h>
 #include <cgpruntime.h>
 
 #include <QApplication>
@@ -32,6 +33,7 @@
 
 using namespace handeye;
 using namespace handeye::labeler;
+using handeye::testsupport::grabLogical;
 
 namespace {
 
@@ -355,11 +357,11 @@ class TestLabelerPage : public QObject {
   }
 
   void screenshotShowsTheOverlay() {
-    const QImage before = m_page->grab().toImage();
+    const QImage before = grabLogical(m_page);
     const int redBefore = reddish(before);
     m_page->canvas()->setBrushRadius(15);
     stroke({{20, 90}, {60, 95}, {100, 100}});
-    const QImage after = m_page->grab().toImage();
+    const QImage after = grabLogical(m_page);
     const int redAfter = reddish(after);
     // The stroke covers about 80 x 30 image pixels, each several screen pixels wide.
     QVERIFY2(redAfter - redBefore > 2000, qPrintable(QStringLiteral("%1 -> %2").arg(redBefore).arg(redAfter)));
@@ -434,7 +436,7 @@ class TestLabelerPage : public QObject {
     QCOMPARE(m_page->roleBox()->currentText(), QStringLiteral("validation"));
     QCOMPARE(m_page->canvas()->imageName(), QStringLiteral("img_2"));
     // The name is drawn on the canvas: white text on a dark box in the top-left corner.
-    const QImage shot = m_page->canvas()->grab().toImage();
+    const QImage shot = grabLogical(m_page->canvas());
     int white = 0;
     for (int y = 6; y < 30; ++y)
       for (int x = 6; x < 60; ++x)
@@ -525,10 +527,10 @@ class TestLabelerPage : public QObject {
     QCOMPARE(cv::countNonZero(s->mask()), 0);
     // On the noisy background (values 10..40) the default fill stays small; the region is
     // lightened on screen before any click.
-    const int darkBefore = qGray(c->grab().toImage().pixel(at(10, 100)));
+    const int darkBefore = qGray(grabLogical(c).pixel(at(10, 100)));
     hover(at(10, 100));
     QVERIFY(c->floodPreviewPixels() > 0);
-    const int lit = qGray(c->grab().toImage().pixel(at(10, 100)));
+    const int lit = qGray(grabLogical(c).pixel(at(10, 100)));
     QVERIFY2(lit > darkBefore + 60, qPrintable(QStringLiteral("%1 -> %2").arg(darkBefore).arg(lit)));
     QVERIFY2(c->floodPreviewPixels() < 160 * 120 / 10, qPrintable(QString::number(c->floodPreviewPixels())));
     QTest::mouseClick(c, Qt::LeftButton, {}, at(10, 100));
@@ -614,8 +616,8 @@ class TestLabelerPage : public QObject {
     // The active tool's button is filled; another one is not.
     QWidget* eraser = bar->widgetForAction(m_page->toolAction(Tool::Eraser));
     QWidget* brush = bar->widgetForAction(m_page->toolAction(Tool::Brush));
-    const QImage on = eraser->grab().toImage();
-    const QImage off = brush->grab().toImage();
+    const QImage on = grabLogical(eraser);
+    const QImage off = grabLogical(brush);
     const QColor onCorner = on.pixelColor(3, on.height() / 2);
     const QColor offCorner = off.pixelColor(3, off.height() / 2);
     QVERIFY2(onCorner.blue() > onCorner.red() + 40, qPrintable(onCorner.name()));
@@ -686,14 +688,14 @@ class TestLabelerPage : public QObject {
     QVERIFY(s->selectClass(s->classes()[0].id).ok());
     stroke({{120, 100}, {140, 100}});
     QApplication::processEvents();
-    const QImage shot = m_page->canvas()->grab().toImage();
+    const QImage shot = grabLogical(m_page->canvas());
     const QColor left = shot.pixelColor(at(25, 100));
     const QColor right = shot.pixelColor(at(130, 100));
     QVERIFY2(std::abs(left.hsvHue() - ball.hsvHue()) < 20, qPrintable(left.name() + " " + ball.name()));
     QVERIFY2(right.red() > 200 && right.green() < 80, qPrintable(right.name()));
     // Hidden on request.
     for (QCheckBox* box : m_page->findChildren<QCheckBox*>()) box->setChecked(false);
-    const QColor hidden = m_page->canvas()->grab().toImage().pixelColor(at(25, 100));
+    const QColor hidden = grabLogical(m_page->canvas()).pixelColor(at(25, 100));
     QVERIFY(hidden != left);
   }
 
