@@ -123,7 +123,9 @@ J
 cat > "$corpus/coco_json/old_holes.json" <<'J'
 {"info":{"description":"exported by handeye"},"images":[{"id":1,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":1,"name":"hand"}],"annotations":[{"id":1,"image_id":1,"category_id":1,"iscrowd":0,"segmentation":[[2,2,20,2,20,20,2,20],[5,5,9,5,9,9,5,9]]}]}
 J
-# Numbers out of range (get<int>() of them was undefined behaviour before the checks).
+# Numbers out of range (get<int>() of them was undefined behaviour before the checks); a number
+# beyond a double (the parser's out_of_range escaped as an exception before).
+printf '{"images":[{"id":1e3032,"file_name":"img.png","width":32,"height":24}],"categories":[],"annotations":[]}' > "$corpus/coco_json/beyond_double.json"
 printf '{"images":[{"id":1,"file_name":"img.png","width":1e12,"height":24}],"categories":[{"id":1,"name":"hand"}],"annotations":[]}' > "$corpus/coco_json/huge_width.json"
 printf '{"images":[{"id":1e30,"file_name":"img.png","width":32,"height":24}],"categories":[{"id":1e20,"name":"hand"}],"annotations":[{"id":1,"image_id":1e30,"category_id":1e20,"segmentation":{"size":[24,32],"counts":[1e15]}}]}' > "$corpus/coco_json/huge_ids.json"
 # labelme_json: every shape type.
@@ -133,4 +135,5 @@ J
 cat > "$corpus/labelme_json/grey.json" <<'J'
 {"imagePath":"grey.png","imageWidth":16,"imageHeight":16,"shapes":[{"label":"hand","shape_type":"polygon","points":[[0,0],[15,0],[15,15]]}]}
 J
+printf '{"imagePath":"img.png","imageWidth":-1e999,"shapes":[]}' > "$corpus/labelme_json/beyond_double.json"
 du -sh "$corpus"/*

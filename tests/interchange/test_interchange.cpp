@@ -824,6 +824,12 @@ TEST_F(Interchange, CocoErrorsLeaveProjectUnchanged) {
   auto r = ix::importCoco(*p, file);
   EXPECT_EQ(r.message().rfind("coco '" + file.string() + "' is not valid JSON: ", 0), 0u)
       << r.message();
+  // A number beyond a double is nlohmann's out_of_range, not a parse_error: it escaped as an
+  // exception (found by fuzz_coco_json).
+  writeText(file, "{\"images\": [{\"id\": 1e3032}], \"annotations\": [], \"categories\": []}");
+  r = ix::importCoco(*p, file);
+  EXPECT_EQ(r.message().rfind("coco '" + file.string() + "' is not valid JSON: ", 0), 0u) << r.message();
+  EXPECT_NE(r.message().find("1e3032"), std::string::npos) << r.message();
   json doc = {{"images", {{{"id", 1}, {"file_name", "img_001.png"}, {"width", 40}, {"height", 30}}}},
               {"categories", {{{"id", 1}, {"name", "other"}}}},
               {"annotations",
@@ -921,6 +927,11 @@ TEST_F(Interchange, LabelmeErrorsSaveNothing) {
             0u)
       << r.message();
   EXPECT_NE(r.message().find("parse error"), std::string::npos);
+  EXPECT_EQ(revisionCount(*p), 0);
+  writeText(dir / "a.json", "{\"shapes\": [], \"imageWidth\": -1e999}");
+  r = ix::importLabelme(*p, dir);
+  EXPECT_EQ(r.message().rfind("labelme '" + (dir / "a.json").string() + "' is not valid JSON: ", 0), 0u)
+      << r.message();
   EXPECT_EQ(revisionCount(*p), 0);
   bad = good;
   bad["imageWidth"] = 320;

@@ -293,7 +293,7 @@ Result<MaskImport> importCoco(project::Project& project, const fs::path& file,
   json doc;
   try {
     doc = json::parse(text.value());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e3032
     return fail(name + " is not valid JSON: " + e.what());
   }
   try {

@@ -88,7 +88,7 @@ Result<void> readLabelmeFile(const fs::path& file, const std::map<std::string, p
   json doc;
   try {
     doc = json::parse(text.value());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e3032
     return fail(name + " is not valid JSON: " + e.what());
   }
   try {
