@@ -110,25 +110,61 @@ struct Label {
   int interior = 0;
 };
 
+// The labels of a grey file, read in its own type (the common case: one pass, no key buffer).
+template <typename T>
+std::vector<Label> greyLabelsOf(const cv::Mat& plane, const cv::Mat& opaque) {
+  const int w = plane.cols, h = plane.rows;
+  std::vector<Label> table(std::size_t(1) << (8 * sizeof(T)));
+  for (int y = 0; y < h; ++y) {
+    const T* row = plane.ptr<T>(y);
+    const T* up = y > 0 ? plane.ptr<T>(y - 1) : nullptr;
+    const T* down = y + 1 < h ? plane.ptr<T>(y + 1) : nullptr;
+    const std::uint8_t* op = opaque.ptr<std::uint8_t>(y);
+    const std::uint8_t* opUp = y > 0 ? opaque.ptr<std::uint8_t>(y - 1) : nullptr;
+    const std::uint8_t* opDown = y + 1 < h ? opaque.ptr<std::uint8_t>(y + 1) : nullptr;
+    for (int x = 0; x < w; ++x) {
+      const T v = row[x];
+      if (v == 0 || !op[x]) continue;
+      Label& l = table[v];
+      ++l.pixels;
+      if (up && down && x > 0 && x + 1 < w && row[x - 1] == v && row[x + 1] == v && up[x] == v && down[x] == v &&
+          op[x - 1] && op[x + 1] && opUp[x] && opDown[x])
+        ++l.interior;
+    }
+  }
+  std::vector<Label> out;
+  for (std::size_t v = 1; v < table.size(); ++v)
+    if (table[v].pixels) out.push_back({v, table[v].pixels, table[v].interior});
+  return out;
+}
+
 std::vector<Label> labelsOf(const Decoded& d) {
   const int depth = d.planes[0].depth();
   if (depth != CV_8U && depth != CV_16U) return {};
+  std::vector<Label> out;
+  if (d.planes.size() == 1) {
+    out = depth == CV_8U ? greyLabelsOf<std::uint8_t>(d.planes[0], d.opaque)
+                         : greyLabelsOf<std::uint16_t>(d.planes[0], d.opaque);
+    std::sort(out.begin(), out.end(), [](const Label& a, const Label& b) {
+      return a.pixels != b.pixels ? a.pixels > b.pixels : a.key < b.key;
+    });
+    return out;
+  }
   const int bits = depth == CV_8U ? 8 : 16;
   const int w = d.opaque.cols, h = d.opaque.rows;
-  // One key per pixel (0: zero or transparent); colour keys are R, G, B from high to low.
+  // A colour file: one key per pixel (0: black or transparent), R, G, B from high to low.
   std::vector<std::uint64_t> keys(static_cast<std::size_t>(w) * h, 0);
   cv::Mat p[3];
   for (std::size_t c = 0; c < d.planes.size(); ++c) d.planes[c].convertTo(p[c], CV_32S);
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* op = d.opaque.ptr<std::uint8_t>(y);
     const int* r0 = p[0].ptr<int>(y);
-    const int* r1 = d.planes.size() == 3 ? p[1].ptr<int>(y) : nullptr;
-    const int* r2 = d.planes.size() == 3 ? p[2].ptr<int>(y) : nullptr;
+    const int* r1 = p[1].ptr<int>(y);
+    const int* r2 = p[2].ptr<int>(y);
     std::uint64_t* k = keys.data() + static_cast<std::size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
       if (!op[x]) continue;
-      k[x] = r1 ? (std::uint64_t(r2[x]) << (2 * bits)) | (std::uint64_t(r1[x]) << bits) | std::uint64_t(r0[x])
-                : std::uint64_t(r0[x]);
+      k[x] = (std::uint64_t(r2[x]) << (2 * bits)) | (std::uint64_t(r1[x]) << bits) | std::uint64_t(r0[x]);
     }
   }
   std::unordered_map<std::uint64_t, Label> byKey;
@@ -144,7 +180,6 @@ std::vector<Label> labelsOf(const Decoded& d) {
         ++l.interior;
     }
   }
-  std::vector<Label> out;
   for (const auto& [key, l] : byKey) out.push_back(l);
   std::sort(out.begin(), out.end(), [](const Label& a, const Label& b) {
     return a.pixels != b.pixels ? a.pixels > b.pixels : a.key < b.key;
