@@ -84,13 +84,12 @@ struct Decoded {
 Decoded split(const cv::Mat& raw, std::vector<Rgb> palette) {
   Decoded d;
   cv::split(raw, d.planes);
-  if (d.planes.size() == 4) {
-    cv::compare(d.planes[3], 0, d.opaque, cv::CMP_NE);
+  if (d.planes.size() == 4 || d.planes.size() == 2) {  // the last plane is alpha
+    cv::compare(d.planes.back(), 0, d.opaque, cv::CMP_NE);
     d.planes.pop_back();
   } else {
     d.opaque = cv::Mat(raw.size(), CV_8UC1, cv::Scalar(255));
   }
-  if (d.planes.size() == 2) d.planes.pop_back();  // grey + alpha in a 2-channel decoder
   if (d.planes.size() == 3 && palette.empty() &&
       cv::norm(d.planes[0], d.planes[1], cv::NORM_INF) == 0.0 &&
       cv::norm(d.planes[1], d.planes[2], cv::NORM_INF) == 0.0) {
