@@ -260,9 +260,8 @@ Result<cv::Mat> decodeSegmentation(const json& seg, int width, int height,
         if (!v.is_number()) return fail(where + ": a polygon must be a list of numbers");
         flat.push_back(v.get<double>());
       }
-      // Tools draw to the image's edge and round past it (COCO's own files have points a
-      // fraction of a pixel outside): within 2 % of a side, a point is moved onto the edge,
-      // as pycocotools clips it; farther out is an error.
+      // Tools draw to the image's edge and round or drag a little past it: within 2 % of a
+      // side, a point is moved onto the edge, as pycocotools clips it; farther out is an error.
       for (std::size_t k = 0; k + 1 < flat.size(); k += 2) {
         const double side[2] = {static_cast<double>(width), static_cast<double>(height)};
         for (int a = 0; a < 2; ++a) {
