@@ -13,4 +13,9 @@ namespace handeye::imaging::detail {
 /// "... does not decode", "... is 0x0".
 Result<cv::Mat> readAny(const std::string& path, const char* what, int flags);
 
+/// `s` in lower case (ASCII).
+std::string lower(std::string s);
+/// A file's extension in lower case, without the dot: "png" for "A.PNG", "" for none.
+std::string extensionOf(const std::string& path);
+
 }  // namespace handeye::imaging::detail

@@ -539,9 +539,24 @@ std::string imageExtensionsText() {
   return out;
 }
 
+namespace detail {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string extensionOf(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  if (!ext.empty() && ext.front() == '.') ext.erase(0, 1);
+  return lower(ext);
+}
+
+}  // namespace detail
+
 bool isImageExtension(std::string extension) {
   if (!extension.empty() && extension.front() == '.') extension.erase(0, 1);
-  for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  extension = detail::lower(extension);
   const auto& known = imageExtensions();
   return std::find(known.begin(), known.end(), extension) != known.end();
 }

@@ -10,10 +10,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cctype>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <unordered_map>
 #include <utility>
@@ -30,10 +28,8 @@ std::string trimmed(const std::string& s) {
   return s.substr(a, s.find_last_not_of(" \t") - a + 1);
 }
 
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
+using detail::extensionOf;
+using detail::lower;
 
 std::string colorText(const Rgb& c) {
   char buf[8];
@@ -42,8 +38,8 @@ std::string colorText(const Rgb& c) {
 }
 
 bool isLossy(const std::string& path) {
-  const std::string ext = lower(std::filesystem::path(path).extension().string());
-  return ext == ".jpg" || ext == ".jpeg" || ext == ".jpe" || ext == ".jfif";
+  const std::string ext = extensionOf(path);
+  return ext == "jpg" || ext == "jpeg" || ext == "jpe" || ext == "jfif";
 }
 
 /// The palette (RGB) of a palette PNG (colour type 3); empty for any other file, or when the
@@ -380,8 +376,8 @@ Result<cv::Mat> maskOfPage(const cv::Mat& m, const std::string& name, bool lossy
 }
 
 bool isTiff(const std::string& path) {
-  const std::string ext = lower(std::filesystem::path(path).extension().string());
-  return ext == ".tif" || ext == ".tiff";
+  const std::string ext = extensionOf(path);
+  return ext == "tif" || ext == "tiff";
 }
 
 // The pages of a multi-page TIFF read with `flags`; an empty list for a file of one page (or

@@ -132,8 +132,8 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
     const int count = static_cast<int>(pages.value().size());
     for (int page = 0; page < count; ++page) {
       const std::string stem = imaging::pageName(file.stem().string(), page, count);
-      const std::string what =
-          file.filename().string() + (count > 1 ? " page " + std::to_string(page + 1) : std::string());
+      const std::string where = count > 1 ? " page " + std::to_string(page + 1) : std::string();
+      const std::string what = file.filename().string() + where;
       auto twin = names.find(stem);
       if (twin != names.end()) {
         return fail("folder " + quoted(dir) + " has two images named '" + stem + "' (" + twin->second + ", " +
@@ -142,8 +142,8 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
       names.emplace(stem, what);
       const cv::Mat& m = pages.value()[page];
       if (m.cols > kMaxSide || m.rows > kMaxSide) {
-        return fail("image " + quoted(file) + (count > 1 ? " page " + std::to_string(page + 1) : std::string()) +
-                    " is " + sizeText(m.cols, m.rows) + ", larger than " + sizeText(kMaxSide, kMaxSide));
+        return fail("image " + quoted(file) + where + " is " + sizeText(m.cols, m.rows) + ", larger than " +
+                    sizeText(kMaxSide, kMaxSide));
       }
       auto existing = known.value().find(stem);
       if (existing != known.value().end()) {
@@ -151,8 +151,8 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
         const cv::Mat& s = stored.value();
         const bool same = s.size() == m.size() && s.type() == m.type() && cv::norm(s, m, cv::NORM_INF) == 0.0;
         if (!same) {
-          return fail("image " + quoted(file) + (count > 1 ? " page " + std::to_string(page + 1) : std::string()) +
-                      ": the project already has a different image named '" + stem + "'");
+          return fail("image " + quoted(file) + where + ": the project already has a different image named '" +
+                      stem + "'");
         }
       }
       pending.push_back({stem, m, file});
