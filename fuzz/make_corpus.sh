@@ -66,7 +66,7 @@ mkdir -p "$tmp/img"
 "$tmp/images" "$tmp/img"
 
 rm -rf "$corpus"
-mkdir -p "$corpus"/{project_open,genome_json,coco_json,labelme_json,mask_import,image_import}
+mkdir -p "$corpus"/{project_open,genome_json,coco_json,labelme_json,mask_import,image_import,csv_import}
 
 # image_import: first byte selects the extension (0 png, 1 jpg, 2 bmp, 3 tif).
 i=0
@@ -136,4 +136,24 @@ cat > "$corpus/labelme_json/grey.json" <<'J'
 {"imagePath":"grey.png","imageWidth":16,"imageHeight":16,"shapes":[{"label":"hand","shape_type":"polygon","points":[[0,0],[15,0],[15,15]]}]}
 J
 printf '{"imagePath":"img.png","imageWidth":-1e999,"shapes":[]}' > "$corpus/labelme_json/beyond_double.json"
+# csv_import: the first byte picks the file (0 a dataset, 1 frames.csv, 2 views.csv, 3
+# approach.csv, 4 ground_truth.xyz), the rest is its content.
+csv_seed() { { printf "\\x0$1"; cat; } > "$corpus/csv_import/$2"; }
+features=v0,v1,v2,v3,v4,v5,v6,v7,v8,v9,v10,v11,v12
+csv_seed 0 dataset <<C
+$features,p0,p1,p2,split,point
+160,120,150,118,-10,0,0,-20,5,3,0,0,0,-0.3,0.1,0.02,train,0
+161,121,151,119,-11,1,0,-21,5,3,0,0,0,-0.31,0.11,0.02,test,1
+C
+csv_seed 0 dataset_semicolon < <(printf '\xef\xbb\xbfv12;v11;v10;v9;v8;v7;v6;v5;v4;v3;v2;v1;v0;p2;p1;p0\r\n0;0;0;3;5;-20;0;0;-10;118;150;120;160;0,02;0,1;-0,3\r\n')
+csv_seed 1 frames <<C
+frame,v4,v5,v6,v7,v8,v9,v10,v11,v12,p0,p1,p2,point
+f0001,-10,0,0,-20,5,3,0,0,0,-0.3,0.1,0.02,4
+f0002,-10,0,0,-20,5,3,0,0,0,,,,-1
+C
+views=$(printf 'view,qw,qx,qy,qz,fx,fy,cx,cy'; for j in 0 1 2 3 4 5 6 7; do for i in 0 1 2 3 4 5 6 7; do printf ',d%s%s' $j $i; done; done)
+depth() { for z in $(seq 64); do printf ',%s' "$1"; done; }
+csv_seed 2 views < <(printf '%s\n0,1,0,0,0,10,10,4,4%s\n1,0.7071068,0.7071068,0,0,10,10,4,4%s\n' "$views" "$(depth 120.5)" "$(depth nan)")
+csv_seed 3 approach < <(printf 'frame,qw,qx,qy,qz,distance_mm\n0,1,0,0,0,120\n1,0.9238795,0,0.3826834,0,80.5\n')
+csv_seed 4 ground_truth < <(printf '# x y z in mm\n1 2 3\n-4.5 0 1e2\n')
 du -sh "$corpus"/*

@@ -5,13 +5,13 @@
 # target and exits non-zero when any target finds a crash, a leak, an out-of-memory or a hang
 # (an input taking more than 10 s). The input that failed is saved in build-fuzz/artifacts/.
 #   scripts/fuzz.sh [SECONDS] [TARGET ...]     targets: project_open genome_json coco_json
-#                                              labelme_json mask_import image_import
+#                                              labelme_json mask_import image_import csv_import
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(project_open genome_json coco_json labelme_json mask_import image_import)
+((${#targets[@]})) || targets=(project_open genome_json coco_json labelme_json mask_import image_import csv_import)
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "fuzz: SECONDS must be a whole number, not '$seconds'" >&2; exit 2; }
 
 as_root() {

@@ -451,10 +451,30 @@ TEST(Capture, ReplayFolderGivesTheRecordedFrames) {
     EXPECT_EQ(cv::norm((*f)->left, frames[i].left, cv::NORM_INF), 0.0);
   }
   EXPECT_FALSE(*(*replay)->next());
+  // A frame without a known position and reference point (p0..p2 empty, point -1) reads back
+  // so; before, its empty p0 was "not a finite number".
+  frames.resize(1);
+  frames[0].truth.reset();
+  frames[0].point = -1;
+  ASSERT_TRUE(writeReplayFolder(dir, frames).ok());
+  replay = ReplaySource::open(dir);
+  ASSERT_TRUE(replay.ok()) << replay.message();
+  auto bare = (*replay)->next();
+  ASSERT_TRUE(bare.ok() && *bare) << bare.message();
+  EXPECT_FALSE((*bare)->truth.has_value());
+  EXPECT_EQ((*bare)->point, -1);
+  // A point beyond any int is refused, not converted (that was undefined behaviour).
+  std::ofstream(dir / "frames.csv") << "frame,v4,v5,v6,v7,v8,v9,v10,v11,v12,point\na,1,2,3,4,5,6,7,8,9,1e30\n";
+  EXPECT_NE(ReplaySource::open(dir).message().find("line 2: point '1e30' is not a reference-point number or -1"),
+            std::string::npos)
+      << ReplaySource::open(dir).message();
+  // A column named twice is refused (before, the later one silently won).
+  std::ofstream(dir / "frames.csv") << "frame,v4,v5,v6,v7,v8,v9,v10,v11,v12,v4\na,1,2,3,4,5,6,7,8,9,1\n";
+  EXPECT_NE(ReplaySource::open(dir).message().find("column 'v4' appears twice in the header"), std::string::npos);
   // A bad number names the file and line.
   std::ofstream(dir / "frames.csv") << "frame,v4,v5,v6,v7,v8,v9,v10,v11,v12\na,1,2,3,x,5,6,7,8,9\n";
-  EXPECT_NE(ReplaySource::open(dir).message().find("line 2: v7 'x' is not a finite number"), std::string::npos);
+  EXPECT_NE(ReplaySource::open(dir).message().find("line 2: v7 'x' is not a number"), std::string::npos);
   std::ofstream(dir / "frames.csv") << "frame,v4\n";
-  EXPECT_NE(ReplaySource::open(dir).message().find("is missing column(s) v5"), std::string::npos);
+  EXPECT_NE(ReplaySource::open(dir).message().find("lacks the columns v5, v6, v7, v8, v9, v10 and 2 more"), std::string::npos);
   fs::remove_all(dir);
 }

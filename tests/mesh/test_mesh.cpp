@@ -574,6 +574,27 @@ TEST(Recording, BadFoldersAreOneLine) {
   d.replace(d.rfind(','), std::string::npos, ",nan\n");
   writeCsv(d);
   EXPECT_TRUE(readRecording(dir).ok()) << readRecording(dir).message();
+  // A row with a field fewer than the header (it would read the next column's value).
+  std::string shortRow = good;
+  shortRow.erase(shortRow.rfind(','), shortRow.find('\n', shortRow.rfind(',')) - shortRow.rfind(','));
+  writeCsv(shortRow);
+  r = readRecording(dir);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("has 72 fields, the header 73"), std::string::npos) << r.message();
+  writeCsv(good);
+  // approach.csv: a frame number beyond any int (converting it was undefined behaviour) and a
+  // distance that is not finite are refused with their line.
+  std::ofstream(dir / "approach.csv") << "frame,qw,qx,qy,qz,distance_mm\n0,1,0,0,0,80\n1e30,1,0,0,0,70\n";
+  r = readRecording(dir);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("approach.csv' line 3: frame '1e+30' is not a frame number"), std::string::npos)
+      << r.message();
+  std::ofstream(dir / "approach.csv") << "frame,qw,qx,qy,qz,distance_mm\n0,1,0,0,0,nan\n";
+  r = readRecording(dir);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("line 2: distance_mm is not a finite number"), std::string::npos) << r.message();
+  std::ofstream(dir / "approach.csv") << "frame,qw,qx,qy,qz,distance_mm\n0,1,0,0,0,80\n";
+  EXPECT_TRUE(readRecording(dir).ok()) << readRecording(dir).message();
   // A mask of the wrong size.
   writeCsv(good);
   cv::imwrite((dir / "masks" / "view_1.png").string(), cv::Mat::zeros(10, 10, CV_8UC1));

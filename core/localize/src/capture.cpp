@@ -57,53 +57,40 @@ Result<std::optional<Frame>> SimulatorSource::next() {
 
 Result<std::unique_ptr<ReplaySource>> ReplaySource::open(const std::filesystem::path& dir) {
   const std::filesystem::path csv = dir / "frames.csv";
-  std::ifstream in(csv);
-  if (!in) return fail("replay folder '" + dir.string() + "' has no readable frames.csv");
-  std::string line;
-  if (!std::getline(in, line)) return fail("'" + csv.string() + "' is empty");
-  csv::dropBom(line);
-  const char separator = csv::separatorOf(line);
-  const auto header = csv::split(line, separator);
-  std::map<std::string, int> col;
-  for (int i = 0; i < int(header.size()); ++i) col[header[i]] = i;
-  std::string missing;
-  if (!col.count("frame")) missing = "frame";
-  for (int k = 4; k < kFeatures; ++k)
-    if (!col.count(featureNames()[k])) missing += (missing.empty() ? "" : ", ") + std::string(featureNames()[k]);
-  if (!missing.empty()) return fail("'" + csv.string() + "' is missing column(s) " + missing);
-  const bool hasTruth = col.count("p0") && col.count("p1") && col.count("p2");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(csv, ec)) {
+    return fail("replay folder '" + dir.string() + "' has no frames.csv");
+  }
+  HANDEYE_TRY(opened, csv::Table::open(csv, "'" + csv.string() + "'"));
+  csv::Table& table = opened.value();
+  std::vector<std::string> needed{"frame"};
+  for (int k = 4; k < kFeatures; ++k) needed.push_back(featureNames()[k]);
+  HANDEYE_TRY(named, table.require(needed));
+  const bool hasTruth = table.has("p0") && table.has("p1") && table.has("p2");
   auto src = std::unique_ptr<ReplaySource>(new ReplaySource());
   src->m_dir = dir;
-  int lineNo = 1;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto f = csv::split(line, separator);
-    const std::string where = "'" + csv.string() + "' line " + std::to_string(lineNo);
-    if (f.size() != header.size()) return fail(where + " has " + std::to_string(f.size()) + " fields, the header " + std::to_string(header.size()));
-    auto number = [&](const std::string& name, double& out) -> Result<void> {
-      const std::string& t = f[col.at(name)];
-      if (!csv::number(t, out, separator) || !std::isfinite(out))
-        return fail(where + ": " + name + " '" + t + "' is not a finite number");
-      return success();
-    };
+  while (true) {
+    HANDEYE_TRY(more, table.next());
+    if (!more.value()) break;
     Frame fr;
-    fr.id = f[col.at("frame")];
-    if (fr.id.empty()) return fail(where + ": empty frame name");
+    fr.id = table.text("frame");
+    if (fr.id.empty()) return fail(table.where() + ": empty frame name");
     for (int k = 4; k < kFeatures; ++k) {
-      HANDEYE_TRY(ok, number(featureNames()[k], fr.encoders[k - 4]));
+      HANDEYE_TRY(v, table.number(featureNames()[k]));
+      fr.encoders[k - 4] = v.value();
     }
-    if (hasTruth) {
+    // writeReplayFolder leaves p0..p2 empty for a frame without a known position.
+    if (hasTruth && !(table.text("p0").empty() && table.text("p1").empty() && table.text("p2").empty())) {
       Target t;
-      for (int k = 0; k < 3; ++k) {
-      HANDEYE_TRY(ok, number(targetNames()[k], t[k]));
-    }
+      for (int k = 0; k < kTargets; ++k) {
+        HANDEYE_TRY(v, table.number(targetNames()[k]));
+        t[k] = v.value();
+      }
       fr.truth = t;
     }
-    if (col.count("point") && !f[col.at("point")].empty()) {
-      double pt = 0;
-      HANDEYE_TRY(ok, number("point", pt));
-      fr.point = int(pt);
+    if (table.has("point") && !table.text("point").empty()) {  // -1 (writeReplayFolder): none
+      HANDEYE_TRY(point, table.integer("point", -1, 1000000000, "a reference-point number or -1"));
+      fr.point = static_cast<int>(point.value());
     }
     src->m_frames.push_back(std::move(fr));
   }

@@ -40,47 +40,25 @@ Result<cv::Mat> readPng(const fs::path& file, int flags, const std::string& what
   return m;
 }
 
+// The rows of a CSV file with `columns` (any order, others ignored) as numbers, nan and inf
+// included (a ToF zone without a reading); the callers check the values they use.
 Result<std::vector<std::vector<double>>> readTable(const fs::path& file,
                                                    const std::vector<std::string>& columns,
                                                    std::vector<int>* lineNumbers) {
-  std::ifstream in(file);
-  if (!in) return fail(quoted(file) + " cannot be opened");
-  std::string line;
-  if (!std::getline(in, line)) return fail(quoted(file) + " is empty (no header)");
-  csv::dropBom(line);
-  const char separator = csv::separatorOf(line);
-  const auto header = csv::split(line, separator);
-  std::map<std::string, int> where;
-  for (int i = 0; i < int(header.size()); ++i) where[header[i]] = i;
-  std::string missing;
-  int missingCount = 0;
-  for (const auto& c : columns)
-    if (!where.count(c)) {
-      if (missingCount < 6) missing += (missingCount ? ", " : "") + c;
-      ++missingCount;
-    }
-  if (missingCount)
-    return fail(quoted(file) + " lacks the column" + (missingCount > 1 ? "s " : " ") + missing +
-                (missingCount > 6 ? " and " + std::to_string(missingCount - 6) + " more" : "") +
-                " (header: " + columns.front() + "," + columns[1] + ",...)");
+  HANDEYE_TRY(opened, csv::Table::open(file, quoted(file)));
+  csv::Table& table = opened.value();
+  HANDEYE_TRY(named, table.require(columns, "(header: " + columns.front() + "," + columns[1] + ",...)"));
   std::vector<std::vector<double>> rows;
-  int lineNo = 1;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    if (line.find_first_not_of(" \r\t") == std::string::npos) continue;
-    const auto cells = csv::split(line, separator);
+  while (true) {
+    HANDEYE_TRY(more, table.next());
+    if (!more.value()) break;
     std::vector<double> row(columns.size());
     for (std::size_t c = 0; c < columns.size(); ++c) {
-      const int at = where[columns[c]];
-      if (at >= int(cells.size()))
-        return fail(quoted(file) + " line " + std::to_string(lineNo) + " has " +
-                    std::to_string(cells.size()) + " fields, the header " + std::to_string(header.size()));
-      if (!csv::number(cells[at], row[c], separator))
-        return fail(quoted(file) + " line " + std::to_string(lineNo) + ": " + columns[c] + " '" +
-                    cells[at] + "' is not a number");
+      HANDEYE_TRY(v, table.number(columns[c], false));
+      row[c] = v.value();
     }
     rows.push_back(row);
-    if (lineNumbers) lineNumbers->push_back(lineNo);
+    if (lineNumbers) lineNumbers->push_back(table.line());
   }
   return rows;
 }
@@ -131,7 +109,7 @@ Result<Recording> readRecording(const fs::path& dirIn) {
     const auto& row = (*rows)[r];
     RecordedView v;
     if (row[0] != std::floor(row[0]) || row[0] < 0 || row[0] > 1e6)
-      return fail(quoted(csv) + " line " + std::to_string(lines[r]) + ": view '" + fmt(row[0], 3) +
+      return fail(quoted(csv) + " line " + std::to_string(lines[r]) + ": view '" + numbers::general(row[0]) +
                   "' is not a view number");
     v.index = int(row[0]);
     if (!seen.insert(v.index).second)
@@ -183,6 +161,13 @@ Result<Recording> readRecording(const fs::path& dirIn) {
     HANDEYE_TRY(arows, readTable(approach, {"frame", "qw", "qx", "qy", "qz", "distance_mm"}, &al));
     for (std::size_t r = 0; r < arows->size(); ++r) {
       const auto& row = (*arows)[r];
+      if (row[0] != std::floor(row[0]) || row[0] < 0 || row[0] > 1e9) {
+        return fail(quoted(approach) + " line " + std::to_string(al[r]) + ": frame '" + numbers::general(row[0]) +
+                    "' is not a frame number");
+      }
+      if (!std::isfinite(row[5])) {
+        return fail(quoted(approach) + " line " + std::to_string(al[r]) + ": distance_mm is not a finite number");
+      }
       HANDEYE_TRY(q, quaternion(row, 1, approach, al[r], "frame " + fmt(row[0], 0)));
       rec.approach.push_back({int(row[0]), *q, row[5]});
     }

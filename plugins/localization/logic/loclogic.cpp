@@ -1,6 +1,5 @@
 #include "loclogic.h"
 
-#include <handeye/common/csv.h>
 #include <handeye/localize/export.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -57,82 +56,9 @@ Result<StoredDataset> simulate(project::Project& p, const std::string& kind, std
 Result<StoredDataset> importCsv(project::Project& p, const std::filesystem::path& csv,
                                 const std::string& name, const std::string& kind,
                                 std::uint64_t seed, int w, int h) {
-  const std::string file = "CSV '" + csv.string() + "'";
-  std::ifstream in(csv);
-  if (!in) return fail("cannot read " + file);
-  std::string line;
-  if (!std::getline(in, line)) return fail(file + " is empty: it needs a header row naming v0..v12, p0..p2");
-  csv::dropBom(line);
-  const char separator = csv::separatorOf(line);
-  const auto header = csv::split(line, separator);
-  std::map<std::string, int> col;
-  for (int i = 0; i < int(header.size()); ++i) {
-    if (col.count(header[i])) return fail(file + ": column '" + header[i] + "' appears twice");
-    col[header[i]] = i;
-  }
-  std::vector<std::string> missing;
-  for (const char* n : featureNames()) if (!col.count(n)) missing.push_back(n);
-  for (const char* n : targetNames()) if (!col.count(n)) missing.push_back(n);
-  if (!missing.empty()) {
-    std::string m;
-    for (const auto& s : missing) m += (m.empty() ? "" : ", ") + s;
-    return fail(file + " is missing column" + (missing.size() > 1 ? "s " : " ") + m +
-                " (the header must name v0..v12 and p0..p2)");
-  }
-  Dataset d;
-  d.name = name.empty() ? csv.stem().string() : name;
-  d.imageWidth = w;
-  d.imageHeight = h;
-  int number = 0;
-  while (std::getline(in, line)) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    ++number;
-    const auto f = csv::split(line, separator);
-    const std::string where = file + " row " + std::to_string(number) + " (line " + std::to_string(number + 1) + ")";
-    if (f.size() != header.size())
-      return fail(where + " has " + std::to_string(f.size()) + " fields, the header " + std::to_string(header.size()));
-    auto number_ = [&](const std::string& colName, double& out) -> Result<void> {
-      const std::string& t = f[col.at(colName)];
-      if (!csv::number(t, out, separator)) return fail(where + ": " + colName + " '" + t + "' is not a number");
-      if (!std::isfinite(out)) return fail(where + ": " + colName + " is not a finite number ('" + t + "')");
-      return success();
-    };
-    Sample s;
-    for (int k = 0; k < kFeatures; ++k) {
-      HANDEYE_TRY(ok, number_(featureNames()[k], s.v[k]));
-    }
-    for (int k = 0; k < kTargets; ++k) {
-      HANDEYE_TRY(ok, number_(targetNames()[k], s.p[k]));
-    }
-    if (col.count("split")) {
-      auto sp = parseSplit(f[col.at("split")]);
-      if (!sp.ok()) return fail(where + ": " + sp.message());
-      s.split = *sp;
-    }
-    if (col.count("point") && !f[col.at("point")].empty()) {
-      double pt = 0;
-      HANDEYE_TRY(ok, number_("point", pt));
-      if (pt != std::floor(pt) || pt < 0) return fail(where + ": point '" + f[col.at("point")] + "' is not a non-negative integer");
-      s.point = int(pt);
-    }
-    d.rows.push_back(std::move(s));
-  }
-  if (d.rows.empty()) return fail(file + " has a header but no data rows: the dataset would be empty");
-  {
-    // Duplicates and non-finite values, named by CSV row.
-    std::vector<Sample> copy = d.rows;
-    auto checked = checkRows(copy, d.limits());
-    if (!checked.ok()) return fail(file + " " + checked.message());
-  }
-  if (kind.empty()) {
-    bool flat = true;
-    for (const Sample& s : d.rows) flat = flat && s.p[2] == d.rows.front().p[2];
-    d.kind = flat ? "table" : "3d";
-  } else if (kind == "table" || kind == "3d") {
-    d.kind = kind;
-  } else {
-    return fail("--kind '" + kind + "' is not table or 3d");
-  }
+  HANDEYE_TRY(read, readDatasetCsv(csv, kind, w, h));
+  Dataset d = std::move(read.value());
+  if (!name.empty()) d.name = name;
   json meta{{"csv", csv.string()}, {"kind", d.kind}};
   return storeDataset(p, std::move(d), "csv", meta, seed);
 }

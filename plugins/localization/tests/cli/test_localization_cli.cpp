@@ -270,7 +270,7 @@ TEST(LocateCli, ImportChecksEverythingFirst) {
   }
   // Missing columns.
   std::ofstream(dir / "missing.csv") << "v0,v1,v2\n1,2,3\n";
-  expectRefused(f, {"locate", "import", q(f), q(dir / "missing.csv")}, "is missing columns v3, v4, v5");
+  expectRefused(f, {"locate", "import", q(f), q(dir / "missing.csv")}, "lacks the columns v3, v4, v5");
   // Text in a numeric field, with the row number.
   writeCsv(dir / "text.csv", 30, 4, false);
   {
@@ -290,6 +290,12 @@ TEST(LocateCli, ImportChecksEverythingFirst) {
   // NaN.
   std::ofstream(dir / "nan.csv") << header() << "\n" << "1,2,3,4,5,6,7,8,9,1,1,1,1,0.1,0.2,nan\n";
   expectRefused(f, {"locate", "import", q(f), q(dir / "nan.csv")}, "row 1 (line 2): p2 is not a finite number");
+  // A point beyond any int (converting it was undefined behaviour), and a column named twice.
+  std::ofstream(dir / "bigpoint.csv") << header() << ",point\n" << "1,2,3,4,5,6,7,8,9,1,1,1,1,0.1,0.2,0.3,1e30\n";
+  expectRefused(f, {"locate", "import", q(f), q(dir / "bigpoint.csv")},
+                "row 1 (line 2): point '1e30' is not a reference-point number (0 to 1000000000)");
+  std::ofstream(dir / "twice.csv") << header() << ",v3\n" << "1,2,3,4,5,6,7,8,9,1,1,1,1,0.1,0.2,0.3,4\n";
+  expectRefused(f, {"locate", "import", q(f), q(dir / "twice.csv")}, "column 'v3' appears twice in the header");
   // Empty.
   std::ofstream(dir / "empty.csv") << header() << "\n";
   expectRefused(f, {"locate", "import", q(f), q(dir / "empty.csv")}, "has a header but no data rows");

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,14 @@ struct Dataset {
 /// first row): "row 7: v3 is not a finite number", "row 9 duplicates row 4".
 Result<void> checkRows(std::vector<Sample>& rows, const FeatureLimits& limits,
                        int firstRowNumber = 1);
+
+/// Reads a dataset from a CSV file (what `locate import` stores): a header naming v0..v12 and
+/// p0..p2 in any order, optionally `split` (train, test, relative or empty) and `point` (a
+/// reference-point number or empty); checkRows() on every row. `kind` "" is "table" when every
+/// p2 is equal, else "3d". The dataset is named after the file's stem. Errors name the row and
+/// line: "CSV 'a.csv' row 7 (line 8): v12 'abc' is not a number".
+Result<Dataset> readDatasetCsv(const std::filesystem::path& file, const std::string& kind, int imageWidth,
+                               int imageHeight);
 
 /// Splits unassigned rows 80/20 into train/test at random (seeded); rows that carry a split keep
 /// it. Rejected rows stay unassigned.
