@@ -606,6 +606,35 @@ TEST(Recording, BadFoldersAreOneLine) {
   fs::remove_all(root);
 }
 
+// Axis ticks on round numbers (the evolution and localization charts).
+TEST(Numbers, NiceStepsAreOneTwoOrFiveTimesAPowerOfTen) {
+  using handeye::numbers::niceStep;
+  using handeye::numbers::stepDigits;
+  EXPECT_DOUBLE_EQ(niceStep(882), 200);    // 0, 200 ... 800, not 0, 176.4 ...
+  EXPECT_DOUBLE_EQ(niceStep(38282), 10000);
+  EXPECT_DOUBLE_EQ(niceStep(1010), 500);  // 0, 500, 1000, not 0, 252.5 ...
+  EXPECT_DOUBLE_EQ(niceStep(100), 20);
+  EXPECT_DOUBLE_EQ(niceStep(4.3), 1);
+  EXPECT_DOUBLE_EQ(niceStep(0.33), 0.1);
+  EXPECT_DOUBLE_EQ(niceStep(1.0), 0.2);
+  EXPECT_DOUBLE_EQ(niceStep(0), 1);
+  EXPECT_DOUBLE_EQ(niceStep(std::nan("")), 1);
+  for (double range = 0.013; range < 1e7; range *= 1.37) {
+    const double step = niceStep(range);
+    const double mantissa = step / std::pow(10.0, std::floor(std::log10(step) + 1e-12));
+    EXPECT_TRUE(std::abs(mantissa - 1) < 1e-9 || std::abs(mantissa - 2) < 1e-9 || std::abs(mantissa - 5) < 1e-9)
+        << range << " " << step;
+    EXPECT_LE(range / step, 5 + 1e-9) << range;
+    EXPECT_GT(range / step, 2 - 1e-9) << range;  // the next smaller step would need more than 5
+  }
+  EXPECT_EQ(stepDigits(200), 0);
+  EXPECT_EQ(stepDigits(1), 0);
+  EXPECT_EQ(stepDigits(0.5), 1);
+  EXPECT_EQ(stepDigits(0.2), 1);
+  EXPECT_EQ(stepDigits(0.05), 2);
+  EXPECT_EQ(stepDigits(0.001), 3);
+}
+
 // A Qt application runs the C library in the user's locale. Under a decimal comma, printf()
 // writes "0,5" and strtod() stops at '.': the recording files and the simulator's metadata
 // must keep their '.' and read back the same (the metadata was invalid JSON under de_DE).

@@ -1,5 +1,7 @@
 #include "fitnesschart.h"
 
+#include <handeye/common/numbers.h>
+
 #include <QChart>
 #include <QLegend>
 #include <QLegendMarker>
@@ -9,6 +11,7 @@
 #include <QValueAxis>
 
 #include <algorithm>
+#include <cmath>
 
 namespace handeye::evolution {
 
@@ -20,6 +23,9 @@ FitnessChart::FitnessChart(QWidget* parent) : QChartView(parent) {
   m_axisY = new QValueAxis(m_chart);
   m_axisX->setTitleText(tr("generation"));
   m_axisX->setLabelFormat("%.0f");
+  // Ticks on round numbers (0, 200, 400 ... rather than fifths of the range: 0, 168, 336 ...).
+  m_axisX->setTickType(QValueAxis::TicksDynamic);
+  m_axisX->setTickAnchor(0.0);
   m_axisY->setRange(0.0, 1.0);
   m_axisY->setTitleText(tr("fitness / MCC"));
   m_chart->addAxis(m_axisX, Qt::AlignBottom);
@@ -83,8 +89,13 @@ double FitnessChart::x(const Point& p) const {
 
 void FitnessChart::growAxis(double xValue) {
   if (xValue > m_maxX) m_maxX = xValue;
-  m_axisX->setRange(0.0, std::max(1.0, m_maxX * 1.05));
+  const double top = std::max(1.0, m_maxX * 1.05);
+  m_axisX->setRange(0.0, top);
+  m_axisX->setTickInterval(std::max(1.0, numbers::niceStep(top)));  // whole generations
 }
+
+double FitnessChart::xAxisMax() const { return m_axisX->max(); }
+double FitnessChart::xTickInterval() const { return m_axisX->tickInterval(); }
 
 void FitnessChart::addStats(const std::vector<project::GenerationStat>& stats) {
   if (stats.empty()) return;

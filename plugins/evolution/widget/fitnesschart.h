@@ -44,6 +44,10 @@ class FitnessChart : public QChartView {
   int bestPointCount() const;
   /// Number of validation MCC points shown.
   int validationPointCount() const;
+  /// The x axis: its upper end and the distance between its labelled ticks, which sit on round
+  /// numbers from 0 (1, 2 or 5 times a power of ten; at most six labels).
+  double xAxisMax() const;
+  double xTickInterval() const;
 
  private:
   struct Point {

@@ -3,6 +3,7 @@
 #include "loclogic.h"
 #include "rowsmodel.h"
 
+#include <handeye/common/numbers.h>
 #include <handeye/localize/simulator.h>
 
 #include <QComboBox>
@@ -123,9 +124,17 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   m_axisX = new QValueAxis(chart);
   m_axisX->setTitleText(tr("epoch"));
   m_axisX->setRange(0, 100);
+  m_axisX->setLabelFormat(QStringLiteral("%.0f"));
   m_axisY = new QValueAxis(chart);
   m_axisY->setTitleText(tr("RMSE (cm)"));
   m_axisY->setRange(0, 1);
+  // Ticks on round numbers from 0 (addCurvePoint sets their interval as the axes grow).
+  for (QValueAxis* a : {m_axisX, m_axisY}) {
+    a->setTickType(QValueAxis::TicksDynamic);
+    a->setTickAnchor(0.0);
+    a->setTickInterval(numbers::niceStep(a->max()));
+  }
+  m_axisY->setLabelFormat(QStringLiteral("%.1f"));
   chart->addAxis(m_axisX, Qt::AlignBottom);
   chart->addAxis(m_axisY, Qt::AlignLeft);
   for (QLineSeries* s : {m_train, m_validation}) {
@@ -292,7 +301,11 @@ void LocalizationPage::addCurvePoint(int run, int axis, int epoch, double train,
   m_validation->append(epoch, validation);
   m_maxY = std::max({m_maxY, train * 1.1, validation * 1.1});
   m_axisX->setRange(0, std::max(100, epoch));
+  m_axisX->setTickInterval(numbers::niceStep(m_axisX->max()));
   m_axisY->setRange(0, std::min(m_maxY, 20.0));
+  const double step = numbers::niceStep(m_axisY->max());
+  m_axisY->setTickInterval(step);
+  m_axisY->setLabelFormat(QStringLiteral("%.%1f").arg(numbers::stepDigits(step)));
 }
 
 void LocalizationPage::startTraining() {

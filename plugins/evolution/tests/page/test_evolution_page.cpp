@@ -29,6 +29,8 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include <cmath>
+
 #include <opencv2/core.hpp>
 
 using namespace handeye;
@@ -145,6 +147,18 @@ class TestEvolutionPage : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(page.previewCount() >= 1, 20000);
     QCOMPARE(page.chart()->islandSeriesCount(), 2);
     QVERIFY(page.chart()->bestPointCount() >= 1);
+    // The x axis labels round numbers from 0 (an interval of 1, 2 or 5 times a power of ten, two
+    // to six labels), over generations and over evaluations (where the range is 1,000 times
+    // larger and fifths of it, the default, are numbers such as 7,656).
+    for (bool overEvaluations : {true, false}) {
+      page.chart()->setOverEvaluations(overEvaluations);
+      const double step = page.chart()->xTickInterval(), top = page.chart()->xAxisMax();
+      const double mantissa = step / std::pow(10.0, std::floor(std::log10(step)));
+      QVERIFY2(std::abs(mantissa - 1) < 1e-9 || std::abs(mantissa - 2) < 1e-9 || std::abs(mantissa - 5) < 1e-9,
+               qPrintable(QString("tick interval %1").arg(step)));
+      QVERIFY2(top / step <= 5.0 + 1e-9 && (top <= 5.0 || top / step > 2.0),
+               qPrintable(QString("axis 0-%1 with ticks every %2").arg(top).arg(step)));
+    }
 
     // The Fig. 2 grid: one row per dataset image, ground truth equal to the stored mask.
     const project::Id run = page.watchedRun();

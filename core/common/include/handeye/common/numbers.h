@@ -5,6 +5,7 @@
 // "0,5". core/ reads and writes numbers through these only.
 
 #include <charconv>
+#include <cmath>
 #include <cstdlib>
 #include <locale.h>
 #include <string>
@@ -30,6 +31,21 @@ inline std::string general(double v, int precision = 6) {
 inline double strtod(const char* text, char** end) {
   static const locale_t c = newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
   return strtod_l(text, end, c);
+}
+
+/// The distance between labelled ticks of an axis from 0 to `range`: the smallest of 1, 2 and 5
+/// times a power of ten that needs at most `maxIntervals` intervals (a chart's 0, 200, 400 ...
+/// rather than fifths of its range: 0, 168, 336 ...). 1 for a range that is not positive.
+inline double niceStep(double range, int maxIntervals = 5) {
+  if (!(range > 0) || !std::isfinite(range) || maxIntervals < 1) return 1.0;
+  double step = std::pow(10.0, std::floor(std::log10(range / maxIntervals)));
+  for (int i = 0; range / step > maxIntervals; ++i) step *= (i % 3 == 1) ? 2.5 : 2.0;  // 1, 2, 5, 10, 20 ...
+  return step;
+}
+
+/// Digits after the point that label multiples of `step` exactly (0 for 200, 1 for 0.5, 2 for 0.05).
+inline int stepDigits(double step) {
+  return step > 0 && step < 1 ? static_cast<int>(std::ceil(-std::log10(step) - 1e-9)) : 0;
 }
 
 }  // namespace handeye::numbers
