@@ -38,7 +38,12 @@ fi
 
 cmake --preset fuzz >build-fuzz.configure.log 2>&1 || { cat build-fuzz.configure.log >&2; exit 1; }
 rm -f build-fuzz.configure.log
-ninja -C build-fuzz -j"${HANDEYE_JOBS:-2}" "${targets[@]/#/fuzz_}" >/dev/null
+# The build's own output only when it fails (set -e would otherwise end the script silently).
+if ! ninja -C build-fuzz -j"${HANDEYE_JOBS:-2}" "${targets[@]/#/fuzz_}" >build-fuzz/build.log 2>&1; then
+  grep -E -A3 'FAILED|error' build-fuzz/build.log | head -40 >&2
+  echo "fuzz: building the targets failed (clang $(clang -dumpversion)); whole log: build-fuzz/build.log" >&2
+  exit 1
+fi
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}

@@ -251,7 +251,9 @@ Result<Genome> fromJson(const std::string& json) {
         g.objects.grow = static_cast<int>(v);
         continue;
       }
-      const auto bound = std::find_if(kBounds.begin(), kBounds.end(), [&](const auto& b) { return key == b.first; });
+      // (clang before 16 cannot capture a structured binding in a lambda)
+      const std::string& name = key;
+      const auto bound = std::find_if(kBounds.begin(), kBounds.end(), [&](const auto& b) { return name == b.first; });
       if (bound == kBounds.end()) return fail("genome JSON: objects has unknown bound '" + key + "'");
       if (!value.is_number()) return fail("genome JSON: objects." + key + " is not a number");
       g.objects.*(bound->second) = value.get<double>();
