@@ -9,8 +9,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 
 namespace fs = std::filesystem;
@@ -743,6 +745,71 @@ TEST(Files, MaskValuesParse) {
   EXPECT_EQ(parseMaskValues("65536").message(), "label '65536' is neither a value in [0, 65535] nor a colour #rrggbb");
   EXPECT_EQ(parseMaskValues("-1").message(), "label '-1' is neither a value in [0, 65535] nor a colour #rrggbb");
   EXPECT_EQ(parseMaskValues("1,#ff0000").message(), "labels '1,#ff0000' mix values and colours: a file holds one or the other");
+}
+
+// The size importers check before decoding: read from the header of each format handeye
+// writes or reads most (PNG, JPEG baseline and progressive, with EXIF before the frame, BMP
+// bottom-up and top-down, TIFF), from a file and from bytes; nothing for what it cannot parse.
+TEST(Files, DeclaredSizeIsReadWithoutDecoding) {
+  const fs::path dir = tempDir("declared");
+  cv::Mat colour(23, 37, CV_8UC3), grey(23, 37, CV_8UC1);
+  cv::randu(colour, 0, 256);
+  cv::randu(grey, 0, 256);
+  auto bytesOf = [](const std::string& file) {
+    std::ifstream in(file, std::ios::binary);
+    return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), {});
+  };
+  auto write = [&](const std::string& name, const std::vector<std::uint8_t>& bytes) {
+    const std::string file = (dir / name).string();
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                 static_cast<std::streamsize>(bytes.size()));
+    return file;
+  };
+  const cv::Size expected(37, 23);
+  for (const char* ext : {".png", ".jpg", ".bmp", ".tif"}) {
+    for (const cv::Mat& m : {colour, grey}) {
+      const std::string file = (dir / (std::string("a") + ext)).string();
+      ASSERT_TRUE(cv::imwrite(file, m));
+      EXPECT_EQ(declaredSize(file), std::optional<cv::Size>(expected)) << ext << " " << m.channels();
+      const std::vector<std::uint8_t> bytes = bytesOf(file);
+      EXPECT_EQ(declaredSize(bytes.data(), bytes.size()), std::optional<cv::Size>(expected)) << ext;
+      // Cut short inside the header: nothing (imread then says the file does not decode).
+      EXPECT_FALSE(declaredSize(bytes.data(), std::min<std::size_t>(bytes.size(), 12)).has_value()) << ext;
+    }
+  }
+  std::vector<std::uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", colour, jpeg, {cv::IMWRITE_JPEG_PROGRESSIVE, 1}));
+  EXPECT_EQ(declaredSize(write("p.jpg", jpeg)), std::optional<cv::Size>(expected));  // SOF2
+  const std::vector<std::uint8_t> exif = handeye::testsupport::withExifOrientation(jpeg, 6);
+  EXPECT_EQ(declaredSize(write("e.jpg", exif)), std::optional<cv::Size>(expected));  // as stored
+  // A small file that declares 60000x50000 pixels: the header says so, imread cannot decode it.
+  const std::string huge = write("huge.jpg", handeye::testsupport::withDeclaredSize(jpeg, 60000, 50000));
+  EXPECT_EQ(declaredSize(huge), std::optional<cv::Size>(cv::Size(60000, 50000)));
+  EXPECT_LT(fs::file_size(huge), 4000u);
+  // Bytes that are no marker between two segments: libjpeg skips them ("extraneous bytes before
+  // marker") and decodes the image, so the header reader skips them too (the fuzzer's 632-byte
+  // mask that declared 12066x14895 pixels had them; before, its size went unread and decoding it
+  // allocated 1.3 GB).
+  std::vector<std::uint8_t> junk = jpeg;
+  const std::size_t afterApp0 = 4 + ((std::size_t(junk[4]) << 8) | junk[5]);
+  junk.insert(junk.begin() + static_cast<std::ptrdiff_t>(afterApp0), {0x12, 0x34, 0x00, 0x56});
+  const std::string junkFile = write("junk.jpg", junk);
+  EXPECT_EQ(cv::imread(junkFile, cv::IMREAD_UNCHANGED).size(), expected);  // the decoder reads it
+  EXPECT_EQ(declaredSize(junkFile), std::optional<cv::Size>(expected));
+  // A top-down BMP (negative height) is as large as a bottom-up one.
+  std::vector<std::uint8_t> bmp;
+  ASSERT_TRUE(cv::imencode(".bmp", colour, bmp));
+  const std::int32_t down = -23;
+  std::memcpy(bmp.data() + 22, &down, 4);
+  EXPECT_EQ(declaredSize(bmp.data(), bmp.size()), std::optional<cv::Size>(expected));
+  // What it does not parse.
+  const std::string text = write("t.png", {'n', 'o', 't', ' ', 'a', 'n', ' ', 'i', 'm', 'a', 'g', 'e'});
+  EXPECT_FALSE(declaredSize(text).has_value());
+  EXPECT_FALSE(declaredSize((dir / "missing.png").string()).has_value());
+  std::vector<std::uint8_t> pgm;
+  ASSERT_TRUE(cv::imencode(".pgm", grey, pgm));
+  EXPECT_FALSE(declaredSize(pgm.data(), pgm.size()).has_value());
+  fs::remove_all(dir);
 }
 
 TEST(Files, Errors) {

@@ -5,6 +5,7 @@
 #include <handeye/interchange/interchange.h>
 #include <handeye/project/project.h>
 
+#include <handeye/testsupport/exifjpeg.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -492,6 +493,24 @@ TEST_F(Interchange, ImportMasksSizeMismatchWritesNothing) {
   EXPECT_EQ(revisionCount(*p), before);
   EXPECT_EQ(classCount(*p), 0);  // the class is not created either
   EXPECT_FALSE(ix::importMasks(*p, dir, "").ok());
+  // A file of a few KB that declares 60000x50000 pixels is refused by its header, before
+  // anything is decoded (decoding one that declares 16000x15000 allocated 1.3 GB first).
+  std::vector<std::uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", randomMask(rng, {32, 24}), jpeg));
+  jpeg = handeye::testsupport::withDeclaredSize(jpeg, 60000, 50000);
+  cv::imwrite((dir / "img_001.png").string(), randomMask(rng, {64, 48}));
+  std::ofstream((dir / "img_004.png"), std::ios::binary)
+      .write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+  EXPECT_EQ(ix::importMasks(*p, dir, "hand").message(),
+            "mask '" + (dir / "img_004.png").string() + "' is 60000x50000 but its image 'img_004' is 32x24");
+  EXPECT_EQ(revisionCount(*p), before);
+  const fs::path images = m_dir / "huge";
+  fs::create_directories(images);
+  std::ofstream((images / "pano.jpg"), std::ios::binary)
+      .write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+  EXPECT_EQ(ix::importImages(*p, images).message(),
+            "image '" + (images / "pano.jpg").string() + "' is 60000x50000, larger than 8192x8192");
+  EXPECT_EQ(p->images().value().size(), 2u);
   writeText(dir / "img_001.png", "garbage");
   EXPECT_EQ(ix::importMasks(*p, dir, "hand").message(),
             "mask '" + (dir / "img_001.png").string() + "' does not decode");

@@ -126,6 +126,12 @@ Result<int> importImages(project::Project& project, const fs::path& dir, project
   std::vector<PendingImage> pending;
   std::map<std::string, std::string> names;  // stored name -> "file" or "file page N"
   for (const fs::path& file : files.value()) {
+    // A size the project cannot store is refused before the file is decoded.
+    if (const auto declared = imaging::declaredSize(file.string());
+        declared && (declared->width > kMaxSide || declared->height > kMaxSide)) {
+      return fail("image " + quoted(file) + " is " + sizeText(declared->width, declared->height) + ", larger than " +
+                  sizeText(kMaxSide, kMaxSide));
+    }
     // A multi-page TIFF (an image stack) gives one image per page, "<stem>_001" on.
     auto pages = imaging::readImagePages(file.string());
     if (!pages) return pages.error();
@@ -228,6 +234,15 @@ Result<MaskImport> importMasks(project::Project& project, const fs::path& dir,
     if (base.empty()) {
       report.skipped.push_back(file.filename().string());
       continue;
+    }
+    // A one-page mask must have its image's size: a file that declares another is refused
+    // before it is decoded.
+    if (const auto image = known.value().find(base); count == 1 && image != known.value().end()) {
+      const auto declared = imaging::declaredSize(file.string());
+      if (declared && (declared->width != image->second.width || declared->height != image->second.height)) {
+        return fail("mask " + quoted(file) + " is " + sizeText(declared->width, declared->height) + " but its image '" +
+                    base + "' is " + sizeText(image->second.width, image->second.height));
+      }
     }
     auto pages = imaging::readMaskPages(file.string(), values);
     if (!pages) return pages.error();

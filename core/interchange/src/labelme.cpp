@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -53,21 +52,13 @@ Result<cv::Mat> maskShape(const json& shape, const std::vector<cv::Point2d>& pts
   }
   auto bytes = detail::decodeBase64(shape["mask"].get<std::string>());
   if (!bytes) return fail("has a \"mask\" that is not base64: " + bytes.message());
-  // The size from the PNG header (signature, IHDR length and type, then width and height big
-  // endian), checked before decoding: a file may claim any size.
+  // The size from the PNG header, checked before decoding: a file may claim any size.
   const std::vector<std::uint8_t>& png = bytes.value();
-  static const std::uint8_t kSignature[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  if (png.size() < 24 || !std::equal(std::begin(kSignature), std::end(kSignature), png.begin())) {
-    return fail("has a \"mask\" that is not a PNG image");
-  }
-  auto be32 = [&](std::size_t at) {
-    return (std::uint64_t(png[at]) << 24) | (std::uint64_t(png[at + 1]) << 16) |
-           (std::uint64_t(png[at + 2]) << 8) | std::uint64_t(png[at + 3]);
-  };
+  const auto declared = imaging::declaredSize(png.data(), png.size());
+  if (!declared) return fail("has a \"mask\" that is not a PNG image");
   const cv::Size box(x2 - x1 + 1, y2 - y1 + 1);
-  if (be32(16) != std::uint64_t(box.width) || be32(20) != std::uint64_t(box.height)) {
-    const auto side = [](std::uint64_t v) { return std::to_string(v); };
-    return fail("has a " + side(be32(16)) + "x" + side(be32(20)) + " mask for its " +
+  if (*declared != box) {
+    return fail("has a " + sizeText(declared->width, declared->height) + " mask for its " +
                 sizeText(box.width, box.height) + " box");
   }
   cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);

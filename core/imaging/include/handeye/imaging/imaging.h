@@ -6,7 +6,9 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -118,6 +120,16 @@ const std::vector<std::string>& imageExtensions();
 std::string imageExtensionsText();
 /// True when `extension` (any case, with or without the dot: "PNG", ".webp") is one of them.
 bool isImageExtension(std::string extension);
+
+/// The width and height an image file declares in its header (PNG, JPEG, BMP, and a TIFF's
+/// first page), read without decoding it: importers refuse a size they cannot take before a
+/// small file that declares a huge one makes the decoder allocate gigabytes. nullopt for other
+/// formats (WebP, PNM) and for a header that does not parse (the decoder then says what is
+/// wrong). The format is told by the file's content, as imread tells it. A JPEG's EXIF
+/// orientation is not applied (readImage turns the image; readMask does not).
+std::optional<cv::Size> declaredSize(const std::string& path);
+/// The same for a file's bytes in memory.
+std::optional<cv::Size> declaredSize(const std::uint8_t* bytes, std::size_t size);
 
 /// Reads an image file (PNG, JPEG, BMP, TIFF, WebP, PNM) with imgcodecs as 8-bit grey or BGR, turned
 /// upright by its EXIF orientation as other tools and imread(IMREAD_COLOR) show it.
