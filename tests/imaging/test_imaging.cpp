@@ -786,6 +786,7 @@ TEST(Files, DeclaredSizeIsReadWithoutDecoding) {
   const std::string huge = write("huge.jpg", handeye::testsupport::withDeclaredSize(jpeg, 60000, 50000));
   EXPECT_EQ(declaredSize(huge), std::optional<cv::Size>(cv::Size(60000, 50000)));
   EXPECT_LT(fs::file_size(huge), 4000u);
+  EXPECT_EQ(readImage(huge).message(), "image '" + huge + "' declares 60000x50000 pixels, more than the 2^30 OpenCV decodes");
   // Bytes that are no marker between two segments: libjpeg skips them ("extraneous bytes before
   // marker") and decodes the image, so the header reader skips them too (the fuzzer's 632-byte
   // mask that declared 12066x14895 pixels had them; before, its size went unread and decoding it

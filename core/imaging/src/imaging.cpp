@@ -512,13 +512,23 @@ Result<cv::Mat> readAny(const std::string& path, const char* what, int flags) {
   if (std::filesystem::is_directory(path, ec)) {
     return fail(std::string(what) + " '" + path + "' is a folder, not a file");
   }
+  // OpenCV's decoders refuse images of more than 2^30 pixels (OPENCV_IO_MAX_IMAGE_PIXELS):
+  // say so rather than that the file is broken.
+  auto undecoded = [&](const std::string& detail) {
+    const auto declared = declaredSize(path);
+    if (declared && double(declared->width) * double(declared->height) > double(1 << 30)) {
+      return fail(std::string(what) + " '" + path + "' declares " + sizeText(declared->width, declared->height) +
+                  " pixels, more than the 2^30 OpenCV decodes");
+    }
+    return fail(std::string(what) + " '" + path + "' does not decode" + detail);
+  };
   cv::Mat m;
   try {
     m = cv::imread(path, flags);
   } catch (const cv::Exception& e) {
-    return fail(std::string(what) + " '" + path + "' does not decode: " + e.what());
+    return undecoded(std::string(": ") + e.what());
   }
-  if (m.data == nullptr) return fail(std::string(what) + " '" + path + "' does not decode");
+  if (m.data == nullptr) return undecoded("");
   if (m.empty() || m.cols == 0 || m.rows == 0) {
     return fail(std::string(what) + " '" + path + "' is " + sizeText(m.cols, m.rows));
   }
