@@ -10,6 +10,9 @@
 #include <QString>
 #include <QStringList>
 #include <QTemporaryDir>
+#include <QtGlobal>
+
+#include <algorithm>
 
 namespace handeye::test {
 
@@ -38,18 +41,27 @@ inline QProcessEnvironment childEnvironment(const QString& configHome = {}) {
   return env;
 }
 
-/// Runs `handeye args...` to completion (60 s at most).
+/// Runs `handeye args...` to completion (60 s at most; HANDEYE_TEST_TIME_SCALE, e.g. 5 in a
+/// sanitizer build, multiplies that). A run that does not end in time is killed and reads as
+/// crashed with exit code -1 and "timed out" on stderr, never as an exit code 0.
 inline Run runHandeye(const QStringList& args, const QString& configHome = {}) {
   QProcess p;
   p.setProcessEnvironment(childEnvironment(configHome));
   p.start(QStringLiteral(HANDEYE_BIN), args);
   Run r;
   if (!p.waitForStarted(10000)) return r;
-  p.waitForFinished(60000);
-  r.crashed = p.exitStatus() != QProcess::NormalExit;
-  r.exitCode = p.exitCode();
+  const int scale = std::max(1, qEnvironmentVariableIntValue("HANDEYE_TEST_TIME_SCALE"));
+  const bool finished = p.waitForFinished(60000 * scale);
+  if (!finished) {
+    p.kill();
+    p.waitForFinished(5000);
+  }
+  r.crashed = !finished || p.exitStatus() != QProcess::NormalExit;
+  r.exitCode = finished ? p.exitCode() : -1;
   r.out = QString::fromUtf8(p.readAllStandardOutput());
   r.err = QString::fromUtf8(p.readAllStandardError());
+  if (!finished) r.err += QStringLiteral("\n(test: handeye %1 timed out after %2 s and was killed)\n")
+                              .arg(args.join(' ')).arg(60 * scale);
   return r;
 }
 
