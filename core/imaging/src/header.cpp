@@ -4,11 +4,15 @@
 
 #include <handeye/imaging/imaging.h>
 
+#include "files.h"
+
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace handeye::imaging {
 
@@ -43,6 +47,22 @@ std::optional<cv::Size> sizeOf(std::uint64_t width, std::uint64_t height) {
   constexpr std::uint64_t kMax = 1u << 30;  // far beyond any decoder's limit, and within int
   if (width == 0 || height == 0 || width > kMax || height > kMax) return std::nullopt;
   return cv::Size(static_cast<int>(width), static_cast<int>(height));
+}
+
+bool isPng(const Source& read) {
+  static const std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  std::uint8_t sig[8];
+  return read(0, sig, sizeof sig) && std::memcmp(sig, kPng, sizeof kPng) == 0;
+}
+
+Source fileSource(std::ifstream& f) {
+  return Source([&f](std::uint64_t offset, std::uint8_t* out, std::size_t n) -> std::size_t {
+    f.clear();
+    f.seekg(static_cast<std::streamoff>(offset));
+    if (!f) return 0;
+    f.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
+    return static_cast<std::size_t>(f.gcount());
+  });
 }
 
 // PNG: the IHDR chunk comes first (width and height big-endian).
@@ -132,10 +152,9 @@ std::optional<cv::Size> tiff(const Source& read) {
 }
 
 std::optional<cv::Size> declared(const Source& read) {
-  std::uint8_t magic[8];
+  std::uint8_t magic[4];
   if (!read(0, magic, 4)) return std::nullopt;
-  static const std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  if (read(0, magic, 8) && std::memcmp(magic, kPng, 8) == 0) return png(read);
+  if (isPng(read)) return png(read);
   if (magic[0] == 0xFF && magic[1] == 0xD8 && magic[2] == 0xFF) return jpeg(read);
   if (magic[0] == 'B' && magic[1] == 'M') return bmp(read);
   if ((magic[0] == 'I' && magic[1] == 'I') || (magic[0] == 'M' && magic[1] == 'M')) return tiff(read);
@@ -147,13 +166,7 @@ std::optional<cv::Size> declared(const Source& read) {
 std::optional<cv::Size> declaredSize(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) return std::nullopt;
-  return declared(Source([&f](std::uint64_t offset, std::uint8_t* out, std::size_t n) -> std::size_t {
-    f.clear();
-    f.seekg(static_cast<std::streamoff>(offset));
-    if (!f) return 0;
-    f.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
-    return static_cast<std::size_t>(f.gcount());
-  }));
+  return declared(fileSource(f));
 }
 
 std::optional<cv::Size> declaredSize(const std::uint8_t* bytes, std::size_t size) {
@@ -164,5 +177,35 @@ std::optional<cv::Size> declaredSize(const std::uint8_t* bytes, std::size_t size
     return k;
   }));
 }
+
+namespace detail {
+
+std::vector<std::array<std::uint8_t, 3>> pngPalette(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return {};
+  const Source read = fileSource(f);
+  if (!isPng(read)) return {};
+  bool indexed = false;
+  std::vector<std::array<std::uint8_t, 3>> palette;
+  std::uint64_t at = 8;
+  for (int chunk = 0; chunk < 1000; ++chunk) {
+    std::uint8_t head[8];
+    if (!read(at, head, sizeof head)) return {};
+    const std::uint32_t length = be(head, 4);
+    const std::string type(reinterpret_cast<const char*>(head + 4), 4);
+    if (type == "IDAT" || type == "IEND" || length > (1u << 24)) break;
+    std::vector<std::uint8_t> data(length);
+    if (length > 0 && !read(at + 8, data.data(), length)) return {};
+    at += 8 + std::uint64_t(length) + 4;  // the chunk, then its CRC
+    if (type == "IHDR" && length >= 10) indexed = data[9] == 3;
+    if (type == "PLTE" && length % 3 == 0) {
+      palette.clear();
+      for (std::uint32_t i = 0; i + 2 < length; i += 3) palette.push_back({data[i], data[i + 1], data[i + 2]});
+    }
+  }
+  return indexed ? palette : std::vector<std::array<std::uint8_t, 3>>{};
+}
+
+}  // namespace detail
 
 }  // namespace handeye::imaging

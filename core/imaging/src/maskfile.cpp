@@ -11,8 +11,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <unordered_map>
 #include <utility>
 
@@ -30,6 +28,7 @@ std::string trimmed(const std::string& s) {
 
 using detail::extensionOf;
 using detail::lower;
+using detail::pngPalette;
 
 std::string colorText(const Rgb& c) {
   char buf[8];
@@ -40,34 +39,6 @@ std::string colorText(const Rgb& c) {
 bool isLossy(const std::string& path) {
   const std::string ext = extensionOf(path);
   return ext == "jpg" || ext == "jpeg" || ext == "jpe" || ext == "jfif";
-}
-
-/// The palette (RGB) of a palette PNG (colour type 3); empty for any other file, or when the
-/// chunks before the image data cannot be read (imread then says what is wrong).
-std::vector<Rgb> pngPalette(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  unsigned char sig[8];
-  static const unsigned char kPng[8] = {137, 80, 78, 71, 13, 10, 26, 10};
-  if (!f.read(reinterpret_cast<char*>(sig), 8) || std::memcmp(sig, kPng, 8) != 0) return {};
-  bool indexed = false;
-  std::vector<Rgb> palette;
-  for (int chunk = 0; chunk < 1000; ++chunk) {
-    unsigned char head[8];
-    if (!f.read(reinterpret_cast<char*>(head), 8)) return {};
-    const std::uint32_t length = (std::uint32_t(head[0]) << 24) | (std::uint32_t(head[1]) << 16) |
-                                 (std::uint32_t(head[2]) << 8) | std::uint32_t(head[3]);
-    const std::string type(reinterpret_cast<const char*>(head + 4), 4);
-    if (type == "IDAT" || type == "IEND" || length > (1u << 24)) break;
-    std::vector<unsigned char> data(length);
-    if (length > 0 && !f.read(reinterpret_cast<char*>(data.data()), length)) return {};
-    f.ignore(4);  // CRC
-    if (type == "IHDR" && length >= 10) indexed = data[9] == 3;
-    if (type == "PLTE" && length % 3 == 0) {
-      palette.clear();
-      for (std::uint32_t i = 0; i + 2 < length; i += 3) palette.push_back({data[i], data[i + 1], data[i + 2]});
-    }
-  }
-  return indexed ? palette : std::vector<Rgb>{};
 }
 
 /// A decoded mask file split into what its pixels say.

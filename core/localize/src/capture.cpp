@@ -7,8 +7,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <map>
-#include <sstream>
 
 namespace handeye::localize {
 

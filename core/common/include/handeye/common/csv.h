@@ -100,8 +100,6 @@ class Table {
     return t;
   }
 
-  const std::vector<std::string>& header() const { return m_header; }
-  char separator() const { return m_separator; }
   bool has(const std::string& column) const { return m_columns.count(column) > 0; }
 
   /// Fails when the header lacks any of `columns`: "<what> lacks the columns a, b" (at most six
@@ -141,7 +139,6 @@ class Table {
   }
 
   int line() const { return m_line; }  ///< the current row's line number (the header is 1)
-  int row() const { return m_row; }    ///< the current row's number among the data rows, from 1
   /// "<what> line 8" or "<what> row 7 (line 8)" for the current row.
   std::string where() const {
     return m_what + (m_places == Places::RowsAndLines
