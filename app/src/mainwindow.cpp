@@ -61,7 +61,9 @@ MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* p
   m_modes->setFixedWidth(120);
   m_modes->setSpacing(2);
   m_modes->setStyleSheet(
-      "QListWidget#modeBar { background: #2b2f36; color: #e6e6e6; border: none; font-weight: bold; }"
+      // outline: 0 drops the focus frame the style draws inside the current item, which is
+      // always the selected (highlighted) one here.
+      "QListWidget#modeBar { background: #2b2f36; color: #e6e6e6; border: none; font-weight: bold; outline: 0; }"
       "QListWidget#modeBar::item { padding: 14px 8px; }"
       "QListWidget#modeBar::item:selected { background: #4a6fa5; color: white; }");
   m_stack = new QStackedWidget(central);

@@ -48,7 +48,7 @@ handeye_app_test(test_app_plugins SOURCES test_plugins.cpp testutil.h LIBS hande
         goodPluginLoadsWithCommandsAndPage pluginCommandsRun pluginPathEnvironment metaDataChecks
         inProcessLoading)
 handeye_app_test(test_app_jobs SOURCES test_jobs.cpp LIBS handeye::api_core)
-handeye_app_test(test_app_gui SOURCES test_gui.cpp testutil.h LIBS handeye::app Qt6::Widgets)
+handeye_app_test(test_app_gui SOURCES test_gui.cpp testutil.h LIBS handeye::app Qt6::Widgets handeye::test_support)
 handeye_app_test(test_app_backup SOURCES test_backup.cpp testutil.h
   LIBS Qt6::Core handeye::project opencv_core opencv_imgcodecs
   CASES backupWhileAnotherWriterCommits refusesExistingOutputUnlessForced badOutputLeavesNothing

@@ -8,6 +8,7 @@
 
 #include <handeye/api/hostcontext.h>
 #include <handeye/project/project.h>
+#include <handeye/testsupport/grab.h>
 
 #include <QApplication>
 #include <QDir>
@@ -27,6 +28,7 @@
 #include <QTest>
 
 #include <atomic>
+#include <cstdlib>
 #include <memory>
 #include <thread>
 
@@ -93,6 +95,36 @@ class GuiTest : public QObject {
     QCOMPARE(window.page("testpage"), page);  // created once
     const QImage shot = page->grab().toImage();
     QVERIFY(greyVariance(shot) > 10.0);
+  }
+
+  // The mode bar shows its current page as one block of the selection colour: no focus frame
+  // drawn inside it when the bar has the keyboard focus (the right quarter of the item, where
+  // no title text reaches, is the selection colour alone).
+  void modeBarShowsTheCurrentPageAsOneBlock() {
+    MainWindow window(*m_plugins, *m_host);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    auto* bar = window.findChild<QListWidget*>("modeBar");
+    QVERIFY(bar);
+    QVERIFY(window.showPage("testpage"));
+    bar->setFocus();
+    QTRY_VERIFY(bar->hasFocus());
+    QListWidgetItem* item = bar->currentItem();
+    QVERIFY(item);
+    QVERIFY(item->isSelected());
+    const QRect r = bar->visualItemRect(item);
+    const QImage shot = handeye::testsupport::grabLogical(bar->viewport());
+    const QColor selection(0x4a, 0x6f, 0xa5);
+    int other = 0, total = 0;
+    for (int y = r.top() + 2; y <= r.bottom() - 2; ++y)
+      for (int x = r.left() + r.width() * 3 / 4; x <= r.right() - 2; ++x, ++total) {
+        const QColor c = shot.pixelColor(x, y);
+        if (std::abs(c.red() - selection.red()) + std::abs(c.green() - selection.green()) +
+                std::abs(c.blue() - selection.blue()) > 12)
+          ++other;
+      }
+    QVERIFY(total > 100);
+    QCOMPARE(other, 0);
   }
 
   void pluginsDialogListsLoadedAndFailed() {

@@ -269,3 +269,43 @@ TEST(Render, PictureShowsMeshPointsCamerasAndSphere) {
   EXPECT_TRUE(anyHit);
   EXPECT_FALSE(renderer.render({8, 8}).ok());
 }
+
+// The legend in the top-left corner names what the scene shows, in each thing's colour: the
+// uncertain points' orange entry only when there are uncertain points, the cameras' green entry
+// only when the cameras are shown.
+TEST(Render, LegendNamesWhatTheSceneShows) {
+  auto legendPixels = [](const cv::Mat& img, auto&& isColour) {
+    int n = 0;
+    for (int y = 0; y < img.rows / 5; ++y)
+      for (int x = 0; x < img.cols / 5; ++x)
+        if (isColour(img.at<cv::Vec3b>(y, x))) ++n;
+    return n;
+  };
+  auto orange = [](cv::Vec3b c) { return c[2] > 200 && c[1] > 100 && c[1] < 180 && c[0] < 60; };
+  auto green = [](cv::Vec3b c) { return c[1] > 120 && c[2] < 80 && c[0] < 100; };
+  meshvtk::MeshScene scene;
+  scene.mesh = sampleMesh();
+  for (const auto& v : scene.mesh.vertices) scene.points.push_back({v, mesh::PointKind::Surface, 1});
+  scene.cameras.push_back({{0, -300, 100}, Eigen::Quaterniond::Identity()});
+  meshvtk::RenderParams p;
+  p.width = 640, p.height = 480, p.showCameras = false;
+
+  meshvtk::SceneRenderer renderer;
+  ASSERT_TRUE(renderer.setScene(scene).ok());
+  auto plain = renderer.render(p);
+  ASSERT_TRUE(plain.ok()) << plain.message();
+  EXPECT_EQ(legendPixels(*plain, orange), 0);
+  EXPECT_EQ(legendPixels(*plain, green), 0);
+  p.showCameras = true;
+  auto cameras = renderer.render(p);
+  ASSERT_TRUE(cameras.ok());
+  EXPECT_GT(legendPixels(*cameras, green), 30);
+
+  scene.points.push_back({{0, 0, 60}, mesh::PointKind::Uncertain, 1});
+  ASSERT_TRUE(renderer.setScene(scene).ok());
+  p.showCameras = false;
+  auto uncertain = renderer.render(p);
+  ASSERT_TRUE(uncertain.ok());
+  EXPECT_GT(legendPixels(*uncertain, orange), 30);
+  EXPECT_EQ(legendPixels(*uncertain, green), 0);
+}

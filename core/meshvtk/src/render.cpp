@@ -8,15 +8,18 @@
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkConeSource.h>
+#include <vtkCoordinate.h>
 #include <vtkCubeSource.h>
 #include <vtkDoubleArray.h>
 #include <vtkGlyph3D.h>
 #include <vtkImageData.h>
+#include <vtkLegendBoxActor.h>
 #include <vtkLookupTable.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
+#include <vtkPolyDataAlgorithm.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkPropPicker.h>
 #include <vtkProperty.h>
@@ -78,7 +81,51 @@ struct SceneRenderer::Impl {
   double size = 1;
   bool glChecked = false;
   int lastHeight = 0;
+  vtkNew<vtkLegendBoxActor> legend;
 };
+
+namespace {
+vtkSmartPointer<vtkPolyData> symbolOf(vtkPolyDataAlgorithm* source) {
+  source->Update();
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->DeepCopy(source->GetOutput());
+  return poly;
+}
+
+/// The legend in the top-left corner: one entry for each kind of thing the scene shows, with
+/// its symbol and colour (the cameras only when they are shown). The box colours the text with
+/// the entry's colour, so the mesh's entry is a darker grey than the mesh for contrast.
+void fillLegend(vtkLegendBoxActor* legend, const MeshScene& scene, bool showCameras) {
+  struct Entry {
+    vtkSmartPointer<vtkPolyData> symbol;
+    const char* text;
+    double rgb[3];
+  };
+  std::vector<Entry> entries;
+  vtkNew<vtkSphereSource> sphere;
+  vtkNew<vtkCubeSource> cube;
+  vtkNew<vtkConeSource> cone;
+  cone->SetResolution(4);
+  vtkNew<vtkCubeSource> plate;
+  plate->SetZLength(0.05);
+  if (!scene.mesh.faces.empty()) entries.push_back({symbolOf(plate), "estimated mesh", {0.42, 0.44, 0.48}});
+  if (!scene.groundTruth.empty()) entries.push_back({symbolOf(sphere), "ground truth", {0.1, 0.3, 0.9}});
+  bool surface = false, uncertain = false;
+  for (const auto& p : scene.points) (p.kind == mesh::PointKind::Surface ? surface : uncertain) = true;
+  if (surface) entries.push_back({symbolOf(sphere), "surface points", {0.85, 0.1, 0.1}});
+  if (uncertain) entries.push_back({symbolOf(cube), "uncertain points", {1.0, 0.55, 0.0}});
+  if (showCameras && !scene.cameras.empty()) entries.push_back({symbolOf(cone), "cameras", {0.1, 0.6, 0.2}});
+  legend->SetNumberOfEntries(int(entries.size()));
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    legend->SetEntry(int(i), entries[i].symbol, entries[i].text, entries[i].rgb);
+  legend->SetVisibility(!entries.empty());
+  const double h = 0.032 * double(entries.size());
+  legend->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+  legend->GetPositionCoordinate()->SetValue(0.01, 0.98 - h);
+  legend->GetPosition2Coordinate()->SetCoordinateSystemToNormalizedViewport();
+  legend->GetPosition2Coordinate()->SetValue(0.2, h);
+}
+}  // namespace
 
 SceneRenderer::SceneRenderer() : m(std::make_unique<Impl>()) {}
 SceneRenderer::~SceneRenderer() = default;
@@ -237,6 +284,11 @@ Result<void> SceneRenderer::setScene(const MeshScene& scene) {
     text->SetDisplayPosition(12, 12);
     m->renderer->AddActor2D(text);
   }
+  m->legend->BorderOff();
+  m->legend->BoxOff();
+  m->legend->PickableOff();  // a click on the legend reaches the scene behind it
+  m->legend->GetEntryTextProperty()->SetColor(0.05, 0.05, 0.05);
+  m->renderer->AddActor2D(m->legend);
   m->window->AddRenderer(m->renderer);
   return success();
 }
@@ -256,6 +308,7 @@ Result<cv::Mat> SceneRenderer::render(const RenderParams& p) {
   }
   for (auto& [prop, name] : m->names)
     if (name == "camera") prop->SetVisibility(p.showCameras);
+  fillLegend(m->legend, m->scene, p.showCameras);
   vtkCamera* cam = m->renderer->GetActiveCamera();
   const Vec3 c = m->centre + (m->sphereRadius > 0 ? Vec3(m->size * 0.35, 0, 0) : Vec3::Zero());
   cam->SetFocalPoint(c.x(), c.y(), c.z());

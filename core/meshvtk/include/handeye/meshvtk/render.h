@@ -3,7 +3,7 @@
 // surface, black edges), the ground-truth cloud (blue points), surface points (filled red
 // spheres) and uncertain points (orange wireframe cubes), the camera poses (green cones pointing
 // along their optical axes) and the heat-map sphere of e(phi, theta) beside the object with its
-// colour bar. Rendered offscreen with VTK into a cv::Mat, the same picture for `mesh render` and
+// colour bar, with a legend of what is shown in the top-left corner. Rendered offscreen with VTK into a cv::Mat, the same picture for `mesh render` and
 // the GUI page.
 
 #include <handeye/common/result.h>
@@ -29,7 +29,7 @@ struct MeshScene {
   std::vector<CameraPose> cameras;
   int sphereNPhi = 0, sphereNZ = 0;        ///< grid of sphereErrors (metrics.h sphereGrid)
   std::vector<double> sphereErrors;        ///< e per direction; empty: no heat-map sphere
-  std::string caption;                     ///< text in the top-left corner
+  std::string caption;                     ///< text in the bottom-left corner
 };
 
 struct RenderParams {
