@@ -6,6 +6,7 @@
 #include <handeye/demo/demo.h>
 #include <handeye/imaging/imaging.h>
 #include <handeye/project/project.h>
+#include <handeye/project/summary.h>
 #ifdef HANDEYE_HAVE_INTERCHANGE
 #include <handeye/interchange/interchange.h>
 #endif
@@ -16,7 +17,6 @@
 #include <QJsonDocument>
 
 #include <filesystem>
-#include <map>
 #include <optional>
 
 #include <unistd.h>
@@ -55,75 +55,66 @@ int projectCreate(const QStringList& args, api::CommandIO& io) {
 int projectInfo(const QStringList& args, api::CommandIO& io) {
   QCommandLineParser p;
   p.setApplicationDescription("Summarise a project: schema, images per role, classes with their "
-                              "masks, evolution runs, artefacts. Opens the file read-only.");
+                              "masks, evolution runs, artefacts, localization datasets with their "
+                              "models, mesh recordings and meshes. Opens the file read-only.");
   p.addPositionalArgument("PROJECT", "the .handeye file");
   if (int rc = parseCommandLine(p, "project info PROJECT", args, io, 1, 1); rc >= 0) return rc;
   const QString file = p.positionalArguments().at(0);
   auto opened = openProject(file, true);
   if (!opened) return reportError(io, fromStd(opened.message()));
-  Project& pr = *opened.value();
+  auto summary = project::summarize(*opened.value());
+  if (!summary) return reportError(io, fromStd(summary.message()));
+  const project::ProjectSummary& s = summary.value();
 
-  auto images = pr.images();
-  if (!images) return reportError(io, fromStd(images.message()));
-  std::map<std::string, int> perRole{{"train", 0}, {"validation", 0}, {"unused", 0}};
-  for (const auto& im : images.value()) ++perRole[project::roleName(im.role)];
-  auto classes = pr.classes();
-  if (!classes) return reportError(io, fromStd(classes.message()));
-  QJsonArray classArray;
-  QStringList classText;
-  for (const auto& c : classes.value()) {
-    auto masks = pr.latestMasks(c.id);
-    if (!masks) return reportError(io, fromStd(masks.message()));
-    const int n = int(masks.value().size());
-    classArray.append(QJsonObject{{"name", fromStd(c.name)}, {"color", fromStd(c.color)}, {"masks", n}});
-    classText << QStringLiteral("%1 (%2 masked images)").arg(fromStd(c.name)).arg(n);
+  QJsonArray classArray, locArray, recordingArray, runArray;
+  QStringList classText, locText;
+  for (const auto& c : s.classes) {
+    classArray.append(QJsonObject{{"name", fromStd(c.name)}, {"color", fromStd(c.color)}, {"masks", c.maskedImages}});
+    classText << QStringLiteral("%1 (%2 masked images)").arg(fromStd(c.name)).arg(c.maskedImages);
   }
-  auto runs = pr.runs();
-  if (!runs) return reportError(io, fromStd(runs.message()));
-  auto artefacts = pr.artefacts();
-  if (!artefacts) return reportError(io, fromStd(artefacts.message()));
-  // Localization datasets (schema 4); an older file opened read-only has none yet.
-  QJsonArray locArray;
-  QStringList locText;
-  if (auto sets = pr.locStore().datasets())
-    for (const auto& d : sets.value()) {
-      locArray.append(QJsonObject{{"name", fromStd(d.name)}, {"kind", fromStd(d.kind)}, {"rows", d.rowCount},
-                                  {"rejected", d.rejectedCount}});
-      locText << QStringLiteral("%1 (%2, %3 rows)").arg(fromStd(d.name), fromStd(d.kind)).arg(d.rowCount);
-    }
-  auto journal = pr.journalMode();
-  const QString journalText = journal ? fromStd(journal.value()) : QStringLiteral("unknown");
+  for (const auto& d : s.datasets) {
+    locArray.append(QJsonObject{{"name", fromStd(d.name)}, {"kind", fromStd(d.kind)}, {"rows", d.rows},
+                                {"rejected", d.rejected}, {"models", d.models}});
+    locText << QStringLiteral("%1 (%2, %3 rows, %4 models)").arg(fromStd(d.name), fromStd(d.kind)).arg(d.rows).arg(d.models);
+  }
+  int views = 0;
+  for (const auto& r : s.recordings) {
+    recordingArray.append(QJsonObject{{"name", fromStd(r.name)}, {"object", fromStd(r.object)},
+                                      {"source", fromStd(r.source)}, {"views", r.views}, {"meshes", r.meshes}});
+    views += r.views;
+  }
+  for (const auto& r : s.runs)
+    runArray.append(QJsonObject{{"id", qint64(r.id)}, {"status", fromStd(r.status)},
+                                {"class", fromStd(r.className)}, {"seed", qint64(r.seed)}});
 
   if (io.json) {
-    QJsonArray runArray;
-    for (const auto& r : runs.value())
-      runArray.append(QJsonObject{{"id", qint64(r.id)}, {"status", fromStd(r.status)},
-                                  {"class", fromStd(r.className)}, {"seed", qint64(r.seed)}});
     printJson(io, QJsonObject{{"ok", true},
                               {"project", QFileInfo(file).absoluteFilePath()},
-                              {"schema", pr.schemaVersion()},
-                              {"journal", journalText},
-                              {"images", int(images.value().size())},
-                              {"roles", QJsonObject{{"train", perRole["train"]},
-                                                    {"validation", perRole["validation"]},
-                                                    {"unused", perRole["unused"]}}},
+                              {"schema", s.schema},
+                              {"journal", fromStd(s.journal)},
+                              {"images", s.images},
+                              {"roles", QJsonObject{{"train", s.train}, {"validation", s.validation}, {"unused", s.unused}}},
                               {"classes", classArray},
                               {"runs", runArray},
-                              {"artefacts", int(artefacts.value().size())},
-                              {"localization", locArray}});
+                              {"artefacts", s.artefacts},
+                              {"localization", locArray},
+                              {"recordings", recordingArray},
+                              {"meshes", s.meshes}});
     return kExitOk;
   }
   io.out << "project    " << QFileInfo(file).absoluteFilePath() << '\n'
-         << "schema     " << pr.schemaVersion() << " (journal " << journalText << ")\n"
-         << "images     " << images.value().size() << " (train " << perRole["train"] << ", validation "
-         << perRole["validation"] << ", unused " << perRole["unused"] << ")\n"
+         << "schema     " << s.schema << " (journal " << fromStd(s.journal) << ")\n"
+         << "images     " << s.images << " (train " << s.train << ", validation " << s.validation << ", unused "
+         << s.unused << ")\n"
          << "classes    " << (classText.isEmpty() ? QStringLiteral("none") : classText.join(", ")) << '\n'
-         << "runs       " << runs.value().size() << '\n';
-  for (const auto& r : runs.value())
+         << "runs       " << s.runs.size() << '\n';
+  for (const auto& r : s.runs)
     io.out << "  run " << r.id << "  " << fromStd(r.status) << "  class " << fromStd(r.className)
            << "  seed " << r.seed << '\n';
-  io.out << "artefacts  " << artefacts.value().size() << '\n';
+  io.out << "artefacts  " << s.artefacts << '\n';
   io.out << "localization " << (locText.isEmpty() ? QStringLiteral("none") : locText.join(", ")) << '\n';
+  io.out << "mesh       " << s.recordings.size() << " recordings (" << views << " views), " << s.meshes
+         << " meshes\n";
   io.out.flush();
   return kExitOk;
 }

@@ -276,6 +276,19 @@ class CliTest : public QObject {
     const QJsonObject j = d.json();
     QVERIFY(j.value("images").toInt() > 0);
     QVERIFY(j.value("classes").toArray().contains(QJsonValue("icub-fingertips")));
+    // project info counts what every plugin's tables hold: the demo's localization dataset
+    // (no model yet) and its mesh recordings (no mesh yet).
+    Run info = runHandeye({"project", "info", file, "--json"});
+    QVERIFY2(info.exitCode == 0, qPrintable(info.err));
+    const QJsonArray datasets = info.json().value("localization").toArray();
+    QCOMPARE(datasets.size(), 1);
+    QCOMPARE(datasets[0].toObject().value("models").toInt(-1), 0);
+    const QJsonArray recordings = info.json().value("recordings").toArray();
+    QVERIFY(!recordings.isEmpty());
+    QVERIFY(recordings[0].toObject().value("views").toInt() > 0);
+    QCOMPARE(info.json().value("meshes").toInt(-1), 0);
+    Run infoText = runHandeye({"project", "info", file});
+    QVERIFY2(infoText.out.contains(QStringLiteral("mesh       %1 recordings").arg(recordings.size())), qPrintable(infoText.out));
     const QByteArray before = fileBytes(file);
     Run again = runHandeye({"demo", "create", file});
     EXPECT_ONE_LINE_ERROR(again, "demo.handeye", "exist");

@@ -2,8 +2,10 @@
 
 #include <handeye/project/meshstore.h>
 #include <handeye/project/project.h>
+#include <handeye/project/summary.h>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 #include <sqlite3.h>
 
 #include <cmath>
@@ -171,4 +173,83 @@ TEST_F(MeshStoreTest, Version4FileMigratesToMeshTables) {
   auto list = (*p)->meshStore().recordings();
   ASSERT_TRUE(list.ok()) << list.message();
   EXPECT_TRUE(list->empty());
+}
+
+// summarize() counts what every store holds: images per role, masked images per class, runs,
+// artefacts, datasets with their models, recordings with their views and meshes.
+TEST_F(MeshStoreTest, SummaryCountsEveryStore) {
+  auto p = Project::create(dir / "s.handeye");
+  ASSERT_TRUE(p.ok()) << p.message();
+  Project& pr = **p;
+  const cv::Mat img(8, 8, CV_8UC3, cv::Scalar(10, 20, 30));
+  auto a = pr.addImage("a", img, Role::Train);
+  auto b = pr.addImage("b", img + cv::Scalar(1, 1, 1), Role::Validation);
+  auto c = pr.addImage("c", img + cv::Scalar(2, 2, 2), Role::Train);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  auto hand = pr.addClass("hand", "#00ff00");
+  auto cup = pr.addClass("cup");
+  ASSERT_TRUE(hand.ok() && cup.ok());
+  const cv::Mat mask(8, 8, CV_8UC1, cv::Scalar(255));
+  ASSERT_TRUE(pr.saveMask(*a, *hand, mask).ok());
+  ASSERT_TRUE(pr.saveMask(*a, *hand, mask).ok());  // a second revision: still one masked image
+  ASSERT_TRUE(pr.saveMask(*b, *hand, mask).ok());
+
+  LocalizationStore loc = pr.locStore();
+  LocDatasetRecord d;
+  d.name = "table";
+  d.source = "simulator";
+  std::vector<LocRow> rows(4);
+  rows[3].rejection = "the object is not found in the left image";
+  auto set = loc.createDataset(d, rows);
+  ASSERT_TRUE(set.ok()) << set.message();
+  LocModelRecord model;
+  model.dataset = *set;
+  model.kind = "ann";
+  model.modelJson = "{}";
+  ASSERT_TRUE(loc.addModel(model).ok());
+  model.kind = "gp";
+  ASSERT_TRUE(loc.addModel(model).ok());
+
+  MeshStore store = pr.meshStore();
+  MeshRecordingRecord rec;
+  rec.name = "banana-01", rec.object = "banana", rec.source = "simulated";
+  auto r1 = store.addRecording(rec, {view(1, true), view(2, false), view(3, false)});
+  rec.name = "cup-01", rec.object = "cup";
+  auto r2 = store.addRecording(rec, {view(1, false)});
+  ASSERT_TRUE(r1.ok() && r2.ok());
+  MeshRecord m;
+  m.recording = *r1;
+  m.method = "hull";
+  m.vertices = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  m.faces = {0, 1, 2, 0, 2, 3};
+  ASSERT_TRUE(store.addMesh(m).ok());
+  m.method = "paper";
+  ASSERT_TRUE(store.addMesh(m).ok());
+
+  auto s = summarize(pr);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(s->schema, Project::kSchemaVersion);
+  EXPECT_EQ(s->journal, "wal");
+  EXPECT_EQ(s->images, 3);
+  EXPECT_EQ(s->train, 2);
+  EXPECT_EQ(s->validation, 1);
+  EXPECT_EQ(s->unused, 0);
+  ASSERT_EQ(s->classes.size(), 2u);
+  EXPECT_EQ(s->classes[0].name, "hand");
+  EXPECT_EQ(s->classes[0].color, "#00ff00");
+  EXPECT_EQ(s->classes[0].maskedImages, 2);
+  EXPECT_EQ(s->classes[1].maskedImages, 0);
+  EXPECT_TRUE(s->runs.empty());
+  EXPECT_EQ(s->artefacts, 0);
+  ASSERT_EQ(s->datasets.size(), 1u);
+  EXPECT_EQ(s->datasets[0].rows, 4);
+  EXPECT_EQ(s->datasets[0].rejected, 1);
+  EXPECT_EQ(s->datasets[0].models, 2);
+  ASSERT_EQ(s->recordings.size(), 2u);
+  EXPECT_EQ(s->recordings[0].name, "banana-01");
+  EXPECT_EQ(s->recordings[0].views, 3);
+  EXPECT_EQ(s->recordings[0].meshes, 2);
+  EXPECT_EQ(s->recordings[1].views, 1);
+  EXPECT_EQ(s->recordings[1].meshes, 0);
+  EXPECT_EQ(s->meshes, 2);
 }

@@ -2,6 +2,7 @@
 // images, classes, mask revisions, artefacts, runs, transactions, WAL and crash safety.
 
 #include <handeye/project/project.h>
+#include <handeye/project/summary.h>
 
 #include "schema.h"
 
@@ -1604,6 +1605,15 @@ TEST_F(ProjectTest, Version2FileGainsLocalizationTablesWhenOpenedWritable) {
     auto sets = (*ro)->locStore().datasets();
     ASSERT_FALSE(sets.ok());
     EXPECT_NE(sets.message().find("without localization tables; open it writable to upgrade it"), std::string::npos);
+    // Its summary says it holds no dataset and no mesh (rather than failing).
+    EXPECT_FALSE((*ro)->locStore().hasTables());
+    EXPECT_FALSE((*ro)->meshStore().hasTables());
+    auto s = summarize(**ro);
+    ASSERT_TRUE(s.ok()) << s.message();
+    EXPECT_EQ(s->schema, 2);
+    EXPECT_TRUE(s->datasets.empty());
+    EXPECT_TRUE(s->recordings.empty());
+    EXPECT_EQ(s->meshes, 0);
   }
   auto p = Project::open(old);
   ASSERT_TRUE(p.ok()) << p.message();

@@ -131,10 +131,12 @@ LocModelRecord readModel(const Statement& s) {
 
 sqlite3* LocalizationStore::db() const { return m_project.handle(); }
 
+bool LocalizationStore::hasTables() const { return m_project.schemaVersion() >= 4; }
+
 Result<void> LocalizationStore::require(const std::string& action, bool write) const {
   if (write && m_project.readOnly())
     return fail(action + ": project " + quoted(m_project.path()) + " is open read-only");
-  if (m_project.schemaVersion() < 4)
+  if (!hasTables())
     return fail(action + ": project " + quoted(m_project.path()) + " has schema version " +
                 std::to_string(m_project.schemaVersion()) +
                 " without localization tables; open it writable to upgrade it");

@@ -163,11 +163,12 @@ Result<void> MeshStore::requireWritable(const std::string& action) const {
   return success();
 }
 
+bool MeshStore::hasTables() const { return m_project.schemaVersion() >= 5; }
+
 Result<void> MeshStore::requireTables(const std::string& action) const {
-  const int version = m_project.schemaVersion();
-  if (version < 5)
+  if (!hasTables())
     return fail(action + ": project " + quoted(m_project.path()) + " has schema version " +
-                std::to_string(version) + " without mesh tables; open it writable to upgrade it");
+                std::to_string(m_project.schemaVersion()) + " without mesh tables; open it writable to upgrade it");
   return success();
 }
 

@@ -93,6 +93,9 @@ class LocalizationStore {
   /// The newest evaluation of a dataset, nullopt when none.
   Result<std::optional<LocEvaluationRecord>> latestEvaluation(Id dataset);
 
+  /// Whether the project has these tables (schema 4 on); an older file opened read-only has not.
+  bool hasTables() const;
+
  private:
   Result<void> require(const std::string& action, bool write) const;
   sqlite3* db() const;

@@ -104,6 +104,9 @@ class MeshStore {
   /// The newest evaluation of a mesh, with its sphere; nullopt when it has none.
   Result<std::optional<MeshEvaluationRecord>> latestEvaluation(Id mesh);
 
+  /// Whether the project has these tables (schema 5 on); an older file opened read-only has not.
+  bool hasTables() const;
+
  private:
   Result<void> requireWritable(const std::string& action) const;
   Result<void> requireTables(const std::string& action) const;
