@@ -1,4 +1,5 @@
 #include "mainwindow.h"
+#include "projectsummaryview.h"
 
 #include "hostcontextimpl.h"
 #include "pluginmanager.h"
@@ -79,6 +80,9 @@ MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* p
     m_stack->addWidget(placeholder);
   }
   connect(m_modes, &QListWidget::currentRowChanged, this, &MainWindow::onModeChanged);
+  connect(&m_host, &api::HostContext::projectChanged, m_summary, &ProjectSummaryView::refresh);
+  connect(&m_host, &api::HostContext::projectContentChanged, m_summary,
+          [this] { m_summary->refresh(m_host.projectPath()); });
 
   auto* jobsBox = new QWidget(this);
   m_jobsLayout = new QHBoxLayout(jobsBox);
@@ -108,8 +112,9 @@ void MainWindow::buildWelcome() {
   v->setContentsMargins(48, 40, 48, 40);
   auto* title = new QLabel("<h1>handeye</h1>", m_welcome);
   auto* text = new QLabel(
-      tr("Label masks by hand, evolve CGP-IP image filters that find a robot's hands, and export "
-         "them as small C++ artefacts a robot runs. Every action here is also a headless command "
+      tr("Label masks by hand, evolve CGP-IP image filters that find a robot's hands, learn where "
+         "an object is from both cameras and the joints, estimate the mesh of what the hand holds, "
+         "and export each as a small artefact a robot runs. Every action here is also a headless command "
          "(<tt>handeye --help</tt>).<br><br>A new project starts empty: bring images in with "
          "<b>File &gt; Import</b> (images, masks, COCO, labelme) or drop folders and files on this "
          "window."),
@@ -129,6 +134,10 @@ void MainWindow::buildWelcome() {
     QString error;
     if (!openProject(path, &error)) QMessageBox::warning(this, tr("Open project"), error);
   });
+  QMap<QString, QString> pages;
+  for (const LoadedPlugin* p : m_plugins.withPages()) pages.insert(p->id, p->pageTitle);
+  m_summary = new ProjectSummaryView(pages, m_welcome);
+  connect(m_summary, &ProjectSummaryView::pageRequested, this, [this](const QString& id) { showPage(id); });
   QStringList pluginLines;
   for (const LoadedPlugin& p : m_plugins.loaded())
     pluginLines << QStringLiteral("<li><b>%1</b> %2 &mdash; %3</li>")
@@ -142,6 +151,8 @@ void MainWindow::buildWelcome() {
   v->addWidget(text);
   v->addSpacing(12);
   v->addLayout(buttons);
+  v->addSpacing(12);
+  v->addWidget(m_summary);
   v->addSpacing(12);
   v->addWidget(m_welcomeRecent);
   v->addWidget(pluginsLabel);
@@ -308,6 +319,8 @@ bool MainWindow::showPage(const QString& id) {
 
 void MainWindow::onModeChanged(int row) {
   if (row < 0 || row >= m_ids.size()) return;
+  // The pages change the project (runs, datasets, meshes): the welcome page reads it again.
+  if (m_ids[row] == kWelcomeId) m_summary->refresh(m_host.projectPath());
   QWidget* w = page(m_ids[row]);
   if (w) m_stack->setCurrentWidget(w);
 }

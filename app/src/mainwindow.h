@@ -23,6 +23,7 @@ namespace handeye::app {
 
 class PluginManager;
 class HostContextImpl;
+class ProjectSummaryView;
 
 /// The handeye main window.
 class MainWindow : public QMainWindow {
@@ -89,6 +90,7 @@ class MainWindow : public QMainWindow {
   QMenu* m_recentMenu = nullptr;
   QWidget* m_welcome = nullptr;
   QLabel* m_welcomeRecent = nullptr;
+  ProjectSummaryView* m_summary = nullptr;  // the welcome page's "This project"
   QHBoxLayout* m_jobsLayout = nullptr;
   bool m_rememberRecent = true;
   QStringList m_ids;                 // page ids by mode-bar row

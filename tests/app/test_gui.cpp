@@ -19,6 +19,7 @@
 #include <QLabel>
 #include <QListWidget>
 #include <QProgressBar>
+#include <QPushButton>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QSignalSpy>
@@ -172,6 +173,66 @@ class GuiTest : public QObject {
     QVERIFY(!window.createProject(file, &error));
     QVERIFY(window.createProject(m_tmp.filePath("second.handeye"), &error));
     QVERIFY(window.windowTitle().contains("second.handeye"));
+  }
+
+  // The welcome page says what the open project holds, reads it again when it is shown, and
+  // its buttons show the pages.
+  void welcomePageSummarisesTheProject() {
+    const QString file = m_tmp.filePath("summary.handeye");
+    {
+      auto created = handeye::project::Project::create(file.toStdString());
+      QVERIFY2(created.ok(), created.message().c_str());
+      auto& p = **created;
+      QVERIFY(p.addImage("a", cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3))).ok());
+      auto cls = p.addClass("hand");
+      QVERIFY(cls.ok());
+    }
+    m_host->setProjectPath(QString());  // the host shared with the other tests: no project open
+    MainWindow window(*m_plugins, *m_host);
+    window.setRememberRecent(false);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    auto* summary = window.page("welcome")->findChild<QWidget*>("projectSummary");
+    QVERIFY(summary);
+    QVERIFY(!summary->isVisible());
+    QString error;
+    QVERIFY2(window.openProject(file, &error), qPrintable(error));
+    QVERIFY(summary->isVisible());
+    auto line = [&](const char* part) {
+      auto* l = summary->findChild<QLabel*>(QStringLiteral("summary-%1").arg(part));
+      return l ? l->text() : QStringLiteral("(no line)");
+    };
+    QVERIFY2(line("images").startsWith("1 image: 1 train, 0 validation, 0 unused; classes hand (0 images masked)"),
+             qPrintable(line("images")));
+    QVERIFY2(line("evolution").startsWith("0 runs, 0 exported artefacts"), qPrintable(line("evolution")));
+    QCOMPARE(line("localization"), QString("no dataset yet"));
+    QCOMPARE(line("mesh"), QString("0 recordings (0 views), 0 meshes"));
+
+    // Another writer adds an image and a mask; going back to the welcome page shows them.
+    {
+      auto p = handeye::project::Project::open(file.toStdString());
+      QVERIFY2(p.ok(), p.message().c_str());
+      auto b = (*p)->addImage("b", cv::Mat(16, 16, CV_8UC3, cv::Scalar(9, 9, 9)), handeye::project::Role::Validation);
+      QVERIFY(b.ok());
+      auto classes = (*p)->classes();
+      QVERIFY(classes.ok());
+      QVERIFY((*p)->saveMask(*b, classes->at(0).id, cv::Mat(16, 16, CV_8UC1, cv::Scalar(255))).ok());
+    }
+    QVERIFY(window.showPage("testpage"));
+    auto* bar = window.findChild<QListWidget*>("modeBar");
+    QVERIFY(bar);
+    QTest::mouseClick(bar->viewport(), Qt::LeftButton, {}, bar->visualItemRect(bar->item(0)).center());
+    QCOMPARE(window.currentPageId(), QString("welcome"));
+    QVERIFY2(line("images").startsWith("2 images: 1 train, 1 validation, 0 unused; classes hand (1 image masked)"),
+             qPrintable(line("images")));
+
+    // A line's button shows its page.
+    auto* go = summary->findChild<QPushButton*>("goto-labeler");
+    QVERIFY(go);
+    QTRY_VERIFY(go->isVisible() && go->height() > 0);  // laid out, as a user sees it
+    QTest::mouseClick(go, Qt::LeftButton);
+    QCOMPARE(window.currentPageId(), QString("labeler"));
+    QCOMPARE(bar->currentRow(), int(window.pageIds().indexOf("labeler")));
   }
 
   void importByDropAndMenu() {
