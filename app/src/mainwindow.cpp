@@ -185,6 +185,18 @@ void MainWindow::buildMenus() {
   file->addSeparator();
   QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
   quit->setShortcut(QKeySequence::Quit);
+  // One action per page, Ctrl+1 for the first (as Qt Creator's modes): window-wide shortcuts,
+  // so they work on any page wherever the focus is.
+  QMenu* view = menuBar()->addMenu(tr("&View"));
+  for (int row = 0; row < m_modes->count(); ++row) {
+    const QString id = m_ids.value(row);
+    QAction* a = view->addAction(m_modes->item(row)->text(), this, [this, id] { showPage(id); });
+    if (row < 9) {
+      a->setShortcut(QKeySequence(Qt::CTRL | Qt::Key(Qt::Key_1 + row)));
+      a->setShortcutContext(Qt::WindowShortcut);
+      m_modes->item(row)->setToolTip(a->shortcut().toString(QKeySequence::NativeText));
+    }
+  }
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&Plugins..."), this, &MainWindow::showPluginsDialog);
   help->addAction(tr("&About handeye"), this, [this] {

@@ -16,6 +16,9 @@
 #include <QDropEvent>
 #include <QImage>
 #include <QMimeData>
+#include <QKeySequence>
+#include <QMenu>
+#include <QMenuBar>
 #include <QLabel>
 #include <QListWidget>
 #include <QProgressBar>
@@ -126,6 +129,38 @@ class GuiTest : public QObject {
       }
     QVERIFY(total > 100);
     QCOMPARE(other, 0);
+  }
+
+  // Ctrl+1 ... Ctrl+9 show the pages in mode-bar order (the View menu lists them), wherever the
+  // keyboard focus is; the mode bar's items name their keys.
+  void ctrlDigitShowsThePages() {
+    m_host->setProjectPath(QString());
+    MainWindow window(*m_plugins, *m_host);
+    window.setRememberRecent(false);
+    window.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&window));
+    window.activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(&window));
+    const int row = int(window.pageIds().indexOf("testpage"));
+    QVERIFY(row > 0);
+    if (row >= 9) QSKIP("the test page is beyond Ctrl+9");
+    auto* bar = window.findChild<QListWidget*>("modeBar");
+    QVERIFY(bar);
+    QCOMPARE(bar->item(row)->toolTip(), QKeySequence(Qt::CTRL | Qt::Key(Qt::Key_1 + row)).toString(QKeySequence::NativeText));
+    QWidget* focus = QApplication::focusWidget() ? QApplication::focusWidget() : &window;
+    QTest::keyClick(focus, Qt::Key(Qt::Key_1 + row), Qt::ControlModifier);
+    QCOMPARE(window.currentPageId(), QString("testpage"));
+    QCOMPARE(bar->currentRow(), row);
+    QVERIFY(window.page("testpage")->isVisible());
+    focus = QApplication::focusWidget() ? QApplication::focusWidget() : &window;
+    QTest::keyClick(focus, Qt::Key_1, Qt::ControlModifier);
+    QCOMPARE(window.currentPageId(), QString("welcome"));
+    QStringList viewMenu;
+    for (QAction* a : window.menuBar()->actions())
+      if (a->text() == "&View")
+        for (QAction* page : a->menu()->actions()) viewMenu << page->text();
+    QCOMPARE(viewMenu.size(), window.pageIds().size());
+    QCOMPARE(viewMenu.value(row), bar->item(row)->text());
   }
 
   void pluginsDialogListsLoadedAndFailed() {
