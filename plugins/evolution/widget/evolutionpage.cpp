@@ -325,8 +325,20 @@ void EvolutionPage::setMessage(const QString& text, bool error) {
   m_message->setVisible(!text.isEmpty());
 }
 
+void EvolutionPage::showNote(const QString& text) {
+  m_note = text;
+  setMessage(text, true);
+}
+
+void EvolutionPage::clearNote() {
+  if (m_note.isEmpty()) return;
+  m_note.clear();
+  if (m_problem.isEmpty()) setMessage(m_runNote, true);
+}
+
 void EvolutionPage::onProjectChanged(const QString& path) {
   pauseAndWait();  // the run of the previous project stays resumable
+  m_note.clear();
   m_projectPath = path;
   m_project.reset();
   m_controller.reset();
@@ -415,12 +427,16 @@ void EvolutionPage::checkDataset() {
     m_problem = tr("No validation image for '%1': mark one labelled image as validation in the "
                    "Labeler, or tick 'allow no validation images'.")
                     .arg(qs(cls));
-  if (!m_problem.isEmpty())
+  if (!m_problem.isEmpty()) {
+    m_note.clear();
     setMessage(m_problem, true);
-  else if (!m_runNote.isEmpty())
+  } else if (!m_note.isEmpty()) {
+    setMessage(m_note, true);
+  } else if (!m_runNote.isEmpty()) {
     setMessage(m_runNote, true);
-  else if (m_message->isVisible() && m_message->text() != m_problem)
+  } else if (m_message->isVisible()) {
     setMessage({}, false);
+  }
   updateButtons();
 }
 
@@ -531,7 +547,7 @@ void EvolutionPage::refreshRuns() {
   if (note != m_runNote) {
     m_runNote = note;
     // A dataset problem is the more urgent message; otherwise the note about the watched run.
-    if (m_problem.isEmpty()) setMessage(m_runNote, true);
+    if (m_problem.isEmpty() && m_note.isEmpty()) setMessage(m_runNote, true);
   }
   updateButtons();
 }
@@ -762,7 +778,7 @@ void EvolutionPage::launchJob(const QString& title, std::function<QString(api::J
   }
   m_job = m_host->jobs()->start(title, std::move(work));
   connect(m_job, &api::Job::finished, this, [this](bool ok, const QString& message) {
-    if (!ok && !message.isEmpty()) setMessage(message, true);
+    if (!ok && !message.isEmpty()) showNote(message);
     refreshRuns();
     poll();
     updateButtons();
@@ -783,6 +799,7 @@ void EvolutionPage::launchJob(const QString& title, std::function<QString(api::J
 
 void EvolutionPage::startRun() {
   if (!m_controller || isRunning()) return;
+  clearNote();
   checkDataset();
   if (!m_problem.isEmpty()) return;
   RunRequest request;
@@ -798,14 +815,14 @@ void EvolutionPage::startRun() {
     else if (auto* dsp = qobject_cast<QDoubleSpinBox*>(field))
       text = QString::number(dsp->value(), 'g', 17).toStdString();
     if (auto r = cgp::setSetting(p, *st, text); !r.ok()) {
-      setMessage(qs(r.message()), true);
+      showNote(qs(r.message()));
       return;
     }
   }
   if (!m_workingSize->text().trimmed().isEmpty()) {
     auto size = parseSize(m_workingSize->text().trimmed().toStdString());
     if (!size) {
-      setMessage(qs(size.error().message), true);
+      showNote(qs(size.error().message));
       return;
     }
     p.workingSize = *size;
@@ -819,7 +836,7 @@ void EvolutionPage::startRun() {
       all = false;
   }
   if (names.empty()) {
-    setMessage(tr("Tick at least one function of the function set."), true);
+    showNote(tr("Tick at least one function of the function set."));
     return;
   }
   if (!all) p.functions = names;
@@ -910,9 +927,10 @@ Result<int> EvolutionPage::applyToProjectImages(const std::vector<Id>& images) {
 
 void EvolutionPage::applyToImages() {
   if (!m_watchRun || m_projectPath.isEmpty()) return;
+  clearNote();
   if (m_applyTarget->currentIndex() < 3 && m_project) {
     auto all = m_project->images();
-    if (!all) return setMessage(qs(all.error().message), true);
+    if (!all) return showNote(qs(all.error().message));
     std::vector<Id> ids;
     for (const auto& info : *all) {
       const int target = m_applyTarget->currentIndex();
@@ -920,8 +938,12 @@ void EvolutionPage::applyToImages() {
           (target == 1 && info.role == project::Role::Validation))
         ids.push_back(info.id);
     }
+    if (ids.empty() && m_applyTarget->currentIndex() < 2)
+      return showNote(tr("Apply: the project has no %1 images (mark some in the Labeler, or choose "
+                         "another target beside Apply)")
+                          .arg(m_applyTarget->currentIndex() == 0 ? tr("unused") : tr("validation")));
     auto r = applyToProjectImages(ids);
-    if (!r) setMessage(tr("Apply: %1").arg(qs(r.error().message)), true);
+    if (!r) showNote(tr("Apply: %1").arg(qs(r.error().message)));
     return;
   }
   QStringList patterns;
@@ -950,9 +972,10 @@ void EvolutionPage::applyToImages() {
 void EvolutionPage::compareSelected() {
   const Id other = selectedRun();
   if (!other || !m_project) return;
+  clearNote();
   auto stats = m_project->generationStats(other, 0);
   if (!stats) {
-    setMessage(qs(stats.error().message), true);
+    showNote(qs(stats.error().message));
     return;
   }
   m_chart->setComparison(tr("run %1: best").arg(other), *stats);

@@ -134,6 +134,12 @@ class EvolutionPage : public QWidget {
   void forgetWatchedRows();
   void updateButtons();
   void setMessage(const QString& text, bool error);
+  /// An answer to what the user just did (a setting that does not parse, a failed run, an Apply
+  /// with no such images): shown until the user's next action, a dataset problem or another
+  /// project replaces it; the dataset check of every second leaves it.
+  void showNote(const QString& text);
+  /// The user acts again: the previous note goes.
+  void clearNote();
   project::Id selectedRun() const;
   void launchJob(const QString& title, std::function<QString(api::Job&)> work);
   bool confirmClose();
@@ -171,6 +177,7 @@ class EvolutionPage : public QWidget {
   std::vector<PreviewRow> m_rowsShown;
   QString m_problem;
   QString m_runNote;  // why the watched run cannot be resumed (engine version), else empty
+  QString m_note;     // showNote's text until the user's next action, else empty
   QString m_runStatus;
   bool m_watchHasValidation = true;  // the watched run has validation images
   bool m_watchOutOfFold = false;     // its vote is validated out of fold (--group-data folds)

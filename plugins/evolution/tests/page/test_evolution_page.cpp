@@ -567,6 +567,31 @@ class TestEvolutionPage : public QObject {
       differsFromLast = differsFromLast || rows[i].mcc != (*byLast)[i].mcc;
     }
     QVERIFY(differsFromLast);
+
+    // What the page answers a click stays until the next click, through the dataset check of
+    // every second: Apply to unused images (the demo has none), then Start with a working size
+    // that does not parse.
+    auto* message = page.findChild<QLabel*>(QStringLiteral("evolutionMessage"));
+    QVERIFY(message);
+    page.applyTargetBox()->setCurrentIndex(0);
+    QTRY_VERIFY_WITH_TIMEOUT(page.applyButton()->isEnabled(), 5000);
+    QTest::mouseClick(page.applyButton(), Qt::LeftButton);
+    QVERIFY(message->isVisible());
+    QCOMPARE(message->text(), QString("Apply: the project has no unused images (mark some in the Labeler, or choose another target beside Apply)"));
+    QTest::qWait(1600);
+    QVERIFY(message->isVisible());
+    QCOMPARE(message->text(), QString("Apply: the project has no unused images (mark some in the Labeler, or choose another target beside Apply)"));
+    page.workingSizeEdit()->setText(QStringLiteral("80 by 60"));
+    QVERIFY(page.startButton()->isEnabled());
+    QTest::mouseClick(page.startButton(), Qt::LeftButton);
+    QTest::qWait(1600);
+    QVERIFY(message->isVisible());
+    QVERIFY2(message->text().contains("80 by 60"), qPrintable(message->text()));
+    QVERIFY(!page.isRunning());
+    // An Apply that works takes the note away.
+    page.applyTargetBox()->setCurrentIndex(1);
+    QTest::mouseClick(page.applyButton(), Qt::LeftButton);
+    QVERIFY(!message->isVisible());
   }
 
   // A run of several groups (the default ensemble; 2 islands: 2 groups) shows and applies the
