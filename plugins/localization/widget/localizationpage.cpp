@@ -246,6 +246,7 @@ void LocalizationPage::loadDataset() {
   m_status->setText(tr("%1 rows, %2 rejected").arg(d->record.rowCount).arg(d->record.rejectedCount));
   if (m_rows->rowCount() > 0) m_table->selectRow(0);
   showStoredCurve(**p, d->record.id);
+  showStoredEvaluation(**p, d->record.id);
 }
 
 void LocalizationPage::showStoredCurve(project::Project& p, project::Id dataset) {
@@ -348,17 +349,53 @@ void LocalizationPage::runEvaluation() {
   if (!p.ok()) return m_status->setText(QString::fromStdString(p.message()));
   auto r = evaluate(**p, datasetName().toStdString());
   if (!r.ok()) return m_status->setText(QString::fromStdString(r.message()));
-  const json& j = *r;
+  auto ds = (*p)->locStore().dataset(datasetName().toStdString());
+  if (ds.ok()) showStoredEvaluation(**p, ds->id);
+  const json* rows = r->contains("test_rows") ? &(*r)["test_rows"] : nullptr;
+  m_status->setText(tr("evaluated on %1 test rows").arg(rows && rows->is_number() ? rows->get<int>() : 0));
+}
+
+namespace {
+/// j[path[0]][path[1]]... when every step is an object holding the key, else nullptr (a stored
+/// result is read as it is, whatever version wrote it).
+const json* member(const json& j, std::initializer_list<std::string> path) {
+  const json* at = &j;
+  for (const std::string& key : path) {
+    if (!at->is_object() || !at->contains(key)) return nullptr;
+    at = &(*at)[key];
+  }
+  return at;
+}
+
+QTableWidgetItem* numberItem(const json* v, int decimals) {
+  return new QTableWidgetItem(v && v->is_number() ? QString::number(v->get<double>(), 'f', decimals)
+                                                  : QStringLiteral("-"));
+}
+}  // namespace
+
+void LocalizationPage::showStoredEvaluation(project::Project& p, project::Id dataset) {
+  // The newest stored evaluation of the dataset (Table 2, Table 3 and the Fig. 8 scatter), as
+  // `locate evaluate` or the Evaluate button left it; empty tables when there is none.
+  m_evalTable->clear();
+  m_evalTable->setRowCount(0);
+  m_evalTable->setColumnCount(0);
+  m_relativeTable->clear();
+  m_relativeTable->setRowCount(0);
+  m_relativeTable->setColumnCount(0);
+  m_scatter->clear();
+  auto ev = p.locStore().latestEvaluation(dataset);
+  if (!ev.ok() || !*ev) return;
+  const json j = json::parse((*ev)->resultJson, nullptr, false);
+  if (j.is_discarded()) return;
   QStringList names;
   for (const char* n : {"ann", "ann3", "gp", "baseline", "floor"})
-    if (j["models"].contains(n)) names << n;
+    if (member(j, {"models", n})) names << n;
   const std::pair<const char*, const char*> lines[] = {
       {"Average 2D Error (cm)", "mean_2d_cm"}, {"Median 2D Error (cm)", "median_2d_cm"},
       {"Standard Deviation (cm)", "std_2d_cm"}, {"Average Error X (cm)", "mean_x_cm"},
       {"Median Error X (cm)", "median_x_cm"}, {"Standard Deviation X (cm)", "std_x_cm"},
       {"Average Error Y (cm)", "mean_y_cm"}, {"Median Error Y (cm)", "median_y_cm"},
       {"Standard Deviation Y (cm)", "std_y_cm"}};
-  m_evalTable->clear();
   m_evalTable->setColumnCount(int(names.size()));
   m_evalTable->setHorizontalHeaderLabels(names);
   m_evalTable->setRowCount(int(std::size(lines)) + 1);
@@ -366,51 +403,37 @@ void LocalizationPage::runEvaluation() {
   int row = 0;
   for (const auto& [label, key] : lines) {
     rowLabels << label;
-    for (int c = 0; c < names.size(); ++c) {
-      const json& v = j["models"][names[c].toStdString()]["test"][key];
-      m_evalTable->setItem(row, c, new QTableWidgetItem(v.is_number() ? QString::number(v.get<double>(), 'f', 3) : "-"));
-    }
+    for (int c = 0; c < names.size(); ++c)
+      m_evalTable->setItem(row, c, numberItem(member(j, {"models", names[c].toStdString(), "test", key}), 3));
     ++row;
   }
   rowLabels << "Mean 3D error (mm)";
-  for (int c = 0; c < names.size(); ++c) {
-    const json& v = j["models"][names[c].toStdString()]["test"]["mean_3d_mm"];
-    m_evalTable->setItem(row, c, new QTableWidgetItem(v.is_number() ? QString::number(v.get<double>(), 'f', 1) : "-"));
-  }
+  for (int c = 0; c < names.size(); ++c)
+    m_evalTable->setItem(row, c, numberItem(member(j, {"models", names[c].toStdString(), "test", "mean_3d_mm"}), 1));
   m_evalTable->setVerticalHeaderLabels(rowLabels);
   // Table 3 (when the dataset has the relative rows): estimated |dx| |dy| per model.
-  m_relativeTable->clear();
-  m_relativeTable->setRowCount(0);
-  if (j.contains("relative") && !j["relative"].empty()) {
+  if (const json* relative = member(j, {"relative"}); relative && relative->is_array() && !relative->empty()) {
     QStringList heads{"dX (cm)", "dY (cm)"};
     for (const QString& n : names) heads << n + " X" << n + " Y";
     m_relativeTable->setColumnCount(int(heads.size()));
     m_relativeTable->setHorizontalHeaderLabels(heads);
-    m_relativeTable->setRowCount(int(j["relative"].size()));
+    m_relativeTable->setRowCount(int(relative->size()));
     int r = 0;
-    for (const json& rel : j["relative"]) {
-      m_relativeTable->setItem(r, 0, new QTableWidgetItem(QString::number(rel["dx_cm"].get<double>(), 'f', 0)));
-      m_relativeTable->setItem(r, 1, new QTableWidgetItem(QString::number(rel["dy_cm"].get<double>(), 'f', 0)));
+    for (const json& rel : *relative) {
+      m_relativeTable->setItem(r, 0, numberItem(member(rel, {"dx_cm"}), 0));
+      m_relativeTable->setItem(r, 1, numberItem(member(rel, {"dy_cm"}), 0));
       for (int c = 0; c < names.size(); ++c) {
-        const std::string n = names[c].toStdString();
-        if (!rel.contains(n)) continue;
-        m_relativeTable->setItem(r, 2 + 2 * c, new QTableWidgetItem(QString::number(rel[n][0].get<double>(), 'f', 2)));
-        m_relativeTable->setItem(r, 3 + 2 * c, new QTableWidgetItem(QString::number(rel[n][1].get<double>(), 'f', 2)));
+        const json* v = member(rel, {names[c].toStdString()});
+        if (!v || !v->is_array() || v->size() < 2) continue;
+        m_relativeTable->setItem(r, 2 + 2 * c, numberItem(&(*v)[0], 2));
+        m_relativeTable->setItem(r, 3 + 2 * c, numberItem(&(*v)[1], 2));
       }
       ++r;
     }
   }
-  // The stored Fig. 8 scatter.
-  auto ds = (*p)->locStore().dataset(datasetName().toStdString());
-  if (ds.ok()) {
-    auto ev = (*p)->locStore().latestEvaluation(ds->id);
-    if (ev.ok() && *ev) {
-      QImage img;
-      img.loadFromData((*ev)->scatterPng.data(), int((*ev)->scatterPng.size()), "PNG");
-      m_scatter->setPixmap(QPixmap::fromImage(img.scaledToWidth(std::min(img.width(), 640), Qt::SmoothTransformation)));
-    }
-  }
-  m_status->setText(tr("evaluated on %1 test rows").arg(j["test_rows"].get<int>()));
+  QImage img;
+  if (img.loadFromData((*ev)->scatterPng.data(), int((*ev)->scatterPng.size()), "PNG"))
+    m_scatter->setPixmap(QPixmap::fromImage(img.scaledToWidth(std::min(img.width(), 640), Qt::SmoothTransformation)));
 }
 
 void LocalizationPage::runExport() {

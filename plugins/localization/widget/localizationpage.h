@@ -63,6 +63,7 @@ class LocalizationPage : public QWidget {
   void showStoredCurve(project::Project& p, project::Id dataset);
   void startTraining();
   void runEvaluation();
+  void showStoredEvaluation(project::Project& p, project::Id dataset);
   void runExport();
   void addCurvePoint(int run, int axis, int epoch, double train, double validation);
   QString datasetName() const;

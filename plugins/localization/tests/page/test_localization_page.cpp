@@ -106,6 +106,8 @@ class TestLocalizationPage : public QObject {
       QVERIFY(m.ok() && *m);
       QVERIFY((*m)->settingsJson.find("\"hidden\":[6]") != std::string::npos);
     }
+    QCOMPARE(page.evaluationTable()->columnCount(), 0);  // nothing evaluated yet
+    QVERIFY(page.scatter()->pixmap().isNull());
     QTest::mouseClick(page.evaluateButton(), Qt::LeftButton);
     QTableWidget* t = page.evaluationTable();
     QCOMPARE(t->horizontalHeaderItem(0)->text(), QString("ann"));
@@ -126,6 +128,18 @@ class TestLocalizationPage : public QObject {
     QVERIFY(QFile::exists(out + "/ann.onnx"));
     QVERIFY(QFile::exists(out + "/ann.h"));
     QVERIFY(page.status()->text().startsWith("exported 3 files"));
+
+    // The evaluation is stored: a page opened later shows it without evaluating again.
+    LocalizationPage later(&host);
+    later.show();
+    QTableWidget* stored = later.evaluationTable();
+    QCOMPARE(stored->columnCount(), t->columnCount());
+    QCOMPARE(stored->rowCount(), t->rowCount());
+    for (int r = 0; r < t->rowCount(); ++r)
+      for (int c = 0; c < t->columnCount(); ++c) QCOMPARE(stored->item(r, c)->text(), t->item(r, c)->text());
+    QCOMPARE(later.relativeTable()->rowCount(), 9);
+    QCOMPARE(later.relativeTable()->item(1, 3)->text(), page.relativeTable()->item(1, 3)->text());
+    QCOMPARE(later.scatter()->pixmap().toImage(), scatter);
   }
 
   void saysWhenThereIsNoDataset() {
@@ -136,6 +150,37 @@ class TestLocalizationPage : public QObject {
     LocalizationPage page(&host);
     QCOMPARE(page.datasetBox()->count(), 0);
     QVERIFY(page.status()->text().contains("no localization dataset"));
+  }
+
+  // A stored evaluation is read as it is: numbers that are not numbers show "-", a relative row
+  // without a model's pair leaves its cells empty, and the page keeps working.
+  void storedEvaluationOfAnotherShapeShowsDashes() {
+    {
+      auto p = project::Project::open(m_file.toStdString());
+      QVERIFY(p.ok());
+      auto ds = (*p)->locStore().dataset("table");
+      QVERIFY(ds.ok());
+      project::LocEvaluationRecord ev;
+      ev.dataset = ds->id;
+      ev.resultJson = R"({"models":{"ann":{"test":{"mean_2d_cm":"n/a","median_2d_cm":1.5}},"gp":7},)"
+                      R"("relative":[{"dx_cm":2},{"dy_cm":"x","ann":[1]}]})";
+      QVERIFY((*p)->locStore().addEvaluation(ev).ok());
+    }
+    TestHost host;
+    host.path = m_file;
+    LocalizationPage page(&host);
+    page.show();
+    QTableWidget* t = page.evaluationTable();
+    QCOMPARE(t->columnCount(), 2);  // ann and gp are named; gp holds no figures
+    QCOMPARE(t->item(0, 0)->text(), QString("-"));
+    QCOMPARE(t->item(1, 0)->text(), QString("1.500"));
+    QCOMPARE(t->item(0, 1)->text(), QString("-"));
+    QCOMPARE(page.relativeTable()->rowCount(), 2);
+    QCOMPARE(page.relativeTable()->item(0, 0)->text(), QString("2"));
+    QCOMPARE(page.relativeTable()->item(1, 1)->text(), QString("-"));
+    QVERIFY(page.relativeTable()->item(1, 2) == nullptr);
+    QVERIFY(page.scatter()->pixmap().isNull());  // no picture stored
+    QCOMPARE(page.table()->model()->rowCount(), 1033);
   }
 };
 
