@@ -457,6 +457,7 @@ void EvolutionPage::refreshRuns() {
   if (!runs) return;
   const Id keep = selectedRun();
   QSignalBlocker block(m_runs);
+  const bool rowsChanged = m_runs->rowCount() != static_cast<int>(runs->size());
   m_runs->setRowCount(static_cast<int>(runs->size()));
   int row = 0;
   // Newest first.
@@ -516,6 +517,9 @@ void EvolutionPage::refreshRuns() {
     }
     if (r.id == keep) m_runs->selectRow(row);
   }
+  // Columns fit their text (the creation time in full) when runs come or go, not every second:
+  // the growing evaluation counts would make them jitter.
+  if (rowsChanged) m_runs->resizeColumnsToContents();
   if (m_followNewest && !runs->empty()) {
     // Prefer a run that is going (this page's or another process's), else the newest.
     Id pick = 0;

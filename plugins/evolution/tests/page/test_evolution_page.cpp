@@ -487,6 +487,20 @@ class TestEvolutionPage : public QObject {
     const double firstMcc = runs->item(1, validationColumn)->text().toDouble(&number);
     QVERIFY2(number, qPrintable(runs->item(1, validationColumn)->text()));
     QVERIFY(firstMcc != 0.0);
+    // On the Runs tab, every column is as wide as its text, and the last one (the creation
+    // time) ends inside the table: nothing is cut or needs sideways scrolling.
+    for (int i = 0; i < page.tabs()->count(); ++i)
+      if (page.tabs()->tabText(i) == QLatin1String("Runs")) page.tabs()->setCurrentIndex(i);
+    QTRY_VERIFY(runs->isVisible());
+    const QFontMetrics fm(runs->font());
+    const int created = runs->columnCount() - 1;
+    QTRY_VERIFY2(runs->columnViewportPosition(created) + fm.horizontalAdvance(runs->item(0, created)->text()) <=
+                     runs->viewport()->width(),
+                 qPrintable(QString("created at x %1 of %2").arg(runs->columnViewportPosition(created)).arg(runs->viewport()->width())));
+    for (int c = 0; c + 1 < runs->columnCount(); ++c)
+      for (int r = 0; r < runs->rowCount(); ++r)
+        QVERIFY2(runs->columnWidth(c) >= fm.horizontalAdvance(runs->item(r, c)->text()),
+                 qPrintable(QString("column %1: %2").arg(c).arg(runs->item(r, c)->text())));
     auto* status = page.findChild<QLabel*>(QStringLiteral("evolutionStatus"));
     QVERIFY(status);
     QTRY_VERIFY_WITH_TIMEOUT(status->text().contains(QStringLiteral("train MCC")), 10000);
