@@ -1,6 +1,7 @@
 #include "evolutionpage.h"
 
 #include "fitnesschart.h"
+#include "graphview.h"
 #include "resultgrid.h"
 #include "runartefacts.h"
 #include "runcontroller.h"
@@ -37,7 +38,6 @@
 #include <QSpinBox>
 #include <QSplitter>
 #include <QStyle>
-#include <QSvgWidget>
 #include <QTabWidget>
 #include <QTableWidget>
 #include <QThread>
@@ -274,7 +274,8 @@ void EvolutionPage::buildUi() {
   auto* graphBox = new QWidget(program);
   auto* gl = new QVBoxLayout(graphBox);
   m_graphNote = new QLabel(tr("graph of the active nodes (Fig. 9)"), graphBox);
-  m_graph = new QSvgWidget(graphBox);
+  m_graph = new GraphView(graphBox);
+  m_graph->setObjectName(QStringLiteral("graphView"));
   gl->addWidget(m_graphNote);
   gl->addWidget(m_graph, 1);
   m_tabs->addTab(program, tr("Program"));
@@ -698,8 +699,10 @@ void EvolutionPage::showPreview() {
   m_code->setPlainText(qs(result->code));
   if (!result->svg.empty()) {
     m_svg = QByteArray::fromStdString(result->svg);
-    m_graph->load(m_svg);
-    m_graphNote->setText(tr("graph of the active nodes (Fig. 9), best of run %1").arg(result->runId));
+    if (m_graph->load(m_svg))
+      m_graphNote->setText(tr("graph of the active nodes (Fig. 9), best of run %1 (wheel zooms)").arg(result->runId));
+    else
+      m_graphNote->setText(tr("graph not drawn: the SVG of run %1's best does not parse").arg(result->runId));
   } else {
     m_graphNote->setText(tr("graph not drawn: %1").arg(qs(result->graphError)));
   }

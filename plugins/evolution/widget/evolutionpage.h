@@ -28,7 +28,6 @@ class QListWidget;
 class QPlainTextEdit;
 class QPushButton;
 class QSpinBox;
-class QSvgWidget;
 class QTabWidget;
 class QTableWidget;
 class QTimer;
@@ -40,6 +39,7 @@ struct Setting;
 namespace handeye::evolution {
 
 class FitnessChart;
+class GraphView;
 class ResultGrid;
 class RunController;
 
@@ -97,6 +97,8 @@ class EvolutionPage : public QWidget {
   ResultGrid* appliedGrid() const { return m_appliedGrid; }
   /// The result tabs (grid, applied, program, runs).
   QTabWidget* tabs() const { return m_tabs; }
+  /// The Program tab's graph of the current best.
+  GraphView* graphView() const { return m_graph; }
   /// Applies the watched run's best to project images and shows them in the applied grid.
   Result<int> applyToProjectImages(const std::vector<project::Id>& images);
   /// Number of previews (grid + code + graph) computed so far.
@@ -206,7 +208,7 @@ class EvolutionPage : public QWidget {
   FitnessChart* m_chart = nullptr;
   ResultGrid* m_grid = nullptr;
   QPlainTextEdit* m_code = nullptr;
-  QSvgWidget* m_graph = nullptr;
+  GraphView* m_graph = nullptr;
   QLabel* m_graphNote = nullptr;
   QTableWidget* m_runs = nullptr;
   QComboBox* m_applyTarget = nullptr;

@@ -7,6 +7,7 @@
 #include "evolutionpage.h"
 #include "bestpreview.h"
 #include "fitnesschart.h"
+#include "graphview.h"
 #include "resultgrid.h"
 #include "runcontroller.h"
 
@@ -25,6 +26,8 @@
 #include <QProcess>
 #include <QPushButton>
 #include <QSpinBox>
+#include <QTabWidget>
+#include <QWheelEvent>
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QtTest>
@@ -556,6 +559,35 @@ class TestEvolutionPage : public QObject {
     QVERIFY2(status->text().contains(QStringLiteral("final filter")), qPrintable(status->text()));
     const QString expected = finalFilterText(final);
     QTRY_VERIFY2_WITH_TIMEOUT(status->text().contains(expected), qPrintable(status->text()), 10000);
+
+    // The Program tab's graph: the wheel zooms around the cursor, a double-click fits again.
+    for (int i = 0; i < page.tabs()->count(); ++i)
+      if (page.tabs()->tabText(i) == QLatin1String("Program")) page.tabs()->setCurrentIndex(i);
+    GraphView* graph = page.graphView();
+    QTRY_VERIFY_WITH_TIMEOUT(graph->isVisible() && page.graphSvg().contains("<svg"), 10000);
+    QTRY_VERIFY(std::abs(graph->zoom() - graph->fitZoom()) < 1e-9 && graph->fitZoom() != 1.0);
+    const QImage fitted = graph->viewport()->grab().toImage();
+    const QPoint centre = graph->viewport()->rect().center();
+    QWheelEvent wheel(centre, graph->viewport()->mapToGlobal(centre), QPoint(), QPoint(0, 240), Qt::NoButton,
+                      Qt::NoModifier, Qt::NoScrollPhase, false);
+    QApplication::sendEvent(graph->viewport(), &wheel);
+    QVERIFY2(std::abs(graph->zoom() - graph->fitZoom() * 1.5625) < 1e-9,
+             qPrintable(QString("zoom %1, fit %2").arg(graph->zoom()).arg(graph->fitZoom())));
+    const QImage zoomed = graph->viewport()->grab().toImage();
+    QCOMPARE(zoomed.size(), fitted.size());
+    int changed = 0;
+    for (int y = 0; y < fitted.height(); ++y)
+      for (int x = 0; x < fitted.width(); ++x) changed += fitted.pixel(x, y) != zoomed.pixel(x, y);
+    QVERIFY2(changed > fitted.width() * fitted.height() / 50, qPrintable(QString::number(changed)));
+    // A new best's graph (here the same one again) keeps the user's zoom; a double-click fits.
+    const double userZoom = graph->zoom();
+    QVERIFY(graph->load(page.graphSvg()));
+    QCOMPARE(graph->zoom(), userZoom);
+    QTest::mouseDClick(graph->viewport(), Qt::LeftButton, {}, centre);
+    QVERIFY(std::abs(graph->zoom() - graph->fitZoom()) < 1e-9);
+    QVERIFY(!graph->load("<svg this is not"));
+    QVERIFY(graph->load(page.graphSvg()));
+    QVERIFY(std::abs(graph->zoom() - graph->fitZoom()) < 1e-9);
 
     // Apply to the validation images: the final filter's per-image MCCs, not the last best's.
     std::vector<project::Id> validation;
