@@ -69,6 +69,19 @@ class GuiTest : public QObject {
   HostContextImpl* m_host = nullptr;
   PluginManager* m_plugins = nullptr;
 
+  /// A shown and active main window with no project open (the host is shared by the tests);
+  /// nullptr when the window system does not show or activate it.
+  std::unique_ptr<MainWindow> activeWindowWithoutProject() {
+    m_host->setProjectPath(QString());
+    auto window = std::make_unique<MainWindow>(*m_plugins, *m_host);
+    window->setRememberRecent(false);
+    window->show();
+    if (!QTest::qWaitForWindowExposed(window.get())) return nullptr;
+    window->activateWindow();
+    if (!QTest::qWaitForWindowActive(window.get())) return nullptr;
+    return window;
+  }
+
  private slots:
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);
@@ -134,13 +147,9 @@ class GuiTest : public QObject {
   // Ctrl+1 ... Ctrl+9 show the pages in mode-bar order (the View menu lists them), wherever the
   // keyboard focus is; the mode bar's items name their keys.
   void ctrlDigitShowsThePages() {
-    m_host->setProjectPath(QString());
-    MainWindow window(*m_plugins, *m_host);
-    window.setRememberRecent(false);
-    window.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&window));
-    window.activateWindow();
-    QVERIFY(QTest::qWaitForWindowActive(&window));
+    auto shown = activeWindowWithoutProject();
+    QVERIFY(shown);
+    MainWindow& window = *shown;
     const int row = int(window.pageIds().indexOf("testpage"));
     QVERIFY(row > 0);
     if (row >= 9) QSKIP("the test page is beyond Ctrl+9");
@@ -407,13 +416,9 @@ class GuiTest : public QObject {
       img.fill(QColor(30 + 60 * i, 90, 200 - 50 * i));
       QVERIFY(img.save(tmp.filePath(QStringLiteral("keys/k_%1.png").arg(i))));
     }
-    m_host->setProjectPath(QString());
-    MainWindow window(*m_plugins, *m_host);
-    window.setRememberRecent(false);
-    window.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&window));
-    window.activateWindow();
-    QVERIFY(QTest::qWaitForWindowActive(&window));
+    auto shown = activeWindowWithoutProject();
+    QVERIFY(shown);
+    MainWindow& window = *shown;
     QString error;
     QVERIFY2(window.openProject(file, &error), qPrintable(error));
     QVERIFY(window.startImport(MainWindow::ImportKind::Images, tmp.filePath("keys")));
