@@ -708,6 +708,13 @@ class TestLabelerPage : public QObject {
     QVERIFY2(text.contains(QStringLiteral("mask 0")), qPrintable(text));
     QVERIFY2(text.contains(QStringLiteral("zoom %1%").arg(std::lround(m_page->canvas()->zoom() * 100))),
              qPrintable(text));
+    // Painting under the cursor, and undoing it, change the value it shows without another move.
+    m_page->canvas()->setBrushRadius(4);
+    stroke({{40, 45}, {60, 45}});  // the last move reaches (60, 45) before it is painted
+    QVERIFY2(m_page->statusLine()->text().contains(QStringLiteral("x 60, y 45")), qPrintable(m_page->statusLine()->text()));
+    QVERIFY2(m_page->statusLine()->text().contains(QStringLiteral("mask 255")), qPrintable(m_page->statusLine()->text()));
+    key(Qt::Key_Z, Qt::ControlModifier);
+    QVERIFY2(m_page->statusLine()->text().contains(QStringLiteral("mask 0")), qPrintable(m_page->statusLine()->text()));
   }
 
   void panelsCollapseAndTheCanvasKeepsRoom() {

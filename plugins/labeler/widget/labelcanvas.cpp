@@ -238,6 +238,8 @@ void LabelCanvas::rebuildOverlay(const cv::Rect& rect) {
     return;
   }
   paintOverlay(m_overlay, mask, rect, classColor(*m_session).rgba() | 0xff000000u);
+  // The mask changed (a stroke, a fill, undo): the mask value under the cursor may have too.
+  emit statusChanged();
 }
 
 void LabelCanvas::rebuildPrediction() {

@@ -84,7 +84,7 @@ class LabelCanvas : public QWidget {
   void toolError(const QString& message);
   /// The brush radius changed (Ctrl+wheel, [ and ]).
   void brushRadiusChanged(int radius);
-  /// The cursor moved or the zoom changed: statusText() has news.
+  /// The cursor moved, the zoom or the mask changed: statusText() has news.
   void statusChanged();
 
  protected:
