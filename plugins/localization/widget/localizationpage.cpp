@@ -12,6 +12,7 @@
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
+#include <QEvent>
 #include <QImage>
 #include <QItemSelectionModel>
 #include <QLabel>
@@ -156,6 +157,10 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   m_evalTable->setEditTriggers(QAbstractItemView::NoEditTriggers);
   m_scatter = new QLabel(this);
   m_scatter->setAlignment(Qt::AlignCenter);
+  // The picture follows the label's size: a label sized by its pixmap would widen the window.
+  m_scatter->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Ignored);
+  m_scatter->setMinimumSize(64, 48);
+  m_scatter->installEventFilter(this);
   auto* evalLayout = new QVBoxLayout(evalTab);
   evalLayout->addWidget(m_evaluateButton);
   evalLayout->addWidget(m_evalTable, 1);
@@ -179,14 +184,14 @@ LocalizationPage::LocalizationPage(api::HostContext* host, QWidget* parent)
   exportLayout->addWidget(m_exportButton);
   exportLayout->addStretch(1);
 
-  auto* tabs = new QTabWidget(this);
-  tabs->addTab(trainTab, tr("Training"));
-  tabs->addTab(evalTab, tr("Evaluation"));
-  tabs->addTab(exportTab, tr("Export"));
+  m_tabs = new QTabWidget(this);
+  m_tabs->addTab(trainTab, tr("Training"));
+  m_tabs->addTab(evalTab, tr("Evaluation"));
+  m_tabs->addTab(exportTab, tr("Export"));
 
   auto* split = new QSplitter(this);
   split->addWidget(left);
-  split->addWidget(tabs);
+  split->addWidget(m_tabs);
   split->setStretchFactor(0, 3);
   split->setStretchFactor(1, 2);
   auto* layout = new QVBoxLayout(this);
@@ -383,6 +388,7 @@ void LocalizationPage::showStoredEvaluation(project::Project& p, project::Id dat
   m_relativeTable->setRowCount(0);
   m_relativeTable->setColumnCount(0);
   m_scatter->clear();
+  m_scatterImage = QImage();
   auto ev = p.locStore().latestEvaluation(dataset);
   if (!ev.ok() || !*ev) return;
   const json j = json::parse((*ev)->resultJson, nullptr, false);
@@ -431,9 +437,18 @@ void LocalizationPage::showStoredEvaluation(project::Project& p, project::Id dat
       ++r;
     }
   }
-  QImage img;
-  if (img.loadFromData((*ev)->scatterPng.data(), int((*ev)->scatterPng.size()), "PNG"))
-    m_scatter->setPixmap(QPixmap::fromImage(img.scaledToWidth(std::min(img.width(), 640), Qt::SmoothTransformation)));
+  if (m_scatterImage.loadFromData((*ev)->scatterPng.data(), int((*ev)->scatterPng.size()), "PNG")) showScatter();
+}
+
+void LocalizationPage::showScatter() {
+  if (m_scatterImage.isNull()) return m_scatter->clear();
+  const QSize room = m_scatter->size().boundedTo(m_scatterImage.size());
+  m_scatter->setPixmap(QPixmap::fromImage(m_scatterImage.scaled(room, Qt::KeepAspectRatio, Qt::SmoothTransformation)));
+}
+
+bool LocalizationPage::eventFilter(QObject* watched, QEvent* event) {
+  if (watched == m_scatter && event->type() == QEvent::Resize) showScatter();
+  return QWidget::eventFilter(watched, event);
 }
 
 void LocalizationPage::runExport() {

@@ -8,9 +8,12 @@
 #include <handeye/project/project.h>
 
 #include <QChartView>
+#include <QImage>
 #include <QLineSeries>
 #include <QValueAxis>
 #include <QWidget>
+
+class QTabWidget;
 
 class QComboBox;
 class QLabel;
@@ -49,9 +52,16 @@ class LocalizationPage : public QWidget {
   QTableWidget* evaluationTable() const { return m_evalTable; }
   QTableWidget* relativeTable() const { return m_relativeTable; }
   QLabel* scatter() const { return m_scatter; }
+  /// The stored Fig. 8 scatter at its own size (the label shows it scaled to fit); null when none.
+  const QImage& scatterImage() const { return m_scatterImage; }
   QLabel* status() const { return m_status; }
+  /// Training, Evaluation, Export.
+  QTabWidget* tabs() const { return m_tabs; }
   QLineSeries* validationSeries() const { return m_validation; }
   QChartView* chart() const { return m_chart; }
+
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override;
 
  signals:
   /// A training job finished (ok = stored).
@@ -64,6 +74,7 @@ class LocalizationPage : public QWidget {
   void startTraining();
   void runEvaluation();
   void showStoredEvaluation(project::Project& p, project::Id dataset);
+  void showScatter();
   void runExport();
   void addCurvePoint(int run, int axis, int epoch, double train, double validation);
   QString datasetName() const;
@@ -88,6 +99,8 @@ class LocalizationPage : public QWidget {
   QTableWidget* m_evalTable;
   QTableWidget* m_relativeTable;
   QLabel* m_scatter;
+  QTabWidget* m_tabs;
+  QImage m_scatterImage;  // the label shows it scaled to its size, never larger
   QLineEdit* m_exportDir;
   QPushButton* m_exportButton;
   QLabel* m_status;

@@ -118,7 +118,7 @@ class TestLocalizationPage : public QObject {
     QCOMPARE(page.relativeTable()->item(1, 1)->text(), QString("2"));  // dY = +2 cm
     const double movedY = page.relativeTable()->item(1, 3)->text().toDouble();  // ann's |dy|
     QVERIFY2(movedY > 1.0 && movedY < 3.0, qPrintable(QString::number(movedY)));
-    const QImage scatter = page.scatter()->pixmap().toImage();
+    const QImage scatter = page.scatterImage();
     QVERIFY(!scatter.isNull());
     QVERIFY(countPixels(scatter, [](QColor c) { return c.blue() > 150 && c.red() < 80; }) > 50);  // estimates
     QVERIFY(countPixels(scatter, [](QColor c) { return c.red() > 180 && c.blue() < 60 && c.green() < 60; }) > 50);  // truth
@@ -139,7 +139,18 @@ class TestLocalizationPage : public QObject {
       for (int c = 0; c < t->columnCount(); ++c) QCOMPARE(stored->item(r, c)->text(), t->item(r, c)->text());
     QCOMPARE(later.relativeTable()->rowCount(), 9);
     QCOMPARE(later.relativeTable()->item(1, 3)->text(), page.relativeTable()->item(1, 3)->text());
-    QCOMPARE(later.scatter()->pixmap().toImage(), scatter);
+    QCOMPARE(later.scatterImage(), scatter);
+    // Shown on its tab, the scatter fits the label (scaled down, its aspect kept) and does not
+    // widen the page: the page still fits a 1024-pixel-wide window beside the mode bar.
+    later.resize(1160, 800);
+    later.tabs()->setCurrentIndex(1);
+    QTRY_VERIFY(later.scatter()->isVisible());
+    QTRY_VERIFY(!later.scatter()->pixmap().isNull());
+    const QSize shown = later.scatter()->pixmap().size(), room = later.scatter()->size();
+    QVERIFY2(shown.width() <= room.width() && shown.height() <= room.height(),
+             qPrintable(QString("%1x%2 in %3x%4").arg(shown.width()).arg(shown.height()).arg(room.width()).arg(room.height())));
+    QVERIFY(std::abs(double(shown.width()) / shown.height() - double(scatter.width()) / scatter.height()) < 0.05);
+    QVERIFY2(later.minimumSizeHint().width() <= 1024 - 120, qPrintable(QString::number(later.minimumSizeHint().width())));
   }
 
   void saysWhenThereIsNoDataset() {
@@ -179,7 +190,8 @@ class TestLocalizationPage : public QObject {
     QCOMPARE(page.relativeTable()->item(0, 0)->text(), QString("2"));
     QCOMPARE(page.relativeTable()->item(1, 1)->text(), QString("-"));
     QVERIFY(page.relativeTable()->item(1, 2) == nullptr);
-    QVERIFY(page.scatter()->pixmap().isNull());  // no picture stored
+    QVERIFY(page.scatterImage().isNull());  // no picture stored
+    QVERIFY(page.scatter()->pixmap().isNull());
     QCOMPARE(page.table()->model()->rowCount(), 1033);
   }
 };
