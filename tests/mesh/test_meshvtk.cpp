@@ -309,3 +309,43 @@ TEST(Render, LegendNamesWhatTheSceneShows) {
   EXPECT_GT(legendPixels(*uncertain, orange), 30);
   EXPECT_EQ(legendPixels(*uncertain, green), 0);
 }
+
+// The heat-map sphere stays on the picture's right of the object whichever way the view turns
+// (before, turning the view by 90 degrees or more put it in front of or behind the object), and
+// a pick on it still reads e in the direction it shows.
+TEST(Render, SphereStaysRightOfTheObjectAsTheViewTurns) {
+  meshvtk::MeshScene scene;
+  scene.mesh = sampleMesh();
+  std::vector<mesh::Vec3> gt;
+  for (int i = 0; i < 400; ++i) {
+    const double t = i * 0.1;
+    gt.emplace_back(50 * std::cos(t), 25 * std::sin(t), 30 * std::sin(0.37 * t));
+  }
+  auto e = mesh::sphereError(scene.mesh.vertices, gt, 32, 16);
+  ASSERT_TRUE(e.ok());
+  scene.sphereNPhi = 32, scene.sphereNZ = 16, scene.sphereErrors = e->e;
+  meshvtk::SceneRenderer renderer;
+  ASSERT_TRUE(renderer.setScene(scene).ok());
+  for (double azimuth : {35.0, 125.0, 215.0, 305.0}) {
+    meshvtk::RenderParams p;
+    p.width = 640, p.height = 480, p.azimuthDeg = azimuth, p.showCameras = false;
+    ASSERT_TRUE(renderer.render(p).ok());
+    double sphereX = 0, meshX = 0;
+    int sphereHits = 0, meshHits = 0;
+    for (int y = 160; y <= 320; y += 80)
+      for (int x = 8; x < 632; x += 12) {
+        auto pick = renderer.pick(x, y);
+        ASSERT_TRUE(pick.ok());
+        if (!pick->hit) continue;
+        if (pick->what == "sphere") {
+          sphereX += x, ++sphereHits;
+          EXPECT_GE(pick->sphereError, 0.0);
+        } else if (pick->what == "mesh") {
+          meshX += x, ++meshHits;
+        }
+      }
+    ASSERT_GT(sphereHits, 5) << "azimuth " << azimuth;
+    ASSERT_GT(meshHits, 5) << "azimuth " << azimuth;
+    EXPECT_GT(sphereX / sphereHits, meshX / meshHits + 60) << "azimuth " << azimuth;
+  }
+}

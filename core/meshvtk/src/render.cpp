@@ -74,8 +74,10 @@ struct SceneRenderer::Impl {
   vtkNew<vtkRenderWindow> window;
   vtkNew<vtkRenderer> renderer;
   std::map<vtkProp*, std::string> names;
-  Vec3 sphereCentre = Vec3::Zero();
+  Vec3 sphereCentre = Vec3::Zero();  ///< where the sphere's geometry was built
+  Vec3 sphereShown = Vec3::Zero();   ///< where the last render drew it (to the view's right)
   double sphereRadius = 0;
+  vtkActor* sphereActor = nullptr;   ///< owned by the renderer
   MeshScene scene;
   Vec3 centre = Vec3::Zero();
   double size = 1;
@@ -225,6 +227,7 @@ Result<void> SceneRenderer::setScene(const MeshScene& scene) {
     m->names[actor] = "camera";
   }
   m->sphereRadius = 0;
+  m->sphereActor = nullptr;
   if (!scene.sphereErrors.empty() && scene.sphereNPhi > 0 && scene.sphereNZ > 0 &&
       int(scene.sphereErrors.size()) == scene.sphereNPhi * scene.sphereNZ) {
     m->sphereRadius = s * 0.25;
@@ -264,6 +267,7 @@ Result<void> SceneRenderer::setScene(const MeshScene& scene) {
     actor->SetMapper(mapper);
     m->renderer->AddActor(actor);
     m->names[actor] = "sphere";
+    m->sphereActor = actor;
     vtkNew<vtkScalarBarActor> bar;
     bar->SetLookupTable(lut);
     bar->SetTitle("e [mm]");
@@ -310,13 +314,24 @@ Result<cv::Mat> SceneRenderer::render(const RenderParams& p) {
     if (name == "camera") prop->SetVisibility(p.showCameras);
   fillLegend(m->legend, m->scene, p.showCameras);
   vtkCamera* cam = m->renderer->GetActiveCamera();
-  const Vec3 c = m->centre + (m->sphereRadius > 0 ? Vec3(m->size * 0.35, 0, 0) : Vec3::Zero());
+  const Vec3 c = m->centre;
   cam->SetFocalPoint(c.x(), c.y(), c.z());
   cam->SetPosition(c.x(), c.y() - m->size * 3, c.z());
   cam->SetViewUp(0, 0, 1);
   cam->Azimuth(p.azimuthDeg);
   cam->Elevation(p.elevationDeg);
   cam->OrthogonalizeViewUp();
+  if (m->sphereActor) {
+    // The heat-map sphere stays beside the object on the picture's right however the view
+    // turns (moved, not rotated: its colours keep the object's directions).
+    double dop[3], up[3];
+    cam->GetDirectionOfProjection(dop);
+    cam->GetViewUp(up);
+    const Vec3 right = Vec3(dop[0], dop[1], dop[2]).cross(Vec3(up[0], up[1], up[2])).normalized();
+    m->sphereShown = m->centre + right * (m->sphereCentre - m->centre).norm();
+    const Vec3 shift = m->sphereShown - m->sphereCentre;
+    m->sphereActor->SetPosition(shift.x(), shift.y(), shift.z());
+  }
   m->renderer->ResetCamera();
   // Fit to the object, not to far cameras: ResetCamera fits everything, then zoom in to the
   // object when cameras are shown far away.
@@ -365,7 +380,7 @@ Result<PickResult> SceneRenderer::pick(int x, int y) {
   r.what = it->second;
   r.position = Vec3(pos[0], pos[1], pos[2]);
   if (r.what == "sphere" && m->sphereRadius > 0) {
-    const Vec3 d = (r.position - m->sphereCentre).normalized();
+    const Vec3 d = (r.position - m->sphereShown).normalized();
     const auto& s = m->scene;
     const int j = std::clamp(int(std::floor((d.z() + 1) / 2 * s.sphereNZ)), 0, s.sphereNZ - 1);
     double phi = std::atan2(d.y(), d.x());
