@@ -170,6 +170,7 @@ void MainWindow::buildMenus() {
   QAction* openAction = file->addAction(tr("&Open Project..."), this, &MainWindow::openProjectDialog);
   openAction->setShortcut(QKeySequence::Open);
   m_recentMenu = file->addMenu(tr("Open &Recent"));
+  connect(file, &QMenu::aboutToShow, this, &MainWindow::rebuildRecentMenu);  // files gone since
   file->addSeparator();
   QMenu* import = file->addMenu(tr("&Import"));
   m_importActions << import->addAction(tr("&Images (folder)..."), this, [this] { importDialog(ImportKind::Images); });
@@ -225,11 +226,16 @@ void MainWindow::rebuildRecentMenu() {
   m_recentMenu->clear();
   QStringList links;
   for (const QString& path : list) {
-    m_recentMenu->addAction(path, this, [this, path] {
+    // A project moved or deleted since stays listed (it may be on a drive not mounted now),
+    // marked and not offered for opening.
+    const bool exists = QFileInfo::exists(path);
+    QAction* a = m_recentMenu->addAction(exists ? path : tr("%1 (missing)").arg(path), this, [this, path] {
       QString error;
       if (!openProject(path, &error)) QMessageBox::warning(this, tr("Open project"), error);
     });
-    links << QStringLiteral("<a href=\"%1\">%2</a>").arg(path.toHtmlEscaped(), path.toHtmlEscaped());
+    a->setEnabled(exists);
+    links << (exists ? QStringLiteral("<a href=\"%1\">%2</a>").arg(path.toHtmlEscaped(), path.toHtmlEscaped())
+                     : QStringLiteral("<span style='color:#888'>%1 (missing)</span>").arg(path.toHtmlEscaped()));
   }
   m_recentMenu->setEnabled(!list.isEmpty());
   m_welcomeRecent->setText(list.isEmpty() ? tr("<h3>Recent projects</h3>none yet")
@@ -331,8 +337,12 @@ bool MainWindow::showPage(const QString& id) {
 
 void MainWindow::onModeChanged(int row) {
   if (row < 0 || row >= m_ids.size()) return;
-  // The pages change the project (runs, datasets, meshes): the welcome page reads it again.
-  if (m_ids[row] == kWelcomeId) m_summary->refresh(m_host.projectPath());
+  // The pages change the project (runs, datasets, meshes): the welcome page reads it again,
+  // and sees which recent projects are gone.
+  if (m_ids[row] == kWelcomeId) {
+    m_summary->refresh(m_host.projectPath());
+    rebuildRecentMenu();
+  }
   QWidget* w = page(m_ids[row]);
   if (w) m_stack->setCurrentWidget(w);
 }

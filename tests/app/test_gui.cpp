@@ -12,6 +12,7 @@
 
 #include <QApplication>
 #include <QDir>
+#include <QFile>
 #include <QDragEnterEvent>
 #include <QDropEvent>
 #include <QImage>
@@ -217,6 +218,35 @@ class GuiTest : public QObject {
     QVERIFY(!window.createProject(file, &error));
     QVERIFY(window.createProject(m_tmp.filePath("second.handeye"), &error));
     QVERIFY(window.windowTitle().contains("second.handeye"));
+
+    // A recent project deleted since is marked on the welcome page and in File > Open Recent,
+    // and cannot be chosen there; the others stay links.
+    const QString gone = QFileInfo(m_tmp.filePath("second.handeye")).absoluteFilePath();
+    QVERIFY(window.openProject(file, &error));
+    QVERIFY(QFile::remove(gone));
+    QFile::remove(gone + "-wal");
+    QFile::remove(gone + "-shm");
+    QVERIFY(window.showPage("testpage"));
+    QVERIFY(window.showPage("welcome"));
+    QLabel* recent = nullptr;
+    for (QLabel* l : window.page("welcome")->findChildren<QLabel*>())
+      if (l->text().startsWith("<h3>Recent projects</h3>")) recent = l;
+    QVERIFY(recent);
+    QVERIFY2(recent->text().contains(gone.toHtmlEscaped() + " (missing)"), qPrintable(recent->text()));
+    QVERIFY(!recent->text().contains("href=\"" + gone.toHtmlEscaped() + "\""));
+    QVERIFY(recent->text().contains("href=\"" + QFileInfo(file).absoluteFilePath().toHtmlEscaped() + "\""));
+    QMenu* recentMenu = nullptr;
+    for (QMenu* m : window.findChildren<QMenu*>())
+      if (m->title() == "Open &Recent") recentMenu = m;
+    QVERIFY(recentMenu);
+    bool sawGone = false;
+    for (QAction* a : recentMenu->actions())
+      if (a->text().startsWith(gone)) {
+        sawGone = true;
+        QCOMPARE(a->text(), gone + " (missing)");
+        QVERIFY(!a->isEnabled());
+      }
+    QVERIFY(sawGone);
   }
 
   // The welcome page says what the open project holds, reads it again when it is shown, and
