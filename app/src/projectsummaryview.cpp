@@ -43,17 +43,11 @@ ProjectSummaryView::ProjectSummaryView(QMap<QString, QString> pages, QWidget* pa
   hide();
 }
 
-QString ProjectSummaryView::lineText(const QString& part) const {
-  QLabel* l = m_lines.value(part);
-  return l ? l->text() : QString();
-}
-
 void ProjectSummaryView::clearLines() {
   while (QLayoutItem* item = m_grid->takeAt(0)) {
     delete item->widget();
     delete item;
   }
-  m_lines.clear();
 }
 
 void ProjectSummaryView::addLine(const QString& part, const QString& text, const QString& pageId) {
@@ -64,7 +58,6 @@ void ProjectSummaryView::addLine(const QString& part, const QString& text, const
   line->setWordWrap(true);
   m_grid->addWidget(name, row, 0, Qt::AlignTop);
   m_grid->addWidget(line, row, 1, Qt::AlignTop);
-  m_lines.insert(part, line);
   if (m_pages.contains(pageId)) {
     auto* go = new QPushButton(tr("%1 \u203a").arg(m_pages.value(pageId)), this);
     go->setObjectName(QStringLiteral("goto-%1").arg(pageId));

@@ -19,10 +19,9 @@ class ProjectSummaryView : public QWidget {
   explicit ProjectSummaryView(QMap<QString, QString> pages, QWidget* parent = nullptr);
 
   /// Reads the project at `path` again (read-only) and shows what it holds; hidden when the path
-  /// is empty. A project that cannot be read shows its error.
+  /// is empty. A project that cannot be read shows its error. Each part's line is a QLabel named
+  /// "summary-<part>" (images, evolution, localization, mesh), its button "goto-<page id>".
   void refresh(const QString& path);
-  /// The shown lines' text, one per part ("images", "evolution", "localization", "mesh").
-  QString lineText(const QString& part) const;
 
  signals:
   /// A line's button was clicked: show this page.
@@ -35,7 +34,6 @@ class ProjectSummaryView : public QWidget {
   QMap<QString, QString> m_pages;
   QLabel* m_path = nullptr;
   QGridLayout* m_grid = nullptr;
-  QMap<QString, QLabel*> m_lines;
 };
 
 }  // namespace handeye::app
