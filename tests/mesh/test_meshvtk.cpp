@@ -36,6 +36,16 @@ mesh::TriMesh sampleMesh() {
   return mesh::hullMesh(pts, *h);
 }
 
+/// A ground-truth cloud around sampleMesh(): 400 points on a closed 3D curve.
+std::vector<mesh::Vec3> groundTruthCurve() {
+  std::vector<mesh::Vec3> gt;
+  for (int i = 0; i < 400; ++i) {
+    const double t = i * 0.1;
+    gt.emplace_back(50 * std::cos(t), 25 * std::sin(t), 30 * std::sin(0.37 * t));
+  }
+  return gt;
+}
+
 fs::path tempDir() {
   const fs::path d = fs::temp_directory_path() / ("handeye-meshvtk-" + std::to_string(::getpid()));
   fs::create_directories(d);
@@ -212,11 +222,7 @@ TEST(MeshIo, EveryFormatReadsBackTheSameMesh) {
 TEST(Render, PictureShowsMeshPointsCamerasAndSphere) {
   meshvtk::MeshScene scene;
   scene.mesh = sampleMesh();
-  std::vector<mesh::Vec3> gt;
-  for (int i = 0; i < 400; ++i) {
-    const double t = i * 0.1;
-    gt.emplace_back(50 * std::cos(t), 25 * std::sin(t), 30 * std::sin(0.37 * t));
-  }
+  const std::vector<mesh::Vec3> gt = groundTruthCurve();
   scene.groundTruth = gt;
   for (const auto& v : scene.mesh.vertices) scene.points.push_back({v, mesh::PointKind::Surface, 1});
   scene.points.push_back({{0, 0, 60}, mesh::PointKind::Uncertain, 1});
@@ -316,11 +322,7 @@ TEST(Render, LegendNamesWhatTheSceneShows) {
 TEST(Render, SphereStaysRightOfTheObjectAsTheViewTurns) {
   meshvtk::MeshScene scene;
   scene.mesh = sampleMesh();
-  std::vector<mesh::Vec3> gt;
-  for (int i = 0; i < 400; ++i) {
-    const double t = i * 0.1;
-    gt.emplace_back(50 * std::cos(t), 25 * std::sin(t), 30 * std::sin(0.37 * t));
-  }
+  const std::vector<mesh::Vec3> gt = groundTruthCurve();
   auto e = mesh::sphereError(scene.mesh.vertices, gt, 32, 16);
   ASSERT_TRUE(e.ok());
   scene.sphereNPhi = 32, scene.sphereNZ = 16, scene.sphereErrors = e->e;
