@@ -94,11 +94,17 @@ void MeshPage::reload() {
     return;
   }
   m_list->blockSignals(true);
+  project::MeshStore store = (*p)->meshStore();
   for (auto it = meshes->rbegin(); it != meshes->rend(); ++it) {
-    auto* item = new QListWidgetItem(QStringLiteral("%1  %2  %3  (%4 triangles)")
+    // The stored evaluation's e_mean (`mesh evaluate`), so methods compare at a glance.
+    QString error;
+    if (auto ev = store.latestEvaluation(it->id); ev.ok() && ev->has_value())
+      error = tr("  e_mean %1 mm").arg((*ev)->eMean, 0, 'f', 1);
+    auto* item = new QListWidgetItem(QStringLiteral("%1  %2  %3  (%4 triangles)%5")
                                          .arg(it->id)
                                          .arg(QString::fromStdString(it->recordingName), QString::fromStdString(it->method))
-                                         .arg(it->triangles));
+                                         .arg(it->triangles)
+                                         .arg(error));
     item->setData(Qt::UserRole, qint64(it->id));
     m_list->addItem(item);
   }

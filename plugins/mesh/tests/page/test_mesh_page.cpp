@@ -147,6 +147,28 @@ class TestMeshPage : public QObject {
     QVERIFY(page.meshList()->item(0)->text().contains("paper"));
     QVERIFY(!m_host.statuses.isEmpty());
     QVERIFY(m_host.statuses.last().contains("fused 2 of 2"));
+
+    // An evaluated mesh shows its stored e_mean in the list; the others show none.
+    double eMean = 0;
+    {
+      auto p = project::Project::open(m_host.path.toStdString());
+      QVERIFY(p.ok());
+      auto ev = evaluateMesh(**p, 1);
+      QVERIFY2(ev.ok(), ev.message().c_str());
+      eMean = ev->error.eMean;
+    }
+    page.reload();
+    int evaluated = 0;
+    for (int i = 0; i < page.meshList()->count(); ++i) {
+      const QListWidgetItem* item = page.meshList()->item(i);
+      if (item->data(Qt::UserRole).toLongLong() == 1) {
+        QVERIFY2(item->text().endsWith(QStringLiteral("e_mean %1 mm").arg(eMean, 0, 'f', 1)), qPrintable(item->text()));
+        ++evaluated;
+      } else {
+        QVERIFY2(!item->text().contains("e_mean"), qPrintable(item->text()));
+      }
+    }
+    QCOMPARE(evaluated, 1);
   }
 
   // "Import recordings...": a folder of recording folders is stored in one go, a folder with a
