@@ -97,14 +97,16 @@ void MeshPage::reload() {
   project::MeshStore store = (*p)->meshStore();
   for (auto it = meshes->rbegin(); it != meshes->rend(); ++it) {
     // The stored evaluation's e_mean (`mesh evaluate`), so methods compare at a glance.
+    // It comes before the triangle count, which a narrow list may cut off (the tooltip has all).
     QString error;
     if (auto ev = store.latestEvaluation(it->id); ev.ok() && ev->has_value())
-      error = tr("  e_mean %1 mm").arg((*ev)->eMean, 0, 'f', 1);
-    auto* item = new QListWidgetItem(QStringLiteral("%1  %2  %3  (%4 triangles)%5")
+      error = tr("e_mean %1 mm  ").arg((*ev)->eMean, 0, 'f', 1);
+    auto* item = new QListWidgetItem(QStringLiteral("%1  %2  %3  %4(%5 triangles)")
                                          .arg(it->id)
                                          .arg(QString::fromStdString(it->recordingName), QString::fromStdString(it->method))
-                                         .arg(it->triangles)
-                                         .arg(error));
+                                         .arg(error)
+                                         .arg(it->triangles));
+    item->setToolTip(item->text());
     item->setData(Qt::UserRole, qint64(it->id));
     m_list->addItem(item);
   }

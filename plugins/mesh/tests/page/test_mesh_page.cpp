@@ -162,7 +162,8 @@ class TestMeshPage : public QObject {
     for (int i = 0; i < page.meshList()->count(); ++i) {
       const QListWidgetItem* item = page.meshList()->item(i);
       if (item->data(Qt::UserRole).toLongLong() == 1) {
-        QVERIFY2(item->text().endsWith(QStringLiteral("e_mean %1 mm").arg(eMean, 0, 'f', 1)), qPrintable(item->text()));
+        QVERIFY2(item->text().contains(QStringLiteral("hull  e_mean %1 mm  (").arg(eMean, 0, 'f', 1)), qPrintable(item->text()));
+        QCOMPARE(item->toolTip(), item->text());
         ++evaluated;
       } else {
         QVERIFY2(!item->text().contains("e_mean"), qPrintable(item->text()));
