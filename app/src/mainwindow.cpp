@@ -80,9 +80,12 @@ MainWindow::MainWindow(PluginManager& plugins, HostContextImpl& host, QWidget* p
     m_stack->addWidget(placeholder);
   }
   connect(m_modes, &QListWidget::currentRowChanged, this, &MainWindow::onModeChanged);
-  connect(&m_host, &api::HostContext::projectChanged, m_summary, &ProjectSummaryView::refresh);
-  connect(&m_host, &api::HostContext::projectContentChanged, m_summary,
-          [this] { m_summary->refresh(m_host.projectPath()); });
+  // The welcome page reads the project when it is shown; while it is shown, when it changes.
+  const auto refreshShownSummary = [this] {
+    if (currentPageId() == kWelcomeId) m_summary->refresh(m_host.projectPath());
+  };
+  connect(&m_host, &api::HostContext::projectChanged, m_summary, refreshShownSummary);
+  connect(&m_host, &api::HostContext::projectContentChanged, m_summary, refreshShownSummary);
 
   auto* jobsBox = new QWidget(this);
   m_jobsLayout = new QHBoxLayout(jobsBox);
@@ -330,8 +333,10 @@ QWidget* MainWindow::page(const QString& id) {
 bool MainWindow::showPage(const QString& id) {
   const int row = int(m_ids.indexOf(id));
   if (row < 0) return false;
-  m_modes->setCurrentRow(row);
-  onModeChanged(row);
+  // A new row shows its page through currentRowChanged; the current one is shown again here
+  // (once: the welcome page reads the project each time it is shown).
+  if (m_modes->currentRow() == row) onModeChanged(row);
+  else m_modes->setCurrentRow(row);
   return true;
 }
 

@@ -84,6 +84,7 @@ struct SceneRenderer::Impl {
   bool glChecked = false;
   int lastHeight = 0;
   vtkNew<vtkLegendBoxActor> legend;
+  int legendCameras = -1;  ///< showCameras the legend was filled for; -1: not yet for this scene
 };
 
 namespace {
@@ -288,6 +289,7 @@ Result<void> SceneRenderer::setScene(const MeshScene& scene) {
     text->SetDisplayPosition(12, 12);
     m->renderer->AddActor2D(text);
   }
+  m->legendCameras = -1;
   m->legend->BorderOff();
   m->legend->BoxOff();
   m->legend->PickableOff();  // a click on the legend reaches the scene behind it
@@ -312,7 +314,10 @@ Result<cv::Mat> SceneRenderer::render(const RenderParams& p) {
   }
   for (auto& [prop, name] : m->names)
     if (name == "camera") prop->SetVisibility(p.showCameras);
-  fillLegend(m->legend, m->scene, p.showCameras);
+  if (m->legendCameras != int(p.showCameras)) {  // not at every frame of a drag
+    fillLegend(m->legend, m->scene, p.showCameras);
+    m->legendCameras = int(p.showCameras);
+  }
   vtkCamera* cam = m->renderer->GetActiveCamera();
   const Vec3 c = m->centre;
   cam->SetFocalPoint(c.x(), c.y(), c.z());

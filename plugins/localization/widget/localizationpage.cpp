@@ -348,18 +348,6 @@ void LocalizationPage::startTraining() {
   });
 }
 
-void LocalizationPage::runEvaluation() {
-  if (!m_host || datasetName().isEmpty()) return;
-  auto p = openProject(m_host->projectPath(), false);
-  if (!p.ok()) return m_status->setText(QString::fromStdString(p.message()));
-  auto r = evaluate(**p, datasetName().toStdString());
-  if (!r.ok()) return m_status->setText(QString::fromStdString(r.message()));
-  auto ds = (*p)->locStore().dataset(datasetName().toStdString());
-  if (ds.ok()) showStoredEvaluation(**p, ds->id);
-  const json* rows = r->contains("test_rows") ? &(*r)["test_rows"] : nullptr;
-  m_status->setText(tr("evaluated on %1 test rows").arg(rows && rows->is_number() ? rows->get<int>() : 0));
-}
-
 namespace {
 /// j[path[0]][path[1]]... when every step is an object holding the key, else nullptr (a stored
 /// result is read as it is, whatever version wrote it).
@@ -377,6 +365,18 @@ QTableWidgetItem* numberItem(const json* v, int decimals) {
                                                   : QStringLiteral("-"));
 }
 }  // namespace
+
+void LocalizationPage::runEvaluation() {
+  if (!m_host || datasetName().isEmpty()) return;
+  auto p = openProject(m_host->projectPath(), false);
+  if (!p.ok()) return m_status->setText(QString::fromStdString(p.message()));
+  auto r = evaluate(**p, datasetName().toStdString());
+  if (!r.ok()) return m_status->setText(QString::fromStdString(r.message()));
+  auto ds = (*p)->locStore().dataset(datasetName().toStdString());
+  if (ds.ok()) showStoredEvaluation(**p, ds->id);
+  const json* rows = member(*r, {"test_rows"});
+  m_status->setText(tr("evaluated on %1 test rows").arg(rows && rows->is_number() ? rows->get<int>() : 0));
+}
 
 void LocalizationPage::showStoredEvaluation(project::Project& p, project::Id dataset) {
   // The newest stored evaluation of the dataset (Table 2, Table 3 and the Fig. 8 scatter), as
